@@ -67,6 +67,7 @@ add_subdirectory(proto)
 add_subdirectory(field)
 add_subdirectory(robot_agent)
 add_subdirectory(strategy)
+add_subdirectory(replay)
 add_subdirectory(server)
 add_subdirectory(tools)
 

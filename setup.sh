@@ -19,6 +19,8 @@ packages=(
   libbenchmark-dev     # Google Benchmark (bench/)
   libcli11-dev         # command-line parsing
   nlohmann-json3-dev   # JSON output (--json, summaries)
+  zlib1g-dev           # match logs: compressed records; PNG reading in the viewer test
+  chromium             # the match viewer's test runs it headless
 )
 
 missing=()

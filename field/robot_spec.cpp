@@ -1,5 +1,6 @@
 #include "field/robot_spec.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -44,7 +45,19 @@ Status MotorSpec::validate() const {
   for (const auto& [name, value] : values) {
     if (Status s = positive("motor spec", name, value); !s) return s;
   }
+  if (pwm_steps < 1 || pwm_steps > 1 << 20) {
+    return Error{"motor spec: pwm_steps must be 1 … 1048576 (got " + std::to_string(pwm_steps) + ")"};
+  }
   return Status::success();
+}
+
+std::int32_t pwm_duty(const MotorSpec& motor, double voltage_v) {
+  const double duty = std::clamp(voltage_v / motor.supply_voltage_v, -1.0, 1.0) * motor.pwm_steps;
+  return static_cast<std::int32_t>(std::lround(duty));
+}
+
+double pwm_voltage(const MotorSpec& motor, std::int32_t duty) {
+  return static_cast<double>(duty) * (motor.supply_voltage_v / motor.pwm_steps);
 }
 
 Status EncoderSpec::validate() const {

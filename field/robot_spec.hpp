@@ -2,6 +2,8 @@
 // The simulated robot: chassis, drive motors, wheels, traction, sensors, kicker and
 // dribbler. Every default names its source or derivation.
 
+#include <cstdint>
+
 #include "kinematics/result.hpp"
 #include "kinematics/wheel_layout.hpp"
 
@@ -22,8 +24,17 @@ struct MotorSpec {
   double current_limit_a = 9.0;     ///< the motor driver's limit, |i| ≤ this
   /// Rotor inertia [kg·m²] at the motor shaft: 92.5 g·cm², EC 45 flat datasheet class.
   double rotor_inertia_kg_m2 = 92.5e-7;
+  /// The motor driver's PWM resolution: duty steps from 0 to the full supply voltage (a
+  /// 12-bit timer). The terminal voltage is a whole number of steps, as on a real driver;
+  /// match logs record the duty, so a re-simulation applies exactly the same voltage.
+  int pwm_steps = 4096;
   Status validate() const;
 };
+
+/// The PWM duty (−pwm_steps … +pwm_steps) a driver sets for `voltage_v` (clamped to
+/// ±supply, rounded to the nearest step), and the terminal voltage of a duty.
+std::int32_t pwm_duty(const MotorSpec& motor, double voltage_v);
+double pwm_voltage(const MotorSpec& motor, std::int32_t duty);
 
 /// An incremental encoder on the motor shaft.
 struct EncoderSpec {

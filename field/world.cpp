@@ -358,10 +358,10 @@ Status World::set_command(int robot, const RobotCommand& command) {
     return Error{"command for robot " + std::to_string(robot) + ": kick speed must be finite and >= 0"};
   }
   r.command = command;
-  const double supply = r.spec.motor.supply_voltage_v;
+  // The driver's PWM: ±supply at most, in whole duty steps.
   for (int i = 0; i < r.drive.wheel_count; ++i) {
     double& v = r.command.voltages_v[static_cast<std::size_t>(i)];
-    v = std::clamp(v, -supply, supply);
+    v = pwm_voltage(r.spec.motor, pwm_duty(r.spec.motor, v));
   }
   return Status::success();
 }

@@ -1,5 +1,24 @@
 # Protobuf schemas. protoc runs at build time; generated code stays in the build tree.
-protobuf_generate_cpp(omni_proto_sources omni_proto_headers agent_link.proto)
+# Imports are written from the repository root ("proto/agent_link.proto").
+set(omni_proto_files agent_link.proto match_log.proto ssl/ssl_vision.proto ssl/ssl_referee.proto)
+set(omni_proto_sources)
+set(omni_proto_headers)
+foreach(file ${omni_proto_files})
+  get_filename_component(dir ${file} DIRECTORY)
+  get_filename_component(stem ${file} NAME_WE)
+  set(out_dir ${PROJECT_BINARY_DIR}/proto)
+  if(dir)
+    set(out_dir ${out_dir}/${dir})
+  endif()
+  list(APPEND omni_proto_sources ${out_dir}/${stem}.pb.cc)
+  list(APPEND omni_proto_headers ${out_dir}/${stem}.pb.h)
+  add_custom_command(
+    OUTPUT ${out_dir}/${stem}.pb.cc ${out_dir}/${stem}.pb.h
+    COMMAND protobuf::protoc --cpp_out=${PROJECT_BINARY_DIR} -I ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/${file}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${file} protobuf::protoc
+    COMMENT "protoc ${file}"
+    VERBATIM)
+endforeach()
 add_library(omni_proto ${omni_proto_sources} ${omni_proto_headers})
 add_library(omni::proto ALIAS omni_proto)
 # Generated headers are included as "proto/agent_link.pb.h".

@@ -11,11 +11,15 @@ add_library(omni_server
   referee.cpp
   health_monitor.cpp
   match.cpp
+  match_setup.cpp
+  match_log.cpp
+  match_recorder.cpp
   match_runner.cpp
 )
 add_library(omni::server ALIAS omni_server)
+target_compile_definitions(omni_server PRIVATE OMNITEAM_VERSION="${PROJECT_VERSION}")
 target_include_directories(omni_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(omni_server PUBLIC omni::field omni::proto omni::robot_agent omni::strategy nlohmann_json::nlohmann_json
+target_link_libraries(omni_server PUBLIC omni::field omni::proto omni::replay_format omni::robot_agent omni::strategy nlohmann_json::nlohmann_json
                                    PRIVATE omni::warnings)
 
 add_executable(omniteam-server main.cpp)

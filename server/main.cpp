@@ -102,6 +102,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--vision-latency-ms", vision_latency_ms, "Match: vision latency [ms], in whole 1/60 s frames")
       ->check(CLI::Range(0.0, 1000.0));
+  app.add_option("--log", match_options.log_path, "Match: write the match log (.omlog) here, for omniteam replay");
   CLI11_PARSE(app, argc, argv);
 
   std::signal(SIGINT, on_signal);

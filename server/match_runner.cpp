@@ -6,6 +6,7 @@
 
 #include "server/clock_driver.hpp"
 #include "server/inproc_link.hpp"
+#include "server/match_recorder.hpp"
 #include "server/robot_description.hpp"
 #include "server/tick_loop.hpp"
 
@@ -16,21 +17,6 @@ std::string hex(std::uint64_t value) {
   char text[17];
   std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(value));
   return text;
-}
-
-std::vector<std::string> split(const std::string& text, char separator) {
-  std::vector<std::string> parts;
-  std::string part;
-  for (char c : text) {
-    if (c == separator) {
-      parts.push_back(part);
-      part.clear();
-    } else {
-      part += c;
-    }
-  }
-  parts.push_back(part);
-  return parts;
 }
 
 // Ticks the loop, but also shows progress and stops on request.
@@ -50,80 +36,32 @@ class ProgressScenario final : public Scenario {
 
 }  // namespace
 
-Result<ScheduledFault> parse_fault(const std::string& text, int robots_per_team) {
-  const auto at = text.find('@');
-  if (at == std::string::npos) return Error{"fault '" + text + "': missing '@TIME' (e.g. blue:2:motor1:open@30s)"};
-  std::string time = text.substr(at + 1);
-  if (!time.empty() && time.back() == 's') time.pop_back();
-  char* end = nullptr;
-  const double time_s = std::strtod(time.c_str(), &end);
-  if (time.empty() || *end != '\0' || !(time_s >= 0.0)) return Error{"fault '" + text + "': '" + text.substr(at + 1) + "' is not a time"};
-  const std::vector<std::string> parts = split(text.substr(0, at), ':');
-  if (parts.size() != 4) return Error{"fault '" + text + "': expected team:robot:motorN:kind@time"};
-  ScheduledFault result;
-  result.text = text;
-  result.time_s = time_s;
-  if (parts[0] != "blue" && parts[0] != "yellow") return Error{"fault '" + text + "': team '" + parts[0] + "' is not blue or yellow"};
-  const int number = std::atoi(parts[1].c_str());
-  if (parts[1].empty() || parts[1].find_first_not_of("0123456789") != std::string::npos || number >= robots_per_team) {
-    return Error{"fault '" + text + "': robot '" + parts[1] + "' is not 0 … " + std::to_string(robots_per_team - 1)};
-  }
-  result.fault.robot = (parts[0] == "blue" ? 0 : robots_per_team) + number;
-  if (parts[2].rfind("motor", 0) != 0 || parts[2].size() < 6) {
-    return Error{"fault '" + text + "': '" + parts[2] + "' is not motorN (motors numbered from 1)"};
-  }
-  const int motor = std::atoi(parts[2].c_str() + 5);
-  if (motor < 1 || motor > kinematics::kMaxWheels) return Error{"fault '" + text + "': no motor " + parts[2].substr(5)};
-  result.fault.wheel = motor - 1;
-  std::string kind = parts[3];
-  double value = 0.5;
-  if (const auto eq = kind.find('='); eq != std::string::npos) {
-    value = std::strtod(kind.c_str() + eq + 1, nullptr);
-    kind = kind.substr(0, eq);
-  }
-  if (kind == "open") {
-    result.fault.kind = field::FaultKind::motor_open;
-  } else if (kind == "weak") {
-    result.fault.kind = field::FaultKind::motor_weak;
-    result.fault.torque_scale = value;
-  } else if (kind == "locked") {
-    result.fault.kind = field::FaultKind::motor_locked;
-  } else if (kind == "encoder_dead") {
-    result.fault.kind = field::FaultKind::encoder_dead;
-  } else if (kind == "encoder_stuck") {
-    result.fault.kind = field::FaultKind::encoder_stuck;
-  } else if (kind == "lifted") {
-    result.fault.kind = field::FaultKind::wheel_lifted;
-  } else {
-    return Error{"fault '" + text + "': kind '" + kind + "' is not open, weak[=scale], locked, encoder_dead, encoder_stuck or lifted"};
-  }
-  return result;
-}
-
 Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile bool* stop,
                                  const std::function<void(std::uint16_t)>& listening,
                                  const std::function<void(const std::string&)>& progress) {
-  const int per_team = options.match.robots_per_team;
-  if (per_team < 1 || per_team > 11) return Error{"--robots-per-team must be 1 … 11"};
-  if (options.inproc_agents && options.clock != Clock::lockstep) {
-    return Error{"--agents inproc runs in lockstep only"};
+  Result<MatchSetup> setup_result = setup_match(options);
+  if (!setup_result) return setup_result.error();
+  MatchSetup& setup = setup_result.value();
+  const field::WorldSpec& spec = setup.spec;
+  field::World& world = *setup.world;
+  Match& match = *setup.match;
+  const std::vector<ScheduledFault>& faults = setup.faults;
+  const TickLoopConfig loop_config{options.control_period_s, TickLoopConfig{}.vision_period_s};
+
+  // The log is opened before any agent connects: a path that cannot be written stops
+  // the match before it starts.
+  std::unique_ptr<replay::LogWriter> log;
+  std::unique_ptr<MatchRecorder> recorder;
+  if (!options.log_path.empty()) {
+    Result<std::unique_ptr<replay::LogWriter>> opened =
+        replay::LogWriter::open(options.log_path, make_log_header(options, setup, loop_config.vision_period_s));
+    if (!opened) return opened.error();
+    log = std::move(opened).value();
+    Result<std::unique_ptr<MatchRecorder>> created =
+        MatchRecorder::create(*log, world, match, faults, options.control_period_s);
+    if (!created) return created.error();
+    recorder = std::move(created).value();
   }
-  const field::WorldSpec spec = match_world(per_team, options.division_a, options.match.seed);
-  Result<field::World> world_result = field::World::create(spec);
-  if (!world_result) return world_result.error();
-  field::World world = std::move(world_result).value();
-  std::vector<ScheduledFault> faults;
-  for (const std::string& text : options.faults) {
-    Result<ScheduledFault> fault = parse_fault(text, per_team);
-    if (!fault) return fault.error();
-    if (Status s = world.schedule_fault(fault.value().time_s, fault.value().fault); !s) return Error{"fault '" + text + "': " + s.error().message};
-    faults.push_back(fault.value());
-  }
-  MatchConfig match_config = options.match;
-  if (options.clock == Clock::lockstep && !options.inproc_agents) match_config.monitor.max_consecutive_missed = 3;
-  Result<std::unique_ptr<Match>> match_result = Match::create(match_config, world);
-  if (!match_result) return match_result.error();
-  Match& match = *match_result.value();
 
   std::vector<RobotSlot> slots;
   for (int i = 0; i < world.robot_count(); ++i) {
@@ -179,16 +117,42 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile 
                   wall > 0 ? world.time_s() / wall : 0.0, degraded.empty() ? "" : "  degraded: ", degraded.c_str());
     progress(line);
   });
-  TickLoopConfig loop_config;
-  loop_config.control_period_s = options.control_period_s;
-  Result<TickLoop> loop = TickLoop::create(world, *link, scenario, loop_config);
+  std::unique_ptr<RecordingLink> recording_link;
+  std::unique_ptr<RecordingScenario> recording_scenario;
+  AgentLink* loop_link = link;
+  Scenario* loop_scenario = &scenario;
+  if (recorder) {
+    recording_link = std::make_unique<RecordingLink>(*link, *recorder);
+    recording_scenario = std::make_unique<RecordingScenario>(scenario, *recorder, options.control_period_s);
+    loop_link = recording_link.get();
+    loop_scenario = recording_scenario.get();
+  }
+  Result<TickLoop> loop = TickLoop::create(world, *loop_link, *loop_scenario, loop_config);
   if (!loop) return loop.error();
   const double max_s = 2 * options.match.referee.half_s + 1.0;
   const double wall_s = options.clock == Clock::lockstep
                             ? run_lockstep(loop.value(), max_s, options.control_period_s, stop)
                             : run_realtime(loop.value(), max_s, options.control_period_s, stop,
                                            [&](std::chrono::steady_clock::time_point until) { hub->receive_until(until); });
-  if (hub) hub->send_match_over(stop != nullptr && *stop ? "the match was stopped" : "final whistle");
+  const bool stopped = stop != nullptr && *stop;
+  if (recording_scenario && recording_scenario->failed()) {
+    if (hub) hub->send_match_over("the match log could not be written");
+    char when[64];
+    std::snprintf(when, sizeof when, "%.2f", world.time_s());
+    return Error{recorder->status().error().message + "; the match was stopped at t = " + when +
+                 " s (the log holds what was written before)"};
+  }
+  if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
+  nlohmann::json log_summary;
+  if (recorder) {
+    if (Status s = recorder->finish(stopped ? "stopped" : match.finished() ? "final whistle" : "time limit"); !s) {
+      return s.error();
+    }
+    const replay::LogWriterStats stats = log->stats();
+    log_summary = {{"path", options.log_path}, {"bytes", stats.file_bytes}, {"payload_bytes", stats.payload_bytes},
+                   {"records", stats.records}, {"frames", recorder->frames()}, {"events", recorder->events()},
+                   {"append_waits", stats.append_waits}};
+  }
 
   // The summary.
   nlohmann::json summary;
@@ -201,7 +165,8 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile 
   summary["clock"] = to_string(options.clock);
   summary["agents"] = options.inproc_agents ? "inproc" : "process";
   summary["finished"] = match.finished();
-  summary["stopped"] = stop != nullptr && *stop;
+  summary["stopped"] = stopped;
+  if (recorder) summary["log"] = log_summary;
   summary["state_hash"] = hex(world.state_hash());
   summary["seed"] = options.match.seed;
   nlohmann::json goals = nlohmann::json::array();

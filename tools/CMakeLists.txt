@@ -3,9 +3,10 @@ add_library(omni_tools
   layout_command.cpp
   layout_report.cpp
   match_command.cpp
+  replay_command.cpp
 )
 add_library(omni::tools ALIAS omni_tools)
-target_link_libraries(omni_tools PUBLIC omni::kinematics CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE omni::warnings)
+target_link_libraries(omni_tools PUBLIC omni::kinematics omni::replay CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE omni::warnings)
 
 add_executable(omniteam main.cpp)
 target_link_libraries(omniteam PRIVATE omni::tools omni::warnings)

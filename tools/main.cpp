@@ -6,6 +6,7 @@
 
 #include "tools/layout_command.hpp"
 #include "tools/match_command.hpp"
+#include "tools/replay_command.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"omniteam: a team server for omni-wheel robot soccer"};
@@ -13,6 +14,7 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   omni::tools::add_layout_command(app, &exit_code);
   omni::tools::add_match_command(app, &exit_code);
+  omni::tools::add_replay_command(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

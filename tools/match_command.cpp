@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "replay/tools/html_viewer.hpp"
 #include "tools/child_process.hpp"
 
 namespace omni::tools {
@@ -38,6 +39,8 @@ struct MatchOptions {
   bool quiet = false;
   double vision_noise_m = 0.0;
   double vision_latency_ms = 0.0;
+  std::string log;
+  bool html = false;
 };
 
 std::string random_token() {
@@ -96,7 +99,15 @@ void print_summary(const nlohmann::json& s) {
   }
 }
 
-int run_match(const MatchOptions& o) {
+// match.omlog -> match.html, next to it.
+std::string html_path_for(const std::string& log) {
+  std::filesystem::path path(log);
+  path.replace_extension(".html");
+  return path.string();
+}
+
+int run_match(MatchOptions o) {
+  if (o.html && o.log.empty()) o.log = "match.omlog";
   const std::filesystem::path bin = own_directory();
   const std::string server_binary = (bin / "omniteam-server").string();
   const std::string agent_binary = (bin / "omniteam-agent").string();
@@ -124,6 +135,10 @@ int run_match(const MatchOptions& o) {
   for (const std::string& fault : o.faults) {
     args.push_back("--fault");
     args.push_back(fault);
+  }
+  if (!o.log.empty()) {
+    args.push_back("--log");
+    args.push_back(o.log);
   }
   if (!o.summary_json.empty()) {
     args.push_back("--summary-json");
@@ -204,6 +219,18 @@ int run_match(const MatchOptions& o) {
   }
   print_summary(summary);
   if (!o.summary_json.empty()) std::printf("Summary written to %s\n", o.summary_json.c_str());
+  if (!o.log.empty()) {
+    std::printf("Match log: %s (%llu bytes; omniteam replay %s)\n", o.log.c_str(),
+                static_cast<unsigned long long>(summary["log"]["bytes"].get<std::uint64_t>()), o.log.c_str());
+  }
+  if (o.html) {
+    const std::string html = html_path_for(o.log);
+    if (omni::Status s = replay::write_html_viewer(o.log, html); !s) {
+      std::cerr << "omniteam match: the viewer could not be written: " << s.error().message << "\n";
+      return 1;
+    }
+    std::printf("Match viewer: %s (open it in a browser)\n", html.c_str());
+  }
   return 0;
 }
 
@@ -234,6 +261,8 @@ void add_match_command(CLI::App& app, int* exit_code) {
       ->check(CLI::Range(0.0, 1.0));
   command->add_option("--vision-latency-ms", o->vision_latency_ms, "Delay of what strategies see [ms]")
       ->check(CLI::Range(0.0, 1000.0));
+  command->add_option("--log", o->log, "Write the match log here (.omlog), for omniteam replay");
+  command->add_flag("--html", o->html, "Also write the match viewer next to the log (the log defaults to match.omlog)");
   command->callback([o, exit_code] { *exit_code = run_match(*o); });
 }
 

@@ -1,0 +1,28 @@
+# Match logs, two targets (DESIGN.md "Match logs"):
+#  omni::replay_format — the .omlog format: framing, checksums, compression, index,
+#    frame encoding; writer and reader. On proto alone; the server links it to write.
+#  omni::replay — the replay tools: summary, seek, robot series, re-simulation check,
+#    HTML viewer, SSL log files. Uses the format and the server's match runtime.
+find_package(ZLIB REQUIRED)
+
+add_library(omni_replay_format
+  format/log_format.cpp
+  format/log_writer.cpp
+  format/log_reader.cpp
+  format/frame_codec.cpp
+  format/control_codec.cpp
+)
+add_library(omni::replay_format ALIAS omni_replay_format)
+target_include_directories(omni_replay_format PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(omni_replay_format PUBLIC omni::proto omni::kinematics Threads::Threads PRIVATE ZLIB::ZLIB omni::warnings)
+
+add_library(omni_replay
+  tools/recording.cpp
+  tools/seek.cpp
+  tools/summary.cpp
+  tools/verify.cpp
+  tools/html_viewer.cpp
+  tools/ssl_log.cpp
+)
+add_library(omni::replay ALIAS omni_replay)
+target_link_libraries(omni_replay PUBLIC omni::replay_format omni::server nlohmann_json::nlohmann_json PRIVATE omni::warnings)

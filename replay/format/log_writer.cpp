@@ -1,0 +1,198 @@
+#include "replay/format/log_writer.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+
+namespace omni::replay {
+namespace {
+
+std::string file_prefix() {
+  std::string bytes(kFileHeaderBytes, '\0');
+  for (std::size_t i = 0; i < kLogMagic.size(); ++i) bytes[i] = kLogMagic[i];
+  put_u32(reinterpret_cast<std::uint8_t*>(bytes.data()) + 8, kFormatVersion);
+  return bytes;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<LogWriter>> LogWriter::open(const std::string& path, const proto::log::LogHeader& header,
+                                                   const LogWriterOptions& options) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return Error{"match log '" + path + "': cannot create it: " + std::strerror(errno)};
+  std::unique_ptr<LogWriter> writer(new LogWriter(path, fd, options));
+  std::string first = file_prefix();
+  writer->frame({RecordType::header, header.SerializeAsString(), std::nullopt}, &first);
+  if (!writer->write_all(first)) return *writer->error_;
+  writer->stats_.records = 1;
+  writer->thread_ = std::thread([w = writer.get()] { w->run(); });
+  return writer;
+}
+
+LogWriter::LogWriter(std::string path, int fd, const LogWriterOptions& options)
+    : path_(std::move(path)), fd_(fd), options_(options) {}
+
+LogWriter::~LogWriter() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  wake_writer_.notify_one();
+  if (thread_.joinable()) thread_.join();
+  if (fd_ >= 0) ::close(fd_);
+}
+
+Status LogWriter::status() const {
+  std::lock_guard lock(mutex_);
+  if (error_) return *error_;
+  return Status::success();
+}
+
+LogWriterStats LogWriter::stats() const {
+  std::lock_guard lock(mutex_);
+  return stats_;
+}
+
+Status LogWriter::append(RecordType type, const google::protobuf::MessageLite& message,
+                         std::optional<std::uint64_t> keyframe_tick) {
+  return append(type, message.SerializeAsString(), keyframe_tick);
+}
+
+Status LogWriter::append(RecordType type, std::string payload, std::optional<std::uint64_t> keyframe_tick) {
+  if (payload.size() > kMaxRecordBytes) {
+    return Error{"match log '" + path_ + "': a " + std::string(to_string(type)) + " record of " +
+                 std::to_string(payload.size()) + " bytes is larger than the format allows"};
+  }
+  std::unique_lock lock(mutex_);
+  if (error_) return *error_;
+  if (closed_ || stopping_) return Error{"match log '" + path_ + "': already closed"};
+  if (queued_bytes_ + payload.size() > options_.max_buffered_bytes && !queue_.empty()) {
+    ++stats_.append_waits;
+    wake_writer_.notify_one();
+    space_.wait(lock, [&] { return error_ || queued_bytes_ + payload.size() <= options_.max_buffered_bytes || queue_.empty(); });
+    if (error_) return *error_;
+  }
+  queued_bytes_ += payload.size();
+  stats_.payload_bytes += payload.size();
+  ++stats_.records;
+  queue_.push_back({type, std::move(payload), keyframe_tick});
+  // The writer wakes by itself every flush interval; only a filling buffer hurries it.
+  if (queued_bytes_ > options_.max_buffered_bytes / 4) wake_writer_.notify_one();
+  return Status::success();
+}
+
+void LogWriter::frame(const Pending& record, std::string* out) {
+  std::uint8_t type = static_cast<std::uint8_t>(record.type);
+  const std::string* body = &record.payload;
+  std::string compressed;
+  if (options_.compress && record.payload.size() >= 128) {
+    uLongf size = compressBound(static_cast<uLong>(record.payload.size()));
+    compressed.resize(4 + size);
+    if (compress2(reinterpret_cast<Bytef*>(compressed.data()) + 4, &size,
+                  reinterpret_cast<const Bytef*>(record.payload.data()), static_cast<uLong>(record.payload.size()),
+                  1) == Z_OK &&
+        size + 4 < record.payload.size()) {
+      compressed.resize(4 + size);
+      put_u32(reinterpret_cast<std::uint8_t*>(compressed.data()), static_cast<std::uint32_t>(record.payload.size()));
+      body = &compressed;
+      type |= kCompressedBit;
+    }
+  }
+  std::uint8_t head[kRecordHeaderBytes];
+  put_u32(head, static_cast<std::uint32_t>(body->size()));
+  head[4] = type;
+  std::uint32_t crc = crc32(std::span<const std::uint8_t>(&head[4], 1));
+  crc = crc32(std::span(reinterpret_cast<const std::uint8_t*>(body->data()), body->size()), crc);
+  put_u32(head + 5, crc);
+  if (record.keyframe_tick) {
+    proto::log::IndexEntry entry;
+    entry.set_tick(*record.keyframe_tick);
+    entry.set_offset(offset_ + out->size());
+    index_.push_back(entry);
+  }
+  out->append(reinterpret_cast<const char*>(head), sizeof head);
+  out->append(*body);
+}
+
+bool LogWriter::write_all(const std::string& bytes) {
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const std::string reason = n < 0 ? std::strerror(errno) : "nothing written";
+      std::lock_guard lock(mutex_);
+      error_ = Error{"match log '" + path_ + "': write failed at offset " + std::to_string(offset_ + done) + ": " + reason};
+      space_.notify_all();
+      return false;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  offset_ += bytes.size();
+  std::lock_guard lock(mutex_);
+  stats_.file_bytes = offset_;
+  return true;
+}
+
+void LogWriter::run() {
+  const auto interval = std::chrono::duration<double>(options_.flush_interval_s);
+  std::string bytes;
+  for (;;) {
+    std::deque<Pending> taken;
+    bool stop = false;
+    {
+      std::unique_lock lock(mutex_);
+      wake_writer_.wait_for(lock, interval, [&] { return stopping_ || queued_bytes_ > options_.max_buffered_bytes / 4; });
+      taken.swap(queue_);
+      stop = stopping_;
+      writing_ = !taken.empty();
+    }
+    bytes.clear();
+    for (const Pending& record : taken) frame(record, &bytes);
+    const bool ok = bytes.empty() || write_all(bytes);
+    {
+      std::lock_guard lock(mutex_);
+      queued_bytes_ = 0;
+      for (const Pending& record : queue_) queued_bytes_ += record.payload.size();
+      writing_ = false;
+    }
+    space_.notify_all();
+    if (!ok || stop) return;
+  }
+}
+
+Status LogWriter::close(const proto::log::LogEnd& end) {
+  {
+    std::lock_guard lock(mutex_);
+    if (closed_) return Error{"match log '" + path_ + "': already closed"};
+    closed_ = true;
+    stopping_ = true;
+  }
+  wake_writer_.notify_one();
+  if (thread_.joinable()) thread_.join();
+  if (Status s = status(); !s) return s;
+  // The writer thread has drained the queue; the rest is written from here.
+  proto::log::Index index;
+  for (const proto::log::IndexEntry& entry : index_) *index.add_keyframes() = entry;
+  *index.mutable_end() = end;
+  std::string bytes;
+  const std::uint64_t index_offset = offset_;
+  frame({RecordType::index, index.SerializeAsString(), std::nullopt}, &bytes);
+  std::uint8_t trailer[kTrailerBytes];
+  put_u64(trailer, index_offset);
+  for (std::size_t i = 0; i < kTrailerMagic.size(); ++i) trailer[8 + i] = static_cast<std::uint8_t>(kTrailerMagic[i]);
+  bytes.append(reinterpret_cast<const char*>(trailer), sizeof trailer);
+  if (!write_all(bytes)) return status();
+  if (::close(fd_) != 0) {
+    fd_ = -1;
+    return Error{"match log '" + path_ + "': closing failed: " + std::strerror(errno)};
+  }
+  fd_ = -1;
+  return Status::success();
+}
+
+}  // namespace omni::replay

@@ -1,0 +1,327 @@
+#include "replay/tools/html_viewer.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+namespace omni::replay {
+namespace {
+
+// The page: styles, markup and the viewer script. The data goes where DATA is.
+constexpr const char* kPageHead = R"HTML(<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>omniteam match viewer</title>
+<style>
+  body { margin: 0; font: 13px system-ui, sans-serif; background: #1b1b1b; color: #ddd; }
+  #field { display: block; position: absolute; left: 0; top: 0; }
+  #side { position: absolute; top: 0; padding: 8px; box-sizing: border-box; width: 420px; }
+  #controls { position: absolute; left: 0; padding: 6px 10px; }
+  #slider { width: 600px; vertical-align: middle; }
+  button, select { background: #333; color: #eee; border: 1px solid #555; padding: 2px 8px; }
+  #events { list-style: none; padding: 0; margin: 6px 0; max-height: 260px; overflow-y: auto; border: 1px solid #333; }
+  #events li { padding: 1px 4px; cursor: pointer; white-space: nowrap; overflow: hidden; text-overflow: ellipsis; }
+  #events li:hover { background: #333; }
+  #events li.goal { color: #ffd400; }
+  #events li.health, #events li.adaptation { color: #ff9a6a; }
+  #events li.fault, #events li.strategy_error { color: #ff5a5a; }
+  canvas.plot { display: block; background: #111; margin: 2px 0 8px 0; }
+  h3 { margin: 8px 0 2px 0; font-size: 13px; color: #aaa; font-weight: normal; }
+  #probe { display: none; }
+</style>
+</head>
+<body>
+<canvas id="field"></canvas>
+<div id="controls">
+  <button id="play">play</button>
+  <select id="speed"><option>0.25</option><option>0.5</option><option selected>1</option><option>2</option><option>4</option><option>8</option></select>×
+  <input id="slider" type="range" min="0" max="0" step="1" value="0">
+  <span id="clock"></span>
+</div>
+<div id="side">
+  <div id="title"></div>
+  <h3>Events (click to jump)</h3>
+  <ol id="events"></ol>
+  <h3>Robot <select id="robot"></select> <span id="robotstate"></span></h3>
+  <h3>wheel speeds [rad/s]</h3><canvas class="plot" id="plot_wheels" width="400" height="110"></canvas>
+  <h3>slip residual [m/s]</h3><canvas class="plot" id="plot_slip" width="400" height="70"></canvas>
+  <h3>health</h3><canvas class="plot" id="plot_health" width="400" height="24"></canvas>
+</div>
+<pre id="probe"></pre>
+<script id="data" type="application/json">)HTML";
+
+constexpr const char* kPageTail = R"HTML(</script>
+<script>
+"use strict";
+const errors = [];
+window.addEventListener("error", (e) => { errors.push(String(e.message)); writeProbe(); });
+const consoleError = console.error.bind(console);
+console.error = (...args) => { errors.push(args.join(" ")); consoleError(...args); };
+
+const D = JSON.parse(document.getElementById("data").textContent);
+const F = D.field, PPM = D.pixels_per_metre, MARGIN = D.margin_px;
+const N = D.robots.length, FR = D.frames, NF = FR.t.length, RS = 6;
+const TEAM = { blue: "#1f5fff", yellow: "#ffd400" };
+const HEALTH = ["#2ecc40", "#ff851b", "#ff4136", "#b10dc9", "#888888"];
+const HEALTH_NAMES = ["healthy", "slipping", "degraded", "non-omnidirectional", "unresponsive"];
+const STATES = ["stopped", "kick-off", "running", "free kick"];
+const canvas = document.getElementById("field");
+const ctx = canvas.getContext("2d");
+canvas.width = Math.round(2 * MARGIN + (F.length + 2 * F.boundary) * PPM);
+canvas.height = Math.round(2 * MARGIN + (F.width + 2 * F.boundary) * PPM);
+document.getElementById("controls").style.top = canvas.height + "px";
+document.getElementById("side").style.left = canvas.width + "px";
+const px = (x) => MARGIN + (x + F.length / 2 + F.boundary) * PPM;
+const py = (y) => MARGIN + (F.width / 2 + F.boundary - y) * PPM;
+const slider = document.getElementById("slider");
+slider.max = Math.max(0, NF - 1);
+let current = 0, selected = 0, playing = false, lastStamp = null, playTime = 0;
+
+function frameAt(t) {
+  let lo = 0, hi = NF - 1;
+  if (NF === 0 || t <= FR.t[0]) return 0;
+  while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (FR.t[mid] <= t) lo = mid; else hi = mid - 1; }
+  return lo;
+}
+function robotAt(i, r) {
+  const o = (i * N + r) * RS, a = FR.robots;
+  return { present: a[o] === 1, x: a[o + 1] / 1000, y: a[o + 2] / 1000, heading: a[o + 3] / 1000,
+           health: a[o + 4], slip: a[o + 5] / 1000 };
+}
+function drawField() {
+  ctx.fillStyle = "#0b6b2a";
+  ctx.fillRect(0, 0, canvas.width, canvas.height);
+  ctx.strokeStyle = "#ffffff"; ctx.lineWidth = 2;
+  ctx.strokeRect(px(-F.length / 2), py(F.width / 2), F.length * PPM, F.width * PPM);
+  ctx.beginPath(); ctx.moveTo(px(0), py(F.width / 2)); ctx.lineTo(px(0), py(-F.width / 2)); ctx.stroke();
+  ctx.beginPath(); ctx.arc(px(0), py(0), 0.5 * PPM, 0, 2 * Math.PI); ctx.stroke();
+  for (const side of [-1, 1]) {
+    const gx = side * F.length / 2;
+    ctx.strokeRect(Math.min(px(gx), px(gx - side * F.defense_depth)), py(F.defense_width / 2), F.defense_depth * PPM, F.defense_width * PPM);
+    ctx.strokeStyle = "#dddddd"; ctx.lineWidth = 3;
+    ctx.strokeRect(Math.min(px(gx), px(gx + side * F.goal_depth)), py(F.goal_width / 2), F.goal_depth * PPM, F.goal_width * PPM);
+    ctx.strokeStyle = "#ffffff"; ctx.lineWidth = 2;
+  }
+}
+const probe = { frame: 0, t: 0, robots: [], ball: null, errors };
+function writeProbe() {
+  probe.errors = errors;
+  document.getElementById("probe").textContent = JSON.stringify(probe);
+}
+function draw(i) {
+  current = i;
+  drawField();
+  probe.frame = i; probe.t = NF ? FR.t[i] : 0; probe.robots = [];
+  if (NF === 0) { writeProbe(); return; }
+  // The ball's trail: the last second.
+  ctx.strokeStyle = "rgba(255,140,0,0.45)"; ctx.lineWidth = 2; ctx.beginPath();
+  for (let k = Math.max(0, i - 30); k <= i; k++) {
+    const x = px(FR.ball[2 * k] / 1000), y = py(FR.ball[2 * k + 1] / 1000);
+    if (k === Math.max(0, i - 30)) ctx.moveTo(x, y); else ctx.lineTo(x, y);
+  }
+  ctx.stroke();
+  for (let r = 0; r < N; r++) {
+    const s = robotAt(i, r), info = D.robots[r];
+    probe.robots.push({ name: info.team + ":" + info.number, present: s.present, x_px: px(s.x), y_px: py(s.y), x_m: s.x, y_m: s.y });
+    if (!s.present) continue;
+    const X = px(s.x), Y = py(s.y), R = Math.max(4, info.radius * PPM);
+    ctx.fillStyle = TEAM[info.team] || "#cccccc";
+    ctx.beginPath(); ctx.arc(X, Y, R, 0, 2 * Math.PI); ctx.fill();
+    ctx.strokeStyle = HEALTH[s.health] || "#ffffff"; ctx.lineWidth = 3;
+    ctx.beginPath(); ctx.arc(X, Y, R + 2, 0, 2 * Math.PI); ctx.stroke();
+    // Heading: the robot's forward axis, from half-way out to the rim.
+    ctx.strokeStyle = "#000000"; ctx.lineWidth = 2; ctx.beginPath();
+    ctx.moveTo(X + 0.5 * R * Math.cos(s.heading), Y - 0.5 * R * Math.sin(s.heading));
+    ctx.lineTo(X + R * Math.cos(s.heading), Y - R * Math.sin(s.heading)); ctx.stroke();
+    ctx.fillStyle = "#ffffff"; ctx.font = "bold 11px sans-serif";
+    ctx.fillText(String(info.number), X + R + 3, Y - R - 1);
+    if (r === selected) { ctx.strokeStyle = "#ffffff"; ctx.lineWidth = 1; ctx.beginPath(); ctx.arc(X, Y, R + 6, 0, 2 * Math.PI); ctx.stroke(); }
+  }
+  const bx = px(FR.ball[2 * i] / 1000), by = py(FR.ball[2 * i + 1] / 1000);
+  ctx.fillStyle = "#ff8c00"; ctx.beginPath(); ctx.arc(bx, by, Math.max(4, F.ball_radius * PPM), 0, 2 * Math.PI); ctx.fill();
+  probe.ball = { x_px: bx, y_px: by };
+  ctx.fillStyle = "#ffffff"; ctx.font = "14px sans-serif";
+  ctx.fillText(`t ${FR.t[i].toFixed(2)} s   blue ${FR.score[2 * i]} : ${FR.score[2 * i + 1]} yellow   ${STATES[FR.state[i]] || ""}`, MARGIN + 6, MARGIN + 16);
+  slider.value = i;
+  document.getElementById("clock").textContent = `${FR.t[i].toFixed(2)} s / ${FR.t[NF - 1].toFixed(1)} s`;
+  const s = robotAt(i, selected);
+  document.getElementById("robotstate").textContent = N ? `${HEALTH_NAMES[s.health] || ""}, slip ${s.slip.toFixed(3)} m/s` : "";
+  drawPlots();
+  writeProbe();
+}
+// Plots of the selected robot over the whole match, rendered once per robot.
+const plotCache = {};
+function series(canvasId, values, colours, lo, hi) {
+  const c = document.createElement("canvas"), p = document.getElementById(canvasId);
+  c.width = p.width; c.height = p.height;
+  const g = c.getContext("2d"), t0 = FR.t[0], t1 = Math.max(FR.t[NF - 1], t0 + 1e-3);
+  const X = (t) => (t - t0) / (t1 - t0) * (c.width - 1), Y = (v) => c.height - 1 - (v - lo) / (hi - lo || 1) * (c.height - 2);
+  g.strokeStyle = "#333"; g.beginPath(); g.moveTo(0, Y(0)); g.lineTo(c.width, Y(0)); g.stroke();
+  values.forEach((line, w) => {
+    g.strokeStyle = colours[w % colours.length]; g.lineWidth = 1; g.beginPath();
+    for (let k = 0; k < NF; k++) { if (k === 0) g.moveTo(X(FR.t[k]), Y(line[k])); else g.lineTo(X(FR.t[k]), Y(line[k])); }
+    g.stroke();
+  });
+  return c;
+}
+function buildPlots(r) {
+  const wheels = D.robots[r].wheels, W = [];
+  let lo = -1, hi = 1;
+  for (let w = 0; w < wheels; w++) {
+    const line = new Array(NF);
+    for (let k = 0; k < NF; k++) { const v = FR.wheels[r][k * wheels + w] / 100; line[k] = v; lo = Math.min(lo, v); hi = Math.max(hi, v); }
+    W.push(line);
+  }
+  const slip = new Array(NF); let smax = 0.05;
+  for (let k = 0; k < NF; k++) { slip[k] = robotAt(k, r).slip; smax = Math.max(smax, slip[k]); }
+  const h = document.createElement("canvas"), hp = document.getElementById("plot_health");
+  h.width = hp.width; h.height = hp.height;
+  const g = h.getContext("2d"), t0 = FR.t[0], t1 = Math.max(FR.t[NF - 1], t0 + 1e-3);
+  for (let k = 0; k < NF; k++) {
+    g.fillStyle = HEALTH[robotAt(k, r).health] || "#fff";
+    const x0 = (FR.t[k] - t0) / (t1 - t0) * h.width, x1 = k + 1 < NF ? (FR.t[k + 1] - t0) / (t1 - t0) * h.width : h.width;
+    g.fillRect(x0, 0, Math.max(1, x1 - x0), h.height);
+  }
+  return { wheels: series("plot_wheels", W, ["#ff6b6b", "#6bff8e", "#6bb5ff", "#ffd36b", "#d36bff", "#6bfff2", "#ff9f6b", "#ffffff"], lo, hi),
+           slip: series("plot_slip", [slip], ["#ff851b"], 0, smax), health: h };
+}
+function drawPlots() {
+  if (NF === 0 || N === 0) return;
+  if (!plotCache[selected]) plotCache[selected] = buildPlots(selected);
+  const cache = plotCache[selected], t0 = FR.t[0], t1 = Math.max(FR.t[NF - 1], t0 + 1e-3);
+  for (const [id, image] of [["plot_wheels", cache.wheels], ["plot_slip", cache.slip], ["plot_health", cache.health]]) {
+    const p = document.getElementById(id), g = p.getContext("2d");
+    g.clearRect(0, 0, p.width, p.height); g.drawImage(image, 0, 0);
+    const x = (FR.t[current] - t0) / (t1 - t0) * (p.width - 1);
+    g.strokeStyle = "#ffffff"; g.beginPath(); g.moveTo(x, 0); g.lineTo(x, p.height); g.stroke();
+  }
+}
+// Controls.
+slider.addEventListener("input", () => { playTime = FR.t[+slider.value] || 0; draw(+slider.value); });
+document.getElementById("play").addEventListener("click", () => {
+  playing = !playing; lastStamp = null; playTime = NF ? FR.t[current] : 0;
+  document.getElementById("play").textContent = playing ? "pause" : "play";
+  if (playing) requestAnimationFrame(step);
+});
+function step(stamp) {
+  if (!playing) return;
+  if (lastStamp !== null) playTime += (stamp - lastStamp) / 1000 * parseFloat(document.getElementById("speed").value);
+  lastStamp = stamp;
+  const i = frameAt(playTime);
+  if (i !== current) draw(i);
+  if (i >= NF - 1) { playing = false; document.getElementById("play").textContent = "play"; return; }
+  requestAnimationFrame(step);
+}
+const robotSelect = document.getElementById("robot");
+D.robots.forEach((info, r) => { const o = document.createElement("option"); o.value = r; o.textContent = `${info.team} ${info.number}`; robotSelect.appendChild(o); });
+robotSelect.addEventListener("change", () => { selected = +robotSelect.value; draw(current); });
+canvas.addEventListener("click", (e) => {
+  const rect = canvas.getBoundingClientRect(), x = e.clientX - rect.left, y = e.clientY - rect.top;
+  let best = -1, bestD = 30;
+  for (let r = 0; r < N; r++) { const s = robotAt(current, r); if (!s.present) continue; const d = Math.hypot(px(s.x) - x, py(s.y) - y); if (d < bestD) { bestD = d; best = r; } }
+  if (best >= 0) { selected = best; robotSelect.value = best; draw(current); }
+});
+const list = document.getElementById("events");
+D.events.forEach(([t, kind, team, robot, detail]) => {
+  const li = document.createElement("li");
+  li.className = kind;
+  li.textContent = `${t.toFixed(2)} s  ${kind}  ${team}${robot >= 0 ? " " + robot : ""}  ${detail}`;
+  li.title = li.textContent;
+  li.addEventListener("click", () => { slider.value = frameAt(t); slider.dispatchEvent(new Event("input")); });
+  list.appendChild(li);
+});
+document.getElementById("title").textContent = D.title;
+// The moment and robot in the URL fragment: #t=41.5&robot=blue:3
+const params = new URLSearchParams(location.hash.slice(1));
+if (params.has("robot")) {
+  const k = D.robots.findIndex((info) => `${info.team}:${info.number}` === params.get("robot"));
+  if (k >= 0) { selected = k; robotSelect.value = k; }
+}
+slider.value = frameAt(parseFloat(params.get("t") || "0"));
+slider.dispatchEvent(new Event("input"));
+</script>
+</body>
+</html>
+)HTML";
+
+std::int32_t mm(double metres) { return static_cast<std::int32_t>(std::lround(metres * 1000)); }
+
+}  // namespace
+
+std::string html_viewer(const Recording& rec) {
+  nlohmann::json data;
+  const proto::log::FieldInfo& f = rec.header.field();
+  data["field"] = {{"length", f.length_m()}, {"width", f.width_m()}, {"boundary", f.boundary_m()},
+                   {"goal_width", f.goal_width_m()}, {"goal_depth", f.goal_depth_m()},
+                   {"defense_depth", f.defense_area_depth_m()}, {"defense_width", f.defense_area_width_m()},
+                   {"ball_radius", f.ball_radius_m() > 0 ? f.ball_radius_m() : 0.0215}};
+  data["pixels_per_metre"] = kViewerPixelsPerMetre;
+  data["margin_px"] = kViewerMarginPx;
+  const proto::log::MatchSettings& s = rec.header.settings();
+  data["title"] = "blue (" + s.blue_strategy() + ") v yellow (" + s.yellow_strategy() + ") — " + rec.header.software();
+  nlohmann::json robots = nlohmann::json::array();
+  const std::vector<int> wheels = wheel_counts(rec.header);
+  for (int i = 0; i < rec.header.robots_size(); ++i) {
+    const proto::log::RobotInfo& info = rec.header.robots(i);
+    robots.push_back({{"team", info.team()}, {"number", info.number()},
+                      {"radius", info.chassis_radius_m() > 0 ? info.chassis_radius_m() : 0.09},
+                      {"wheels", wheels[static_cast<std::size_t>(i)]}});
+  }
+  data["robots"] = robots;
+  // Frames at up to 30 per second of play.
+  std::vector<double> t;
+  std::vector<std::int32_t> ball, state, score, robot_ints;
+  std::vector<std::vector<std::int32_t>> wheel_ints(wheels.size());
+  double last = -1e9;
+  for (const WorldFrame& frame : rec.frames) {
+    if (frame.time_s - last < 1.0 / 30 - 1e-3) continue;
+    last = frame.time_s;
+    t.push_back(std::round(frame.time_s * 1000) / 1000);
+    ball.push_back(mm(frame.ball.x_m));
+    ball.push_back(mm(frame.ball.y_m));
+    state.push_back(frame.game_state);
+    score.push_back(frame.blue_goals);
+    score.push_back(frame.yellow_goals);
+    for (std::size_t r = 0; r < wheels.size(); ++r) {
+      const RobotFrame& robot = r < frame.robots.size() ? frame.robots[r] : RobotFrame{};
+      robot_ints.insert(robot_ints.end(), {robot.present ? 1 : 0, mm(robot.x_m), mm(robot.y_m), mm(robot.orientation_rad),
+                                           robot.health, mm(robot.slip_residual_mps)});
+      for (int w = 0; w < wheels[r]; ++w) {
+        wheel_ints[r].push_back(static_cast<std::int32_t>(std::lround(robot.wheel_speed_radps[static_cast<std::size_t>(w)] * 100)));
+      }
+    }
+  }
+  data["frames"] = {{"t", t}, {"ball", ball}, {"state", state}, {"score", score}, {"robots", robot_ints}, {"wheels", wheel_ints}};
+  nlohmann::json events = nlohmann::json::array();
+  for (const proto::log::Event& e : rec.events) events.push_back({e.time_s(), e.kind(), e.team(), e.robot(), e.detail()});
+  data["events"] = events;
+  std::string json = data.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  // Nothing in the data may end the script element.
+  std::string safe;
+  safe.reserve(json.size());
+  for (std::size_t i = 0; i < json.size(); ++i) {
+    if (json[i] == '<') {
+      safe += "\\u003c";
+    } else {
+      safe += json[i];
+    }
+  }
+  return std::string(kPageHead) + safe + kPageTail;
+}
+
+Status write_html_viewer(const std::string& log_path, const std::string& html_path) {
+  Result<Recording> recording = read_recording(log_path);
+  if (!recording) return recording.error();
+  std::ofstream out(html_path, std::ios::trunc);
+  if (!out) return Error{"'" + html_path + "': cannot create: " + std::strerror(errno)};
+  out << html_viewer(recording.value());
+  out.close();
+  if (!out) return Error{"'" + html_path + "': write failed"};
+  return Status::success();
+}
+
+}  // namespace omni::replay

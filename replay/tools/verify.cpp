@@ -1,0 +1,281 @@
+#include "replay/tools/verify.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <limits>
+
+#include "replay/format/control_codec.hpp"
+#include "replay/format/log_reader.hpp"
+#include "replay/tools/recording.hpp"
+#include "server/agent_link.hpp"
+#include "server/match_log.hpp"
+#include "server/tick_loop.hpp"
+
+namespace omni::replay {
+namespace {
+
+// The log, read forward once: control blocks for the link, frames for the checker.
+class LogStream {
+ public:
+  explicit LogStream(LogReader& reader)
+      : reader_(reader),
+        frames_(wheel_counts(reader.header()), control_period_s(reader.header())),
+        control_(wheel_counts(reader.header())) {}
+
+  // Reads records until `want` holds something or the log ends.
+  template <typename Want>
+  bool fill(Want want) {
+    LogRecord record;
+    while (!want()) {
+      if (!problem_.empty() || !reader_.next(&record)) {
+        if (problem_.empty() && !reader_.stop().clean) {
+          problem_ = "offset " + std::to_string(reader_.stop().offset) + ": " + reader_.stop().reason;
+        }
+        ended_ = true;
+        return false;
+      }
+      if (record.type == RecordType::frame) {
+        proto::log::Frame frame;
+        WorldFrame decoded;
+        if (!frame.ParseFromString(record.payload)) {
+          problem_ = "offset " + std::to_string(record.offset) + ": frame does not parse";
+          continue;
+        }
+        if (Status s = frames_.decode(frame, &decoded); !s) {
+          problem_ = "offset " + std::to_string(record.offset) + ": " + s.error().message;
+          continue;
+        }
+        pending_frames_.push_back(std::move(decoded));
+        ++frames_read_;
+      } else if (record.type == RecordType::control) {
+        proto::log::ControlBlock block;
+        if (!block.ParseFromString(record.payload)) {
+          problem_ = "offset " + std::to_string(record.offset) + ": control block does not parse";
+          continue;
+        }
+        if (Status s = control_.load(block); !s) {
+          problem_ = "offset " + std::to_string(record.offset) + ": " + s.error().message;
+          continue;
+        }
+      }
+    }
+    return true;
+  }
+
+  ControlBlockDecoder& control() { return control_; }
+  std::deque<WorldFrame>& frames() { return pending_frames_; }
+  bool ended() const { return ended_; }
+  const std::string& problem() const { return problem_; }
+  std::uint64_t frames_read() const { return frames_read_; }
+
+ private:
+  LogReader& reader_;
+  FrameDecoder frames_;
+  ControlBlockDecoder control_;
+  std::deque<WorldFrame> pending_frames_;
+  bool ended_ = false;
+  std::string problem_;
+  std::uint64_t frames_read_ = 0;
+};
+
+// The agents, as the log remembers them.
+class ReplayLink final : public server::AgentLink {
+ public:
+  ReplayLink(LogStream& stream, const field::World& world) : stream_(stream), world_(world) {}
+
+  void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
+                std::span<bool> received) override {
+    if (ticks.empty()) return;
+    const std::uint64_t tick = ticks[0].tick();
+    ControlBlockDecoder& control = stream_.control();
+    if (!stream_.fill([&] { return control.has_tick(); }) || control.tick() != tick) {
+      if (!exhausted_) {
+        exhausted_ = true;
+        exhausted_at_ = tick;
+      }
+      for (std::size_t i = 0; i < received.size(); ++i) received[i] = false;
+      return;
+    }
+    control.advance();
+    for (int r = 0; r < world_.robot_count(); ++r) {
+      const auto i = static_cast<std::size_t>(r);
+      received[i] = control.received(r);
+      if (!received[i]) continue;
+      const LoggedAnswer& answer = control.answer(r);
+      proto::WheelOutput& out = outputs[i];
+      out.set_tick(tick - answer.output_tick_lag);
+      out.clear_voltage_v();
+      const field::MotorSpec& motor = world_.robot_spec(r).motor;
+      for (int w = 0; w < world_.robot(r).wheel_count; ++w) {
+        out.add_voltage_v(field::pwm_voltage(motor, answer.duty[static_cast<std::size_t>(w)]));
+      }
+      if (answer.refused) out.set_voltage_v(0, std::numeric_limits<double>::quiet_NaN());
+      out.set_kick_speed_mps(answer.kick_speed_mps);
+      out.set_dribbler_on(answer.dribbler_on);
+      proto::AgentStatus& status = *out.mutable_status();
+      status.mutable_wheel_health()->CopyFrom(answer.status.wheel_health());
+      if (answer.status.has_capability()) {
+        *status.mutable_capability() = answer.status.capability();
+      } else {
+        status.clear_capability();
+      }
+    }
+  }
+  bool exhausted() const { return exhausted_; }
+  std::uint64_t exhausted_at() const { return exhausted_at_; }
+
+ private:
+  LogStream& stream_;
+  const field::World& world_;
+  bool exhausted_ = false;
+  std::uint64_t exhausted_at_ = 0;
+};
+
+std::string describe_difference(const WorldFrame& recorded, const WorldFrame& now, const proto::log::LogHeader& header) {
+  // The body whose position differs most (then velocity), in the log's resolution.
+  double worst = -1;
+  std::string text;
+  char line[400];
+  for (std::size_t r = 0; r < recorded.robots.size() && r < now.robots.size(); ++r) {
+    const RobotFrame& a = recorded.robots[r];
+    const RobotFrame& b = now.robots[r];
+    const double d = std::hypot(a.x_m - b.x_m, a.y_m - b.y_m) + std::abs(std::remainder(a.orientation_rad - b.orientation_rad, 6.283185307179586)) * 0.09 +
+                     1e-3 * std::hypot(a.vx_mps - b.vx_mps, a.vy_mps - b.vy_mps) + (a.present != b.present ? 1.0 : 0.0);
+    if (d > worst) {
+      worst = d;
+      std::snprintf(line, sizeof line,
+                    "robot %s: recorded (x %.3f m, y %.3f m, heading %.3f rad, v %.3f/%.3f m/s%s), re-simulated "
+                    "(x %.3f m, y %.3f m, heading %.3f rad, v %.3f/%.3f m/s%s)",
+                    robot_name(header, r).c_str(), a.x_m, a.y_m, a.orientation_rad, a.vx_mps, a.vy_mps,
+                    a.present ? "" : ", off the field", b.x_m, b.y_m, b.orientation_rad, b.vx_mps, b.vy_mps,
+                    b.present ? "" : ", off the field");
+      text = line;
+    }
+  }
+  const double ball = std::hypot(recorded.ball.x_m - now.ball.x_m, recorded.ball.y_m - now.ball.y_m) +
+                      1e-3 * std::hypot(recorded.ball.vx_mps - now.ball.vx_mps, recorded.ball.vy_mps - now.ball.vy_mps);
+  if (ball > worst) {
+    std::snprintf(line, sizeof line, "ball: recorded (x %.3f m, y %.3f m, v %.3f/%.3f m/s), re-simulated (x %.3f m, y %.3f m, v %.3f/%.3f m/s)",
+                  recorded.ball.x_m, recorded.ball.y_m, recorded.ball.vx_mps, recorded.ball.vy_mps, now.ball.x_m,
+                  now.ball.y_m, now.ball.vx_mps, now.ball.vy_mps);
+    text = line;
+    worst = ball;
+  }
+  if (worst <= 0.0) {
+    // Equal at the log's resolution: the first wheel that differs, or below the resolution.
+    for (std::size_t r = 0; r < recorded.robots.size() && r < now.robots.size(); ++r) {
+      const RobotFrame& a = recorded.robots[r];
+      const RobotFrame& b = now.robots[r];
+      for (int w = 0; w < a.wheel_count; ++w) {
+        const auto k = static_cast<std::size_t>(w);
+        if (a.wheel_speed_radps[k] != b.wheel_speed_radps[k] || a.voltage_v[k] != b.voltage_v[k]) {
+          std::snprintf(line, sizeof line,
+                        "robot %s wheel %d: recorded (%.2f rad/s, %.3f V), re-simulated (%.2f rad/s, %.3f V)",
+                        robot_name(header, r).c_str(), w + 1, a.wheel_speed_radps[k], a.voltage_v[k],
+                        b.wheel_speed_radps[k], b.voltage_v[k]);
+          return line;
+        }
+      }
+    }
+    return "every body is equal at the log's resolution (1 mm); the difference is smaller";
+  }
+  return text;
+}
+
+// The match, checking each frame it reaches against the log.
+class CheckingScenario final : public server::Scenario {
+ public:
+  CheckingScenario(server::Match& match, LogStream& stream, const proto::log::LogHeader& header)
+      : match_(match), stream_(stream), header_(header), period_(control_period_s(header)) {}
+
+  void command(field::World& world, const server::ScenarioContext& context,
+               std::span<server::HighLevelCommand> commands) override {
+    match_.command(world, context, commands);
+    const auto tick = static_cast<std::uint64_t>(std::llround(world.time_s() / period_));
+    auto& frames = stream_.frames();
+    if (!stream_.fill([&] { return !frames.empty(); })) {
+      done_ = true;
+      return;
+    }
+    WorldFrame recorded = std::move(frames.front());
+    frames.pop_front();
+    if (recorded.tick != tick) {
+      diverged_ = true;
+      char line[200];
+      std::snprintf(line, sizeof line, "t = %.3f s: the log's next frame is at tick %llu, the re-simulation is at tick %llu",
+                    world.time_s(), static_cast<unsigned long long>(recorded.tick), static_cast<unsigned long long>(tick));
+      divergence_ = line;
+      return;
+    }
+    ++checked_;
+    last_time_s_ = world.time_s();
+    if (recorded.state_hash == world.state_hash()) return;
+    diverged_ = true;
+    const WorldFrame now = quantised(server::capture_frame(world, match_, context.outputs, commands, tick, period_));
+    char head[160];
+    std::snprintf(head, sizeof head, "t = %.3f s (tick %llu): state hash %016llx recorded, %016llx re-simulated; ",
+                  world.time_s(), static_cast<unsigned long long>(tick), static_cast<unsigned long long>(recorded.state_hash),
+                  static_cast<unsigned long long>(world.state_hash()));
+    divergence_ = head + describe_difference(recorded, now, header_);
+  }
+  bool finished() const override { return done_ || diverged_; }
+
+  bool diverged() const { return diverged_; }
+  const std::string& divergence() const { return divergence_; }
+  std::uint64_t checked() const { return checked_; }
+  double last_time_s() const { return last_time_s_; }
+
+ private:
+  server::Match& match_;
+  LogStream& stream_;
+  const proto::log::LogHeader& header_;
+  double period_;
+  bool done_ = false;
+  bool diverged_ = false;
+  std::string divergence_;
+  std::uint64_t checked_ = 0;
+  double last_time_s_ = 0;
+};
+
+}  // namespace
+
+Result<VerifyReport> verify_log(const std::string& path) {
+  Result<LogKind> kind = detect_log_kind(path);
+  if (!kind) return kind.error();
+  if (kind.value() == LogKind::ssl) return Error{"'" + path + "' is an SSL log: only omniteam match logs can be re-simulated"};
+  Result<LogReader> opened = LogReader::open(path);
+  if (!opened) return opened.error();
+  LogReader& reader = opened.value();
+  Result<server::MatchRunOptions> options = server::options_from_header(reader.header());
+  if (!options) return Error{"'" + path + "': " + options.error().message};
+  Result<server::MatchSetup> setup = server::setup_match(options.value());
+  if (!setup) return Error{"'" + path + "': the match cannot be rebuilt: " + setup.error().message};
+  field::World& world = *setup.value().world;
+  if (static_cast<int>(reader.header().robots_size()) != world.robot_count()) {
+    return Error{"'" + path + "': the header lists " + std::to_string(reader.header().robots_size()) +
+                 " robots; the rebuilt match has " + std::to_string(world.robot_count())};
+  }
+  LogStream stream(reader);
+  ReplayLink link(stream, world);
+  CheckingScenario scenario(*setup.value().match, stream, reader.header());
+  server::TickLoopConfig config;
+  config.control_period_s = options.value().control_period_s;
+  if (reader.header().vision_period_s() > 0) config.vision_period_s = reader.header().vision_period_s();
+  Result<server::TickLoop> loop = server::TickLoop::create(world, link, scenario, config);
+  if (!loop) return Error{"'" + path + "': " + loop.error().message};
+  const double max_s = 2 * options.value().match.referee.half_s + 1.0;
+  const auto max_ticks = static_cast<std::uint64_t>(std::llround(max_s / config.control_period_s));
+  while (loop.value().control_tick() < max_ticks && !scenario.finished() && !link.exhausted()) loop.value().tick();
+
+  VerifyReport report;
+  report.frames_checked = scenario.checked();
+  report.frames_in_log = stream.frames_read();
+  report.sim_time_s = scenario.last_time_s();
+  report.matches = !scenario.diverged() && scenario.checked() > 0;
+  report.divergence = scenario.diverged() ? scenario.divergence() : scenario.checked() == 0 ? "the log holds no frame" : "";
+  if (!stream.problem().empty()) report.note = "the log ends early: " + stream.problem();
+  return report;
+}
+
+}  // namespace omni::replay

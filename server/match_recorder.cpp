@@ -1,0 +1,176 @@
+#include "server/match_recorder.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace omni::server {
+namespace {
+
+std::vector<int> wheel_counts(const field::World& world) {
+  std::vector<int> counts;
+  for (int i = 0; i < world.robot_count(); ++i) counts.push_back(world.robot(i).wheel_count);
+  return counts;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<MatchRecorder>> MatchRecorder::create(replay::LogWriter& writer, const field::World& world,
+                                                             const Match& match, std::vector<ScheduledFault> faults,
+                                                             double control_period_s) {
+  if (world.robot_count() > replay::kMaxLoggedRobots) {
+    return Error{"match log: " + std::to_string(world.robot_count()) + " robots; a log holds at most " +
+                 std::to_string(replay::kMaxLoggedRobots)};
+  }
+  return std::unique_ptr<MatchRecorder>(new MatchRecorder(writer, world, match, std::move(faults), control_period_s));
+}
+
+MatchRecorder::MatchRecorder(replay::LogWriter& writer, const field::World& world, const Match& match,
+                             std::vector<ScheduledFault> faults, double control_period_s)
+    : writer_(writer),
+      world_(world),
+      match_(match),
+      faults_(std::move(faults)),
+      fault_logged_(faults_.size(), false),
+      control_period_s_(control_period_s),
+      block_(wheel_counts(world)),
+      frames_encoder_(kKeyframeInterval),
+      missed_since_(static_cast<std::size_t>(world.robot_count()), 0),
+      missed_count_(static_cast<std::size_t>(world.robot_count()), 0) {
+  duties_.reserve(replay::kMaxDutyWheels);
+}
+
+void MatchRecorder::record_outputs(std::uint64_t tick, std::span<const proto::WheelOutput> outputs,
+                                   std::span<const bool> received) {
+  last_tick_ = tick;
+  block_.begin_tick(tick);
+  for (int r = 0; r < world_.robot_count(); ++r) {
+    const auto i = static_cast<std::size_t>(r);
+    if (!received[i]) {
+      if (missed_count_[i]++ == 0) missed_since_[i] = tick;
+      continue;
+    }
+    if (missed_count_[i] > 0) {
+      proto::log::Event e;
+      e.set_tick(missed_since_[i]);
+      e.set_time_s(static_cast<double>(missed_since_[i]) * control_period_s_);
+      e.set_kind("lost_packets");
+      e.set_team(to_string(match_.team_of(r)));
+      e.set_robot(match_.number_of(r));
+      e.set_detail("no answer to " + std::to_string(missed_count_[i]) + " control tick(s)");
+      pending_events_.push_back(std::move(e));
+      missed_count_[i] = 0;
+    }
+    const proto::WheelOutput& out = outputs[i];
+    const field::MotorSpec& motor = world_.robot_spec(r).motor;
+    const int wheels = world_.robot(r).wheel_count;
+    // What the tick loop applies: the first `wheels` voltages (missing ones 0), refused
+    // when anything is not finite.
+    bool refused = !std::isfinite(out.kick_speed_mps()) || out.kick_speed_mps() < 0.0;
+    duties_.clear();
+    for (int w = 0; w < wheels; ++w) {
+      const double v = w < out.voltage_v_size() ? out.voltage_v(w) : 0.0;
+      if (!std::isfinite(v)) refused = true;
+      duties_.push_back(std::isfinite(v) ? field::pwm_duty(motor, v) : 0);
+    }
+    const std::uint64_t lag = tick >= out.tick() ? tick - out.tick() : 0;
+    block_.add_answer(r, duties_, out.kick_speed_mps(), out.dribbler_on(), lag, out.status(), refused);
+  }
+}
+
+void MatchRecorder::flush_block() {
+  if (block_.empty()) return;
+  (void)writer_.append(replay::RecordType::control, block_.take());
+}
+
+void MatchRecorder::write_events(std::uint64_t tick, bool final) {
+  const double now = world_.time_s();
+  for (std::size_t f = 0; f < faults_.size(); ++f) {
+    if (fault_logged_[f] || (!final && faults_[f].time_s > now + 1e-9)) continue;
+    if (final && faults_[f].time_s > now + 1e-9) continue;
+    fault_logged_[f] = true;
+    proto::log::Event e;
+    e.set_time_s(faults_[f].time_s);
+    e.set_tick(static_cast<std::uint64_t>(std::llround(faults_[f].time_s / control_period_s_)));
+    e.set_kind("fault");
+    e.set_team(to_string(match_.team_of(faults_[f].fault.robot)));
+    e.set_robot(match_.number_of(faults_[f].fault.robot));
+    e.set_detail("injected: " + faults_[f].text);
+    pending_events_.push_back(std::move(e));
+  }
+  const std::vector<MatchEvent>& events = match_.events();
+  for (; match_events_logged_ < events.size(); ++match_events_logged_) {
+    const MatchEvent& m = events[match_events_logged_];
+    proto::log::Event e;
+    e.set_time_s(m.time_s);
+    e.set_tick(static_cast<std::uint64_t>(std::llround(m.time_s / control_period_s_)));
+    e.set_kind(m.kind);
+    e.set_team(m.team);
+    e.set_robot(m.robot);
+    e.set_detail(m.detail);
+    pending_events_.push_back(std::move(e));
+  }
+  if (final) {
+    for (int r = 0; r < world_.robot_count(); ++r) {
+      const auto i = static_cast<std::size_t>(r);
+      if (missed_count_[i] == 0) continue;
+      proto::log::Event e;
+      e.set_tick(missed_since_[i]);
+      e.set_time_s(static_cast<double>(missed_since_[i]) * control_period_s_);
+      e.set_kind("lost_packets");
+      e.set_team(to_string(match_.team_of(r)));
+      e.set_robot(match_.number_of(r));
+      e.set_detail("no answer to " + std::to_string(missed_count_[i]) + " control tick(s), up to the end");
+      pending_events_.push_back(std::move(e));
+      missed_count_[i] = 0;
+    }
+  }
+  if (pending_events_.empty()) return;
+  proto::log::Events record;
+  for (proto::log::Event& e : pending_events_) *record.add_events() = std::move(e);
+  events_written_ += pending_events_.size();
+  pending_events_.clear();
+  (void)tick;
+  (void)writer_.append(replay::RecordType::events, record);
+}
+
+void MatchRecorder::record_frame(std::uint64_t tick, const ScenarioContext& context,
+                                 std::span<const HighLevelCommand> commands) {
+  flush_block();
+  const replay::WorldFrame frame = capture_frame(world_, match_, context.outputs, commands, tick, control_period_s_);
+  proto::log::Frame record = frames_encoder_.encode(frame);
+  const bool keyframe = record.keyframe();
+  (void)writer_.append(replay::RecordType::frame, record, keyframe ? std::optional<std::uint64_t>(tick) : std::nullopt);
+  ++frames_;
+  write_events(tick, false);
+}
+
+Status MatchRecorder::finish(std::string ended) {
+  flush_block();
+  write_events(last_tick_, true);
+  proto::log::LogEnd end;
+  end.set_ticks(last_tick_ + 1);
+  end.set_duration_s(world_.time_s());
+  end.set_blue_goals(static_cast<std::uint32_t>(match_.referee().goals(TeamColor::blue)));
+  end.set_yellow_goals(static_cast<std::uint32_t>(match_.referee().goals(TeamColor::yellow)));
+  end.set_frames(frames_);
+  end.set_events(events_written_);
+  end.set_state_hash(world_.state_hash());
+  end.set_ended(std::move(ended));
+  return writer_.close(end);
+}
+
+void RecordingLink::exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
+                             std::span<bool> received) {
+  inner_.exchange(ticks, outputs, received);
+  if (!ticks.empty()) recorder_.record_outputs(ticks[0].tick(), outputs, received);
+}
+
+void RecordingScenario::command(field::World& world, const ScenarioContext& context,
+                                std::span<HighLevelCommand> commands) {
+  inner_.command(world, context, commands);
+  const auto tick = static_cast<std::uint64_t>(std::llround(world.time_s() / control_period_s_));
+  recorder_.record_frame(tick, context, commands);
+  if (!recorder_.status().ok()) failed_ = true;
+}
+
+}  // namespace omni::server

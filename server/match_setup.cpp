@@ -1,0 +1,100 @@
+#include "server/match_setup.hpp"
+
+namespace omni::server {
+namespace {
+
+std::vector<std::string> split(const std::string& text, char separator) {
+  std::vector<std::string> parts;
+  std::string part;
+  for (char c : text) {
+    if (c == separator) {
+      parts.push_back(part);
+      part.clear();
+    } else {
+      part += c;
+    }
+  }
+  parts.push_back(part);
+  return parts;
+}
+
+}  // namespace
+
+Result<ScheduledFault> parse_fault(const std::string& text, int robots_per_team) {
+  const auto at = text.find('@');
+  if (at == std::string::npos) return Error{"fault '" + text + "': missing '@TIME' (e.g. blue:2:motor1:open@30s)"};
+  std::string time = text.substr(at + 1);
+  if (!time.empty() && time.back() == 's') time.pop_back();
+  char* end = nullptr;
+  const double time_s = std::strtod(time.c_str(), &end);
+  if (time.empty() || *end != '\0' || !(time_s >= 0.0)) return Error{"fault '" + text + "': '" + text.substr(at + 1) + "' is not a time"};
+  const std::vector<std::string> parts = split(text.substr(0, at), ':');
+  if (parts.size() != 4) return Error{"fault '" + text + "': expected team:robot:motorN:kind@time"};
+  ScheduledFault result;
+  result.text = text;
+  result.time_s = time_s;
+  if (parts[0] != "blue" && parts[0] != "yellow") return Error{"fault '" + text + "': team '" + parts[0] + "' is not blue or yellow"};
+  const int number = std::atoi(parts[1].c_str());
+  if (parts[1].empty() || parts[1].find_first_not_of("0123456789") != std::string::npos || number >= robots_per_team) {
+    return Error{"fault '" + text + "': robot '" + parts[1] + "' is not 0 … " + std::to_string(robots_per_team - 1)};
+  }
+  result.fault.robot = (parts[0] == "blue" ? 0 : robots_per_team) + number;
+  if (parts[2].rfind("motor", 0) != 0 || parts[2].size() < 6) {
+    return Error{"fault '" + text + "': '" + parts[2] + "' is not motorN (motors numbered from 1)"};
+  }
+  const int motor = std::atoi(parts[2].c_str() + 5);
+  if (motor < 1 || motor > kinematics::kMaxWheels) return Error{"fault '" + text + "': no motor " + parts[2].substr(5)};
+  result.fault.wheel = motor - 1;
+  std::string kind = parts[3];
+  double value = 0.5;
+  if (const auto eq = kind.find('='); eq != std::string::npos) {
+    value = std::strtod(kind.c_str() + eq + 1, nullptr);
+    kind = kind.substr(0, eq);
+  }
+  if (kind == "open") {
+    result.fault.kind = field::FaultKind::motor_open;
+  } else if (kind == "weak") {
+    result.fault.kind = field::FaultKind::motor_weak;
+    result.fault.torque_scale = value;
+  } else if (kind == "locked") {
+    result.fault.kind = field::FaultKind::motor_locked;
+  } else if (kind == "encoder_dead") {
+    result.fault.kind = field::FaultKind::encoder_dead;
+  } else if (kind == "encoder_stuck") {
+    result.fault.kind = field::FaultKind::encoder_stuck;
+  } else if (kind == "lifted") {
+    result.fault.kind = field::FaultKind::wheel_lifted;
+  } else {
+    return Error{"fault '" + text + "': kind '" + kind + "' is not open, weak[=scale], locked, encoder_dead, encoder_stuck or lifted"};
+  }
+  return result;
+}
+
+Result<MatchSetup> setup_match(const MatchRunOptions& options) {
+  const int per_team = options.match.robots_per_team;
+  if (per_team < 1 || per_team > 11) return Error{"--robots-per-team must be 1 … 11"};
+  if (options.inproc_agents && options.clock != Clock::lockstep) {
+    return Error{"--agents inproc runs in lockstep only"};
+  }
+  MatchSetup setup;
+  setup.spec = match_world(per_team, options.division_a, options.match.seed);
+  Result<field::World> world = field::World::create(setup.spec);
+  if (!world) return world.error();
+  setup.world = std::make_unique<field::World>(std::move(world).value());
+  for (const std::string& text : options.faults) {
+    Result<ScheduledFault> fault = parse_fault(text, per_team);
+    if (!fault) return fault.error();
+    if (Status s = setup.world->schedule_fault(fault.value().time_s, fault.value().fault); !s) {
+      return Error{"fault '" + text + "': " + s.error().message};
+    }
+    setup.faults.push_back(fault.value());
+  }
+  setup.config = options.match;
+  if (options.clock == Clock::lockstep && !options.inproc_agents) setup.config.monitor.max_consecutive_missed = 3;
+  Result<std::unique_ptr<Match>> match = Match::create(setup.config, *setup.world);
+  if (!match) return match.error();
+  setup.match = std::move(match).value();
+  return setup;
+}
+
+}  // namespace omni::server

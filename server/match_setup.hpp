@@ -1,0 +1,57 @@
+#pragma once
+// What a match is built from: the options of `omniteam match` / `omniteam-server --match`,
+// and the world, scheduled faults and Match they make. run_match builds it to play;
+// `omniteam replay --verify` builds the very same from a log header to re-simulate.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "kinematics/result.hpp"
+#include "server/agent_hub.hpp"
+#include "server/match.hpp"
+
+namespace omni::server {
+
+struct MatchRunOptions {
+  MatchConfig match{};
+  bool division_a = false;
+  Clock clock = Clock::lockstep;
+  bool inproc_agents = false;          ///< agents inside the server (no sockets), lockstep only
+  std::uint16_t port = 0;
+  std::string token;
+  double control_period_s = 0.001;
+  double register_timeout_s = 20.0;
+  /// A missed answer waits this long (3 in a row: unresponsive). Below the agents' 1 s
+  /// server-silence limit, so the other agents keep hearing from the server meanwhile.
+  double lockstep_deadline_s = 0.5;
+  std::vector<std::string> faults;     ///< "blue:2:motor1:open@30s", …
+  double progress_interval_s = 1.0;    ///< wall time between progress lines (0: none)
+  std::string log_path;                ///< write the match log here (empty: no log)
+};
+
+/// A parsed --fault.
+struct ScheduledFault {
+  double time_s = 0.0;
+  field::Fault fault;
+  std::string text;
+};
+
+/// "team:number:motorK:kind[=value]@Ts" with kind one of open, weak (=scale, default
+/// 0.5), locked, encoder_dead, encoder_stuck, lifted. Errors name the part that is wrong.
+Result<ScheduledFault> parse_fault(const std::string& text, int robots_per_team);
+
+struct MatchSetup {
+  field::WorldSpec spec;
+  std::unique_ptr<field::World> world;
+  std::vector<ScheduledFault> faults;
+  MatchConfig config;  ///< as the match runs it (the monitor's lockstep rule applied)
+  std::unique_ptr<Match> match;
+};
+
+/// Builds world, faults and match. Errors: team size, clock/agents combination, faults,
+/// strategies.
+Result<MatchSetup> setup_match(const MatchRunOptions& options);
+
+}  // namespace omni::server
