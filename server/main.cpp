@@ -108,6 +108,8 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   std::signal(SIGPIPE, SIG_IGN);
+  // A file-size limit makes a log write fail with EFBIG (a clear error) instead of killing us.
+  std::signal(SIGXFSZ, SIG_IGN);
   if (token.empty() && !(match_mode && agents == "inproc")) {
     std::fprintf(stderr, "omniteam-server: --token is required (or OMNITEAM_TOKEN)\n");
     return 1;

@@ -44,7 +44,7 @@ constexpr const char* kPageHead = R"HTML(<!DOCTYPE html>
 </div>
 <div id="side">
   <div id="title"></div>
-  <h3>Events (click to jump)</h3>
+  <h3>Events (click to jump) <label><input type="checkbox" id="routine"> slips and recoveries</label></h3>
   <ol id="events"></ol>
   <h3>Robot <select id="robot"></select> <span id="robotstate"></span></h3>
   <h3>wheel speeds [rad/s]</h3><canvas class="plot" id="plot_wheels" width="400" height="110"></canvas>
@@ -226,14 +226,23 @@ canvas.addEventListener("click", (e) => {
   if (best >= 0) { selected = best; robotSelect.value = best; draw(current); }
 });
 const list = document.getElementById("events");
-D.events.forEach(([t, kind, team, robot, detail]) => {
+// Slip episodes and the returns to healthy come and go all match long: hidden unless asked for.
+const routine = (kind, detail) => kind === "health" && (detail.startsWith("slipping") || detail.startsWith("healthy"));
+function listEvents() {
+  list.textContent = "";
+  const all = document.getElementById("routine").checked;
+  D.events.forEach(([t, kind, team, robot, detail]) => {
+  if (!all && routine(kind, detail)) return;
   const li = document.createElement("li");
   li.className = kind;
   li.textContent = `${t.toFixed(2)} s  ${kind}  ${team}${robot >= 0 ? " " + robot : ""}  ${detail}`;
   li.title = li.textContent;
   li.addEventListener("click", () => { slider.value = frameAt(t); slider.dispatchEvent(new Event("input")); });
   list.appendChild(li);
-});
+  });
+}
+document.getElementById("routine").addEventListener("change", listEvents);
+listEvents();
 document.getElementById("title").textContent = D.title;
 // The moment and robot in the URL fragment: #t=41.5&robot=blue:3
 const params = new URLSearchParams(location.hash.slice(1));

@@ -86,33 +86,7 @@ Status export_ssl_log(const Recording& recording, const std::string& path) {
     const std::int64_t t_ns = base + static_cast<std::int64_t>(std::llround(f.time_s * 1e9));
     const double t_s = static_cast<double>(t_ns) * 1e-9;
     if (k % 60 == 0) message(t_ns, kSslVision2014, geometry(recording.header).SerializeAsString());
-    proto::ssl::SSL_WrapperPacket packet;
-    proto::ssl::SSL_DetectionFrame& d = *packet.mutable_detection();
-    d.set_frame_number(static_cast<std::uint32_t>(k));
-    d.set_t_capture(t_s);
-    d.set_t_sent(t_s);
-    d.set_camera_id(0);
-    proto::ssl::SSL_DetectionBall& ball = *d.add_balls();
-    ball.set_confidence(1.0f);
-    ball.set_x(static_cast<float>(f.ball.x_m * 1000));
-    ball.set_y(static_cast<float>(f.ball.y_m * 1000));
-    ball.set_pixel_x(0);
-    ball.set_pixel_y(0);
-    for (std::size_t r = 0; r < f.robots.size() && r < static_cast<std::size_t>(recording.header.robots_size()); ++r) {
-      const RobotFrame& robot = f.robots[r];
-      if (!robot.present) continue;
-      const proto::log::RobotInfo& info = recording.header.robots(static_cast<int>(r));
-      proto::ssl::SSL_DetectionRobot& det = info.team() == "blue" ? *d.add_robots_blue() : *d.add_robots_yellow();
-      det.set_confidence(1.0f);
-      det.set_robot_id(info.number());
-      det.set_x(static_cast<float>(robot.x_m * 1000));
-      det.set_y(static_cast<float>(robot.y_m * 1000));
-      det.set_orientation(static_cast<float>(robot.orientation_rad));
-      det.set_pixel_x(0);
-      det.set_pixel_y(0);
-      det.set_height(150);
-    }
-    message(t_ns, kSslVision2014, packet.SerializeAsString());
+    // The referee first: a reader applies it to the vision frame of the same moment.
     const bool changed = f.game_state != last_state || f.blue_goals != last_blue || f.yellow_goals != last_yellow;
     if (changed || k % 6 == 0) {
       if (f.game_state != last_state) {
@@ -145,6 +119,33 @@ Status export_ssl_log(const Recording& recording, const std::string& path) {
       referee.set_blue_team_on_positive_half(false);
       message(t_ns, kSslReferee2013, referee.SerializeAsString());
     }
+    proto::ssl::SSL_WrapperPacket packet;
+    proto::ssl::SSL_DetectionFrame& d = *packet.mutable_detection();
+    d.set_frame_number(static_cast<std::uint32_t>(k));
+    d.set_t_capture(t_s);
+    d.set_t_sent(t_s);
+    d.set_camera_id(0);
+    proto::ssl::SSL_DetectionBall& ball = *d.add_balls();
+    ball.set_confidence(1.0f);
+    ball.set_x(static_cast<float>(f.ball.x_m * 1000));
+    ball.set_y(static_cast<float>(f.ball.y_m * 1000));
+    ball.set_pixel_x(0);
+    ball.set_pixel_y(0);
+    for (std::size_t r = 0; r < f.robots.size() && r < static_cast<std::size_t>(recording.header.robots_size()); ++r) {
+      const RobotFrame& robot = f.robots[r];
+      if (!robot.present) continue;
+      const proto::log::RobotInfo& info = recording.header.robots(static_cast<int>(r));
+      proto::ssl::SSL_DetectionRobot& det = info.team() == "blue" ? *d.add_robots_blue() : *d.add_robots_yellow();
+      det.set_confidence(1.0f);
+      det.set_robot_id(info.number());
+      det.set_x(static_cast<float>(robot.x_m * 1000));
+      det.set_y(static_cast<float>(robot.y_m * 1000));
+      det.set_orientation(static_cast<float>(robot.orientation_rad));
+      det.set_pixel_x(0);
+      det.set_pixel_y(0);
+      det.set_height(150);
+    }
+    message(t_ns, kSslVision2014, packet.SerializeAsString());
   }
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   out.close();

@@ -67,7 +67,8 @@ TEST_P(GentleVoltages, AccelerationMatchesForceCouplingWithoutSlip) {
     for (int i = 0; i < k.wheel_count(); ++i) {
       const auto w = static_cast<std::size_t>(i);
       const double omega = 0.5 * (before.wheels[w].speed_radps + after.wheels[w].speed_radps);
-      torque(i) = kt * (command.voltages_v[w] - ke * omega) / spec.motor.winding_resistance_ohm -
+      // The driver applies the command in whole PWM steps: the terminal voltage it reports.
+      torque(i) = kt * (after.wheels[w].voltage_v - ke * omega) / spec.motor.winding_resistance_ohm -
                   spec.bearing_damping_nm_s_per_rad * omega;
     }
     const kinematics::BodyVector expected = k.acceleration(predicted_traction(k, spec, torque));
@@ -254,7 +255,28 @@ TEST(MotorModel, CurrentFollowsOhmsLawWithBackEmfAndIsLimited) {
   ASSERT_TRUE(world.set_command(0, command).ok());
   for (int step = 0; step < 50; ++step) world.step();
   const WheelState& w = world.robot(0).wheels[0];
-  EXPECT_NEAR(w.current_a, (0.3 - testing::wheel_back_emf_constant(spec) * w.speed_radps) / spec.motor.winding_resistance_ohm, 1e-9);
+  // 0.3 V is not a whole PWM step: the driver applies the nearest one.
+  EXPECT_EQ(w.voltage_v, pwm_voltage(spec.motor, pwm_duty(spec.motor, 0.3)));
+  EXPECT_NEAR(w.current_a, (w.voltage_v - testing::wheel_back_emf_constant(spec) * w.speed_radps) / spec.motor.winding_resistance_ohm, 1e-9);
+}
+
+TEST(MotorModel, TheDriverAppliesWholePwmStepsAndTheirVoltageRoundTrips) {
+  MotorSpec motor;
+  const double step = motor.supply_voltage_v / motor.pwm_steps;
+  EXPECT_EQ(pwm_duty(motor, 0.0), 0);
+  EXPECT_EQ(pwm_duty(motor, motor.supply_voltage_v), motor.pwm_steps);
+  EXPECT_EQ(pwm_duty(motor, -100.0), -motor.pwm_steps);  // clamped to the supply
+  EXPECT_EQ(pwm_duty(motor, 10.4 * step), 10);
+  EXPECT_EQ(pwm_duty(motor, -10.6 * step), -11);
+  // A logged duty gives back exactly the voltage the driver applied (re-simulation).
+  for (std::int32_t duty = -motor.pwm_steps; duty <= motor.pwm_steps; duty += 7) {
+    EXPECT_EQ(pwm_duty(motor, pwm_voltage(motor, duty)), duty);
+  }
+  motor.pwm_steps = 0;
+  EXPECT_FALSE(motor.validate().ok());
+  motor.pwm_steps = 255;
+  motor.supply_voltage_v = 12.0;
+  EXPECT_EQ(pwm_voltage(motor, 255), 12.0);
 }
 
 TEST(NormalLoads, StaticLoadsCarryTheWeightAndBalance) {

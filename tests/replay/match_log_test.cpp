@@ -1,0 +1,375 @@
+// Recorded matches (in-process agents, the real match runtime and the real log files):
+// round trip, seeking, re-simulation, the SSL log format, the viewer page.
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "proto/ssl/ssl_referee.pb.h"
+#include "proto/ssl/ssl_vision.pb.h"
+#include "replay/format/log_reader.hpp"
+#include "replay/format/log_writer.hpp"
+#include "replay/tools/html_viewer.hpp"
+#include "replay/tools/recording.hpp"
+#include "replay/tools/seek.hpp"
+#include "replay/tools/ssl_log.hpp"
+#include "replay/tools/summary.hpp"
+#include "replay/tools/verify.hpp"
+#include "server/match_runner.hpp"
+
+namespace omni::replay {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("omniteam_log_" + std::to_string(::getpid()) + "_" + name)).string();
+}
+
+// One recorded match shared by the tests: 3 v 3, 30 s, a motor failure at 8 s.
+class RecordedMatch : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    path_ = new std::string(temp_path("match.omlog"));
+    server::MatchRunOptions options;
+    options.match.robots_per_team = 3;
+    options.match.referee.half_s = 15.0;
+    options.inproc_agents = true;
+    options.faults = {"blue:1:motor2:open@8s"};
+    options.log_path = *path_;
+    options.progress_interval_s = 0;
+    Result<nlohmann::json> result = server::run_match(options, nullptr, nullptr, nullptr);
+    ASSERT_TRUE(result.ok()) << result.error().message;
+    summary_ = new nlohmann::json(result.value());
+  }
+  static void TearDownTestSuite() {
+    std::remove(path_->c_str());
+    delete path_;
+    delete summary_;
+  }
+  static std::string* path_;
+  static nlohmann::json* summary_;
+};
+std::string* RecordedMatch::path_ = nullptr;
+nlohmann::json* RecordedMatch::summary_ = nullptr;
+
+TEST_F(RecordedMatch, TheLogReadsBackWithEveryRecordFrameAndEvent) {
+  const nlohmann::json& log = (*summary_)["log"];
+  ASSERT_TRUE(log.is_object());
+  EXPECT_EQ(log["bytes"].get<std::uint64_t>(), std::filesystem::file_size(*path_));
+  Result<Recording> recording = read_recording(*path_);
+  ASSERT_TRUE(recording.ok()) << recording.error().message;
+  const Recording& r = recording.value();
+  EXPECT_TRUE(r.stop.clean) << r.stop.reason;
+  // The writer counted the header too.
+  EXPECT_EQ(r.records + 1, log["records"].get<std::uint64_t>());
+  EXPECT_EQ(r.frames.size(), log["frames"].get<std::uint64_t>());
+  EXPECT_EQ(r.events.size(), log["events"].get<std::uint64_t>());
+  ASSERT_TRUE(r.end.has_value());
+  EXPECT_EQ(r.end->ended(), "final whistle");
+  EXPECT_EQ(r.end->frames(), r.frames.size());
+  // One frame per vision period (17 ticks), from tick 0.
+  ASSERT_GT(r.frames.size(), 1000u);
+  for (std::size_t i = 0; i < r.frames.size(); ++i) ASSERT_EQ(r.frames[i].tick, 17 * i);
+  // The last frame agrees with the server's own summary.
+  EXPECT_EQ(r.frames.back().blue_goals, (*summary_)["score"]["blue"].get<int>());
+  EXPECT_EQ(r.frames.back().yellow_goals, (*summary_)["score"]["yellow"].get<int>());
+  // The header describes the match.
+  EXPECT_EQ(r.header.settings().robots_per_team(), 3u);
+  EXPECT_EQ(r.header.settings().blue_strategy(), "basic");
+  ASSERT_EQ(r.header.robots_size(), 6);
+  EXPECT_EQ(r.header.robots(4).team(), "yellow");
+  EXPECT_EQ(r.header.robots(4).number(), 1u);
+  EXPECT_EQ(r.header.robots(0).description().axis_angles_rad_size(), 4);
+  // The fault, its detection and the adaptation are events; so are the goals.
+  bool fault = false, detected = false, kickoff = false;
+  for (const proto::log::Event& e : r.events) {
+    if (e.kind() == "fault" && e.team() == "blue" && e.robot() == 1) fault = true;
+    if (e.kind() == "health" && e.team() == "blue" && e.robot() == 1 && e.detail().find("motor 2 failed") != std::string::npos) {
+      detected = true;
+      EXPECT_GT(e.time_s(), 8.0);
+      EXPECT_LT(e.time_s(), 8.5);
+    }
+    kickoff |= e.kind() == "kickoff";
+  }
+  EXPECT_TRUE(fault);
+  EXPECT_TRUE(detected);
+  EXPECT_TRUE(kickoff);
+  // The failed wheel shows in the frames: its agent reports it, the monitor degrades the robot.
+  const WorldFrame& late = r.frames.back();
+  EXPECT_EQ(late.robots[1].wheel_health[1], proto::WHEEL_HEALTH_FAILED);
+  EXPECT_EQ(late.robots[1].health, 2);  // degraded
+  EXPECT_EQ(late.robots[1].current_a[1], 0.0);  // an open motor carries no current
+}
+
+TEST_F(RecordedMatch, SeekingThroughTheIndexGivesTheFrameReadingFromTheStartGives) {
+  Result<Recording> recording = read_recording(*path_);
+  ASSERT_TRUE(recording.ok());
+  const std::vector<WorldFrame>& frames = recording.value().frames;
+  for (double t : {0.0, 0.5, 7.99, 8.0, 12.345, 15.0, 22.2, 29.9, 1000.0}) {
+    Result<SeekResult> seek = frame_at(*path_, t);
+    ASSERT_TRUE(seek.ok()) << seek.error().message;
+    EXPECT_TRUE(seek.value().used_index);
+    // At most one keyframe interval decoded (plus the one after the moment).
+    EXPECT_LE(seek.value().frames_decoded, 61u);
+    const WorldFrame* expected = &frames.front();
+    for (const WorldFrame& f : frames) {
+      if (f.time_s <= t + 1e-9) expected = &f;
+    }
+    EXPECT_EQ(seek.value().frame, *expected) << "t = " << t;
+  }
+}
+
+TEST_F(RecordedMatch, ARobotSeriesCoversTheIntervalFromTheIndex) {
+  Result<RobotSeries> series = robot_series(*path_, "blue:1", 7.5, 9.0);
+  ASSERT_TRUE(series.ok()) << series.error().message;
+  ASSERT_GE(series.value().samples.size(), 85u);
+  EXPECT_GE(series.value().samples.front().time_s, 7.5);
+  EXPECT_LE(series.value().samples.back().time_s, 9.0);
+  EXPECT_EQ(series.value().samples.front().robot.wheel_health[1], proto::WHEEL_HEALTH_OK);
+  EXPECT_EQ(series.value().samples.back().robot.wheel_health[1], proto::WHEEL_HEALTH_FAILED);
+  EXPECT_FALSE(robot_series(*path_, "green:1", 0, 1).ok());
+  EXPECT_FALSE(robot_series(*path_, "blue:9", 0, 1).ok());
+  EXPECT_FALSE(robot_series(*path_, "blue:1", 5, 1).ok());
+  EXPECT_EQ(parse_time("41.5s").value(), 41.5);
+  EXPECT_EQ(parse_time("1:05").value(), 65.0);
+  EXPECT_FALSE(parse_time("soon").ok());
+}
+
+TEST_F(RecordedMatch, VerifyReSimulatesEveryFrameWithIdenticalStateHashes) {
+  Result<VerifyReport> report = verify_log(*path_);
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  EXPECT_TRUE(report.value().matches) << report.value().divergence;
+  EXPECT_EQ(report.value().frames_checked, report.value().frames_in_log);
+  EXPECT_EQ(report.value().frames_checked, (*summary_)["log"]["frames"].get<std::uint64_t>());
+  EXPECT_NEAR(report.value().sim_time_s, 30.0, 0.05);
+}
+
+// Copies the log record by record, changing one agent output (one wheel's duty of one
+// robot in the control block that holds `tick`).
+void alter_one_output(const std::string& from, const std::string& to, std::uint64_t tick) {
+  Result<LogReader> reader = LogReader::open(from);
+  ASSERT_TRUE(reader.ok());
+  auto writer = LogWriter::open(to, reader.value().header());
+  ASSERT_TRUE(writer.ok());
+  LogRecord record;
+  bool altered = false;
+  while (reader.value().next(&record)) {
+    if (record.type == RecordType::control && !altered) {
+      proto::log::ControlBlock block;
+      ASSERT_TRUE(block.ParseFromString(record.payload));
+      if (block.first_tick() <= tick && tick < block.first_tick() + block.ticks()) {
+        // The first duty of the block: robot 0's (or the first answering robot's) wheel 1.
+        block.set_duty_delta(0, block.duty_delta(0) + 400);
+        record.payload = block.SerializeAsString();
+        altered = true;
+      }
+    }
+    std::optional<std::uint64_t> keyframe;
+    if (record.type == RecordType::frame) {
+      proto::log::Frame frame;
+      ASSERT_TRUE(frame.ParseFromString(record.payload));
+      if (frame.keyframe()) keyframe = frame.tick();
+    }
+    ASSERT_TRUE(writer.value()->append(record.type, record.payload, keyframe).ok());
+  }
+  ASSERT_TRUE(altered);
+  ASSERT_TRUE(writer.value()->close(reader.value().index()->end()).ok());
+}
+
+TEST_F(RecordedMatch, VerifyFailsAtTheFirstDivergenceWhenOneRecordedOutputIsAltered) {
+  const std::string altered = temp_path("altered.omlog");
+  alter_one_output(*path_, altered, 5000);
+  Result<VerifyReport> report = verify_log(altered);
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  EXPECT_FALSE(report.value().matches);
+  // The frames before the altered tick still match; the first one after it does not.
+  const std::uint64_t first_bad_frame = (5000 / 17) + 1;
+  EXPECT_LE(report.value().frames_checked, first_bad_frame + 1);
+  EXPECT_GE(report.value().frames_checked, first_bad_frame - 1);
+  EXPECT_THAT(report.value().divergence, HasSubstr("t = 5.0"));
+  EXPECT_THAT(report.value().divergence, HasSubstr("state hash"));
+  EXPECT_THAT(report.value().divergence, HasSubstr("recorded"));
+  EXPECT_THAT(report.value().divergence, HasSubstr("re-simulated"));
+  std::remove(altered.c_str());
+}
+
+TEST_F(RecordedMatch, SummaryNamesTeamsScoreEventsAndHealthHistory) {
+  Result<Recording> recording = read_recording(*path_);
+  ASSERT_TRUE(recording.ok());
+  const nlohmann::json j = summary_json(recording.value());
+  for (const char* key : {"score", "duration_s", "frames", "events", "robots", "goals", "blue", "yellow"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_NEAR(j["duration_s"].get<double>(), 30.0, 0.05);
+  EXPECT_EQ(j["frames"].get<std::size_t>(), recording.value().frames.size());
+  EXPECT_EQ(j["score"], (*summary_)["score"]);
+  const std::string text = summary_text(recording.value());
+  EXPECT_THAT(text, HasSubstr("blue (basic) v yellow (formation)"));
+  EXPECT_THAT(text, HasSubstr("motor 2 failed"));
+  EXPECT_THAT(text, HasSubstr("Robots (health history)"));
+  EXPECT_THAT(text, HasSubstr("complete"));
+}
+
+TEST_F(RecordedMatch, SslExportThenImportGivesTheSamePositionsToTheMillimetre) {
+  Result<Recording> recording = read_recording(*path_);
+  ASSERT_TRUE(recording.ok());
+  const std::string ssl = temp_path("match.log");
+  ASSERT_TRUE(export_ssl_log(recording.value(), ssl).ok());
+  Result<LogKind> kind = detect_log_kind(ssl);
+  ASSERT_TRUE(kind.ok());
+  EXPECT_EQ(kind.value(), LogKind::ssl);
+  Result<Recording> imported = read_recording(ssl);
+  ASSERT_TRUE(imported.ok()) << imported.error().message;
+  const Recording& in = imported.value();
+  EXPECT_TRUE(in.stop.clean) << in.stop.reason;
+  ASSERT_EQ(in.frames.size(), recording.value().frames.size());
+  ASSERT_EQ(in.header.robots_size(), 6);
+  EXPECT_NEAR(in.header.field().length_m(), 9.0, 1e-9);
+  EXPECT_EQ(in.header.settings().blue_strategy(), "basic");
+  for (std::size_t k = 0; k < in.frames.size(); ++k) {
+    const WorldFrame& a = recording.value().frames[k];
+    const WorldFrame& b = in.frames[k];
+    ASSERT_NEAR(a.time_s, b.time_s, 1e-6);
+    ASSERT_NEAR(a.ball.x_m, b.ball.x_m, 0.001);
+    ASSERT_NEAR(a.ball.y_m, b.ball.y_m, 0.001);
+    EXPECT_EQ(a.blue_goals, b.blue_goals);
+    for (int r = 0; r < 6; ++r) {
+      // The imported robots are ordered blue by id, then yellow: the same order here.
+      const auto i = static_cast<std::size_t>(r);
+      ASSERT_EQ(a.robots[i].present, b.robots[i].present) << "frame " << k << " robot " << r;
+      if (!a.robots[i].present) continue;
+      ASSERT_NEAR(a.robots[i].x_m, b.robots[i].x_m, 0.001);
+      ASSERT_NEAR(a.robots[i].y_m, b.robots[i].y_m, 0.001);
+      ASSERT_NEAR(a.robots[i].orientation_rad, b.robots[i].orientation_rad, 1e-3);
+    }
+  }
+  // The goals come back as events from the referee messages.
+  int goals = 0;
+  for (const proto::log::Event& e : in.events) goals += e.kind() == "goal";
+  EXPECT_EQ(goals, (*summary_)["score"]["blue"].get<int>() + (*summary_)["score"]["yellow"].get<int>());
+  // Seeking works on SSL logs too.
+  Result<SeekResult> seek = frame_at(ssl, 12.0);
+  ASSERT_TRUE(seek.ok());
+  EXPECT_NEAR(seek.value().frame.time_s, 12.0, 0.02);
+  std::remove(ssl.c_str());
+}
+
+TEST_F(RecordedMatch, TheViewerPageIsSelfContainedAndHoldsTheMatch) {
+  Result<Recording> recording = read_recording(*path_);
+  ASSERT_TRUE(recording.ok());
+  const std::string page = html_viewer(recording.value());
+  EXPECT_THAT(page, HasSubstr("<canvas id=\"field\""));
+  EXPECT_THAT(page, HasSubstr("id=\"slider\""));
+  EXPECT_THAT(page, Not(HasSubstr("http://")));
+  EXPECT_THAT(page, Not(HasSubstr("https://")));
+  EXPECT_THAT(page, Not(HasSubstr("<script src")));
+  EXPECT_THAT(page, Not(HasSubstr("<link")));
+  // The data cannot end its script element early.
+  const auto data = page.find("<script id=\"data\"");
+  const auto end = page.find("</script>", data);
+  EXPECT_EQ(page.find('<', data + 20), end);
+}
+
+TEST(SslLog, CamerasAreMergedRefereeMessagesBecomeEventsAndDamageIsReported) {
+  const std::string path = temp_path("hand_made.log");
+  std::string bytes = "SSL_LOG_FILE";
+  const auto be32 = [&](std::uint32_t v) { for (int i = 3; i >= 0; --i) bytes.push_back(static_cast<char>((v >> (8 * i)) & 0xff)); };
+  const auto be64 = [&](std::uint64_t v) { for (int i = 7; i >= 0; --i) bytes.push_back(static_cast<char>((v >> (8 * i)) & 0xff)); };
+  const auto message = [&](std::uint64_t ns, int type, const std::string& payload) {
+    be64(ns);
+    be32(static_cast<std::uint32_t>(type));
+    be32(static_cast<std::uint32_t>(payload.size()));
+    bytes += payload;
+  };
+  be32(1);
+  const std::uint64_t base = 1'700'000'000'000'000'000ull;
+  for (int k = 0; k < 10; ++k) {
+    for (std::uint32_t camera = 0; camera < 2; ++camera) {
+      proto::ssl::SSL_WrapperPacket packet;
+      proto::ssl::SSL_DetectionFrame& d = *packet.mutable_detection();
+      d.set_camera_id(camera);
+      d.set_frame_number(static_cast<std::uint32_t>(k));
+      proto::ssl::SSL_DetectionRobot& robot = camera == 0 ? *d.add_robots_blue() : *d.add_robots_yellow();
+      robot.set_robot_id(camera == 0 ? 3 : 7);
+      robot.set_x(camera == 0 ? -1000.0f - 10.0f * static_cast<float>(k) : 2000.0f);
+      robot.set_y(500.0f);
+      robot.set_orientation(1.0f);
+      if (camera == 1) {
+        proto::ssl::SSL_DetectionBall& ball = *d.add_balls();
+        ball.set_confidence(0.9f);
+        ball.set_x(100.0f * static_cast<float>(k));
+        ball.set_y(-200.0f);
+      }
+      message(base + static_cast<std::uint64_t>(k) * 20'000'000 + camera * 1'000'000, kSslVision2014, packet.SerializeAsString());
+    }
+    if (k == 5) {
+      proto::ssl::Referee referee;
+      referee.set_command(proto::ssl::Referee::STOP);
+      referee.mutable_blue()->set_name("Tigers");
+      referee.mutable_blue()->set_score(1);
+      referee.mutable_yellow()->set_name("ER-Force");
+      referee.mutable_yellow()->set_score(0);
+      message(base + static_cast<std::uint64_t>(k) * 20'000'000 + 5'000'000, kSslReferee2013, referee.SerializeAsString());
+    }
+  }
+  std::ofstream(path, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  Result<Recording> recording = read_recording(path);
+  ASSERT_TRUE(recording.ok()) << recording.error().message;
+  const Recording& r = recording.value();
+  EXPECT_TRUE(r.stop.clean);
+  ASSERT_EQ(r.header.robots_size(), 2);
+  EXPECT_EQ(r.header.robots(0).team(), "blue");
+  EXPECT_EQ(r.header.robots(0).number(), 3u);
+  EXPECT_EQ(r.header.robots(1).team(), "yellow");
+  EXPECT_EQ(r.header.settings().blue_strategy(), "Tigers");
+  ASSERT_EQ(r.frames.size(), 10u);
+  const WorldFrame& last = r.frames.back();
+  EXPECT_TRUE(last.robots[0].present);
+  EXPECT_TRUE(last.robots[1].present);  // from the other camera
+  EXPECT_NEAR(last.robots[0].x_m, -1.09, 1e-6);
+  EXPECT_NEAR(last.ball.x_m, 0.8, 1e-6);  // the frame of camera 0 at k = 9 merges camera 1's k = 8 ball
+  EXPECT_EQ(last.blue_goals, 1);
+  bool goal = false;
+  for (const proto::log::Event& e : r.events) goal |= e.kind() == "goal" && e.team() == "blue";
+  EXPECT_TRUE(goal);
+  // Cut in the middle of a message: read up to it, and say where.
+  const std::string cut = temp_path("hand_made_cut.log");
+  std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() - 5));
+  Result<Recording> partial = read_recording(cut);
+  ASSERT_TRUE(partial.ok());
+  EXPECT_FALSE(partial.value().stop.clean);
+  EXPECT_THAT(partial.value().stop.reason, HasSubstr("cut short"));
+  EXPECT_GE(partial.value().frames.size(), 9u);
+  // Another version.
+  bytes[15] = 2;
+  std::ofstream(cut, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  Result<Recording> version = read_recording(cut);
+  ASSERT_FALSE(version.ok());
+  EXPECT_THAT(version.error().message, HasSubstr("version 2"));
+  std::remove(path.c_str());
+  std::remove(cut.c_str());
+}
+
+TEST(MatchLog, ALogThatCannotBeCreatedStopsTheMatchBeforeItStarts) {
+  server::MatchRunOptions options;
+  options.match.robots_per_team = 1;
+  options.match.referee.half_s = 1.0;
+  options.inproc_agents = true;
+  options.progress_interval_s = 0;
+  options.log_path = temp_path("no_such_directory") + "/match.omlog";
+  Result<nlohmann::json> result = server::run_match(options, nullptr, nullptr, nullptr);
+  ASSERT_FALSE(result.ok());
+  EXPECT_THAT(result.error().message, HasSubstr("match log"));
+  EXPECT_THAT(result.error().message, HasSubstr("No such file or directory"));
+}
+
+}  // namespace
+}  // namespace omni::replay
