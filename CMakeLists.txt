@@ -54,6 +54,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(box2d 2.4 REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
 # Standalone Asio (Debian's libasio-dev) is header-only and has no CMake package.
 find_path(ASIO_INCLUDE_DIR asio.hpp REQUIRED)
 add_library(omni_asio INTERFACE)

@@ -3,7 +3,6 @@
 #    frame encoding; writer and reader. On proto alone; the server links it to write.
 #  omni::replay — the replay tools: summary, seek, robot series, re-simulation check,
 #    HTML viewer, SSL log files. Uses the format and the server's match runtime.
-find_package(ZLIB REQUIRED)
 
 add_library(omni_replay_format
   format/log_format.cpp

@@ -1,0 +1,266 @@
+// Match logs through the real programs: a server killed with SIGKILL, a log that hits a
+// file-size limit mid-match, a process-agent match recorded, re-simulated and read back
+// with omniteam replay, and the viewer page opened in headless Chromium.
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "png_image.hpp"
+#include "replay/tools/html_viewer.hpp"
+#include "replay/tools/recording.hpp"
+#include "replay/tools/verify.hpp"
+#include "tools/child_process.hpp"
+
+namespace omni {
+namespace {
+
+using ::testing::HasSubstr;
+using tools::ChildProcess;
+
+std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("omniteam_it_" + std::to_string(::getpid()) + "_" + name)).string();
+}
+
+std::uintmax_t size_of(const std::string& path) {
+  std::error_code error;
+  const auto size = std::filesystem::file_size(path, error);
+  return error ? 0 : size;
+}
+
+TEST(MatchLogProcess, AServerKilledMidMatchLeavesALogThatReadsAndReSimulatesUpToItsLastRecord) {
+  const std::string log = temp_path("killed.omlog");
+  ChildProcess server({OMNITEAM_SERVER, "--match", "--agents", "inproc", "--robots-per-team", "3", "--half-s", "600",
+                       "--log", log},
+                      "killed_server");
+  ASSERT_TRUE(server.started());
+  // Bounded: wait for at least 3 s of play on disk (≈ 180 frames), then kill without warning.
+  for (int i = 0; i < 400 && size_of(log) < 150'000; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_GE(size_of(log), 150'000u) << server.errors();
+  server.signal(SIGKILL);
+  EXPECT_EQ(server.wait(10.0), 128 + SIGKILL);
+  Result<replay::Recording> recording = replay::read_recording(log);
+  ASSERT_TRUE(recording.ok()) << recording.error().message;
+  const replay::Recording& r = recording.value();
+  EXPECT_FALSE(r.end.has_value());  // never closed
+  EXPECT_GT(r.frames.size(), 150u);
+  EXPECT_LE(r.stop.offset, size_of(log));
+  // Either the last record was whole (the data simply ends) or it was cut: both are said.
+  EXPECT_THAT(r.stop.reason, ::testing::AnyOf(HasSubstr("no index"), HasSubstr("cut short")));
+  // The recorded part is a deterministic match: it re-simulates frame for frame.
+  Result<replay::VerifyReport> verify = replay::verify_log(log);
+  ASSERT_TRUE(verify.ok()) << verify.error().message;
+  EXPECT_TRUE(verify.value().matches) << verify.value().divergence;
+  EXPECT_GE(verify.value().frames_checked + 1, r.frames.size());
+  // omniteam replay reads it and says where it stopped.
+  ChildProcess replay({OMNITEAM, "replay", log}, "killed_replay");
+  EXPECT_EQ(replay.wait(60.0), 0) << replay.errors();
+  EXPECT_THAT(replay.output(), HasSubstr("Score: blue"));
+  EXPECT_THAT(replay.output() + replay.errors(), ::testing::AnyOf(HasSubstr("no index"), HasSubstr("cut short")));
+  std::remove(log.c_str());
+}
+
+TEST(MatchLogProcess, ALogThatCannotBeWrittenMidMatchStopsTheMatchWithAClearError) {
+  const std::string log = temp_path("limited.omlog");
+  // A 64 KiB file-size limit: the disk is "full" about a second into the match.
+  ChildProcess server({"/bin/bash", "-c",
+                       std::string("ulimit -f 64; exec ") + OMNITEAM_SERVER +
+                           " --match --agents inproc --robots-per-team 3 --half-s 60 --log " + log},
+                      "limited_server");
+  ASSERT_EQ(server.wait(120.0), 1) << server.output();
+  const std::string errors = server.errors();
+  EXPECT_THAT(errors, HasSubstr(log));
+  EXPECT_THAT(errors, HasSubstr("write failed at offset"));
+  EXPECT_THAT(errors, HasSubstr("File too large"));
+  EXPECT_THAT(errors, HasSubstr("the match was stopped at t ="));
+  EXPECT_THAT(server.output(), ::testing::Not(HasSubstr("summary:")));
+  EXPECT_LE(size_of(log), 64u * 1024u);
+  // What was written reads.
+  Result<replay::Recording> recording = replay::read_recording(log);
+  ASSERT_TRUE(recording.ok()) << recording.error().message;
+  EXPECT_GT(recording.value().frames.size(), 10u);
+  std::remove(log.c_str());
+}
+
+TEST(MatchLogProcess, AProcessAgentMatchIsRecordedReSimulatedAndReadByOmniteamReplay) {
+  const std::string log = temp_path("process.omlog");
+  const std::string html = temp_path("process.html");
+  ChildProcess match({OMNITEAM, "match", "--robots-per-team", "2", "--duration-s", "10", "--fault",
+                      "yellow:1:motor3:open@4s", "--log", log, "--html", "--quiet"},
+                     "process_match");
+  ASSERT_EQ(match.wait(120.0), 0) << match.errors();
+  EXPECT_THAT(match.output(), HasSubstr("Match log: " + log));
+  EXPECT_THAT(match.output(), HasSubstr("Match viewer: " + html));
+  EXPECT_GT(size_of(html), 10'000u);
+
+  ChildProcess verify({OMNITEAM, "replay", log, "--verify"}, "process_verify");
+  EXPECT_EQ(verify.wait(120.0), 0) << verify.output() << verify.errors();
+  EXPECT_THAT(verify.output(), HasSubstr("verify: OK"));
+
+  ChildProcess summary({OMNITEAM, "replay", log, "--summary-json", "-"}, "process_summary");
+  ASSERT_EQ(summary.wait(60.0), 0) << summary.errors();
+  const nlohmann::json j = nlohmann::json::parse(summary.output(), nullptr, false);
+  ASSERT_TRUE(j.is_object()) << summary.output();
+  for (const char* key : {"score", "duration_s", "frames", "events"}) EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_NEAR(j["duration_s"].get<double>(), 10.0, 0.05);
+  EXPECT_EQ(j["robots"].size(), 4u);
+
+  ChildProcess at({OMNITEAM, "replay", log, "--at", "5s", "--csv"}, "process_at");
+  ASSERT_EQ(at.wait(60.0), 0) << at.errors();
+  std::istringstream lines(at.output());
+  std::string line;
+  int rows = 0;
+  while (std::getline(lines, line)) ++rows;
+  EXPECT_EQ(rows, 1 + 4 + 1);  // header, robots, ball
+  EXPECT_THAT(at.output(), HasSubstr("yellow 1"));
+
+  ChildProcess series({OMNITEAM, "replay", log, "--robot", "yellow:1", "--from", "3.9s", "--to", "4.3s"}, "process_series");
+  ASSERT_EQ(series.wait(60.0), 0) << series.errors();
+  EXPECT_THAT(series.output(), HasSubstr("FAIL"));  // the agent reports motor 3 failed
+
+  // Not a log: a clear error naming the offset, exit 2.
+  ChildProcess bad({OMNITEAM, "replay", html}, "process_bad");
+  EXPECT_EQ(bad.wait(30.0), 2);
+  EXPECT_THAT(bad.errors(), HasSubstr("offset 0"));
+  std::remove(log.c_str());
+  std::remove(html.c_str());
+}
+
+// ---- The viewer in a real browser -------------------------------------------------------
+
+struct Browser {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+Browser chromium(const std::vector<std::string>& extra, const std::string& url, const std::string& name) {
+  const std::string profile = temp_path("chromium_profile_" + name);
+  std::filesystem::remove_all(profile);
+  std::vector<std::string> args = {"/usr/bin/chromium", "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+                                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                                   "--user-data-dir=" + profile, "--window-size=1500,1000", "--hide-scrollbars",
+                                   "--force-device-scale-factor=1", "--virtual-time-budget=3000",
+                                   "--enable-logging=stderr", "--v=0"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  args.push_back(url);
+  ChildProcess browser(args, "chromium_" + name);
+  Browser result;
+  result.exit_code = browser.wait(90.0);
+  result.out = browser.output();
+  result.err = browser.errors();
+  std::filesystem::remove_all(profile);
+  return result;
+}
+
+nlohmann::json probe_of(const std::string& dom) {
+  const auto start = dom.find("<pre id=\"probe\">");
+  if (start == std::string::npos) return {};
+  const auto body = start + std::string("<pre id=\"probe\">").size();
+  std::string text = dom.substr(body, dom.find("</pre>", body) - body);
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"&quot;", "\""}, {"&lt;", "<"}, {"&gt;", ">"}, {"&amp;", "&"}}) {
+    for (auto at = text.find(from); at != std::string::npos; at = text.find(from, at)) text.replace(at, from.size(), to);
+  }
+  return nlohmann::json::parse(text, nullptr, false);
+}
+
+bool near_colour(const testing::Image::Pixel& p, int r, int g, int b, int tolerance = 40) {
+  return std::abs(p.r - r) <= tolerance && std::abs(p.g - g) <= tolerance && std::abs(p.b - b) <= tolerance;
+}
+
+TEST(Viewer, HeadlessChromiumDrawsRobotsAndBallWhereTheLogSaysAndTheSliderMovesThem) {
+  ASSERT_EQ(::access("/usr/bin/chromium", X_OK), 0) << "chromium is missing: ./setup.sh installs it";
+  const std::string log = temp_path("viewer.omlog");
+  const std::string html = temp_path("viewer.html");
+  ChildProcess server({OMNITEAM_SERVER, "--match", "--agents", "inproc", "--robots-per-team", "3", "--half-s", "10",
+                       "--log", log},
+                      "viewer_server");
+  ASSERT_EQ(server.wait(120.0), 0) << server.errors();
+  ASSERT_TRUE(replay::write_html_viewer(log, html).ok());
+  Result<replay::Recording> recording = replay::read_recording(log);
+  ASSERT_TRUE(recording.ok());
+  const replay::Recording& rec = recording.value();
+  const double length = rec.header.field().length_m(), width = rec.header.field().width_m();
+  const double boundary = rec.header.field().boundary_m();
+  // The page's own mapping, computed here independently: field frame F to canvas pixels.
+  const auto to_px = [&](double x, double y) {
+    return std::pair<double, double>{replay::kViewerMarginPx + (x + length / 2 + boundary) * replay::kViewerPixelsPerMetre,
+                                     replay::kViewerMarginPx + (width / 2 + boundary - y) * replay::kViewerPixelsPerMetre};
+  };
+  std::vector<std::pair<double, double>> ball_px;
+  for (const double t : {3.0, 15.0}) {
+    const std::string url = "file://" + html + "#t=" + std::to_string(t);
+    const std::string name = std::to_string(static_cast<int>(t));
+    // The page's account of itself: no errors, the frame it shows.
+    const Browser dom = chromium({"--dump-dom"}, url, "dom" + name);
+    ASSERT_EQ(dom.exit_code, 0) << dom.err;
+    const nlohmann::json probe = probe_of(dom.out);
+    ASSERT_TRUE(probe.is_object()) << dom.out.substr(0, 2000);
+    EXPECT_TRUE(probe["errors"].empty()) << probe["errors"].dump();
+    EXPECT_THAT(dom.err, ::testing::Not(HasSubstr("Uncaught")));
+    const double shown = probe["t"].get<double>();
+    EXPECT_NEAR(shown, t, 0.05);  // the slider went to the moment in the URL
+    // The frame of the log at that moment (the page keeps frames 1/30 s apart).
+    const replay::WorldFrame* frame = nullptr;
+    for (const replay::WorldFrame& f : rec.frames) {
+      if (std::abs(f.time_s - shown) < 0.0015) frame = &f;
+    }
+    ASSERT_NE(frame, nullptr) << shown;
+    // The pixels.
+    const std::string png = temp_path("viewer_" + name + ".png");
+    const Browser shot = chromium({"--screenshot=" + png}, url, "shot" + name);
+    ASSERT_EQ(shot.exit_code, 0) << shot.err;
+    testing::Image image;
+    ASSERT_EQ(testing::read_png(png, &image), "");
+    ASSERT_GE(image.width, 1000);
+    int robots_checked = 0;
+    for (int r = 0; r < rec.header.robots_size(); ++r) {
+      const replay::RobotFrame& robot = frame->robots[static_cast<std::size_t>(r)];
+      if (!robot.present) continue;
+      const auto [x, y] = to_px(robot.x_m, robot.y_m);
+      // Half-way to the rim, opposite the heading line: the team's colour.
+      const double back = robot.orientation_rad + 3.141592653589793;
+      const int px = static_cast<int>(std::lround(x + 4.0 * std::cos(back)));
+      const int py = static_cast<int>(std::lround(y - 4.0 * std::sin(back)));
+      const testing::Image::Pixel p = image.at(px, py);
+      const bool blue = rec.header.robots(r).team() == "blue";
+      // Another robot may stand on top; a robot's centre is its own team colour or the other's.
+      EXPECT_TRUE(blue ? near_colour(p, 0x1f, 0x5f, 0xff) || near_colour(p, 0xff, 0xd4, 0x00)
+                       : near_colour(p, 0xff, 0xd4, 0x00) || near_colour(p, 0x1f, 0x5f, 0xff))
+          << rec.header.robots(r).team() << " " << rec.header.robots(r).number() << " at (" << px << ", " << py
+          << "): " << p.r << "," << p.g << "," << p.b;
+      ++robots_checked;
+      // The probe agrees with the log.
+      EXPECT_NEAR(probe["robots"][static_cast<std::size_t>(r)]["x_px"].get<double>(), x, 0.6);
+      EXPECT_NEAR(probe["robots"][static_cast<std::size_t>(r)]["y_px"].get<double>(), y, 0.6);
+    }
+    EXPECT_EQ(robots_checked, 6);
+    const auto [bx, by] = to_px(frame->ball.x_m, frame->ball.y_m);
+    const testing::Image::Pixel ball = image.at(static_cast<int>(std::lround(bx)), static_cast<int>(std::lround(by)));
+    EXPECT_TRUE(near_colour(ball, 0xff, 0x8c, 0x00, 50)) << "ball at (" << bx << ", " << by << "): " << ball.r << "," << ball.g << "," << ball.b;
+    // Far from every robot and the ball, the field is green.
+    const testing::Image::Pixel grass = image.at(static_cast<int>(to_px(0, -2.2).first + 37), static_cast<int>(to_px(0, -2.2).second));
+    EXPECT_TRUE(near_colour(grass, 0x0b, 0x6b, 0x2a, 30)) << grass.r << "," << grass.g << "," << grass.b;
+    ball_px.push_back({bx, by});
+    std::remove(png.c_str());
+  }
+  // The slider moved the world: the ball is somewhere else 12 s later.
+  ASSERT_EQ(ball_px.size(), 2u);
+  EXPECT_GT(std::hypot(ball_px[0].first - ball_px[1].first, ball_px[0].second - ball_px[1].second), 5.0);
+  std::remove(log.c_str());
+  std::remove(html.c_str());
+}
+
+}  // namespace
+}  // namespace omni
