@@ -19,3 +19,6 @@ target_link_libraries(match_bench PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_j
 target_include_directories(match_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(match_bench PRIVATE OMNITEAM="$<TARGET_FILE:omniteam>")
 add_dependencies(match_bench omniteam)
+
+add_executable(replay_bench replay_bench.cpp)
+target_link_libraries(replay_bench PRIVATE omni::replay omni::server benchmark::benchmark omni::warnings)

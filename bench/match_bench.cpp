@@ -6,12 +6,20 @@
 //
 // Issue goals (1 ms control period): processes ≥ 6× real time for 6 v 6 and ≥ 3.5× for
 // 11 v 11; inproc ≥ 30× for 11 v 11 and under 0.05 CPU-s per simulated second.
+//
+// Logging overhead (goal < 5 % of wall time on lockstep 11 v 11) and log size:
+//   build/release/bin/match_bench --robots-per-team 11 --duration-s 120 --agents process --log-compare 3
+// runs the match 3 times without and 3 times with a match log, alternating, and reports
+// both medians, the overhead and the log's bytes per minute of play.
 
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <vector>
 #include <sstream>
 #include <string>
 
@@ -20,38 +28,91 @@
 
 #include "tools/child_process.hpp"
 
-int main(int argc, char** argv) {
-  CLI::App app{"match_bench: a whole match, timed"};
-  int per_team = 6;
-  double duration_s = 120.0;
-  std::string agents = "process";
-  app.add_option("--robots-per-team", per_team);
-  app.add_option("--duration-s", duration_s);
-  app.add_option("--agents", agents)->check(CLI::IsMember({"process", "inproc"}));
-  CLI11_PARSE(app, argc, argv);
-  const std::string summary_path = "/tmp/omniteam_match_bench_" + std::to_string(::getpid()) + ".json";
-  omni::tools::ChildProcess match({OMNITEAM, "match", "--robots-per-team", std::to_string(per_team), "--duration-s",
-                                   std::to_string(duration_s), "--agents", agents, "--blue", "basic", "--yellow",
-                                   "formation", "--summary-json", summary_path, "--quiet"},
-                                  "match_bench");
-  if (match.wait(duration_s * 2 + 120) != 0) {
-    std::fprintf(stderr, "match failed: %s\n", match.errors().c_str());
-    return 1;
-  }
+namespace {
+
+struct Run {
+  double sim_s = 0, wall_s = 0, cpu_s = 0, log_bytes = 0;
+  int blue = 0, yellow = 0;
+};
+
+double children_cpu_s() {
   rusage usage{};
   getrusage(RUSAGE_CHILDREN, &usage);
-  const double cpu_s = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
-                       1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+  return static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+}
+
+bool run_once(int per_team, double duration_s, const std::string& agents, const std::string& log, Run* run) {
+  const std::string summary_path = "/tmp/omniteam_match_bench_" + std::to_string(::getpid()) + ".json";
+  std::vector<std::string> args = {OMNITEAM, "match", "--robots-per-team", std::to_string(per_team), "--duration-s",
+                                   std::to_string(duration_s), "--agents", agents, "--blue", "basic", "--yellow",
+                                   "formation", "--summary-json", summary_path, "--quiet"};
+  if (!log.empty()) {
+    args.push_back("--log");
+    args.push_back(log);
+  }
+  const double cpu_before = children_cpu_s();
+  omni::tools::ChildProcess match(args, "match_bench");
+  if (match.wait(duration_s * 2 + 120) != 0) {
+    std::fprintf(stderr, "match failed: %s\n", match.errors().c_str());
+    return false;
+  }
+  run->cpu_s = children_cpu_s() - cpu_before;
   std::ifstream file(summary_path);
   std::stringstream content;
   content << file.rdbuf();
   const nlohmann::json s = nlohmann::json::parse(content.str());
   std::remove(summary_path.c_str());
-  const double sim_s = s["sim_time_s"].get<double>();
+  run->sim_s = s["sim_time_s"].get<double>();
+  run->wall_s = s["wall_time_s"].get<double>();
+  run->blue = s["score"]["blue"].get<int>();
+  run->yellow = s["score"]["yellow"].get<int>();
+  if (!log.empty()) run->log_bytes = static_cast<double>(std::filesystem::file_size(log));
+  return true;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"match_bench: a whole match, timed"};
+  int per_team = 6;
+  double duration_s = 120.0;
+  std::string agents = "process";
+  int log_compare = 0;
+  app.add_option("--robots-per-team", per_team);
+  app.add_option("--duration-s", duration_s);
+  app.add_option("--agents", agents)->check(CLI::IsMember({"process", "inproc"}));
+  app.add_option("--log-compare", log_compare, "Pairs of runs without and with a match log (0: one run, no log)");
+  CLI11_PARSE(app, argc, argv);
+  if (log_compare > 0) {
+    const std::string log = "/tmp/omniteam_match_bench_" + std::to_string(::getpid()) + ".omlog";
+    std::vector<double> plain, logged, bytes;
+    for (int k = 0; k < log_compare; ++k) {
+      Run a, b;
+      if (!run_once(per_team, duration_s, agents, "", &a) || !run_once(per_team, duration_s, agents, log, &b)) return 1;
+      plain.push_back(a.wall_s);
+      logged.push_back(b.wall_s);
+      bytes.push_back(b.log_bytes / (b.sim_s / 60.0));
+      std::printf("pair %d: without log %.2f s wall, with log %.2f s wall (%.2f MB log)\n", k + 1, a.wall_s, b.wall_s,
+                  b.log_bytes / 1e6);
+    }
+    std::remove(log.c_str());
+    const double p = median(plain), l = median(logged);
+    std::printf("%d v %d, %s agents, %.0f s of play: median wall %.2f s without a log, %.2f s with one: overhead %+.1f %%; "
+                "log %.2f MB per minute of play\n",
+                per_team, per_team, agents.c_str(), duration_s, p, l, 100.0 * (l - p) / p, median(bytes) / 1e6);
+    return 0;
+  }
+  Run run;
+  if (!run_once(per_team, duration_s, agents, "", &run)) return 1;
   std::printf("%d v %d, %s agents: %.1f s of play in %.2f s wall, real-time factor %.2f, %.4f CPU-s per sim-s, "
               "score %d : %d\n",
-              per_team, per_team, agents.c_str(), sim_s, s["wall_time_s"].get<double>(),
-              s["real_time_factor"].get<double>(), cpu_s / sim_s, s["score"]["blue"].get<int>(),
-              s["score"]["yellow"].get<int>());
+              per_team, per_team, agents.c_str(), run.sim_s, run.wall_s, run.sim_s / run.wall_s, run.cpu_s / run.sim_s,
+              run.blue, run.yellow);
   return 0;
 }

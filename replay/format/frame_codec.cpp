@@ -36,8 +36,8 @@ void to_ints(const RobotFrame& r, std::vector<std::int32_t>* out) {
   for (int w = 0; w < r.wheel_count; ++w) {
     const auto i = static_cast<std::size_t>(w);
     out->push_back(q(r.wheel_speed_radps[i], kWheel));
-    out->push_back(q(r.voltage_v[i], kMm));
-    out->push_back(q(r.current_a[i], kMm));
+    out->push_back(q(r.voltage_v[i], kWheel));
+    out->push_back(q(r.current_a[i], kWheel));
     out->push_back(r.wheel_health[i]);
   }
 }
@@ -65,8 +65,8 @@ void from_ints(const std::int32_t* in, int wheels, RobotFrame* r) {
     const std::int32_t* wheel = in + kRobotFixedInts + kIntsPerWheel * w;
     const auto i = static_cast<std::size_t>(w);
     r->wheel_speed_radps[i] = wheel[0] * kWheel;
-    r->voltage_v[i] = wheel[1] * kMm;
-    r->current_a[i] = wheel[2] * kMm;
+    r->voltage_v[i] = wheel[1] * kWheel;
+    r->current_a[i] = wheel[2] * kWheel;
     r->wheel_health[i] = wheel[3];
   }
 }

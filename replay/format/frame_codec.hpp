@@ -1,7 +1,7 @@
 #pragma once
 // World frames in the log: plain values (SI units) on one side, the Frame record's
 // quantised integers on the other. Resolution: 1 mm, 1 mrad, 1 mm/s, 1 mrad/s,
-// 0.01 rad/s wheel speed, 1 mV, 1 mA. A keyframe holds absolute numbers; the frames
+// 0.01 rad/s wheel speed, 10 mV, 10 mA. A keyframe holds absolute numbers; the frames
 // after it hold differences to the previous frame, so a reader starts at a keyframe.
 //
 // Per robot, in order: present, x, y, orientation, vx, vy, ω (field frame F), the command
