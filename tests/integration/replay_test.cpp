@@ -137,6 +137,21 @@ TEST(MatchLogProcess, AProcessAgentMatchIsRecordedReSimulatedAndReadByOmniteamRe
   std::remove(html.c_str());
 }
 
+TEST(MatchLogProcess, ARealtimeMatchReSimulatesFromItsRecordedOutputs) {
+  // In realtime the server never waits: which answer drove which tick depends on the
+  // machine. The log records exactly that, so the re-simulation still matches.
+  const std::string log = temp_path("realtime.omlog");
+  ChildProcess match({OMNITEAM, "match", "--clock", "realtime", "--robots-per-team", "2", "--duration-s", "4", "--log", log,
+                      "--quiet"},
+                     "realtime_match");
+  ASSERT_EQ(match.wait(60.0), 0) << match.errors();
+  Result<replay::VerifyReport> verify = replay::verify_log(log);
+  ASSERT_TRUE(verify.ok()) << verify.error().message;
+  EXPECT_TRUE(verify.value().matches) << verify.value().divergence;
+  EXPECT_GT(verify.value().frames_checked, 200u);
+  std::remove(log.c_str());
+}
+
 // ---- The viewer in a real browser -------------------------------------------------------
 
 struct Browser {
