@@ -26,9 +26,14 @@ case "$1" in
   demo)
     configure_and_build release
     # The demo: a 6 v 6 match, basic against formation, one agent process per robot, a
-    # motor of blue 2 failing at 40 s — three minutes of play in well under a minute.
-    exec build/release/bin/omniteam match --robots-per-team 6 --duration-s 180 --blue basic --yellow formation \
-      --fault blue:2:motor1:open@40s --summary-json build/release/demo-summary.json
+    # motor of blue 2 failing at 40 s — three minutes of play in well under a minute —
+    # recorded to build/release/demo.omlog with its viewer build/release/demo.html.
+    build/release/bin/omniteam match --robots-per-team 6 --duration-s 180 --blue basic --yellow formation \
+      --fault blue:2:motor1:open@40s --summary-json build/release/demo-summary.json \
+      --log build/release/demo.omlog --html
+    echo
+    echo "Replay it: build/release/bin/omniteam replay build/release/demo.omlog [--at 41s | --robot blue:2 --from 39s --to 45s | --verify]"
+    echo "Watch it:  open build/release/demo.html in a browser"
     ;;
   test)
     configure_and_build release
