@@ -28,6 +28,9 @@ inline constexpr std::size_t kRecordHeaderBytes = 9;
 inline constexpr std::size_t kTrailerBytes = 16;
 /// Larger records are refused by the writer and reported as damage by the reader.
 inline constexpr std::uint32_t kMaxRecordBytes = 64u << 20;
+/// A header may list at most this many robots of at most this many wheels each.
+inline constexpr int kMaxHeaderRobots = 64;
+inline constexpr int kMaxHeaderWheels = 8;
 
 enum class RecordType : std::uint8_t { header = 1, frame = 2, control = 3, events = 4, index = 5 };
 inline constexpr std::uint8_t kCompressedBit = 0x80;

@@ -78,6 +78,17 @@ Result<LogReader> LogReader::open(const std::string& path) {
   if (!reader.header_.ParseFromString(first.payload)) {
     return Error{"'" + path + "': offset 12: the header record does not parse"};
   }
+  if (reader.header_.robots_size() > kMaxHeaderRobots) {
+    return Error{"'" + path + "': offset 12: the header lists " + std::to_string(reader.header_.robots_size()) +
+                 " robots; a log holds at most " + std::to_string(kMaxHeaderRobots)};
+  }
+  for (const proto::log::RobotInfo& robot : reader.header_.robots()) {
+    if (robot.description().axis_angles_rad_size() > kMaxHeaderWheels) {
+      return Error{"'" + path + "': offset 12: robot " + robot.team() + " " + std::to_string(robot.number()) + " has " +
+                   std::to_string(robot.description().axis_angles_rad_size()) + " wheels; a log holds at most " +
+                   std::to_string(kMaxHeaderWheels)};
+    }
+  }
   reader.position_ = next;
   return reader;
 }

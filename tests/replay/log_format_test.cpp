@@ -235,6 +235,15 @@ TEST(LogFormat, NotALogWrongVersionAndMissingFilesAreClearErrors) {
   ASSERT_FALSE(version.ok());
   EXPECT_THAT(version.error().message, HasSubstr("version 7"));
   EXPECT_THAT(version.error().message, HasSubstr("offset 8"));
+  // A header that asks for more robots than a log can hold.
+  {
+    auto writer = LogWriter::open(path, test_header(65));
+    ASSERT_TRUE(writer.ok());
+    ASSERT_TRUE(writer.value()->close({}).ok());
+  }
+  Result<LogReader> crowded = LogReader::open(path);
+  ASSERT_FALSE(crowded.ok());
+  EXPECT_THAT(crowded.error().message, HasSubstr("65 robots"));
   Result<LogReader> missing = LogReader::open(temp_path("does_not_exist.omlog"));
   ASSERT_FALSE(missing.ok());
   EXPECT_THAT(missing.error().message, HasSubstr("cannot open"));

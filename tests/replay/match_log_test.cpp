@@ -255,6 +255,22 @@ TEST_F(RecordedMatch, SslExportThenImportGivesTheSamePositionsToTheMillimetre) {
   int goals = 0;
   for (const proto::log::Event& e : in.events) goals += e.kind() == "goal";
   EXPECT_EQ(goals, (*summary_)["score"]["blue"].get<int>() + (*summary_)["score"]["yellow"].get<int>());
+  // Cut anywhere, an SSL log reads up to the cut and says where it stopped.
+  std::ifstream whole(ssl, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(whole)), std::istreambuf_iterator<char>());
+  const std::string cut_path = temp_path("match_cut.log");
+  for (int k = 1; k <= 20; ++k) {
+    const std::size_t cut = bytes.size() * static_cast<std::size_t>(k) / 21 + static_cast<std::size_t>(k);
+    std::ofstream(cut_path, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<std::streamsize>(cut));
+    Result<Recording> partial = read_recording(cut_path);
+    ASSERT_TRUE(partial.ok()) << partial.error().message;
+    EXPECT_LE(partial.value().stop.offset, cut);
+    EXPECT_LE(partial.value().frames.size(), in.frames.size());
+    if (!partial.value().stop.clean) {
+      EXPECT_THAT(partial.value().stop.reason, HasSubstr("cut short"));
+    }
+  }
+  std::remove(cut_path.c_str());
   // Seeking works on SSL logs too.
   Result<SeekResult> seek = frame_at(ssl, 12.0);
   ASSERT_TRUE(seek.ok());
