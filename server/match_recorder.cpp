@@ -49,17 +49,7 @@ void MatchRecorder::record_outputs(std::uint64_t tick, std::span<const proto::Wh
       if (missed_count_[i]++ == 0) missed_since_[i] = tick;
       continue;
     }
-    if (missed_count_[i] > 0) {
-      proto::log::Event e;
-      e.set_tick(missed_since_[i]);
-      e.set_time_s(static_cast<double>(missed_since_[i]) * control_period_s_);
-      e.set_kind("lost_packets");
-      e.set_team(to_string(match_.team_of(r)));
-      e.set_robot(match_.number_of(r));
-      e.set_detail("no answer to " + std::to_string(missed_count_[i]) + " control tick(s)");
-      pending_events_.push_back(std::move(e));
-      missed_count_[i] = 0;
-    }
+    if (missed_count_[i] > 0) end_missed_run(r, "");
     const proto::WheelOutput& out = outputs[i];
     const field::MotorSpec& motor = world_.robot_spec(r).motor;
     const int wheels = world_.robot(r).wheel_count;
@@ -75,6 +65,19 @@ void MatchRecorder::record_outputs(std::uint64_t tick, std::span<const proto::Wh
     const std::uint64_t lag = tick >= out.tick() ? tick - out.tick() : 0;
     block_.add_answer(r, duties_, out.kick_speed_mps(), out.dribbler_on(), lag, out.status(), refused);
   }
+}
+
+void MatchRecorder::end_missed_run(int robot, const char* until) {
+  const auto i = static_cast<std::size_t>(robot);
+  proto::log::Event e;
+  e.set_tick(missed_since_[i]);
+  e.set_time_s(static_cast<double>(missed_since_[i]) * control_period_s_);
+  e.set_kind("lost_packets");
+  e.set_team(to_string(match_.team_of(robot)));
+  e.set_robot(match_.number_of(robot));
+  e.set_detail("no answer to " + std::to_string(missed_count_[i]) + " control tick(s)" + until);
+  pending_events_.push_back(std::move(e));
+  missed_count_[i] = 0;
 }
 
 void MatchRecorder::flush_block() {
@@ -112,16 +115,7 @@ void MatchRecorder::write_events(std::uint64_t tick, bool final) {
   if (final) {
     for (int r = 0; r < world_.robot_count(); ++r) {
       const auto i = static_cast<std::size_t>(r);
-      if (missed_count_[i] == 0) continue;
-      proto::log::Event e;
-      e.set_tick(missed_since_[i]);
-      e.set_time_s(static_cast<double>(missed_since_[i]) * control_period_s_);
-      e.set_kind("lost_packets");
-      e.set_team(to_string(match_.team_of(r)));
-      e.set_robot(match_.number_of(r));
-      e.set_detail("no answer to " + std::to_string(missed_count_[i]) + " control tick(s), up to the end");
-      pending_events_.push_back(std::move(e));
-      missed_count_[i] = 0;
+      if (missed_count_[i] > 0) end_missed_run(r, ", up to the end");
     }
   }
   if (pending_events_.empty()) return;

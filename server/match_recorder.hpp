@@ -41,6 +41,7 @@ class MatchRecorder {
                 std::vector<ScheduledFault> faults, double control_period_s);
   void write_events(std::uint64_t tick, bool final);
   void flush_block();
+  void end_missed_run(int robot, const char* until);  // a lost_packets event for the run of misses
 
   replay::LogWriter& writer_;
   const field::World& world_;

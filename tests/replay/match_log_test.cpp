@@ -21,6 +21,7 @@
 #include "replay/tools/ssl_log.hpp"
 #include "replay/tools/summary.hpp"
 #include "replay/tools/verify.hpp"
+#include "server/match_recorder.hpp"
 #include "server/match_runner.hpp"
 
 namespace omni::replay {
@@ -372,6 +373,41 @@ TEST(SslLog, CamerasAreMergedRefereeMessagesBecomeEventsAndDamageIsReported) {
   EXPECT_THAT(version.error().message, HasSubstr("version 2"));
   std::remove(path.c_str());
   std::remove(cut.c_str());
+}
+
+TEST(MatchLog, RunsOfMissedAnswersBecomeLostPacketEvents) {
+  server::MatchRunOptions options;
+  options.match.robots_per_team = 1;
+  options.inproc_agents = true;
+  Result<server::MatchSetup> setup = server::setup_match(options);
+  ASSERT_TRUE(setup.ok());
+  const std::string path = temp_path("lost.omlog");
+  auto writer = LogWriter::open(path, server::make_log_header(options, setup.value(), 1.0 / 60));
+  ASSERT_TRUE(writer.ok());
+  auto recorder = server::MatchRecorder::create(*writer.value(), *setup.value().world, *setup.value().match, {}, 0.001);
+  ASSERT_TRUE(recorder.ok());
+  std::vector<proto::WheelOutput> outputs(2);
+  for (int t = 0; t < 10; ++t) {
+    // Yellow 0 misses ticks 3, 4, 5 and everything from 8 on.
+    const bool yellow = !(t >= 3 && t <= 5) && t < 8;
+    bool received[2] = {true, yellow};
+    for (auto& out : outputs) out.set_tick(static_cast<std::uint64_t>(t));
+    recorder.value()->record_outputs(static_cast<std::uint64_t>(t), outputs, received);
+  }
+  ASSERT_TRUE(recorder.value()->finish("test").ok());
+  Result<Recording> recording = read_recording(path);
+  ASSERT_TRUE(recording.ok());
+  std::vector<proto::log::Event> lost;
+  for (const proto::log::Event& e : recording.value().events) {
+    if (e.kind() == "lost_packets") lost.push_back(e);
+  }
+  ASSERT_EQ(lost.size(), 2u);
+  EXPECT_EQ(lost[0].team(), "yellow");
+  EXPECT_EQ(lost[0].tick(), 3u);
+  EXPECT_THAT(lost[0].detail(), HasSubstr("no answer to 3 control tick(s)"));
+  EXPECT_EQ(lost[1].tick(), 8u);
+  EXPECT_THAT(lost[1].detail(), HasSubstr("2 control tick(s), up to the end"));
+  std::remove(path.c_str());
 }
 
 TEST(MatchLog, ALogThatCannotBeCreatedStopsTheMatchBeforeItStarts) {
