@@ -56,8 +56,9 @@ Result<double> parse_time(const std::string& text) {
   if (!t.empty() && t.back() == 's') t.pop_back();
   double minutes = 0;
   if (const auto colon = t.find(':'); colon != std::string::npos) {
+    const std::string minutes_text = t.substr(0, colon);
     char* end = nullptr;
-    minutes = std::strtod(t.substr(0, colon).c_str(), &end);
+    minutes = std::strtod(minutes_text.c_str(), &end);
     if (colon == 0 || *end != '\0') return Error{"'" + text + "' is not a time (e.g. 41.5s or 1:05)"};
     t = t.substr(colon + 1);
   }
