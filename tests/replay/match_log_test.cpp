@@ -34,14 +34,14 @@ std::string temp_path(const std::string& name) {
   return (std::filesystem::temp_directory_path() / ("omniteam_log_" + std::to_string(::getpid()) + "_" + name)).string();
 }
 
-// One recorded match shared by the tests: 3 v 3, 30 s, a motor failure at 8 s.
+// One recorded match shared by the tests: 3 v 3, 20 s, a motor failure at 8 s.
 class RecordedMatch : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     path_ = new std::string(temp_path("match.omlog"));
     server::MatchRunOptions options;
     options.match.robots_per_team = 3;
-    options.match.referee.half_s = 15.0;
+    options.match.referee.half_s = 10.0;
     options.inproc_agents = true;
     options.faults = {"blue:1:motor2:open@8s"};
     options.log_path = *path_;
@@ -77,7 +77,7 @@ TEST_F(RecordedMatch, TheLogReadsBackWithEveryRecordFrameAndEvent) {
   EXPECT_EQ(r.end->ended(), "final whistle");
   EXPECT_EQ(r.end->frames(), r.frames.size());
   // One frame per vision period (17 ticks), from tick 0.
-  ASSERT_GT(r.frames.size(), 1000u);
+  ASSERT_GT(r.frames.size(), 1000u);  // 20 s at 17 ms
   for (std::size_t i = 0; i < r.frames.size(); ++i) ASSERT_EQ(r.frames[i].tick, 17 * i);
   // The last frame agrees with the server's own summary.
   EXPECT_EQ(r.frames.back().blue_goals, (*summary_)["score"]["blue"].get<int>());
@@ -114,7 +114,7 @@ TEST_F(RecordedMatch, SeekingThroughTheIndexGivesTheFrameReadingFromTheStartGive
   Result<Recording> recording = read_recording(*path_);
   ASSERT_TRUE(recording.ok());
   const std::vector<WorldFrame>& frames = recording.value().frames;
-  for (double t : {0.0, 0.5, 7.99, 8.0, 12.345, 15.0, 22.2, 29.9, 1000.0}) {
+  for (double t : {0.0, 0.5, 7.99, 8.0, 10.0, 12.345, 17.2, 19.9, 1000.0}) {
     Result<SeekResult> seek = frame_at(*path_, t);
     ASSERT_TRUE(seek.ok()) << seek.error().message;
     EXPECT_TRUE(seek.value().used_index);
@@ -150,7 +150,7 @@ TEST_F(RecordedMatch, VerifyReSimulatesEveryFrameWithIdenticalStateHashes) {
   EXPECT_TRUE(report.value().matches) << report.value().divergence;
   EXPECT_EQ(report.value().frames_checked, report.value().frames_in_log);
   EXPECT_EQ(report.value().frames_checked, (*summary_)["log"]["frames"].get<std::uint64_t>());
-  EXPECT_NEAR(report.value().sim_time_s, 30.0, 0.05);
+  EXPECT_NEAR(report.value().sim_time_s, 20.0, 0.05);
 }
 
 // Copies the log record by record, changing one agent output (one wheel's duty of one
@@ -209,7 +209,7 @@ TEST_F(RecordedMatch, SummaryNamesTeamsScoreEventsAndHealthHistory) {
   for (const char* key : {"score", "duration_s", "frames", "events", "robots", "goals", "blue", "yellow"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
-  EXPECT_NEAR(j["duration_s"].get<double>(), 30.0, 0.05);
+  EXPECT_NEAR(j["duration_s"].get<double>(), 20.0, 0.05);
   EXPECT_EQ(j["frames"].get<std::size_t>(), recording.value().frames.size());
   EXPECT_EQ(j["score"], (*summary_)["score"]);
   const std::string text = summary_text(recording.value());
