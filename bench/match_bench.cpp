@@ -31,7 +31,7 @@
 namespace {
 
 struct Run {
-  double sim_s = 0, wall_s = 0, cpu_s = 0, log_bytes = 0;
+  double sim_s = 0, wall_s = 0, cpu_s = 0, log_bytes = 0, tick_thread_s = 0, writer_cpu_s = 0;
   int blue = 0, yellow = 0;
 };
 
@@ -67,7 +67,11 @@ bool run_once(int per_team, double duration_s, const std::string& agents, const 
   run->wall_s = s["wall_time_s"].get<double>();
   run->blue = s["score"]["blue"].get<int>();
   run->yellow = s["score"]["yellow"].get<int>();
-  if (!log.empty()) run->log_bytes = static_cast<double>(std::filesystem::file_size(log));
+  if (!log.empty()) {
+    run->log_bytes = static_cast<double>(std::filesystem::file_size(log));
+    run->tick_thread_s = s["log"]["tick_thread_s"].get<double>();
+    run->writer_cpu_s = s["log"]["writer_cpu_s"].get<double>();
+  }
   return true;
 }
 
@@ -91,21 +95,26 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (log_compare > 0) {
     const std::string log = "/tmp/omniteam_match_bench_" + std::to_string(::getpid()) + ".omlog";
-    std::vector<double> plain, logged, bytes;
+    std::vector<double> plain, logged, bytes, share, writer;
     for (int k = 0; k < log_compare; ++k) {
       Run a, b;
       if (!run_once(per_team, duration_s, agents, "", &a) || !run_once(per_team, duration_s, agents, log, &b)) return 1;
       plain.push_back(a.wall_s);
       logged.push_back(b.wall_s);
       bytes.push_back(b.log_bytes / (b.sim_s / 60.0));
-      std::printf("pair %d: without log %.2f s wall, with log %.2f s wall (%.2f MB log)\n", k + 1, a.wall_s, b.wall_s,
-                  b.log_bytes / 1e6);
+      share.push_back(b.tick_thread_s / b.wall_s);
+      writer.push_back(b.writer_cpu_s / (b.sim_s / 60.0));
+      std::printf("pair %d: without log %.2f s wall, with log %.2f s wall (%.2f MB log; the tick thread recorded for "
+                  "%.3f s, the writer thread used %.3f s CPU)\n",
+                  k + 1, a.wall_s, b.wall_s, b.log_bytes / 1e6, b.tick_thread_s, b.writer_cpu_s);
     }
     std::remove(log.c_str());
     const double p = median(plain), l = median(logged);
     std::printf("%d v %d, %s agents, %.0f s of play: median wall %.2f s without a log, %.2f s with one: overhead %+.1f %%; "
                 "log %.2f MB per minute of play\n",
                 per_team, per_team, agents.c_str(), duration_s, p, l, 100.0 * (l - p) / p, median(bytes) / 1e6);
+    std::printf("recording on the tick thread: %.2f %% of wall time (median); writer thread: %.3f CPU-s per minute of play\n",
+                100.0 * median(share), median(writer));
     return 0;
   }
   Run run;

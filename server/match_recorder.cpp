@@ -1,10 +1,26 @@
 #include "server/match_recorder.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 
 namespace omni::server {
 namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Adds the wall time of its scope to *total.
+class ScopeTimer {
+ public:
+  explicit ScopeTimer(double* total) : total_(total), start_(Clock::now()) {}
+  ~ScopeTimer() { *total_ += std::chrono::duration<double>(Clock::now() - start_).count(); }
+  ScopeTimer(const ScopeTimer&) = delete;
+  ScopeTimer& operator=(const ScopeTimer&) = delete;
+
+ private:
+  double* total_;
+  Clock::time_point start_;
+};
 
 std::vector<int> wheel_counts(const field::World& world) {
   std::vector<int> counts;
@@ -41,6 +57,7 @@ MatchRecorder::MatchRecorder(replay::LogWriter& writer, const field::World& worl
 
 void MatchRecorder::record_outputs(std::uint64_t tick, std::span<const proto::WheelOutput> outputs,
                                    std::span<const bool> received) {
+  const ScopeTimer timer(&recording_s_);
   last_tick_ = tick;
   block_.begin_tick(tick);
   for (int r = 0; r < world_.robot_count(); ++r) {
@@ -129,6 +146,7 @@ void MatchRecorder::write_events(std::uint64_t tick, bool final) {
 
 void MatchRecorder::record_frame(std::uint64_t tick, const ScenarioContext& context,
                                  std::span<const HighLevelCommand> commands) {
+  const ScopeTimer timer(&recording_s_);
   flush_block();
   const replay::WorldFrame frame = capture_frame(world_, match_, context.outputs, commands, tick, control_period_s_);
   proto::log::Frame record = frames_encoder_.encode(frame);

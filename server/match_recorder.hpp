@@ -34,6 +34,8 @@ class MatchRecorder {
   /// The writer's sticky error (polled each vision tick to stop the match).
   Status status() const { return writer_.status(); }
   std::uint64_t frames() const { return frames_; }
+  /// Wall time the tick thread spent recording (outputs, frames, events) so far [s].
+  double recording_s() const { return recording_s_; }
   std::uint64_t events() const { return events_written_; }
 
  private:
@@ -59,6 +61,7 @@ class MatchRecorder {
   std::uint64_t frames_ = 0;
   std::uint64_t events_written_ = 0;
   std::uint64_t last_tick_ = 0;
+  double recording_s_ = 0.0;
 };
 
 /// The link, recording every exchange.

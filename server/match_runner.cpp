@@ -151,7 +151,8 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile 
     const replay::LogWriterStats stats = log->stats();
     log_summary = {{"path", options.log_path}, {"bytes", stats.file_bytes}, {"payload_bytes", stats.payload_bytes},
                    {"records", stats.records}, {"frames", recorder->frames()}, {"events", recorder->events()},
-                   {"append_waits", stats.append_waits}};
+                   {"append_waits", stats.append_waits}, {"tick_thread_s", recorder->recording_s()},
+                   {"writer_cpu_s", stats.writer_cpu_s}};
   }
 
   // The summary.

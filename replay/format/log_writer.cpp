@@ -1,6 +1,8 @@
 #include "replay/format/log_writer.hpp"
 
 #include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -139,6 +141,9 @@ bool LogWriter::write_all(const std::string& bytes) {
 }
 
 void LogWriter::run() {
+  // Compression and writing use the time the match leaves over: below the tick thread
+  // and the agents in the scheduler's eyes (Linux: a thread's own nice value).
+  (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
   const auto interval = std::chrono::duration<double>(options_.flush_interval_s);
   std::string bytes;
   for (;;) {
@@ -161,7 +166,15 @@ void LogWriter::run() {
       writing_ = false;
     }
     space_.notify_all();
-    if (!ok || stop) return;
+    if (!ok || stop) {
+      rusage usage{};
+      if (getrusage(RUSAGE_THREAD, &usage) == 0) {
+        std::lock_guard lock(mutex_);
+        stats_.writer_cpu_s = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                              1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+      }
+      return;
+    }
   }
 }
 

@@ -36,6 +36,7 @@ struct LogWriterStats {
   std::uint64_t payload_bytes = 0;   ///< before compression
   std::uint64_t file_bytes = 0;      ///< written so far
   std::uint64_t append_waits = 0;    ///< times append() found the buffer full
+  double writer_cpu_s = 0.0;         ///< CPU time of the writer thread (known once it has stopped)
 };
 
 class LogWriter {
