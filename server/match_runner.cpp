@@ -91,6 +91,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile 
     if (listening) listening(hub->port());
     if (Status s = hub->wait_for_agents(options.register_timeout_s, stop); !s) {
       hub->send_match_over("the match could not start");
+      if (recorder) (void)recorder->finish("the match could not start: " + s.error().message);
       return s.error();
     }
     match.on_robot_removed([&hub](int robot) { hub->release(robot); });
