@@ -4,7 +4,6 @@ add_library(omni_field
   field_spec.cpp
   robot_spec.cpp
   world.cpp
-  detail/normal_loads.cpp
   detail/wheel_model.cpp
 )
 add_library(omni::field ALIAS omni_field)

@@ -7,7 +7,7 @@
 
 #include <Eigen/QR>
 
-#include "field/detail/normal_loads.hpp"
+#include "kinematics/static_loads.hpp"
 
 namespace omni::field {
 namespace {
@@ -119,12 +119,7 @@ Status RobotSpec::validate() const {
     return Error{message};
   }
   // The centre of mass must be inside the wheels' support polygon: all static loads > 0.
-  std::vector<Vec2> contacts;
-  for (double theta : layout.axis_angles_rad) {
-    contacts.push_back({layout.contact_radius_m * std::cos(theta), layout.contact_radius_m * std::sin(theta)});
-  }
-  const detail::LoadDistribution loads = detail::make_load_distribution(contacts, {});
-  const Eigen::VectorXd static_loads = loads.matrix * Eigen::Vector3d(1.0, 0.0, 0.0);
+  const Eigen::VectorXd static_loads = kinematics::static_load_distribution(layout) * Eigen::Vector3d(1.0, 0.0, 0.0);
   for (Eigen::Index i = 0; i < static_loads.size(); ++i) {
     if (static_loads(i) <= 1e-6) {
       return Error{"robot spec: the centre of mass is outside the wheels' support polygon (wheel " +

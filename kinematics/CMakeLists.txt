@@ -5,6 +5,7 @@ add_library(omni_kinematics
   kinematics.cpp
   degraded_allocation.cpp
   layout_analysis.cpp
+  static_loads.cpp
   detail/linear_algebra.cpp
 )
 add_library(omni::kinematics ALIAS omni_kinematics)

@@ -8,6 +8,7 @@
 #include <Eigen/SVD>
 
 #include "kinematics/layout_analysis.hpp"
+#include "kinematics/static_loads.hpp"
 
 namespace omni::agent {
 namespace {
@@ -141,14 +142,7 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
     }
   }
 
-  {
-    Eigen::MatrixXd a(3, n_);
-    for (int i = 0; i < n_; ++i) {
-      const double theta = model_.layout.axis_angles_rad[static_cast<std::size_t>(i)];
-      a.col(i) << 1.0, model_.layout.contact_radius_m * std::cos(theta), model_.layout.contact_radius_m * std::sin(theta);
-    }
-    load_distribution_ = a.completeOrthogonalDecomposition().pseudoInverse();
-  }
+  load_distribution_ = kinematics::static_load_distribution(model_.layout);
 
   wheel_speed_radps_ = kinematics::WheelVector::Zero(n_);
   rim_speed_mps_ = kinematics::WheelVector::Zero(n_);

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <limits>
 
-#include <Eigen/QR>
+#include "kinematics/static_loads.hpp"
 
 namespace omni::server {
 
@@ -28,15 +28,9 @@ proto::RobotDescription describe(const field::RobotSpec& spec) {
   d.set_current_noise_a(spec.current_noise_a);
   d.set_max_kick_speed_mps(spec.max_kick_speed_mps);
 
-  // Static loads: the minimum-norm distribution (as field/ computes it): N = Aᵀ(AAᵀ)⁻¹ (Mg, 0, 0).
-  const int n = spec.layout.wheel_count();
-  Eigen::MatrixXd a(3, n);
-  for (int i = 0; i < n; ++i) {
-    const double theta = spec.layout.axis_angles_rad[static_cast<std::size_t>(i)];
-    a.col(i) << 1.0, spec.layout.contact_radius_m * std::cos(theta), spec.layout.contact_radius_m * std::sin(theta);
-  }
+  // Static loads: the minimum-norm distribution the field uses too.
   const Eigen::VectorXd loads =
-      a.completeOrthogonalDecomposition().pseudoInverse() * Eigen::Vector3d(spec.layout.mass_kg * 9.81, 0, 0);
+      kinematics::static_load_distribution(spec.layout) * Eigen::Vector3d(spec.layout.mass_kg * 9.81, 0, 0);
   d.set_critical_force_n(spec.drive_friction * loads.minCoeff());
   d.set_floor_friction(spec.drive_friction);
   d.set_centre_of_mass_height_m(spec.load_transfer ? spec.centre_of_mass_height_m : 0.0);

@@ -34,7 +34,7 @@ DriveModel make_drive_model(const RobotSpec& spec) {
   model.drive_friction = spec.drive_friction;
   model.roller_friction = spec.roller_friction;
   model.motor = spec.motor;
-  std::vector<Vec2> contacts;
+  model.layout = layout;
   for (int i = 0; i < model.wheel_count; ++i) {
     const double theta = layout.axis_angles_rad[static_cast<std::size_t>(i)];
     WheelGeometry& w = model.wheels[static_cast<std::size_t>(i)];
@@ -44,16 +44,13 @@ DriveModel make_drive_model(const RobotSpec& spec) {
     w.r_cross_d = w.contact_robot.x * w.drive_robot.y - w.contact_robot.y * w.drive_robot.x;
     w.r_cross_a = w.contact_robot.x * w.axle_robot.y - w.contact_robot.y * w.axle_robot.x;
     w.roller_mass_kg = 1.0 / (1.0 / model.mass_kg + w.r_cross_a * w.r_cross_a / model.inertia_kg_m2);
-    contacts.push_back(w.contact_robot);
   }
-  model.loads = make_load_distribution(contacts, {});
+  model.loads = kinematics::static_load_distribution(layout);
   return model;
 }
 
 void update_load_distribution(DriveModel& model, const kinematics::WheelMask& lifted) {
-  std::vector<Vec2> contacts;
-  for (int i = 0; i < model.wheel_count; ++i) contacts.push_back(model.wheels[static_cast<std::size_t>(i)].contact_robot);
-  model.loads = make_load_distribution(contacts, lifted);
+  model.loads = kinematics::static_load_distribution(model.layout, lifted);
 }
 
 void update_normal_loads(const DriveModel& model, std::span<WheelRuntime> wheels, Vec2 acceleration_robot) {
@@ -64,7 +61,7 @@ void update_normal_loads(const DriveModel& model, std::span<WheelRuntime> wheels
   const Eigen::Vector3d balance(weight, -model.mass_kg * h * acceleration_robot.x,
                                 -model.mass_kg * h * acceleration_robot.y);
   for (int i = 0; i < model.wheel_count; ++i) {
-    const double load = model.loads.matrix.row(i).dot(balance);
+    const double load = model.loads.row(i).dot(balance);
     wheels[static_cast<std::size_t>(i)].normal_n = std::max(0.0, load);
   }
 }

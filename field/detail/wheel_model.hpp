@@ -8,7 +8,7 @@
 #include <array>
 #include <span>
 
-#include "field/detail/normal_loads.hpp"
+#include "kinematics/static_loads.hpp"
 #include "field/faults.hpp"
 #include "field/robot_spec.hpp"
 #include "kinematics/types.hpp"
@@ -41,7 +41,9 @@ struct DriveModel {
   double roller_friction = 0;
   MotorSpec motor;
   std::array<WheelGeometry, kinematics::kMaxWheels> wheels{};
-  LoadDistribution loads;  ///< recomputed when a wheel is lifted or put down
+  kinematics::WheelLayout layout;  ///< for the load distribution
+  /// loads = this · (M g, moment_x, moment_y); recomputed when a wheel is lifted or put down
+  kinematics::WheelFromBody loads;
 };
 
 DriveModel make_drive_model(const RobotSpec& spec);
