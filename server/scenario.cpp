@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "kinematics/frames.hpp"
+
 namespace omni::server {
 namespace {
 
@@ -41,10 +43,10 @@ HighLevelCommand go_to(const field::RobotState& robot, const field::Pose& target
 }  // namespace
 
 HighLevelCommand to_robot_frame(double vx_field, double vy_field, double omega, double orientation) {
-  // R's x axis points along ψ − π/2 in F, its y axis along ψ.
+  const kinematics::PlanarVector v_robot = kinematics::field_to_robot(vx_field, vy_field, orientation);
   HighLevelCommand c;
-  c.vx_mps = std::sin(orientation) * vx_field - std::cos(orientation) * vy_field;
-  c.vy_mps = std::cos(orientation) * vx_field + std::sin(orientation) * vy_field;
+  c.vx_mps = v_robot.x;
+  c.vy_mps = v_robot.y;
   c.omega_radps = omega;
   return c;
 }

@@ -6,6 +6,8 @@
 #include <exception>
 #include <numbers>
 
+#include "kinematics/frames.hpp"
+
 namespace omni::strategy {
 namespace {
 
@@ -141,8 +143,9 @@ RobotOrder StrategyHost::order_for(const Command& c, const OwnRobotView& r, std:
   // Team frame → frame R: R's x axis points along ψ − π/2, its y axis along ψ (both in the
   // team frame, so mirroring does not matter here).
   const double psi = r.orientation_rad;
-  order.vx_mps = std::sin(psi) * vx - std::cos(psi) * vy;
-  order.vy_mps = std::cos(psi) * vx + std::sin(psi) * vy;
+  const kinematics::PlanarVector v_robot = kinematics::field_to_robot(vx, vy, psi);
+  order.vx_mps = v_robot.x;
+  order.vy_mps = v_robot.y;
   order.omega_radps = omega;
   return order;
 }
