@@ -1,6 +1,7 @@
 #include "replay/format/log_writer.hpp"
 
 #include <fcntl.h>
+#include <sched.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -141,9 +142,14 @@ bool LogWriter::write_all(const std::string& bytes) {
 }
 
 void LogWriter::run() {
-  // Compression and writing use the time the match leaves over: below the tick thread
-  // and the agents in the scheduler's eyes (Linux: a thread's own nice value).
-  (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+  // Compression and writing use the time the match leaves over: SCHED_IDLE runs this
+  // thread only on an otherwise idle core, and any waking tick thread or agent takes the
+  // core back at once. (A lockstep match leaves plenty: it waits on wake-ups, not CPU. If
+  // the buffer ever fills, the tick thread waits and so frees a core for this one.)
+  sched_param idle{};
+  if (sched_setscheduler(static_cast<pid_t>(syscall(SYS_gettid)), SCHED_IDLE, &idle) != 0) {
+    (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 19);
+  }
   const auto interval = std::chrono::duration<double>(options_.flush_interval_s);
   std::string bytes;
   for (;;) {
