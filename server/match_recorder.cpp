@@ -1,5 +1,6 @@
 #include "server/match_recorder.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -32,22 +33,24 @@ std::vector<int> wheel_counts(const field::World& world) {
 
 Result<std::unique_ptr<MatchRecorder>> MatchRecorder::create(replay::LogWriter& writer, const field::World& world,
                                                              const Match& match, std::vector<ScheduledFault> faults,
-                                                             double control_period_s) {
+                                                             double control_period_s, int min_missed_run) {
   if (world.robot_count() > replay::kMaxLoggedRobots) {
     return Error{"match log: " + std::to_string(world.robot_count()) + " robots; a log holds at most " +
                  std::to_string(replay::kMaxLoggedRobots)};
   }
-  return std::unique_ptr<MatchRecorder>(new MatchRecorder(writer, world, match, std::move(faults), control_period_s));
+  return std::unique_ptr<MatchRecorder>(
+      new MatchRecorder(writer, world, match, std::move(faults), control_period_s, min_missed_run));
 }
 
 MatchRecorder::MatchRecorder(replay::LogWriter& writer, const field::World& world, const Match& match,
-                             std::vector<ScheduledFault> faults, double control_period_s)
+                             std::vector<ScheduledFault> faults, double control_period_s, int min_missed_run)
     : writer_(writer),
       world_(world),
       match_(match),
       faults_(std::move(faults)),
       fault_logged_(faults_.size(), false),
       control_period_s_(control_period_s),
+      min_missed_run_(static_cast<std::uint64_t>(std::max(1, min_missed_run))),
       block_(wheel_counts(world)),
       frames_encoder_(kKeyframeInterval),
       missed_since_(static_cast<std::size_t>(world.robot_count()), 0),
@@ -86,6 +89,10 @@ void MatchRecorder::record_outputs(std::uint64_t tick, std::span<const proto::Wh
 
 void MatchRecorder::end_missed_run(int robot, const char* until) {
   const auto i = static_cast<std::size_t>(robot);
+  if (missed_count_[i] < min_missed_run_) {
+    missed_count_[i] = 0;
+    return;
+  }
   proto::log::Event e;
   e.set_tick(missed_since_[i]);
   e.set_time_s(static_cast<double>(missed_since_[i]) * control_period_s_);

@@ -19,10 +19,13 @@ namespace omni::server {
 
 class MatchRecorder {
  public:
-  /// world, match and writer must outlive the recorder. Errors: more robots than a log holds.
+  /// world, match and writer must outlive the recorder. A run of at least min_missed_run
+  /// control ticks without an answer from a robot is a lost_packets event: 1 in lockstep
+  /// (every miss cost a deadline); more in realtime, where an answer that comes a tick
+  /// late is normal. Errors: more robots than a log holds.
   static Result<std::unique_ptr<MatchRecorder>> create(replay::LogWriter& writer, const field::World& world,
                                                        const Match& match, std::vector<ScheduledFault> faults,
-                                                       double control_period_s);
+                                                       double control_period_s, int min_missed_run = 1);
 
   /// After the exchange of control tick `tick`.
   void record_outputs(std::uint64_t tick, std::span<const proto::WheelOutput> outputs, std::span<const bool> received);
@@ -40,7 +43,7 @@ class MatchRecorder {
 
  private:
   MatchRecorder(replay::LogWriter& writer, const field::World& world, const Match& match,
-                std::vector<ScheduledFault> faults, double control_period_s);
+                std::vector<ScheduledFault> faults, double control_period_s, int min_missed_run);
   void write_events(std::uint64_t tick, bool final);
   void flush_block();
   void end_missed_run(int robot, const char* until);  // a lost_packets event for the run of misses
@@ -51,6 +54,7 @@ class MatchRecorder {
   std::vector<ScheduledFault> faults_;
   std::vector<bool> fault_logged_;
   double control_period_s_;
+  std::uint64_t min_missed_run_;
   replay::ControlBlockEncoder block_;
   replay::FrameEncoder frames_encoder_;
   std::vector<std::int32_t> duties_;

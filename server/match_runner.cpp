@@ -13,6 +13,10 @@
 namespace omni::server {
 namespace {
 
+// Realtime: answers are taken as they come, so one arriving a tick or two late is
+// normal; this many control ticks in a row without any answer is a lost-packets event.
+constexpr int kRealtimeLostRunTicks = 10;
+
 std::string hex(std::uint64_t value) {
   char text[17];
   std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(value));
@@ -58,7 +62,8 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile 
     if (!opened) return opened.error();
     log = std::move(opened).value();
     Result<std::unique_ptr<MatchRecorder>> created =
-        MatchRecorder::create(*log, world, match, faults, options.control_period_s);
+        MatchRecorder::create(*log, world, match, faults, options.control_period_s,
+                              options.clock == Clock::lockstep ? 1 : kRealtimeLostRunTicks);
     if (!created) return created.error();
     recorder = std::move(created).value();
   }

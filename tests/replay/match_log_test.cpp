@@ -408,6 +408,28 @@ TEST(MatchLog, RunsOfMissedAnswersBecomeLostPacketEvents) {
   EXPECT_EQ(lost[1].tick(), 8u);
   EXPECT_THAT(lost[1].detail(), HasSubstr("2 control tick(s), up to the end"));
   std::remove(path.c_str());
+  // In realtime a run shorter than the limit is normal jitter, not an event.
+  auto writer2 = LogWriter::open(path, server::make_log_header(options, setup.value(), 1.0 / 60));
+  ASSERT_TRUE(writer2.ok());
+  auto realtime = server::MatchRecorder::create(*writer2.value(), *setup.value().world, *setup.value().match, {}, 0.001, 3);
+  ASSERT_TRUE(realtime.ok());
+  for (int t = 0; t < 10; ++t) {
+    const bool yellow = t != 2 && !(t >= 5 && t <= 7);  // 1 missed, then 3 missed
+    bool received[2] = {true, yellow};
+    realtime.value()->record_outputs(static_cast<std::uint64_t>(t), outputs, received);
+  }
+  ASSERT_TRUE(realtime.value()->finish("test").ok());
+  Result<Recording> second = read_recording(path);
+  ASSERT_TRUE(second.ok());
+  int events = 0;
+  for (const proto::log::Event& e : second.value().events) {
+    if (e.kind() == "lost_packets") {
+      ++events;
+      EXPECT_EQ(e.tick(), 5u);
+    }
+  }
+  EXPECT_EQ(events, 1);
+  std::remove(path.c_str());
 }
 
 TEST(MatchLog, ALogThatCannotBeCreatedStopsTheMatchBeforeItStarts) {
