@@ -40,7 +40,7 @@ constexpr const char* kPageHead = R"HTML(<!DOCTYPE html>
   <button id="play">play</button>
   <select id="speed"><option>0.25</option><option>0.5</option><option selected>1</option><option>2</option><option>4</option><option>8</option></select>×
   <input id="slider" type="range" min="0" max="0" step="1" value="0">
-  <span id="clock"></span>
+  <span id="clock"></span> <span style="color:#888">space: play/pause, ←/→: step (shift: 1 s)</span>
 </div>
 <div id="side">
   <div id="title"></div>
@@ -110,6 +110,12 @@ function drawField() {
 const probe = { frame: 0, t: 0, robots: [], ball: null, errors };
 function writeProbe() {
   probe.errors = errors;
+  probe.plots = {};
+  for (const id of ["plot_wheels", "plot_slip", "plot_health"]) {
+    const r = document.getElementById(id).getBoundingClientRect();
+    probe.plots[id] = { left: r.left, top: r.top, width: r.width, height: r.height };
+  }
+  probe.selected = N ? `${D.robots[selected].team}:${D.robots[selected].number}` : "";
   document.getElementById("probe").textContent = JSON.stringify(probe);
 }
 function draw(i) {
@@ -216,6 +222,17 @@ function step(stamp) {
   if (i >= NF - 1) { playing = false; document.getElementById("play").textContent = "play"; return; }
   requestAnimationFrame(step);
 }
+// Keys: space plays or pauses, the arrows step a frame (with shift, a second).
+document.addEventListener("keydown", (e) => {
+  if (e.target.tagName === "SELECT" || e.target.tagName === "INPUT" && e.target.type !== "range") return;
+  if (e.key === " ") { e.preventDefault(); document.getElementById("play").click(); }
+  const step = e.shiftKey ? 30 : 1;
+  if (e.key === "ArrowRight" || e.key === "ArrowLeft") {
+    e.preventDefault();
+    slider.value = Math.max(0, Math.min(NF - 1, current + (e.key === "ArrowRight" ? step : -step)));
+    slider.dispatchEvent(new Event("input"));
+  }
+});
 const robotSelect = document.getElementById("robot");
 D.robots.forEach((info, r) => { const o = document.createElement("option"); o.value = r; o.textContent = `${info.team} ${info.number}`; robotSelect.appendChild(o); });
 robotSelect.addEventListener("change", () => { selected = +robotSelect.value; draw(current); });

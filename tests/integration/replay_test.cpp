@@ -215,7 +215,7 @@ TEST(Viewer, HeadlessChromiumDrawsRobotsAndBallWhereTheLogSaysAndTheSliderMovesT
   };
   std::vector<std::pair<double, double>> ball_px;
   for (const double t : {3.0, 15.0}) {
-    const std::string url = "file://" + html + "#t=" + std::to_string(t);
+    const std::string url = "file://" + html + "#t=" + std::to_string(t) + "&robot=blue:1";
     const std::string name = std::to_string(static_cast<int>(t));
     // The page's account of itself: no errors, the frame it shows.
     const Browser dom = chromium({"--dump-dom"}, url, "dom" + name);
@@ -267,6 +267,25 @@ TEST(Viewer, HeadlessChromiumDrawsRobotsAndBallWhereTheLogSaysAndTheSliderMovesT
     // Far from every robot and the ball, the field is green.
     const testing::Image::Pixel grass = image.at(static_cast<int>(to_px(0, -2.2).first + 37), static_cast<int>(to_px(0, -2.2).second));
     EXPECT_TRUE(near_colour(grass, 0x0b, 0x6b, 0x2a, 30)) << grass.r << "," << grass.g << "," << grass.b;
+    // The selected robot's plots are drawn: the health strip in health colours, the wheel
+    // speeds with lines on the dark background.
+    EXPECT_EQ(probe["selected"], "blue:1");
+    const auto& strip = probe["plots"]["plot_health"];
+    const testing::Image::Pixel health = image.at(static_cast<int>(strip["left"].get<double>() + 5),
+                                                  static_cast<int>(strip["top"].get<double>() + strip["height"].get<double>() / 2));
+    EXPECT_TRUE(near_colour(health, 0x2e, 0xcc, 0x40, 30) || near_colour(health, 0xff, 0x85, 0x1b, 30) ||
+                near_colour(health, 0xff, 0x41, 0x36, 30))
+        << health.r << "," << health.g << "," << health.b;
+    const auto& wheels = probe["plots"]["plot_wheels"];
+    int lit = 0;
+    for (int x = 0; x < static_cast<int>(wheels["width"].get<double>()); x += 2) {
+      for (int y = 0; y < static_cast<int>(wheels["height"].get<double>()); y += 2) {
+        const testing::Image::Pixel p = image.at(static_cast<int>(wheels["left"].get<double>()) + x,
+                                                 static_cast<int>(wheels["top"].get<double>()) + y);
+        lit += p.r + p.g + p.b > 200;
+      }
+    }
+    EXPECT_GT(lit, 100);  // wheel-speed lines, not an empty plot
     ball_px.push_back({bx, by});
     std::remove(png.c_str());
   }
