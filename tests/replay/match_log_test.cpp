@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include <gmock/gmock.h>
@@ -200,6 +201,50 @@ TEST_F(RecordedMatch, VerifyFailsAtTheFirstDivergenceWhenOneRecordedOutputIsAlte
   EXPECT_THAT(report.value().divergence, HasSubstr("recorded"));
   EXPECT_THAT(report.value().divergence, HasSubstr("re-simulated"));
   std::remove(altered.c_str());
+}
+
+TEST_F(RecordedMatch, EveryToolReadsADamagedLogUpToTheDamageWithoutCrashing) {
+  std::ifstream in(*path_, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  Result<Recording> whole = read_recording(*path_);
+  ASSERT_TRUE(whole.ok());
+  std::mt19937_64 random(99);
+  std::uniform_int_distribution<std::size_t> offset(0, bytes.size() - 1);
+  const std::string damaged_path = temp_path("damaged.omlog");
+  for (int trial = 0; trial < 24; ++trial) {
+    std::string damaged = bytes;
+    const std::size_t at = offset(random);
+    if (trial % 2 == 0) {
+      damaged.resize(at);  // cut
+    } else {
+      damaged[at] = static_cast<char>(damaged[at] ^ 0x10);  // one flipped bit
+    }
+    std::ofstream(damaged_path, std::ios::binary | std::ios::trunc).write(damaged.data(), static_cast<std::streamsize>(damaged.size()));
+    Result<Recording> r = read_recording(damaged_path);
+    if (!r.ok()) {
+      EXPECT_FALSE(r.error().message.empty());
+      continue;
+    }
+    // What was read is what was recorded, up to where reading stopped.
+    ASSERT_LE(r.value().frames.size(), whole.value().frames.size());
+    for (std::size_t i = 0; i < r.value().frames.size(); ++i) ASSERT_EQ(r.value().frames[i], whole.value().frames[i]);
+    if (!r.value().stop.clean) {
+      EXPECT_LE(r.value().stop.offset, at);
+    }
+    (void)summary_text(r.value());
+    (void)html_viewer(r.value());
+    Result<SeekResult> seek = frame_at(damaged_path, 9.5);
+    if (seek.ok()) {
+      EXPECT_LE(seek.value().frame.time_s, 9.5 + 1e-9);
+    }
+    if (trial % 6 == 1) {
+      // The re-simulation matches every frame the damaged log still holds.
+      Result<VerifyReport> verify = verify_log(damaged_path);
+      ASSERT_TRUE(verify.ok()) << verify.error().message;
+      EXPECT_TRUE(verify.value().matches || verify.value().frames_checked == 0) << verify.value().divergence;
+    }
+  }
+  std::remove(damaged_path.c_str());
 }
 
 TEST_F(RecordedMatch, SummaryNamesTeamsScoreEventsAndHealthHistory) {
