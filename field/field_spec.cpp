@@ -4,17 +4,12 @@
 #include <cstdio>
 #include <string>
 
+#include "kinematics/checks.hpp"
+
 namespace omni::field {
 namespace {
 
-Status positive(const char* name, double value) {
-  if (!std::isfinite(value) || value <= 0.0) {
-    char message[160];
-    std::snprintf(message, sizeof message, "field spec: %s = %g, must be a finite number > 0", name, value);
-    return Error{message};
-  }
-  return Status::success();
-}
+Status positive(const char* name, double value) { return require_positive("field spec", name, value); }
 
 Error misfit(const char* what, double value, const char* limit_name, double limit) {
   char message[200];

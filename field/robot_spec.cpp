@@ -7,6 +7,7 @@
 
 #include <Eigen/QR>
 
+#include "kinematics/checks.hpp"
 #include "kinematics/static_loads.hpp"
 
 namespace omni::field {
@@ -18,17 +19,8 @@ std::string format(const char* pattern, const char* name, double value) {
   return message;
 }
 
-Status positive(const char* owner, const char* name, double value) {
-  if (!std::isfinite(value)) return Error{std::string(owner) + format(": %s is %g, must be a finite number", name, value)};
-  if (value <= 0.0) return Error{std::string(owner) + format(": %s = %g, must be > 0", name, value)};
-  return Status::success();
-}
-
-Status non_negative(const char* owner, const char* name, double value) {
-  if (!std::isfinite(value)) return Error{std::string(owner) + format(": %s is %g, must be a finite number", name, value)};
-  if (value < 0.0) return Error{std::string(owner) + format(": %s = %g, must be >= 0", name, value)};
-  return Status::success();
-}
+Status positive(const char* owner, const char* name, double value) { return require_positive(owner, name, value); }
+Status non_negative(const char* owner, const char* name, double value) { return require_non_negative(owner, name, value); }
 
 }  // namespace
 

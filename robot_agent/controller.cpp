@@ -7,6 +7,7 @@
 
 #include <Eigen/SVD>
 
+#include "kinematics/checks.hpp"
 #include "kinematics/layout_analysis.hpp"
 #include "kinematics/static_loads.hpp"
 
@@ -20,12 +21,7 @@ constexpr double kMeaningfulCurrent_a = 0.3;
 // The gyro is trusted this much in the fused yaw rate: it does not slip.
 constexpr double kGyroWeight = 0.8;
 
-Status positive(const char* name, double value) {
-  if (!std::isfinite(value) || value <= 0.0) {
-    return Error{std::string("robot model: ") + name + " = " + std::to_string(value) + ", must be a finite number > 0"};
-  }
-  return Status::success();
-}
+Status positive(const char* name, double value) { return require_positive("robot model", name, value); }
 
 Capability capability_for(const kinematics::Kinematics& k, const kinematics::DegradedAllocation& allocation) {
   Capability capability;

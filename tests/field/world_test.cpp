@@ -201,7 +201,7 @@ TEST(Specs, InvalidSpecsAreRejectedWithClearErrors) {
   EXPECT_THAT(error_of(testing::single_robot(robot)), HasSubstr("drive_friction = -0.1"));
   robot = {};
   robot.motor.winding_resistance_ohm = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THAT(error_of(testing::single_robot(robot)), HasSubstr("winding_resistance_ohm is nan"));
+  EXPECT_THAT(error_of(testing::single_robot(robot)), HasSubstr("winding_resistance_ohm = nan, must be a finite number"));
   robot = {};
   robot.layout.axis_angles_rad = {0.0, 0.2, 0.4};  // all wheels on one side
   EXPECT_THAT(error_of(testing::single_robot(robot)), HasSubstr("support polygon"));

@@ -5,6 +5,7 @@ add_executable(kinematics_tests
   degraded_allocation_test.cpp
   static_loads_test.cpp
   frames_test.cpp
+  checks_test.cpp
   layout_analysis_test.cpp
 )
 target_link_libraries(kinematics_tests PRIVATE omni::kinematics GTest::gtest_main GTest::gmock omni::warnings)
