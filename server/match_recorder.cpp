@@ -109,11 +109,10 @@ void MatchRecorder::flush_block() {
   (void)writer_.append(replay::RecordType::control, block_.take());
 }
 
-void MatchRecorder::write_events(std::uint64_t tick, bool final) {
+void MatchRecorder::write_events(bool final) {
   const double now = world_.time_s();
   for (std::size_t f = 0; f < faults_.size(); ++f) {
-    if (fault_logged_[f] || (!final && faults_[f].time_s > now + 1e-9)) continue;
-    if (final && faults_[f].time_s > now + 1e-9) continue;
+    if (fault_logged_[f] || faults_[f].time_s > now + 1e-9) continue;  // not yet due (or never, at the end)
     fault_logged_[f] = true;
     proto::log::Event e;
     e.set_time_s(faults_[f].time_s);
@@ -147,7 +146,6 @@ void MatchRecorder::write_events(std::uint64_t tick, bool final) {
   for (proto::log::Event& e : pending_events_) *record.add_events() = std::move(e);
   events_written_ += pending_events_.size();
   pending_events_.clear();
-  (void)tick;
   (void)writer_.append(replay::RecordType::events, record);
 }
 
@@ -160,12 +158,12 @@ void MatchRecorder::record_frame(std::uint64_t tick, const ScenarioContext& cont
   const bool keyframe = record.keyframe();
   (void)writer_.append(replay::RecordType::frame, record, keyframe ? std::optional<std::uint64_t>(tick) : std::nullopt);
   ++frames_;
-  write_events(tick, false);
+  write_events(false);
 }
 
 Status MatchRecorder::finish(std::string ended) {
   flush_block();
-  write_events(last_tick_, true);
+  write_events(true);
   proto::log::LogEnd end;
   end.set_ticks(last_tick_ + 1);
   end.set_duration_s(world_.time_s());

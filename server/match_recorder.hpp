@@ -44,7 +44,7 @@ class MatchRecorder {
  private:
   MatchRecorder(replay::LogWriter& writer, const field::World& world, const Match& match,
                 std::vector<ScheduledFault> faults, double control_period_s, int min_missed_run);
-  void write_events(std::uint64_t tick, bool final);
+  void write_events(bool final);
   void flush_block();
   void end_missed_run(int robot, const char* until);  // a lost_packets event for the run of misses
 

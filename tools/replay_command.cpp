@@ -143,10 +143,7 @@ int run_replay(const ReplayOptions& o) {
   }
   bool wrote = false;
   if (!o.html.empty()) {
-    std::ofstream out(o.html, std::ios::trunc);
-    if (!out) return fail("'" + o.html + "': cannot create");
-    out << replay::html_viewer(rec);
-    if (!out) return fail("'" + o.html + "': write failed");
+    if (Status s = replay::write_html_viewer(rec, o.html); !s) return fail(s.error().message);
     std::printf("Match viewer: %s\n", o.html.c_str());
     wrote = true;
   }

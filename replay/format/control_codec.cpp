@@ -86,6 +86,10 @@ proto::log::ControlBlock ControlBlockEncoder::take() {
   if (in_tick_) end_tick();
   proto::log::ControlBlock out;
   out.Swap(&block_);
+  // The next block is about as large: reserve now, so the ticks that fill it do not
+  // reallocate as it grows.
+  block_.mutable_received()->Reserve(out.received_size());
+  block_.mutable_duty_delta()->Reserve(out.duty_delta_size());
   return out;
 }
 

@@ -342,9 +342,13 @@ std::string html_viewer(const Recording& rec) {
 Status write_html_viewer(const std::string& log_path, const std::string& html_path) {
   Result<Recording> recording = read_recording(log_path);
   if (!recording) return recording.error();
+  return write_html_viewer(recording.value(), html_path);
+}
+
+Status write_html_viewer(const Recording& recording, const std::string& html_path) {
   std::ofstream out(html_path, std::ios::trunc);
   if (!out) return Error{"'" + html_path + "': cannot create: " + std::strerror(errno)};
-  out << html_viewer(recording.value());
+  out << html_viewer(recording);
   out.close();
   if (!out) return Error{"'" + html_path + "': write failed"};
   return Status::success();

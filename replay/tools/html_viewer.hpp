@@ -23,6 +23,8 @@ inline constexpr double kViewerMarginPx = 10.0;
 /// The page for a recording (frames are embedded at up to 30 per second of play).
 std::string html_viewer(const Recording& recording);
 
+/// Writes the viewer of a recording. Errors: the file cannot be written.
+Status write_html_viewer(const Recording& recording, const std::string& html_path);
 /// Reads the log (either kind) and writes the viewer. Errors: unreadable log, unwritable file.
 Status write_html_viewer(const std::string& log_path, const std::string& html_path);
 

@@ -37,7 +37,7 @@ Result<LogKind> detect_log_kind(const std::string& path) {
   return Error{"'" + path + "': offset 0: neither an omniteam match log (\"OMNILOG\") nor an SSL log file (\"SSL_LOG_FILE\")"};
 }
 
-Status read_omlog_records(LogReader& reader, Recording* out) {
+void read_omlog_records(LogReader& reader, Recording* out) {
   FrameDecoder decoder(wheel_counts(reader.header()), control_period_s(reader.header()));
   LogRecord record;
   while (reader.next(&record)) {
@@ -48,11 +48,11 @@ Status read_omlog_records(LogReader& reader, Recording* out) {
         WorldFrame decoded;
         if (!frame.ParseFromString(record.payload)) {
           out->stop = {false, record.offset, "frame record does not parse"};
-          return Status::success();
+          return;
         }
         if (Status s = decoder.decode(frame, &decoded); !s) {
           out->stop = {false, record.offset, s.error().message};
-          return Status::success();
+          return;
         }
         out->frames.push_back(std::move(decoded));
         break;
@@ -61,7 +61,7 @@ Status read_omlog_records(LogReader& reader, Recording* out) {
         proto::log::Events events;
         if (!events.ParseFromString(record.payload)) {
           out->stop = {false, record.offset, "events record does not parse"};
-          return Status::success();
+          return;
         }
         for (proto::log::Event& e : *events.mutable_events()) out->events.push_back(std::move(e));
         break;
@@ -75,7 +75,6 @@ Status read_omlog_records(LogReader& reader, Recording* out) {
   }
   out->stop = reader.stop();
   if (reader.index()) out->end = reader.index()->end();
-  return Status::success();
 }
 
 Result<Recording> read_recording(const std::string& path) {
@@ -88,7 +87,7 @@ Result<Recording> read_recording(const std::string& path) {
   recording.kind = LogKind::omlog;
   recording.header = reader.value().header();
   recording.file_bytes = reader.value().file_size();
-  if (Status s = read_omlog_records(reader.value(), &recording); !s) return s.error();
+  read_omlog_records(reader.value(), &recording);
   return recording;
 }
 

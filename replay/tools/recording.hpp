@@ -37,8 +37,9 @@ Result<LogKind> detect_log_kind(const std::string& path);
 /// version, no header).
 Result<Recording> read_recording(const std::string& path);
 
-/// Reads an .omlog's frames, events and end (LogReader positioned after the header).
-Status read_omlog_records(LogReader& reader, Recording* out);
+/// Reads an .omlog's frames, events and end (LogReader positioned after the header);
+/// damage ends reading and is recorded in out->stop.
+void read_omlog_records(LogReader& reader, Recording* out);
 
 /// The sim-time length of a control tick for the header (1 ms when unset).
 double control_period_s(const proto::log::LogHeader& header);

@@ -129,8 +129,7 @@ std::string summary_text(const Recording& r) {
         ++robot_slips;
         continue;
       }
-      if (change.rfind("healthy", 0) == 0 && h["time_s"].get<double>() == 0.0) continue;
-      if (change.rfind("healthy", 0) == 0) continue;
+      if (change.rfind("healthy", 0) == 0) continue;  // recoveries: the next change shows them
       char part[300];
       std::snprintf(part, sizeof part, "%s%.2f s %s", history.empty() ? "" : "; ", h["time_s"].get<double>(), change.c_str());
       history += part;
