@@ -35,10 +35,11 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   const std::string token = "bench";
-  omni::tools::ChildProcess server({server_binary, "--token", token, "--robots", std::to_string(robots), "--scenario",
+  const std::vector<std::string> secret = {"OMNITEAM_TOKEN=" + token};
+  omni::tools::ChildProcess server({server_binary, "--robots", std::to_string(robots), "--scenario",
                                     "idle", "--clock", clock, "--duration-s", std::to_string(duration_s),
                                     "--measure-latency", "--spin-us", std::to_string(spin_us)},
-                                   "bench_server");
+                                   "bench_server", secret);
   if (!server.wait_for_output("listening on", 10.0)) {
     std::fprintf(stderr, "server did not start: %s\n", server.errors().c_str());
     return 1;
@@ -52,8 +53,8 @@ int main(int argc, char** argv) {
   for (int i = 0; i < robots; ++i) {
     agents.push_back(std::make_unique<omni::tools::ChildProcess>(
         std::vector<std::string>{agent_binary, "--server", endpoint, "--team", i < blue ? "blue" : "yellow", "--robot",
-                                 std::to_string(i < blue ? i : i - blue), "--token", token},
-        "bench_agent_" + std::to_string(i)));
+                                 std::to_string(i < blue ? i : i - blue)},
+        "bench_agent_" + std::to_string(i), secret));
   }
   if (server.wait(duration_s * 3 + 60) != 0) {
     std::fprintf(stderr, "server failed: %s\n", server.errors().c_str());

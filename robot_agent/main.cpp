@@ -1,7 +1,8 @@
 // omniteam-agent: one robot's firmware as its own process.
-//   omniteam-agent --server 127.0.0.1:PORT --team blue --robot 3 --token T
+//   OMNITEAM_TOKEN=T omniteam-agent --server 127.0.0.1:PORT --team blue --robot 3
 // Every option can also come from the environment: OMNITEAM_SERVER, OMNITEAM_TEAM,
-// OMNITEAM_ROBOT, OMNITEAM_TOKEN.
+// OMNITEAM_ROBOT. The match token is a secret and comes from OMNITEAM_TOKEN only (a
+// command line is readable by every local user in /proc/PID/cmdline).
 #include <cstdlib>
 #include <iostream>
 
@@ -19,8 +20,20 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"blue", "yellow"}))
       ->required();
   app.add_option("--robot", config.robot_number, "Robot number")->envname("OMNITEAM_ROBOT")->check(CLI::Range(0, 15))->required();
-  app.add_option("--token", config.token, "Match token from the launcher")->envname("OMNITEAM_TOKEN")->required();
+  std::string token_on_command_line;
+  app.add_option("--token", token_on_command_line)->group("");  // hidden: refused below with the reason
   CLI11_PARSE(app, argc, argv);
+  if (!token_on_command_line.empty()) {
+    std::cerr << "omniteam-agent: --token is not accepted: a command line is readable by every local user; "
+                 "pass the match token in the environment variable OMNITEAM_TOKEN\n";
+    return 1;
+  }
+  const char* token = std::getenv("OMNITEAM_TOKEN");
+  if (token == nullptr || *token == '\0') {
+    std::cerr << "omniteam-agent: the match token is required in the environment variable OMNITEAM_TOKEN\n";
+    return 1;
+  }
+  config.token = token;
 
   if (omni::Status s = omni::agent::parse_endpoint(server, &config.server_host, &config.server_port); !s) {
     std::cerr << "omniteam-agent: --server: " << s.error().message << "\n";

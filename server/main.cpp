@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -62,7 +63,10 @@ int main(int argc, char** argv) {
   app.add_option("--robots", robots, "Number of robots (one agent each)")->check(CLI::Range(1, 32))->capture_default_str();
   app.add_option("--clock", clock, "lockstep or realtime")->check(CLI::IsMember({"lockstep", "realtime"}))->capture_default_str();
   app.add_option("--port", port, "UDP port on 127.0.0.1 (0: any free port)")->check(CLI::Range(0, 65535))->capture_default_str();
-  app.add_option("--token", token, "Match token agents must present")->envname("OMNITEAM_TOKEN");
+  // The match token is a secret: it comes from the environment (OMNITEAM_TOKEN) only, since
+  // every local user can read a command line in /proc/PID/cmdline.
+  std::string token_on_command_line;
+  app.add_option("--token", token_on_command_line)->group("");  // hidden: refused below with the reason
   app.add_option("--duration-s", duration_s, "Longest sim time to run [s]")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--control-period-ms", control_period_ms, "Control period [ms], a whole number of 1 ms physics steps")
       ->check(CLI::PositiveNumber)
@@ -104,6 +108,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1000.0));
   app.add_option("--log", match_options.log_path, "Match: write the match log (.omlog) here, for omniteam replay");
   CLI11_PARSE(app, argc, argv);
+  if (!token_on_command_line.empty()) {
+    std::fprintf(stderr,
+                 "omniteam-server: --token is not accepted: a command line is readable by every local user; "
+                 "pass the match token in the environment variable OMNITEAM_TOKEN\n");
+    return 1;
+  }
+  if (const char* from_environment = std::getenv("OMNITEAM_TOKEN")) token = from_environment;
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -111,7 +122,7 @@ int main(int argc, char** argv) {
   // A file-size limit makes a log write fail with EFBIG (a clear error) instead of killing us.
   std::signal(SIGXFSZ, SIG_IGN);
   if (token.empty() && !(match_mode && agents == "inproc")) {
-    std::fprintf(stderr, "omniteam-server: --token is required (or OMNITEAM_TOKEN)\n");
+    std::fprintf(stderr, "omniteam-server: a match token is required in the environment variable OMNITEAM_TOKEN\n");
     return 1;
   }
   if (match_mode) {

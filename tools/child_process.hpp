@@ -1,115 +1,67 @@
 #pragma once
-// A child process for launchers, benchmarks and tests: spawn a real binary with its
-// output in files, wait with a timeout, signal, and always reap (nothing is left behind:
-// the destructor kills and reaps a child that is still running).
+// A child process for launchers, benchmarks and tests: start a real binary with its output
+// in private files, wait with a timeout, signal it, and always reap it.
+//
+// Safety rules it keeps (issue #10):
+// - It signals only the child it started, by pid (> 1) or by the child's own process group
+//   (the child leads one), never 0 or −1, and never a child that did not start or was reaped.
+// - Children die with their launcher: each gets a parent-death signal (SIGTERM, so a
+//   server still closes its log), and it leads its own process group, so the launcher
+//   ends it and anything it started.
+// - Secrets travel in the environment (`environment`), never on the command line, which
+//   every local user can read in /proc/PID/cmdline.
+// - Output goes to files in a private directory (mode 0700, made with mkdtemp), opened with
+//   O_CREAT|O_EXCL|O_NOFOLLOW and mode 0600, so a planted symlink cannot redirect them.
 
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
+#include <sys/types.h>
 
-#include <chrono>
-#include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
-
-extern char** environ;
 
 namespace omni::tools {
 
 class ChildProcess {
  public:
-  /// Starts argv[0] with stdout and stderr redirected to files in a temp directory.
-  explicit ChildProcess(std::vector<std::string> argv, const std::string& name) {
-    stdout_path_ = "/tmp/omniteam_" + std::to_string(::getpid()) + "_" + name + ".out";
-    stderr_path_ = "/tmp/omniteam_" + std::to_string(::getpid()) + "_" + name + ".err";
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, stdout_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 2, stderr_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<char*> args;
-    for (std::string& a : argv) args.push_back(a.data());
-    args.push_back(nullptr);
-    if (posix_spawn(&pid_, args[0], &actions, nullptr, args.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&actions);
-  }
+  /// Starts argv[0] (a path; no PATH search) with stdin from /dev/null and stdout/stderr
+  /// in files. `name` labels those files (letters, digits, '_' and '-' are kept).
+  /// `environment` holds NAME=VALUE entries added to (or replacing) the inherited ones.
+  /// If it cannot start, started() is false and start_error() says why.
+  ChildProcess(std::vector<std::string> argv, const std::string& name, std::vector<std::string> environment = {});
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;
-  ~ChildProcess() {
-    if (pid_ > 0 && !exited_) {
-      ::kill(pid_, SIGKILL);
-      int status = 0;
-      ::waitpid(pid_, &status, 0);
-    }
-    std::remove(stdout_path_.c_str());
-    std::remove(stderr_path_.c_str());
-  }
+  /// Kills (SIGKILL, the child's group) and reaps a child still running; removes the files.
+  ~ChildProcess();
 
-  bool started() const { return pid_ > 0; }
+  bool started() const { return pid_ > 1; }
+  /// Why the child did not start ("" if it did).
+  const std::string& start_error() const { return start_error_; }
+  /// The child's pid, or −1 if it never started.
   pid_t pid() const { return pid_; }
-  void signal(int number) const {
-    if (pid_ > 0 && !exited_) ::kill(pid_, number);
-  }
+  /// Sends `number` to the child if it started and has not been reaped; otherwise nothing.
+  void signal(int number) const;
 
-  /// Without waiting: true (and *exit_code set) if the child has ended.
-  bool poll(int* exit_code) {
-    if (!exited_ && pid_ > 0) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        exited_ = true;
-        exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-    }
-    if (exited_ && exit_code != nullptr) *exit_code = exit_code_;
-    return exited_;
-  }
+  /// Without waiting: true (and *exit_code set) if the child has ended. A child that never
+  /// started counts as ended with exit code −1.
+  bool poll(int* exit_code);
 
-  /// Waits up to timeout_s; returns the exit code, or 128 + signal if a signal ended it, or
-  /// −1 if it was still running (it is then killed).
-  int wait(double timeout_s) {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    int code = -1;
-    for (;;) {
-      if (poll(&code)) return code;
-      if (std::chrono::steady_clock::now() >= deadline) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    ::kill(pid_, SIGKILL);
-    int status = 0;
-    ::waitpid(pid_, &status, 0);
-    exited_ = true;
-    exit_code_ = -1;
-    return -1;
-  }
+  /// Waits up to timeout_s; returns the exit code, 128 + signal if a signal ended it, or −1
+  /// if it was still running (it is then killed and reaped) or never started.
+  int wait(double timeout_s);
 
-  std::string output() const { return read(stdout_path_); }
-  std::string errors() const { return read(stderr_path_); }
+  std::string output() const;
+  std::string errors() const;
 
-  /// Waits until stdout contains `text` (up to timeout_s); true if it did.
-  bool wait_for_output(const std::string& text, double timeout_s) const {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (std::chrono::steady_clock::now() < deadline) {
-      if (output().find(text) != std::string::npos) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return false;
-  }
+  /// Waits until stdout contains `text` (up to timeout_s, or until the child ends); true if it did.
+  bool wait_for_output(const std::string& text, double timeout_s);
 
  private:
-  static std::string read(const std::string& path) {
-    std::ifstream file(path);
-    std::stringstream content;
-    content << file.rdbuf();
-    return content.str();
-  }
+  void kill_and_reap();
 
   pid_t pid_ = -1;
   bool exited_ = false;
   int exit_code_ = -1;
+  std::string start_error_;
+  std::string directory_;
   std::string stdout_path_;
   std::string stderr_path_;
 };

@@ -41,6 +41,7 @@ struct MatchOptions {
   double vision_latency_ms = 0.0;
   std::string log;
   bool html = false;
+  std::string agent_binary;  // empty: omniteam-agent next to omniteam
 };
 
 std::string random_token() {
@@ -110,17 +111,19 @@ int run_match(MatchOptions o) {
   if (o.html && o.log.empty()) o.log = "match.omlog";
   const std::filesystem::path bin = own_directory();
   const std::string server_binary = (bin / "omniteam-server").string();
-  const std::string agent_binary = (bin / "omniteam-agent").string();
+  const std::string agent_binary = o.agent_binary.empty() ? (bin / "omniteam-agent").string() : o.agent_binary;
   for (const std::string& path : {server_binary, agent_binary}) {
     if (::access(path.c_str(), X_OK) != 0) {
-      std::cerr << "omniteam match: cannot find " << path << " next to omniteam\n";
+      std::cerr << "omniteam match: cannot run " << path << "\n";
       return 1;
     }
   }
   const std::string token = random_token();
   char half[32];
   std::snprintf(half, sizeof half, "%g", o.duration_s / 2);
-  std::vector<std::string> args = {server_binary, "--match", "--token", token, "--robots-per-team",
+  // The token travels in the environment, never on a command line (readable by every local user).
+  const std::vector<std::string> secret_environment = {"OMNITEAM_TOKEN=" + token};
+  std::vector<std::string> args = {server_binary, "--match", "--robots-per-team",
                                    std::to_string(o.robots_per_team), "--half-s", half, "--blue", o.blue, "--yellow",
                                    o.yellow, "--clock", o.clock, "--control-period-ms", std::to_string(o.control_period_ms),
                                    "--seed", std::to_string(o.seed), "--division", o.division, "--agents", o.agents};
@@ -146,12 +149,14 @@ int run_match(MatchOptions o) {
   }
   std::signal(SIGINT, on_interrupt);
   std::signal(SIGTERM, on_interrupt);
-  ChildProcess server(args, "match_server");
+  std::signal(SIGHUP, on_interrupt);  // a closed terminal stops the match like Ctrl-C
+  ChildProcess server(args, "match_server", secret_environment);
   if (!server.started()) {
-    std::cerr << "omniteam match: cannot start " << server_binary << "\n";
+    std::cerr << "omniteam match: cannot start the server: " << server.start_error() << "\n";
     return 1;
   }
   std::vector<std::unique_ptr<ChildProcess>> agents;
+  std::vector<std::string> agent_names;
   if (o.agents == "process") {
     // Wait for the server's port, then one agent process per robot.
     while (server.output().find("listening on") == std::string::npos) {
@@ -168,9 +173,16 @@ int run_match(MatchOptions o) {
     for (const char* team : {"blue", "yellow"}) {
       for (int n = 0; n < o.robots_per_team; ++n) {
         agents.push_back(std::make_unique<ChildProcess>(
-            std::vector<std::string>{agent_binary, "--server", endpoint, "--team", team, "--robot", std::to_string(n),
-                                     "--token", token},
-            std::string("agent_") + team + std::to_string(n)));
+            std::vector<std::string>{agent_binary, "--server", endpoint, "--team", team, "--robot", std::to_string(n)},
+            std::string("agent_") + team + std::to_string(n), secret_environment));
+        agent_names.push_back(std::string(team) + " " + std::to_string(n));
+        if (!agents.back()->started()) {
+          server.signal(SIGINT);
+          server.wait(5.0);
+          std::cerr << "omniteam match: cannot start the agent of " << agent_names.back() << ": "
+                    << agents.back()->start_error() << "\n";
+          return 1;
+        }
       }
     }
   }
@@ -179,9 +191,17 @@ int run_match(MatchOptions o) {
   bool forwarded = false;
   int exit_code = -1;
   std::string shown;
+  std::string refused;  // an agent the server refused: the match is not the one asked for
   for (;;) {
     if (server.poll(&exit_code)) break;
-    if (g_interrupted && !forwarded) {
+    for (std::size_t a = 0; a < agents.size() && refused.empty(); ++a) {
+      int agent_code = 0;
+      // Exit code 2: refused at registration (wrong token, robot taken by another process).
+      if (agents[a]->poll(&agent_code) && agent_code == 2) {
+        refused = "the server refused the agent of " + agent_names[a] + ": " + agents[a]->errors();
+      }
+    }
+    if ((g_interrupted || !refused.empty()) && !forwarded) {
       server.signal(SIGINT);  // the server stops cleanly and tells the agents
       forwarded = true;
     }
@@ -198,9 +218,16 @@ int run_match(MatchOptions o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   if (tty && !o.quiet) std::fprintf(stderr, "\n");
-  for (auto& agent : agents) {
-    const int code = agent->wait(3.0);
-    if (code != 0) std::cerr << "omniteam match: an agent ended with " << code << ": " << agent->errors();
+  for (std::size_t a = 0; a < agents.size(); ++a) {
+    const int code = agents[a]->wait(3.0);
+    if (code != 0 && refused.empty()) {
+      std::cerr << "omniteam match: the agent of " << agent_names[a] << " ended with " << code << ": " << agents[a]->errors();
+    }
+  }
+  if (!refused.empty()) {
+    std::cerr << "omniteam match: " << refused;
+    if (refused.back() != '\n') std::cerr << "\n";
+    return 1;
   }
   if (exit_code != 0) {
     std::cerr << "omniteam match: " << server.errors();
@@ -262,6 +289,8 @@ void add_match_command(CLI::App& app, int* exit_code) {
   command->add_option("--vision-latency-ms", o->vision_latency_ms, "Delay of what strategies see [ms]")
       ->check(CLI::Range(0.0, 1000.0));
   command->add_option("--log", o->log, "Write the match log here (.omlog), for omniteam replay");
+  command->add_option("--agent-binary", o->agent_binary,
+                      "Run this firmware for every robot instead of the omniteam-agent next to omniteam");
   command->add_flag("--html", o->html, "Also write the match viewer next to the log (the log defaults to match.omlog)");
   command->callback([o, exit_code] { *exit_code = run_match(*o); });
 }

@@ -41,10 +41,10 @@ struct Server {
 };
 
 Server start_server(const std::vector<std::string>& extra, const std::string& name) {
-  std::vector<std::string> argv = {OMNITEAM_SERVER, "--token", kToken};
+  std::vector<std::string> argv = {OMNITEAM_SERVER};
   argv.insert(argv.end(), extra.begin(), extra.end());
   Server server;
-  server.process = std::make_unique<ChildProcess>(argv, name);
+  server.process = std::make_unique<ChildProcess>(argv, name, std::vector<std::string>{std::string("OMNITEAM_TOKEN=") + kToken});
   EXPECT_TRUE(server.process->wait_for_output("listening on", 10.0)) << server.process->errors();
   std::smatch match;
   const std::string out = server.process->output();
@@ -55,8 +55,8 @@ Server start_server(const std::vector<std::string>& extra, const std::string& na
 std::unique_ptr<ChildProcess> start_agent(int port, const std::string& team, int robot, const std::string& token,
                                      const std::string& name) {
   return std::make_unique<ChildProcess>(std::vector<std::string>{OMNITEAM_AGENT, "--server", "127.0.0.1:" + std::to_string(port),
-                                                            "--team", team, "--robot", std::to_string(robot), "--token", token},
-                                   name);
+                                                            "--team", team, "--robot", std::to_string(robot)},
+                                   name, std::vector<std::string>{"OMNITEAM_TOKEN=" + token});
 }
 
 nlohmann::json summary_of(const ChildProcess& server) {

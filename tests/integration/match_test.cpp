@@ -94,8 +94,8 @@ TEST(Match, OpenMotorMakesTheRobotDegradedQuicklyAndItsCommandsRespectTheReduced
 }
 
 TEST(Match, KilledAgentIsMarkedUnresponsiveAndTakenOutWhileTheMatchCompletes) {
-  ChildProcess server({OMNITEAM_SERVER, "--match", "--token", "kill-test", "--robots-per-team", "2", "--half-s", "8"},
-                      "match_kill_server");
+  const std::vector<std::string> token = {"OMNITEAM_TOKEN=kill-test"};
+  ChildProcess server({OMNITEAM_SERVER, "--match", "--robots-per-team", "2", "--half-s", "8"}, "match_kill_server", token);
   ASSERT_TRUE(server.wait_for_output("listening on", 10.0)) << server.errors();
   std::smatch match;
   const std::string first = server.output();
@@ -105,9 +105,8 @@ TEST(Match, KilledAgentIsMarkedUnresponsiveAndTakenOutWhileTheMatchCompletes) {
   for (const char* team : {"blue", "yellow"}) {
     for (int n = 0; n < 2; ++n) {
       agents.push_back(std::make_unique<ChildProcess>(
-          std::vector<std::string>{OMNITEAM_AGENT, "--server", endpoint, "--team", team, "--robot", std::to_string(n),
-                                   "--token", "kill-test"},
-          std::string("kill_agent_") + team + std::to_string(n)));
+          std::vector<std::string>{OMNITEAM_AGENT, "--server", endpoint, "--team", team, "--robot", std::to_string(n)},
+          std::string("kill_agent_") + team + std::to_string(n), token));
     }
   }
   ASSERT_TRUE(server.wait_for_output("progress: t", 20.0));
@@ -192,7 +191,7 @@ TEST(Match, CtrlCStopsTheMatchCleanly) {
   ASSERT_TRUE(summary.is_object());
   EXPECT_TRUE(summary["stopped"].get<bool>());
   EXPECT_LT(summary["sim_time_s"].get<double>(), 300.0);
-  EXPECT_EQ(match.errors().find("an agent ended with"), std::string::npos) << match.errors();
+  EXPECT_EQ(match.errors().find("ended with"), std::string::npos) << match.errors();
   std::filesystem::remove(summary_path);
 }
 

@@ -1,0 +1,138 @@
+// omniteam match as a launcher, tried as an attacker and a careless user would (issue #10):
+// the match token is on no command line, the children die with the launcher whatever
+// ends it, and an agent the server refuses makes the match fail with the reason.
+
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "tools/child_process.hpp"
+
+namespace omni {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+using tools::ChildProcess;
+
+std::string read_file(const std::string& path) {
+  std::ifstream file(path);
+  std::stringstream content;
+  content << file.rdbuf();
+  return content.str();
+}
+
+// Pids whose parent is `parent`, from /proc.
+std::vector<pid_t> children_of(pid_t parent) {
+  std::vector<pid_t> children;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    const std::string stat = read_file(entry.path().string() + "/stat");
+    const auto close = stat.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 2));
+    char state = 0;
+    pid_t ppid = 0;
+    rest >> state >> ppid;
+    if (ppid == parent && state != 'Z') children.push_back(static_cast<pid_t>(std::stoi(name)));
+  }
+  return children;
+}
+
+bool reaped_within(pid_t pid, double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (::waitpid(pid, nullptr, WNOHANG) == pid) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
+TEST(LauncherSafety, MatchTokenIsOnNoCommandLineAndTheChildrenDieWhenTheLauncherIsKilled) {
+  ChildProcess match({OMNITEAM, "match", "--robots-per-team", "2", "--duration-s", "600", "--quiet"}, "safety_match");
+  ASSERT_TRUE(match.started()) << match.start_error();
+  // The server and 4 agents, each with its command line read while it runs.
+  std::vector<pid_t> children;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  auto started_binaries = [&] {
+    // Children that have exec'd their binary (between fork and exec they are still omniteam).
+    std::size_t count = 0;
+    for (pid_t child : children) {
+      const std::string line = read_file("/proc/" + std::to_string(child) + "/cmdline");
+      count += line.rfind(OMNITEAM_SERVER, 0) == 0 || line.rfind(OMNITEAM_AGENT, 0) == 0;
+    }
+    return count;
+  };
+  while ((children.size() < 5 || started_binaries() < 5) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    children = children_of(match.pid());
+  }
+  ASSERT_EQ(children.size(), 5u) << match.errors();
+  std::string token;
+  std::vector<std::string> command_lines;
+  for (pid_t child : children) {
+    command_lines.push_back(read_file("/proc/" + std::to_string(child) + "/cmdline"));
+    std::string environment = read_file("/proc/" + std::to_string(child) + "/environ");
+    std::replace(environment.begin(), environment.end(), '\0', '\n');
+    const auto at = environment.find("OMNITEAM_TOKEN=");
+    ASSERT_NE(at, std::string::npos) << "every child gets the token in its environment";
+    const std::string value = environment.substr(at + 15, environment.find('\n', at) - at - 15);
+    if (token.empty()) token = value;
+    EXPECT_EQ(value, token);
+  }
+  ASSERT_GE(token.size(), 32u) << "a 128-bit random token";
+  for (const std::string& line : command_lines) {
+    EXPECT_THAT(line, Not(HasSubstr(token)));
+    EXPECT_THAT(line, Not(HasSubstr("--token")));
+  }
+
+  // SIGKILL the launcher: it can do nothing about it, so its children must end by themselves.
+  ASSERT_EQ(::prctl(PR_SET_CHILD_SUBREAPER, 1), 0);  // orphans come to this process, to be reaped here
+  match.signal(SIGKILL);
+  EXPECT_EQ(match.wait(5.0), 128 + SIGKILL);
+  for (pid_t child : children) {
+    const bool ended = reaped_within(child, 3.0);
+    EXPECT_TRUE(ended) << "pid " << child << " outlived omniteam match";
+    if (!ended) {
+      ::kill(child, SIGKILL);
+      reaped_within(child, 1.0);
+    }
+  }
+  ::prctl(PR_SET_CHILD_SUBREAPER, 0);
+}
+
+TEST(LauncherSafety, AnAgentRefusedAtRegistrationMakesTheMatchFailWithTheReason) {
+  // Firmware that presents the wrong token: the server refuses it, and the match cannot be
+  // the one asked for.
+  const std::filesystem::path directory = std::filesystem::temp_directory_path() / ("omniteam_refused_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(directory);
+  const std::filesystem::path wrapper = directory / "wrong_token_agent.sh";
+  {
+    std::ofstream script(wrapper);
+    script << "#!/bin/sh\nOMNITEAM_TOKEN=not-the-token exec " << OMNITEAM_AGENT << " \"$@\"\n";
+  }
+  std::filesystem::permissions(wrapper, std::filesystem::perms::owner_all);
+  ChildProcess match({OMNITEAM, "match", "--robots-per-team", "1", "--duration-s", "20", "--quiet", "--agent-binary",
+                      wrapper.string()},
+                     "refused_match");
+  EXPECT_EQ(match.wait(60.0), 1) << match.errors();
+  EXPECT_THAT(match.errors(), HasSubstr("refused the agent of"));
+  EXPECT_THAT(match.errors(), HasSubstr("wrong match token"));
+  std::filesystem::remove_all(directory);
+}
+
+}  // namespace
+}  // namespace omni

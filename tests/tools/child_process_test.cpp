@@ -1,0 +1,185 @@
+// ChildProcess, the launcher helper every omniteam launcher and integration test uses:
+// it signals only what it started, keeps secrets off command lines, writes its output
+// files privately, and its children die with it (issue #10, defects 1, 4 and 12).
+
+#include "tools/child_process.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace omni::tools {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+// A process of our own that must survive whatever the code under test does.
+class Sentinel {
+ public:
+  Sentinel() {
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+      for (;;) ::pause();
+    }
+  }
+  ~Sentinel() {
+    if (pid_ > 1) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  /// Still running (not ended, not a zombie).
+  bool alive() const {
+    int status = 0;
+    return pid_ > 1 && ::waitpid(pid_, &status, WNOHANG) == 0;
+  }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+std::string read_file(const std::string& path) {
+  std::ifstream file(path);
+  std::stringstream content;
+  content << file.rdbuf();
+  return content.str();
+}
+
+// Waits (bounded) for `pid`, a child of this process, to end; true if it did.
+bool reaped_within(pid_t pid, double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (::waitpid(pid, &status, WNOHANG) == pid) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
+TEST(ChildProcess, NeverStartedChildIsNeverSignalledAndOtherProcessesSurvive) {
+  Sentinel sentinel;
+  ASSERT_TRUE(sentinel.alive());
+  {
+    ChildProcess missing({"/nonexistent/omniteam-binary", "--flag"}, "missing");
+    EXPECT_FALSE(missing.started());
+    EXPECT_EQ(missing.pid(), -1);
+    EXPECT_THAT(missing.start_error(), HasSubstr("/nonexistent/omniteam-binary"));
+    EXPECT_THAT(missing.errors(), HasSubstr("No such file"));
+    missing.signal(SIGKILL);
+    EXPECT_EQ(missing.wait(0.05), -1);
+    int code = 0;
+    EXPECT_TRUE(missing.poll(&code));
+    EXPECT_EQ(code, -1);
+  }  // the destructor too
+  ChildProcess empty({}, "empty");
+  EXPECT_FALSE(empty.started());
+  EXPECT_EQ(empty.wait(0.05), -1);
+  EXPECT_TRUE(sentinel.alive());
+}
+
+TEST(ChildProcess, WaitKillsOnlyItsOwnChildAfterTheTimeout) {
+  Sentinel sentinel;
+  ChildProcess sleeper({"/bin/sleep", "30"}, "sleeper");
+  ASSERT_TRUE(sleeper.started()) << sleeper.start_error();
+  EXPECT_EQ(sleeper.wait(0.1), -1);  // still running: killed and reaped
+  EXPECT_EQ(::kill(sleeper.pid(), 0), -1);
+  EXPECT_TRUE(sentinel.alive());
+  sleeper.signal(SIGKILL);  // reaped: nothing is signalled any more
+  EXPECT_TRUE(sentinel.alive());
+}
+
+TEST(ChildProcess, ReportsExitCodesAndSignals) {
+  ChildProcess ok({"/bin/sh", "-c", "echo out; echo err >&2; exit 3"}, "codes");
+  EXPECT_EQ(ok.wait(10.0), 3);
+  EXPECT_EQ(ok.output(), "out\n");
+  EXPECT_EQ(ok.errors(), "err\n");
+  ChildProcess killed({"/bin/sleep", "30"}, "killed");
+  killed.signal(SIGTERM);
+  EXPECT_EQ(killed.wait(10.0), 128 + SIGTERM);
+}
+
+TEST(ChildProcess, SecretsTravelInTheEnvironmentNotOnTheCommandLine) {
+  ChildProcess child({"/bin/sh", "-c", "echo \"token=$OMNITEAM_TOKEN\"; sleep 30"}, "secret",
+                     {"OMNITEAM_TOKEN=s3cret-4711"});
+  ASSERT_TRUE(child.wait_for_output("token=", 10.0));
+  EXPECT_EQ(child.output(), "token=s3cret-4711\n");
+  const std::string cmdline = read_file("/proc/" + std::to_string(child.pid()) + "/cmdline");
+  EXPECT_FALSE(cmdline.empty());
+  EXPECT_THAT(cmdline, Not(HasSubstr("s3cret")));
+}
+
+TEST(ChildProcess, OutputFilesArePrivateAndAPlantedSymlinkIsNotFollowed) {
+  // The old launcher wrote /tmp/omniteam_<pid>_<name>.out with O_TRUNC: a symlink planted
+  // there overwrote its target. Plant one and check the victim is untouched.
+  const std::filesystem::path victim = std::filesystem::temp_directory_path() / ("omniteam_victim_" + std::to_string(::getpid()));
+  { std::ofstream(victim) << "precious\n"; }
+  const std::string planted = "/tmp/omniteam_" + std::to_string(::getpid()) + "_planted.out";
+  std::filesystem::remove(planted);
+  std::filesystem::create_symlink(victim, planted);
+  {
+    ChildProcess child({"/bin/sh", "-c", "echo hello; sleep 30"}, "planted");
+    ASSERT_TRUE(child.wait_for_output("hello", 10.0));
+    // Find the child's stdout through /proc: a file in a private directory.
+    const std::filesystem::path out = std::filesystem::read_symlink("/proc/" + std::to_string(child.pid()) + "/fd/1");
+    struct stat file_info {};
+    ASSERT_EQ(::stat(out.c_str(), &file_info), 0);
+    EXPECT_EQ(file_info.st_mode & 0777, 0600u);
+    struct stat directory_info {};
+    ASSERT_EQ(::stat(out.parent_path().c_str(), &directory_info), 0);
+    EXPECT_EQ(directory_info.st_mode & 0777, 0700u);
+    EXPECT_NE(out.string(), planted);
+  }
+  EXPECT_EQ(read_file(victim), "precious\n");
+  std::filesystem::remove(planted);
+  std::filesystem::remove(victim);
+}
+
+TEST(ChildProcess, ChildrenDieWithTheirLauncherWhateverEndsIt) {
+  // This process adopts orphans, so the grandchild can be waited for here.
+  ASSERT_EQ(::prctl(PR_SET_CHILD_SUBREAPER, 1), 0);
+  for (int signal_number : {SIGKILL, SIGHUP}) {
+    int pipe_fds[2];
+    ASSERT_EQ(::pipe(pipe_fds), 0);
+    const pid_t launcher = ::fork();
+    if (launcher == 0) {
+      // A launcher: starts a long child, says its pid, waits to be ended.
+      ::close(pipe_fds[0]);
+      ChildProcess child({"/bin/sleep", "30"}, "orphan");
+      const pid_t pid = child.pid();
+      if (::write(pipe_fds[1], &pid, sizeof pid) != static_cast<ssize_t>(sizeof pid)) ::_exit(1);
+      for (;;) ::pause();
+    }
+    ::close(pipe_fds[1]);
+    pid_t grandchild = -1;
+    ASSERT_EQ(::read(pipe_fds[0], &grandchild, sizeof grandchild), static_cast<ssize_t>(sizeof grandchild));
+    ::close(pipe_fds[0]);
+    ASSERT_GT(grandchild, 1);
+    ::kill(launcher, signal_number);
+    ASSERT_TRUE(reaped_within(launcher, 5.0));
+    const bool ended = reaped_within(grandchild, 2.0);
+    EXPECT_TRUE(ended) << "the child outlived its launcher (signal " << signal_number << ")";
+    if (!ended) {  // never leave it behind
+      ::kill(grandchild, SIGKILL);
+      reaped_within(grandchild, 1.0);
+    }
+  }
+  ::prctl(PR_SET_CHILD_SUBREAPER, 0);
+}
+
+}  // namespace
+}  // namespace omni::tools

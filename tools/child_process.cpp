@@ -1,0 +1,219 @@
+#include "tools/child_process.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+extern char** environ;
+
+namespace omni::tools {
+namespace {
+
+std::string safe_label(const std::string& name) {
+  std::string label;
+  for (char c : name) {
+    const bool keep = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+    label.push_back(keep ? c : '_');
+  }
+  return label.empty() ? "child" : label.substr(0, 64);
+}
+
+// A private directory for one child's output files: mode 0700, a fresh random name.
+std::string make_private_directory() {
+  const char* base = std::getenv("TMPDIR");
+  std::string pattern = std::string(base != nullptr && *base == '/' ? base : "/tmp") + "/omniteam-XXXXXX";
+  if (::mkdtemp(pattern.data()) == nullptr) return {};
+  return pattern;
+}
+
+int open_private_file(const std::string& path) {
+  return ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream file(path);
+  std::stringstream content;
+  content << file.rdbuf();
+  return content.str();
+}
+
+// The inherited environment with `extra` (NAME=VALUE) added, replacing same-named entries.
+std::vector<std::string> merged_environment(const std::vector<std::string>& extra) {
+  std::vector<std::string> merged;
+  for (char** entry = environ; entry != nullptr && *entry != nullptr; ++entry) {
+    const std::string text = *entry;
+    const std::string name = text.substr(0, text.find('='));
+    bool replaced = false;
+    for (const std::string& e : extra) replaced = replaced || e.substr(0, e.find('=')) == name;
+    if (!replaced) merged.push_back(text);
+  }
+  merged.insert(merged.end(), extra.begin(), extra.end());
+  return merged;
+}
+
+}  // namespace
+
+ChildProcess::ChildProcess(std::vector<std::string> argv, const std::string& name, std::vector<std::string> environment) {
+  if (argv.empty()) {
+    start_error_ = "no program to start";
+    return;
+  }
+  directory_ = make_private_directory();
+  if (directory_.empty()) {
+    start_error_ = std::string("cannot make a private temp directory: ") + std::strerror(errno);
+    return;
+  }
+  const std::string label = safe_label(name);
+  stdout_path_ = directory_ + "/" + label + ".out";
+  stderr_path_ = directory_ + "/" + label + ".err";
+  const int out_fd = open_private_file(stdout_path_);
+  const int err_fd = open_private_file(stderr_path_);
+  const int null_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+  int exec_pipe[2] = {-1, -1};
+  if (out_fd < 0 || err_fd < 0 || null_fd < 0 || ::pipe2(exec_pipe, O_CLOEXEC) != 0) {
+    start_error_ = std::string("cannot create the output files in ") + directory_ + ": " + std::strerror(errno);
+    for (int fd : {out_fd, err_fd, null_fd, exec_pipe[0], exec_pipe[1]}) {
+      if (fd >= 0) ::close(fd);
+    }
+    return;
+  }
+
+  // Everything the child needs is built before fork(): after it, in a threaded parent,
+  // the child may only make async-signal-safe calls.
+  std::vector<char*> args;
+  for (std::string& a : argv) args.push_back(a.data());
+  args.push_back(nullptr);
+  std::vector<std::string> env_strings = merged_environment(environment);
+  std::vector<char*> env;
+  for (std::string& e : env_strings) env.push_back(e.data());
+  env.push_back(nullptr);
+  const pid_t parent = ::getpid();
+
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::setpgid(0, 0);
+    // Die with the launcher, whatever ends it (SIGKILL included); if it is already gone, stop now.
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) ::_exit(127);
+    sigset_t none;
+    sigemptyset(&none);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
+    ::dup2(null_fd, 0);
+    ::dup2(out_fd, 1);
+    ::dup2(err_fd, 2);
+    ::execve(args[0], args.data(), env.data());
+    const int error = errno;
+    ssize_t ignored = ::write(exec_pipe[1], &error, sizeof error);
+    (void)ignored;
+    ::_exit(127);
+  }
+  const int fork_error = errno;
+  ::close(exec_pipe[1]);
+  ::close(out_fd);
+  ::close(err_fd);
+  ::close(null_fd);
+  if (pid < 0) {
+    ::close(exec_pipe[0]);
+    start_error_ = std::string("fork: ") + std::strerror(fork_error);
+    return;
+  }
+  ::setpgid(pid, pid);  // also from the parent: no window in which the group does not exist yet
+  // The pipe closes on a successful exec (close-on-exec) or carries exec's errno.
+  int exec_error = 0;
+  ssize_t got = 0;
+  do {
+    got = ::read(exec_pipe[0], &exec_error, sizeof exec_error);
+  } while (got < 0 && errno == EINTR);
+  ::close(exec_pipe[0]);
+  if (got == static_cast<ssize_t>(sizeof exec_error)) {
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    start_error_ = "cannot run " + argv[0] + ": " + std::strerror(exec_error);
+    return;
+  }
+  pid_ = pid;
+}
+
+ChildProcess::~ChildProcess() {
+  if (started() && !exited_) kill_and_reap();
+  std::error_code ignored;
+  if (!stdout_path_.empty()) std::filesystem::remove(stdout_path_, ignored);
+  if (!stderr_path_.empty()) std::filesystem::remove(stderr_path_, ignored);
+  if (!directory_.empty()) std::filesystem::remove(directory_, ignored);
+}
+
+void ChildProcess::signal(int number) const {
+  if (started() && !exited_) ::kill(pid_, number);
+}
+
+void ChildProcess::kill_and_reap() {
+  // The child leads its own group (pgid == pid_) until it is reaped, so −pid_ names only
+  // the child and what it started. pid_ > 1 is checked by the callers (started()).
+  ::kill(-pid_, SIGKILL);
+  ::kill(pid_, SIGKILL);
+  int status = 0;
+  while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+  }
+  exited_ = true;
+  exit_code_ = -1;
+}
+
+bool ChildProcess::poll(int* exit_code) {
+  if (!started()) {
+    if (exit_code != nullptr) *exit_code = -1;
+    return true;
+  }
+  if (!exited_) {
+    int status = 0;
+    if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+      exited_ = true;
+      exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    }
+  }
+  if (exited_ && exit_code != nullptr) *exit_code = exit_code_;
+  return exited_;
+}
+
+int ChildProcess::wait(double timeout_s) {
+  if (!started()) return -1;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  int code = -1;
+  for (;;) {
+    if (poll(&code)) return code;
+    if (std::chrono::steady_clock::now() >= deadline) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  kill_and_reap();
+  return -1;
+}
+
+std::string ChildProcess::output() const { return stdout_path_.empty() ? std::string() : read_file(stdout_path_); }
+std::string ChildProcess::errors() const {
+  if (!start_error_.empty()) return start_error_ + "\n";
+  return stderr_path_.empty() ? std::string() : read_file(stderr_path_);
+}
+
+bool ChildProcess::wait_for_output(const std::string& text, double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  for (;;) {
+    if (output().find(text) != std::string::npos) return true;
+    if (poll(nullptr) || std::chrono::steady_clock::now() >= deadline) {
+      return output().find(text) != std::string::npos;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+}  // namespace omni::tools
