@@ -19,8 +19,9 @@ foreach(file ${omni_proto_files})
     COMMENT "protoc ${file}"
     VERBATIM)
 endforeach()
-add_library(omni_proto ${omni_proto_sources} ${omni_proto_headers})
+# agent_link_checks: what a received message may hold, checked once per message type.
+add_library(omni_proto ${omni_proto_sources} ${omni_proto_headers} agent_link_checks.cc)
 add_library(omni::proto ALIAS omni_proto)
 # Generated headers are included as "proto/agent_link.pb.h".
-target_include_directories(omni_proto PUBLIC ${PROJECT_BINARY_DIR})
+target_include_directories(omni_proto PUBLIC ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 target_link_libraries(omni_proto PUBLIC protobuf::libprotobuf)

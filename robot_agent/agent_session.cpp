@@ -3,6 +3,8 @@
 #include <cmath>
 #include <string>
 
+#include "proto/agent_link_checks.hpp"
+
 namespace omni::agent {
 
 Result<RobotModel> model_from_description(const proto::RobotDescription& d) {
@@ -45,10 +47,9 @@ Result<AgentSession> AgentSession::create(const proto::Welcome& welcome, const C
 
 Status AgentSession::handle(const proto::ControlTick& tick, proto::WheelOutput* output) {
   const int n = controller_.kinematics().wheel_count();
-  if (tick.encoder_counts_size() != n || tick.motor_current_a_size() != n) {
-    return Error{"control tick " + std::to_string(tick.tick()) + ": " + std::to_string(tick.encoder_counts_size()) +
-                 " encoder counts and " + std::to_string(tick.motor_current_a_size()) + " currents for " +
-                 std::to_string(n) + " wheels"};
+  // The decode boundary: nothing below reads a field this check has not bounded.
+  if (const char* problem = proto::control_tick_problem(tick, n)) {
+    return Error{"control tick " + std::to_string(tick.tick()) + " for " + std::to_string(n) + " wheels: " + problem};
   }
   ControllerInput& in = input_;
   in.tick = tick.tick();
@@ -64,11 +65,6 @@ Status AgentSession::handle(const proto::ControlTick& tick, proto::WheelOutput* 
   }
   in.gyro_radps = tick.gyro_radps();
   in.applied_output_tick_plus_one = tick.applied_output_tick_plus_one();
-  // Non-finite numbers from the link would poison the integrators: treat as a bad tick.
-  if (!std::isfinite(in.vx_mps) || !std::isfinite(in.vy_mps) || !std::isfinite(in.omega_radps) ||
-      !std::isfinite(in.gyro_radps) || !std::isfinite(in.kick_speed_mps)) {
-    return Error{"control tick " + std::to_string(tick.tick()) + ": non-finite command or gyro"};
-  }
 
   const ControllerOutput& out = controller_.tick(in);
   output->set_tick(tick.tick());

@@ -10,6 +10,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "proto/agent_link_checks.hpp"
+
 namespace omni::server {
 namespace {
 
@@ -36,13 +38,6 @@ void frame_tick(const proto::ControlTick& tick, std::string* out) {
   const std::size_t header = out->size();
   out->resize(header + size);
   tick.SerializeWithCachedSizesToArray(reinterpret_cast<std::uint8_t*>(out->data() + header));
-}
-
-bool finite_output(const proto::WheelOutput& out) {
-  for (double v : out.voltage_v()) {
-    if (!std::isfinite(v)) return false;
-  }
-  return std::isfinite(out.kick_speed_mps());
 }
 
 }  // namespace
@@ -206,8 +201,10 @@ void AgentHub::handle(const sockaddr_in& from, const char* data, std::size_t siz
   const auto r = static_cast<std::size_t>(robot);
   RobotLinkCounters& counters = robot_counters_[r];
   proto::WheelOutput* output = packet_.mutable_output();
+  // The decode boundary: every repeated field bounded by what this robot has, every number
+  // finite, before anything (the tick loop, the monitor, the log) reads the answer.
   const int wheels = robots_[r].welcome.robot().axis_angles_rad_size();
-  if (output->voltage_v_size() != wheels || !finite_output(*output)) {
+  if (proto::wheel_output_problem(*output, wheels) != nullptr) {
     ++counters.malformed;
     return;
   }

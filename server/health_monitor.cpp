@@ -1,8 +1,11 @@
 #include "server/health_monitor.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdio>
+
+#include "proto/agent_link_checks.hpp"
 
 namespace omni::server {
 
@@ -70,7 +73,9 @@ void HealthMonitor::observe(field::World& world, std::span<const proto::WheelOut
     if (status.has_capability()) {
       record.omnidirectional = capability.omnidirectional();
       record.speed_scale = std::clamp(capability.speed_scale(), 0.0, 1.0);
-      const int vectors = capability.achievable_motions_size() / 3;
+      // Bounded at the decode boundary (proto::capability_problem); the basis holds at most 3.
+      assert(proto::capability_problem(capability) == nullptr);
+      const int vectors = std::min(capability.achievable_motions_size() / 3, proto::kMaxAchievableMotions);
       record.achievable = kinematics::BodyBasis::Zero(3, vectors);
       for (int c = 0; c < vectors; ++c) {
         for (int r = 0; r < 3; ++r) record.achievable(r, c) = capability.achievable_motions(3 * c + r);

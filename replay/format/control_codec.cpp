@@ -1,6 +1,9 @@
 #include "replay/format/control_codec.hpp"
 
 #include <algorithm>
+#include <cmath>
+
+#include "proto/agent_link_checks.hpp"
 
 namespace omni::replay {
 namespace {
@@ -122,6 +125,16 @@ Status ControlBlockDecoder::load(const proto::log::ControlBlock& block) {
     if (extra.robot() >= wheel_counts_.size() || extra.tick_offset() >= block.ticks()) {
       return Error{"control block at tick " + std::to_string(block.first_tick()) + ": an extra for robot " +
                    std::to_string(extra.robot()) + " at offset " + std::to_string(extra.tick_offset()) + " is out of range"};
+    }
+    // The same bounds as on the link: a log is outside input too.
+    proto::AgentStatus status;
+    status.mutable_wheel_health()->CopyFrom(extra.wheel_health());
+    if (extra.has_capability()) *status.mutable_capability() = extra.capability();
+    const char* problem = proto::agent_status_problem(status, wheel_counts_[extra.robot()]);
+    if (problem == nullptr && !std::isfinite(extra.kick_speed_mps())) problem = "kick_speed_mps is not finite";
+    if (problem != nullptr) {
+      return Error{"control block at tick " + std::to_string(block.first_tick()) + ": the answer of robot " +
+                   std::to_string(extra.robot()) + " at offset " + std::to_string(extra.tick_offset()) + ": " + problem};
     }
   }
   block_ = block;

@@ -385,6 +385,8 @@ TEST(ControlCodec, OutputsRoundTripTickByTickWithExtrasOnlyWhenTheyChange) {
   proto::AgentStatus failed;
   failed.add_wheel_health(proto::WHEEL_HEALTH_OK);
   failed.add_wheel_health(proto::WHEEL_HEALTH_FAILED);
+  failed.add_wheel_health(proto::WHEEL_HEALTH_OK);
+  failed.add_wheel_health(proto::WHEEL_HEALTH_OK);
   failed.mutable_capability()->set_speed_scale(0.5);
   for (std::uint64_t t = 10; t < 30; ++t) {
     encoder.begin_tick(t);
@@ -412,7 +414,7 @@ TEST(ControlCodec, OutputsRoundTripTickByTickWithExtrasOnlyWhenTheyChange) {
     EXPECT_EQ(decoder.answer(0).duty[1], -static_cast<std::int32_t>(t));
     EXPECT_EQ(decoder.answer(0).duty[3], 4096);
     EXPECT_EQ(decoder.answer(0).kick_speed_mps, t == 20 ? 3.0 : 0.0);
-    EXPECT_EQ(decoder.answer(0).status.wheel_health_size(), t >= 25 ? 2 : 0);
+    EXPECT_EQ(decoder.answer(0).status.wheel_health_size(), t >= 25 ? 4 : 0);
     EXPECT_EQ(decoder.answer(0).status.has_capability(), t >= 25);
     EXPECT_EQ(decoder.received(1), t % 3 != 0);
     if (t % 3 != 0) {
@@ -434,6 +436,37 @@ TEST(ControlCodec, OutputsRoundTripTickByTickWithExtrasOnlyWhenTheyChange) {
   short_block.mutable_duty_delta()->RemoveLast();
   ControlBlockDecoder fresh({4, 3});
   EXPECT_FALSE(fresh.load(short_block).ok());
+}
+
+TEST(ControlCodec, AnswersThatDoNotFitTheRobotAreRefusedAtLoad) {
+  // A log is outside input: the same bytes that crashed the monitor over the link
+  // (issue #10, defect 2) must be refused when a block is loaded, naming what is wrong.
+  ControlBlockEncoder encoder({4});
+  encoder.begin_tick(0);
+  const std::int32_t duties[4] = {0, 0, 0, 0};
+  proto::AgentStatus status;
+  for (int w = 0; w < 4; ++w) status.add_wheel_health(proto::WHEEL_HEALTH_OK);
+  status.mutable_capability()->set_speed_scale(1.0);
+  encoder.add_answer(0, duties, 0.0, false, 0, status, false);
+  const proto::log::ControlBlock good = encoder.take();
+  ASSERT_EQ(good.extras_size(), 1);
+  for (int numbers : {0, 8, 9, 10, 12, 30, 150}) {
+    proto::log::ControlBlock block = good;
+    for (int i = 0; i < numbers; ++i) block.mutable_extras(0)->mutable_capability()->add_achievable_motions(0.5);
+    ControlBlockDecoder decoder({4});
+    const Status s = decoder.load(block);
+    const bool fits = numbers % 3 == 0 && numbers <= 9;
+    EXPECT_EQ(s.ok(), fits) << numbers << " numbers";
+    if (!fits) {
+      EXPECT_THAT(s.error().message, HasSubstr("achievable_motions")) << numbers << " numbers";
+    }
+  }
+  proto::log::ControlBlock extra_wheels = good;
+  extra_wheels.mutable_extras(0)->add_wheel_health(proto::WHEEL_HEALTH_OK);
+  ControlBlockDecoder decoder({4});
+  const Status s = decoder.load(extra_wheels);
+  ASSERT_FALSE(s.ok());
+  EXPECT_THAT(s.error().message, HasSubstr("wheel_health"));
 }
 
 }  // namespace

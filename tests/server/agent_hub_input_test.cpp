@@ -1,0 +1,157 @@
+// The agent hub's decode boundary over a real UDP socket (issue #10, defect 2): an answer
+// whose repeated fields do not fit what the server holds is counted and dropped before the
+// tick loop, the health monitor or the log reads it. Before the fix, 12 numbers in
+// capability.achievable_motions overflowed the monitor's 3 × 3 basis (SIGSEGV).
+
+#include <arpa/inet.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "proto/agent_link_checks.hpp"
+#include "server/agent_hub.hpp"
+#include "server/health_monitor.hpp"
+#include "server/match.hpp"
+#include "server/scenario_setup.hpp"
+
+namespace omni::server {
+namespace {
+
+constexpr const char* kToken = "hub-input-test";
+
+// A hand-made agent: a UDP socket on loopback that speaks the link's messages.
+class RawAgent {
+ public:
+  explicit RawAgent(std::uint16_t port) {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in server{};
+    server.sin_family = AF_INET;
+    server.sin_port = htons(port);
+    inet_pton(AF_INET, "127.0.0.1", &server.sin_addr);
+    ::connect(fd_, reinterpret_cast<const sockaddr*>(&server), sizeof server);
+  }
+  ~RawAgent() { ::close(fd_); }
+  void send(const proto::AgentPacket& packet) const {
+    const std::string bytes = packet.SerializeAsString();
+    ::send(fd_, bytes.data(), bytes.size(), 0);
+  }
+
+ private:
+  int fd_ = -1;
+};
+
+proto::WheelOutput answer_with_motions(int numbers, int wheels) {
+  proto::WheelOutput out;
+  out.set_tick(0);
+  for (int w = 0; w < wheels; ++w) out.add_voltage_v(1.0);
+  for (int w = 0; w < wheels; ++w) out.mutable_status()->add_wheel_health(proto::WHEEL_HEALTH_OK);
+  proto::Capability* c = out.mutable_status()->mutable_capability();
+  c->set_omnidirectional(numbers == 9);
+  c->set_speed_scale(0.5);
+  for (int i = 0; i < numbers; ++i) c->add_achievable_motions(i % 3 == 0 ? 1.0 : 0.0);
+  return out;
+}
+
+TEST(AgentLinkChecks, CapabilityHoldsAtMostThreeWholeVectors) {
+  // A body has 3 degrees of freedom, so the achievable motions are at most 3 vectors of 3.
+  for (int numbers : {0, 8, 9, 10, 12, 30, 150}) {
+    const proto::WheelOutput out = answer_with_motions(numbers, 4);
+    const bool fits = numbers % 3 == 0 && numbers <= 3 * 3;
+    EXPECT_EQ(proto::capability_problem(out.status().capability()) == nullptr, fits) << numbers << " numbers";
+    EXPECT_EQ(proto::wheel_output_problem(out, 4) == nullptr, fits) << numbers << " numbers";
+  }
+}
+
+TEST(AgentLinkChecks, EveryRepeatedFieldAndNumberIsBounded) {
+  const proto::WheelOutput good = answer_with_motions(9, 4);
+  EXPECT_EQ(proto::wheel_output_problem(good, 4), nullptr);
+  EXPECT_NE(proto::wheel_output_problem(good, 3), nullptr) << "4 voltages for 3 wheels";
+  proto::WheelOutput bad = good;
+  bad.mutable_status()->add_wheel_health(proto::WHEEL_HEALTH_OK);
+  EXPECT_NE(proto::wheel_output_problem(bad, 4), nullptr) << "5 wheel health values for 4 wheels";
+  bad = good;
+  bad.mutable_status()->set_wheel_health(0, static_cast<proto::WheelHealth>(77));
+  EXPECT_NE(proto::wheel_output_problem(bad, 4), nullptr) << "an unknown health value";
+  bad = good;
+  bad.set_voltage_v(2, std::numeric_limits<double>::quiet_NaN());
+  EXPECT_NE(proto::wheel_output_problem(bad, 4), nullptr);
+  bad = good;
+  bad.mutable_status()->mutable_capability()->set_achievable_motions(4, std::numeric_limits<double>::infinity());
+  EXPECT_NE(proto::wheel_output_problem(bad, 4), nullptr);
+  bad = good;
+  bad.mutable_status()->set_estimated_vx_mps(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_NE(proto::wheel_output_problem(bad, 4), nullptr);
+  bad = good;
+  bad.set_kick_speed_mps(-1.0);
+  EXPECT_NE(proto::wheel_output_problem(bad, 4), nullptr);
+
+  proto::ControlTick tick;
+  for (int w = 0; w < 4; ++w) {
+    tick.add_encoder_counts(0);
+    tick.add_motor_current_a(0.0);
+  }
+  EXPECT_EQ(proto::control_tick_problem(tick, 4), nullptr);
+  EXPECT_NE(proto::control_tick_problem(tick, 5), nullptr);
+  tick.set_gyro_radps(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_NE(proto::control_tick_problem(tick, 4), nullptr);
+}
+
+TEST(AgentHub, AnswersThatDoNotFitTheRobotAreCountedAndDroppedBeforeTheMonitorSeesThem) {
+  const field::WorldSpec spec = scenario_world(1, 1);
+  HubConfig config;
+  config.token = kToken;
+  config.clock = Clock::realtime;  // answers are taken in as they arrive, no deadline to wait for
+  AgentHub hub = AgentHub::create(config, scenario_slots(spec, 0.001)).value();
+  const int wheels = hub.robots()[0].welcome.robot().axis_angles_rad_size();
+  ASSERT_GT(wheels, 0);
+  RawAgent agent(hub.port());
+  proto::AgentPacket hello;
+  hello.mutable_hello()->set_team("blue");
+  hello.mutable_hello()->set_robot_number(0);
+  hello.mutable_hello()->set_token(kToken);
+  hello.mutable_hello()->set_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
+  agent.send(hello);
+  ASSERT_TRUE(hub.wait_for_agents(5.0).ok());
+
+  field::World world = field::World::create(spec).value();
+  HealthMonitor monitor({}, {TeamColor::blue}, {0});
+  std::uint64_t dropped_so_far = 0;
+  std::uint64_t tick = 0;  // each answer must be newer than the last one taken in
+  for (int numbers : {0, 8, 9, 10, 12, 30, 150}) {
+    proto::AgentPacket packet;
+    *packet.mutable_output() = answer_with_motions(numbers, wheels);
+    packet.mutable_output()->set_tick(tick);
+    agent.send(packet);
+    std::vector<proto::ControlTick> ticks(1);
+    ticks[0].set_tick(tick);
+    std::vector<proto::WheelOutput> outputs(1);
+    bool received[1] = {false};
+    // The datagram is on loopback already; give the kernel a moment to queue it.
+    for (int attempt = 0; attempt < 200 && !received[0] && hub.robot_counters()[0].malformed == dropped_so_far; ++attempt) {
+      hub.exchange(ticks, outputs, received);
+      if (!received[0]) hub.receive_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(5));
+    }
+    ++tick;
+    const bool fits = numbers % 3 == 0 && numbers <= 9;
+    if (fits) {
+      EXPECT_TRUE(received[0]) << numbers << " numbers: a well-formed answer is used";
+      const std::vector<double> last = {0.0};
+      const std::vector<std::uint64_t> missed = {0};
+      const std::vector<HighLevelCommand> commanded(1);
+      monitor.observe(world, outputs, last, missed, commanded, nullptr);
+      EXPECT_EQ(monitor.records()[0].achievable.cols(), numbers / 3);
+    } else {
+      EXPECT_FALSE(received[0]) << numbers << " numbers must not reach the monitor";
+      EXPECT_EQ(hub.robot_counters()[0].malformed, dropped_so_far + 1) << numbers << " numbers: counted as malformed";
+    }
+    dropped_so_far = hub.robot_counters()[0].malformed;
+  }
+  EXPECT_EQ(dropped_so_far, 5u);
+}
+
+}  // namespace
+}  // namespace omni::server
