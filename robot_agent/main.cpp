@@ -8,9 +8,11 @@
 
 #include <CLI/CLI.hpp>
 
+#include "proto/protobuf_log.hpp"
 #include "robot_agent/agent_client.hpp"
 
 int main(int argc, char** argv) {
+  omni::proto::count_protobuf_log_messages();  // datagrams are outside input: never a line per datagram
   CLI::App app{"omniteam-agent: the firmware of one omni-wheel robot"};
   std::string server;
   omni::agent::ClientConfig config;

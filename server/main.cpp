@@ -13,6 +13,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "proto/protobuf_log.hpp"
 #include "server/agent_hub.hpp"
 #include "server/clock_driver.hpp"
 #include "server/match_runner.hpp"
@@ -44,6 +45,7 @@ nlohmann::json wheel_health(const omni::proto::AgentStatus& status) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  omni::proto::count_protobuf_log_messages();  // datagrams are outside input: never a line per datagram
   CLI::App app{"omniteam-server: simulated field and agent hub, driven by a scripted scenario"};
   std::string scenario_name = "square";
   int robots = 1;
@@ -231,7 +233,8 @@ int main(int argc, char** argv) {
     summary["dropped"] = {{"unregistered", hc.unregistered},
                           {"malformed", hc.malformed},
                           {"oversized", hc.oversized},
-                          {"refused_hellos", hc.refused}};
+                          {"refused_hellos", hc.refused},
+                          {"protobuf_log_messages", omni::proto::protobuf_log_messages()}};
     summary["refusals"] = hub.value().refusals();
     if (latency) {
       std::vector<float> samples = hub.value().latencies_s();

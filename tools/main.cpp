@@ -4,11 +4,13 @@
 
 #include <CLI/CLI.hpp>
 
+#include "proto/protobuf_log.hpp"
 #include "tools/layout_command.hpp"
 #include "tools/match_command.hpp"
 #include "tools/replay_command.hpp"
 
 int main(int argc, char** argv) {
+  omni::proto::count_protobuf_log_messages();  // log files are outside input: never a line per record
   CLI::App app{"omniteam: a team server for omni-wheel robot soccer"};
   app.require_subcommand(1);
   int exit_code = 0;

@@ -153,6 +153,15 @@ TEST(AgentProcesses, WrongTokenSecondAgentAndGarbageAreRefusedAndCountedWhileThe
   forged.mutable_output()->set_tick(5);
   for (int i = 0; i < 4; ++i) forged.mutable_output()->add_voltage_v(24.0);
   const std::string forged_bytes = forged.SerializeAsString();
+  // A Hello whose team is invalid UTF-8: libprotobuf refuses it and, unrouted, prints a
+  // 213-byte line for each one (10 MB of stderr from a 5 s flood).
+  proto::AgentPacket bad_utf8;
+  bad_utf8.mutable_hello()->set_team("blue");
+  std::string bad_utf8_bytes = bad_utf8.SerializeAsString();
+  bad_utf8_bytes.replace(bad_utf8_bytes.find("blue"), 4, "\xc3\x28\xff\xfe");
+  for (int i = 0; i < 500; ++i) {
+    ::sendto(fd, bad_utf8_bytes.data(), bad_utf8_bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+  }
   for (int i = 0; i < 20; ++i) {
     ::sendto(fd, noise.data(), noise.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
     ::sendto(fd, oversized.data(), oversized.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
@@ -167,7 +176,9 @@ TEST(AgentProcesses, WrongTokenSecondAgentAndGarbageAreRefusedAndCountedWhileThe
   ASSERT_TRUE(summary.is_object());
   EXPECT_TRUE(summary["scenario_finished"].get<bool>());
   EXPECT_GE(summary["dropped"]["refused_hellos"].get<int>(), 3);
-  EXPECT_GE(summary["dropped"]["malformed"].get<int>(), 20);
+  EXPECT_GE(summary["dropped"]["malformed"].get<int>(), 20 + 400) << "the invalid UTF-8 Hellos are counted (a few may be lost on loopback)";
+  EXPECT_GE(summary["dropped"]["protobuf_log_messages"].get<int>(), 400) << "and libprotobuf's complaints counted";
+  EXPECT_LT(server.process->errors().size(), 1000u) << "nothing printed per datagram: " << server.process->errors().substr(0, 500);
   EXPECT_GE(summary["dropped"]["oversized"].get<int>(), 20);
   EXPECT_GE(summary["dropped"]["unregistered"].get<int>(), 20);
   EXPECT_EQ(summary["robots"][0]["missing"].get<int>(), 0);
