@@ -130,10 +130,13 @@ Result<std::unique_ptr<Strategy>> load_plugin(const std::string& path) {
   return std::unique_ptr<Strategy>(std::make_unique<PluginStrategy>(library, table));
 }
 
+bool is_plugin_path(const std::string& name_or_path) {
+  return name_or_path.find('/') != std::string::npos ||
+         (name_or_path.size() > 3 && name_or_path.compare(name_or_path.size() - 3, 3, ".so") == 0);
+}
+
 Result<std::unique_ptr<Strategy>> make_strategy(const std::string& name_or_path) {
-  const bool path = name_or_path.find('/') != std::string::npos ||
-                    (name_or_path.size() > 3 && name_or_path.compare(name_or_path.size() - 3, 3, ".so") == 0);
-  return path ? load_plugin(name_or_path) : make_builtin(name_or_path);
+  return is_plugin_path(name_or_path) ? load_plugin(name_or_path) : make_builtin(name_or_path);
 }
 
 }  // namespace omni::strategy

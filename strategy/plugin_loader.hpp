@@ -14,6 +14,10 @@ namespace omni::strategy {
 /// cannot be opened (dlerror's reason), no entry point, wrong ABI version, create failed.
 Result<std::unique_ptr<Strategy>> load_plugin(const std::string& path);
 
+/// True if `name_or_path` names a plug-in library (it contains '/' or ends in ".so")
+/// rather than a built-in strategy.
+bool is_plugin_path(const std::string& name_or_path);
+
 /// A built-in name or, if it contains '/' or ends in ".so", a plug-in path.
 Result<std::unique_ptr<Strategy>> make_strategy(const std::string& name_or_path);
 

@@ -22,6 +22,7 @@ struct ReplayOptions {
   std::string to = "1e9";
   bool csv = false;
   bool verify = false;
+  std::vector<std::string> plugins;  // --plugin team=PATH
   std::string html;
   std::string summary_json;
   std::string export_ssl;
@@ -120,10 +121,26 @@ int run_replay(const ReplayOptions& o) {
     return 0;
   }
   if (o.verify) {
-    Result<replay::VerifyReport> report = replay::verify_log(o.log);
+    replay::VerifyPlugins plugins;
+    for (const std::string& choice : o.plugins) {
+      const auto equals = choice.find('=');
+      const std::string team = choice.substr(0, equals);
+      if (equals == std::string::npos || equals + 1 == choice.size() || (team != "blue" && team != "yellow")) {
+        return fail("--plugin '" + choice + "': expected blue=PATH or yellow=PATH");
+      }
+      (team == "blue" ? plugins.blue : plugins.yellow) = choice.substr(equals + 1);
+    }
+    Result<replay::VerifyReport> report = replay::verify_log(o.log, plugins);
     if (!report) return fail(report.error().message);
     const replay::VerifyReport& r = report.value();
     if (!r.note.empty()) std::printf("note: %s\n", r.note.c_str());
+    if (r.matches && !r.note.empty()) {
+      // A damaged or cut log proves only what it still holds: say how far, and fail.
+      std::printf("verify: INCOMPLETE — the %llu frames the log holds re-simulate with identical state hashes "
+                  "(%.2f s of play), then the log is damaged or cut\n",
+                  static_cast<unsigned long long>(r.frames_checked), r.sim_time_s);
+      return 4;
+    }
     if (r.matches) {
       std::printf("verify: OK — %llu of %llu recorded frames re-simulated with identical state hashes (%.2f s of play)\n",
                   static_cast<unsigned long long>(r.frames_checked), static_cast<unsigned long long>(r.frames_in_log),
@@ -178,7 +195,10 @@ void add_replay_command(CLI::App& app, int* exit_code) {
   command->add_option("--from", o->from, "Start of the --robot interval")->capture_default_str();
   command->add_option("--to", o->to, "End of the --robot interval");
   command->add_flag("--csv", o->csv, "CSV instead of a table (--at, --robot)");
-  command->add_flag("--verify", o->verify, "Re-simulate from the header and the recorded agent outputs; exit 3 on a divergence");
+  command->add_flag("--verify", o->verify,
+                    "Re-simulate from the header and the recorded agent outputs; exit 3 on a divergence, 4 on a damaged log");
+  command->add_option("--plugin", o->plugins,
+                      "With --verify: the plug-in library a team played, blue=PATH or yellow=PATH (a log's own path is never loaded)");
   command->add_option("--html", o->html, "Write the self-contained match viewer to this file");
   command->add_option("--summary-json", o->summary_json, "Write the summary as JSON to this file ('-': standard output)");
   command->add_option("--export-ssl", o->export_ssl, "Write the match as an SSL log file (vision and referee)");

@@ -11,6 +11,7 @@
 #include "server/agent_link.hpp"
 #include "server/match_log.hpp"
 #include "server/tick_loop.hpp"
+#include "strategy/plugin_loader.hpp"
 
 namespace omni::replay {
 namespace {
@@ -240,7 +241,24 @@ class CheckingScenario final : public server::Scenario {
 
 }  // namespace
 
-Result<VerifyReport> verify_log(const std::string& path) {
+// The strategy to re-simulate a team with: a built-in by its recorded name; a plug-in only
+// from the path the user named (the log's path is shown, never loaded).
+Status choose_strategy(const char* team, const std::string& given, std::string* strategy) {
+  if (strategy::is_plugin_path(*strategy)) {
+    if (given.empty()) {
+      return Error{std::string("the ") + team + " team played the plug-in strategy '" + *strategy +
+                   "'; a log never decides which code runs: name the library to re-simulate it with, --plugin " + team +
+                   "=PATH"};
+    }
+    *strategy = given;
+  } else if (!given.empty()) {
+    return Error{std::string("--plugin ") + team + ": the " + team + " team played the built-in strategy '" + *strategy +
+                 "', not a plug-in"};
+  }
+  return Status::success();
+}
+
+Result<VerifyReport> verify_log(const std::string& path, const VerifyPlugins& plugins) {
   Result<LogKind> kind = detect_log_kind(path);
   if (!kind) return kind.error();
   if (kind.value() == LogKind::ssl) return Error{"'" + path + "' is an SSL log: only omniteam match logs can be re-simulated"};
@@ -249,6 +267,12 @@ Result<VerifyReport> verify_log(const std::string& path) {
   LogReader& reader = opened.value();
   Result<server::MatchRunOptions> options = server::options_from_header(reader.header());
   if (!options) return Error{"'" + path + "': " + options.error().message};
+  if (Status s = choose_strategy("blue", plugins.blue, &options.value().match.blue); !s) {
+    return Error{"'" + path + "': " + s.error().message};
+  }
+  if (Status s = choose_strategy("yellow", plugins.yellow, &options.value().match.yellow); !s) {
+    return Error{"'" + path + "': " + s.error().message};
+  }
   Result<server::MatchSetup> setup = server::setup_match(options.value());
   if (!setup) return Error{"'" + path + "': the match cannot be rebuilt: " + setup.error().message};
   field::World& world = *setup.value().world;

@@ -20,7 +20,16 @@ struct VerifyReport {
   std::string note;        ///< where the log ended, if it was cut short
 };
 
-/// Errors: the log cannot be read or re-built (an SSL log, an unknown strategy).
-Result<VerifyReport> verify_log(const std::string& path);
+/// Plug-in libraries the user names for a re-simulation. A log is data: the plug-in path
+/// in its header is never loaded; a team that played a plug-in is re-simulated only with
+/// the library the user names here.
+struct VerifyPlugins {
+  std::string blue;    ///< path, or empty
+  std::string yellow;  ///< path, or empty
+};
+
+/// Errors: the log cannot be read or re-built (an SSL log, an unknown strategy, a plug-in
+/// team without a plug-in named in `plugins`, a plug-in named for a built-in team).
+Result<VerifyReport> verify_log(const std::string& path, const VerifyPlugins& plugins = {});
 
 }  // namespace omni::replay

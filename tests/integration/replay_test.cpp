@@ -296,5 +296,55 @@ TEST(Viewer, HeadlessChromiumDrawsRobotsAndBallWhereTheLogSaysAndTheSliderMovesT
   std::remove(html.c_str());
 }
 
+TEST(MatchLogProcess, AVerifyLoadsAPlugInOnlyWhenTheUserNamesIt) {
+  // A log is data (issue #10, defect 5): the plug-in path in its header is shown, never
+  // loaded. The match is played with a copy of the example plug-in, which is then removed
+  // and replaced by a file that is no library: had verify opened the log's path, it would
+  // report dlopen's error instead of asking for --plugin.
+  const std::string plugin = temp_path("libplayed_strategy.so");
+  std::filesystem::copy_file(EXAMPLE_STRATEGY, plugin, std::filesystem::copy_options::overwrite_existing);
+  const std::string log = temp_path("plugin.omlog");
+  ChildProcess match({OMNITEAM, "match", "--agents", "inproc", "--robots-per-team", "2", "--duration-s", "4", "--blue",
+                      plugin, "--log", log, "--quiet"},
+                     "plugin_match");
+  ASSERT_EQ(match.wait(120.0), 0) << match.errors();
+  { std::ofstream(plugin, std::ios::trunc) << "not a library: must never be opened\n"; }
+
+  ChildProcess refused({OMNITEAM, "replay", log, "--verify"}, "plugin_verify_refused");
+  EXPECT_EQ(refused.wait(60.0), 2) << refused.output();
+  EXPECT_THAT(refused.errors(), HasSubstr("the blue team played the plug-in strategy '" + plugin + "'"));
+  EXPECT_THAT(refused.errors(), HasSubstr("--plugin blue=PATH"));
+  EXPECT_THAT(refused.errors(), ::testing::Not(HasSubstr("not a library")));
+
+  ChildProcess wrong_team({OMNITEAM, "replay", log, "--verify", "--plugin", std::string("blue=") + EXAMPLE_STRATEGY,
+                           "--plugin", std::string("yellow=") + EXAMPLE_STRATEGY},
+                          "plugin_verify_wrong_team");
+  EXPECT_EQ(wrong_team.wait(60.0), 2);
+  EXPECT_THAT(wrong_team.errors(), HasSubstr("played the built-in strategy 'formation'"));
+
+  ChildProcess named({OMNITEAM, "replay", log, "--verify", "--plugin", std::string("blue=") + EXAMPLE_STRATEGY},
+                     "plugin_verify_named");
+  EXPECT_EQ(named.wait(120.0), 0) << named.output() << named.errors();
+  EXPECT_THAT(named.output(), HasSubstr("verify: OK"));
+  std::remove(log.c_str());
+  std::remove(plugin.c_str());
+}
+
+TEST(MatchLogProcess, AVerifyOfACutLogSaysHowFarItGotAndFails) {
+  const std::string log = temp_path("cut_verify.omlog");
+  ChildProcess match({OMNITEAM, "match", "--agents", "inproc", "--robots-per-team", "2", "--duration-s", "6", "--log",
+                      log, "--quiet"},
+                     "cut_verify_match");
+  ASSERT_EQ(match.wait(120.0), 0) << match.errors();
+  const std::uintmax_t size = size_of(log);
+  std::filesystem::resize_file(log, size / 2);
+  ChildProcess verify({OMNITEAM, "replay", log, "--verify"}, "cut_verify");
+  EXPECT_EQ(verify.wait(120.0), 4) << verify.output() << verify.errors();
+  EXPECT_THAT(verify.output(), HasSubstr("verify: INCOMPLETE"));
+  EXPECT_THAT(verify.output(), HasSubstr("the log ends early"));
+  EXPECT_THAT(verify.output(), ::testing::Not(HasSubstr("verify: OK")));
+  std::remove(log.c_str());
+}
+
 }  // namespace
 }  // namespace omni
