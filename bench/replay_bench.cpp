@@ -86,7 +86,7 @@ void BM_RecordControlTick(benchmark::State& state) {
     ++tick;
     if (tick % 17 == 0) {
       state.PauseTiming();
-      const omni::server::ScenarioContext context{rig.outputs, {}, {}, 1.0 / 60};
+      const omni::server::ScenarioContext context{rig.outputs, {}, {}, {}, 1.0 / 60};
       rig.recorder->record_frame(tick, context, rig.commands);
       state.ResumeTiming();
     }
@@ -97,7 +97,7 @@ BENCHMARK(BM_RecordControlTick);
 
 void BM_RecordVisionFrame(benchmark::State& state) {
   RecorderRig rig;
-  const omni::server::ScenarioContext context{rig.outputs, {}, {}, 1.0 / 60};
+  const omni::server::ScenarioContext context{rig.outputs, {}, {}, {}, 1.0 / 60};
   std::uint64_t tick = 0;
   for (auto _ : state) {
     rig.recorder->record_frame(tick, context, rig.commands);

@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "proto/agent_link_checks.hpp"
@@ -46,8 +47,15 @@ const char* to_string(Clock clock) { return clock == Clock::lockstep ? "lockstep
 
 Result<AgentHub> AgentHub::create(const HubConfig& config, std::vector<RobotSlot> robots) {
   if (config.token.empty()) return Error{"agent hub: a match token is required"};
-  if (!std::isfinite(config.lockstep_deadline_s) || config.lockstep_deadline_s <= 0.0) {
-    return Error{"agent hub: the lockstep deadline must be > 0 s"};
+  if (!std::isfinite(config.lockstep_deadline_s) || config.lockstep_deadline_s <= 0.0 ||
+      config.lockstep_deadline_s > kAgentSilenceLimitS / 2) {
+    return Error{"agent hub: the lockstep deadline must be > 0 and at most " + std::to_string(kAgentSilenceLimitS / 2 * 1000) +
+                 " ms (half the agents' server-silence limit), not " + std::to_string(config.lockstep_deadline_s * 1000) + " ms"};
+  }
+  if (config.max_consecutive_missed < 1) return Error{"agent hub: max_consecutive_missed must be >= 1"};
+  if (!std::isfinite(config.slow_answer_budget_s) || config.slow_answer_budget_s <= 0.0 ||
+      !std::isfinite(config.slow_window_s) || config.slow_window_s <= 0.0) {
+    return Error{"agent hub: the slow-answer budget and its window must be > 0 s"};
   }
   sockaddr_in address{};
   address.sin_family = AF_INET;
@@ -85,6 +93,12 @@ AgentHub::AgentHub(const HubConfig& config, std::vector<RobotSlot> robots, int f
   fresh_.assign(n, false);
   if (config_.record_latency) latencies_s_.reserve(1 << 22);
   send_buffers_.resize(n);
+  consecutive_missed_.assign(n, 0);
+  answer_time_sum_s_.assign(n, 0.0);
+  answer_count_.assign(n, 0);
+  answer_time_s_.assign(n, 0.0);
+  given_up_.resize(n);
+  for (std::string& reason : given_up_) reason.reserve(200);
   receive_buffer_.resize(static_cast<std::size_t>(kBatch) * (kMaxDatagramBytes + 1));
 }
 
@@ -104,6 +118,12 @@ AgentHub::AgentHub(AgentHub&& other) noexcept
       fresh_(std::move(other.fresh_)),
       sent_at_(other.sent_at_),
       latencies_s_(std::move(other.latencies_s_)),
+      consecutive_missed_(std::move(other.consecutive_missed_)),
+      answer_time_sum_s_(std::move(other.answer_time_sum_s_)),
+      answer_count_(std::move(other.answer_count_)),
+      answer_time_s_(std::move(other.answer_time_s_)),
+      given_up_(std::move(other.given_up_)),
+      window_start_(other.window_start_),
       send_buffers_(std::move(other.send_buffers_)),
       receive_buffer_(std::move(other.receive_buffer_)) {
   other.fd_ = -1;
@@ -214,8 +234,8 @@ void AgentHub::handle(const sockaddr_in& from, const char* data, std::size_t siz
     latencies_s_.push_back(std::chrono::duration<float>(std::chrono::steady_clock::now() - sent_at_[tick % sent_at_.size()]).count());
   };
   if (config_.clock == Clock::lockstep) {
-    if (outputs_.empty()) {
-      ++counters.late;  // between exchanges (while waiting for agents)
+    if (outputs_.empty() || !given_up_[r].empty()) {
+      ++counters.late;  // between exchanges (while waiting for agents), or no longer waited for
       return;
     }
     if (tick == lockstep_tick) {
@@ -227,6 +247,7 @@ void AgentHub::handle(const sockaddr_in& from, const char* data, std::size_t siz
       received_[r] = true;
       ++answered_this_tick_;
       ++counters.answered;
+      answer_time_s_[r] = std::chrono::duration<double>(std::chrono::steady_clock::now() - sent_at_[tick % sent_at_.size()]).count();
       record_latency();
     } else if (tick < lockstep_tick) {
       ++counters.late;
@@ -321,7 +342,7 @@ void AgentHub::exchange(std::span<const proto::ControlTick> ticks, std::span<pro
   while (next < robots_.size()) {
     int batch = 0;
     for (; next < robots_.size() && batch < kBatch; ++next) {
-      if (!bound_[next] || next >= ticks.size()) continue;
+      if (!bound_[next] || next >= ticks.size() || !given_up_[next].empty()) continue;
       frame_tick(ticks[next], &send_buffers_[next]);
       vectors[batch] = {send_buffers_[next].data(), send_buffers_[next].size()};
       messages[batch] = {};
@@ -361,8 +382,9 @@ void AgentHub::exchange(std::span<const proto::ControlTick> ticks, std::span<pro
       pump(static_cast<int>(left.count()), tick);
     }
     for (std::size_t r = 0; r < robots_.size() && r < received.size(); ++r) {
-      if (bound_[r] && !received[r]) ++robot_counters_[r].missing;
+      if (bound_[r] && !received[r] && given_up_[r].empty()) ++robot_counters_[r].missing;  // sent, not answered
     }
+    apply_lockstep_rules(received);
   } else {
     pump(0, tick);
     for (std::size_t r = 0; r < robots_.size() && r < received.size(); ++r) {
@@ -375,6 +397,40 @@ void AgentHub::exchange(std::span<const proto::ControlTick> ticks, std::span<pro
   }
   outputs_ = {};
   received_ = {};
+}
+
+void AgentHub::apply_lockstep_rules(std::span<const bool> received) {
+  char reason[200];
+  for (std::size_t r = 0; r < robots_.size() && r < received.size(); ++r) {
+    if (!bound_[r] || !given_up_[r].empty()) continue;
+    if (received[r]) {
+      consecutive_missed_[r] = 0;
+      answer_time_sum_s_[r] += answer_time_s_[r];
+      ++answer_count_[r];
+    } else if (++consecutive_missed_[r] >= static_cast<std::uint64_t>(config_.max_consecutive_missed)) {
+      std::snprintf(reason, sizeof reason, "its agent missed %llu lockstep deadlines of %.0f ms in a row",
+                    static_cast<unsigned long long>(consecutive_missed_[r]), config_.lockstep_deadline_s * 1000);
+      given_up_[r].assign(reason);
+    }
+  }
+  const auto now = std::chrono::steady_clock::now();
+  if (window_start_ == std::chrono::steady_clock::time_point{}) window_start_ = now;
+  const double window_s = std::chrono::duration<double>(now - window_start_).count();
+  if (window_s < config_.slow_window_s) return;
+  for (std::size_t r = 0; r < robots_.size(); ++r) {
+    if (bound_[r] && given_up_[r].empty() && answer_count_[r] > 0) {
+      const double mean_s = answer_time_sum_s_[r] / answer_count_[r];
+      if (mean_s > config_.slow_answer_budget_s) {
+        std::snprintf(reason, sizeof reason,
+                      "its agent answered in %.0f ms on average over the last %.1f s (budget %.0f ms): too slow to wait for",
+                      mean_s * 1000, window_s, config_.slow_answer_budget_s * 1000);
+        given_up_[r].assign(reason);
+      }
+    }
+    answer_time_sum_s_[r] = 0.0;
+    answer_count_[r] = 0;
+  }
+  window_start_ = now;
 }
 
 void AgentHub::receive_until(std::chrono::steady_clock::time_point deadline) {

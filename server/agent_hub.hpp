@@ -32,7 +32,17 @@ struct HubConfig {
   std::uint16_t port = 0;  ///< 0: any free port (see AgentHub::port())
   std::string token;       ///< agents must present it in their Hello
   Clock clock = Clock::lockstep;
-  double lockstep_deadline_s = 1.0;  ///< wall time to wait for all answers to one tick
+  /// Lockstep: wall time to wait for all answers to one tick. At most half the agents'
+  /// 1 s server-silence limit, so that waiting for one agent never silences the others.
+  double lockstep_deadline_s = 0.5;
+  /// Lockstep: after this many missed deadlines in a row the hub stops waiting for that
+  /// agent (and stops sending to it); the match takes its robot out.
+  int max_consecutive_missed = 3;
+  /// Lockstep: an agent whose answers take longer than this on average over a window of
+  /// slow_window_s of wall time is not waited for any more either (an agent that answers
+  /// every tick just under the deadline would otherwise make the match crawl).
+  double slow_answer_budget_s = 0.05;
+  double slow_window_s = 1.0;
   bool record_latency = false;       ///< keep every answer's round-trip time (benchmarks)
   int spin_us = 0;                   ///< lockstep: poll without sleeping this long before blocking
 };
@@ -63,6 +73,9 @@ struct HubCounters {
 };
 
 inline constexpr std::size_t kMaxDatagramBytes = 1400;
+/// The agents' server-silence limit (robot_agent's ClientConfig::server_silence_s): the
+/// lockstep deadline must stay well under it.
+inline constexpr double kAgentSilenceLimitS = 1.0;
 
 class AgentHub final : public AgentLink {
  public:
@@ -78,6 +91,8 @@ class AgentHub final : public AgentLink {
   Status wait_for_agents(double timeout_s, const volatile bool* stop = nullptr);
   void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
                 std::span<bool> received) override;
+  /// Lockstep: per robot, why the hub stopped waiting for its agent ("" while it waits).
+  std::span<const std::string> given_up() const override { return given_up_; }
   /// Tells every registered agent the match is over (a few times: UDP may drop one).
   void send_match_over(const std::string& reason);
   /// Realtime: keeps receiving until `deadline` (instead of sleeping), so answers are
@@ -106,6 +121,8 @@ class AgentHub final : public AgentLink {
   void pump(int timeout_us, std::uint64_t lockstep_tick, bool precise = false);
   void handle(const sockaddr_in& from, const char* data, std::size_t size, bool truncated, std::uint64_t lockstep_tick);
   void handle_hello(const sockaddr_in& from, const proto::Hello& hello);
+  // Lockstep, after each exchange: gives up on agents that miss or are persistently slow.
+  void apply_lockstep_rules(std::span<const bool> received);
   void send_to(const sockaddr_in& to, const proto::ServerPacket& packet);
   static std::uint64_t key(const sockaddr_in& address);
 
@@ -130,6 +147,13 @@ class AgentHub final : public AgentLink {
   std::array<std::chrono::steady_clock::time_point, 1024> sent_at_{};  // by tick % 1024
   std::vector<float> latencies_s_;
   std::size_t answered_this_tick_ = 0;
+  // Lockstep rules for agents that do not keep up (per robot).
+  std::vector<std::uint64_t> consecutive_missed_;
+  std::vector<double> answer_time_sum_s_;  // this window, answers taken in
+  std::vector<std::uint32_t> answer_count_;
+  std::vector<double> answer_time_s_;      // this tick's answer, when received
+  std::vector<std::string> given_up_;      // capacity reserved: giving up does not allocate
+  std::chrono::steady_clock::time_point window_start_{};
 
   // Buffers, reused every tick (no allocation in the loop once warm).
   std::vector<std::string> send_buffers_;

@@ -4,6 +4,7 @@
 // by the in-process link (agents as objects, same code, no sockets).
 
 #include <span>
+#include <string>
 
 #include "kinematics/result.hpp"
 #include "proto/agent_link.pb.h"
@@ -18,6 +19,9 @@ class AgentLink {
   /// Must not throw. Lockstep links wait (up to their deadline); realtime ones do not.
   virtual void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
                         std::span<bool> received) = 0;
+  /// Per robot, why the link stopped waiting for its agent ("" while it waits; an empty
+  /// span if the link never gives up on an agent). Read at vision rate, outside exchange().
+  virtual std::span<const std::string> given_up() const { return {}; }
 };
 
 }  // namespace omni::server

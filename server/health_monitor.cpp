@@ -36,7 +36,8 @@ void HealthMonitor::change(int robot, strategy::RobotHealth state, const std::st
 void HealthMonitor::observe(field::World& world, std::span<const proto::WheelOutput> outputs,
                             std::span<const double> last_answer_time_s,
                             std::span<const std::uint64_t> consecutive_missed,
-                            std::span<const HighLevelCommand> commanded, std::vector<int>* removed) {
+                            std::span<const HighLevelCommand> commanded, std::vector<int>* removed,
+                            std::span<const std::string> link_given_up) {
   const double now = world.time_s();
   for (int i = 0; i < world.robot_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
@@ -47,10 +48,12 @@ void HealthMonitor::observe(field::World& world, std::span<const proto::WheelOut
     const bool silent = now - last_answer_time_s[k] > config_.unresponsive_s;
     const bool missing = config_.max_consecutive_missed > 0 && k < consecutive_missed.size() &&
                          consecutive_missed[k] >= static_cast<std::uint64_t>(config_.max_consecutive_missed);
-    if (silent || missing) {
+    const bool given_up = k < link_given_up.size() && !link_given_up[k].empty();
+    if (silent || missing || given_up) {
       change(i, strategy::RobotHealth::unresponsive,
-             silent ? "no answer from its agent for " + std::to_string(static_cast<int>((now - last_answer_time_s[k]) * 1000)) + " ms"
-                    : "its agent missed " + std::to_string(consecutive_missed[k]) + " lockstep deadlines in a row",
+             given_up ? link_given_up[k]
+             : silent ? "no answer from its agent for " + std::to_string(static_cast<int>((now - last_answer_time_s[k]) * 1000)) + " ms"
+                      : "its agent missed " + std::to_string(consecutive_missed[k]) + " lockstep deadlines in a row",
              now);
       record.removed = true;
       (void)world.set_robot_present(i, false);

@@ -48,10 +48,13 @@ class HealthMonitor {
   HealthMonitor(HealthMonitorConfig config, std::vector<TeamColor> team, std::vector<int> number);
 
   /// Classifies each robot from its last answer (status) and when it came (sim time).
-  /// Takes unresponsive robots out of play (world) and reports them in `removed`.
+  /// Takes unresponsive robots out of play (world) and reports them in `removed`: silent
+  /// for unresponsive_s, max_consecutive_missed deadlines missed in a row, or given up by
+  /// the link (`link_given_up[i]` non-empty: its reason, e.g. persistently slow answers).
   void observe(field::World& world, std::span<const proto::WheelOutput> outputs,
                std::span<const double> last_answer_time_s, std::span<const std::uint64_t> consecutive_missed,
-               std::span<const HighLevelCommand> commanded, std::vector<int>* removed);
+               std::span<const HighLevelCommand> commanded, std::vector<int>* removed,
+               std::span<const std::string> link_given_up = {});
 
   /// Adapts robot i's command (frame R) to what it can do; `previous` is the last
   /// adapted command (for acceleration limits over dt_s).

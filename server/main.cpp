@@ -56,7 +56,8 @@ int main(int argc, char** argv) {
   double control_period_ms = 1.0;
   std::uint64_t seed = 1;
   double register_timeout_s = 10.0;
-  double deadline_ms = 1000.0;
+  double deadline_ms = 500.0;
+  double slow_answer_ms = 50.0;
   std::string summary_path;
   bool latency = false;
   int spin_us = 0;
@@ -75,7 +76,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--seed", seed, "Sensor-noise seed")->capture_default_str();
   app.add_option("--register-timeout-s", register_timeout_s, "Wait this long for all agents [s]")->capture_default_str();
-  app.add_option("--deadline-ms", deadline_ms, "Lockstep: wait this long for every answer [ms]")->capture_default_str();
+  app.add_option("--deadline-ms", deadline_ms,
+                 "Lockstep: wait this long for every answer [ms]; at most half the agents' 1 s silence limit")
+      ->check(CLI::Range(1.0, 500.0))
+      ->capture_default_str();
+  app.add_option("--slow-answer-ms", slow_answer_ms,
+                 "Lockstep: an agent whose answers take longer than this on average over 1 s is taken out [ms]")
+      ->check(CLI::Range(1.0, 500.0))
+      ->capture_default_str();
   app.add_option("--summary-json", summary_path, "Also write the summary to this file");
   app.add_flag("--measure-latency", latency, "Record every tick's round trip and report percentiles");
   app.add_option("--spin-us", spin_us, "Lockstep: busy-poll this long for answers before sleeping [µs]")
@@ -137,7 +145,8 @@ int main(int argc, char** argv) {
     match_options.token = token;
     match_options.control_period_s = control_period_ms / 1000.0;
     match_options.register_timeout_s = register_timeout_s;
-    if (deadline_ms != 1000.0) match_options.lockstep_deadline_s = deadline_ms / 1000.0;
+    match_options.lockstep_deadline_s = deadline_ms / 1000.0;
+    match_options.slow_answer_budget_s = slow_answer_ms / 1000.0;
     auto result = omni::server::run_match(
         match_options, &g_stop,
         [](std::uint16_t bound) {
@@ -177,6 +186,7 @@ int main(int argc, char** argv) {
     hub_config.token = token;
     hub_config.clock = clock == "lockstep" ? omni::server::Clock::lockstep : omni::server::Clock::realtime;
     hub_config.lockstep_deadline_s = deadline_ms / 1000.0;
+    hub_config.slow_answer_budget_s = slow_answer_ms / 1000.0;
     hub_config.record_latency = latency;
     hub_config.spin_us = spin_us;
     omni::Result<omni::server::AgentHub> hub =
@@ -226,7 +236,8 @@ int main(int argc, char** argv) {
                             {"stale", c.stale},
                             {"malformed", c.malformed},
                             {"pose", {pose.x_m, pose.y_m, pose.orientation_rad}},
-                            {"wheel_health", wheel_health(loop.value().outputs()[i].status())}});
+                            {"wheel_health", wheel_health(loop.value().outputs()[i].status())},
+                            {"taken_out", hub.value().given_up()[i]}});
     }
     summary["robots"] = robot_list;
     const omni::server::HubCounters& hc = hub.value().counters();

@@ -74,6 +74,7 @@ class RecordingLink final : public AgentLink {
   RecordingLink(AgentLink& inner, MatchRecorder& recorder) : inner_(inner), recorder_(recorder) {}
   void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
                 std::span<bool> received) override;
+  std::span<const std::string> given_up() const override { return inner_.given_up(); }
 
  private:
   AgentLink& inner_;

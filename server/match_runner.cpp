@@ -89,6 +89,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile 
     config.token = options.token;
     config.clock = options.clock;
     config.lockstep_deadline_s = options.lockstep_deadline_s;
+    config.slow_answer_budget_s = options.slow_answer_budget_s;
     Result<AgentHub> created = AgentHub::create(config, slots);
     if (!created) return created.error();
     hub = std::make_unique<AgentHub>(std::move(created).value());

@@ -21,8 +21,9 @@ double wrap(double angle) { return std::remainder(angle, 2.0 * kPi); }
 
 class IdleScenario final : public Scenario {
  public:
-  void command(field::World&, const ScenarioContext&, std::span<HighLevelCommand> commands) override {
+  void command(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands) override {
     for (HighLevelCommand& c : commands) c = {};
+    take_out_given_up(world, context, commands);
   }
   bool finished() const override { return false; }
 };
@@ -41,6 +42,14 @@ HighLevelCommand go_to(const field::RobotState& robot, const field::Pose& target
 }
 
 }  // namespace
+
+void take_out_given_up(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands) {
+  for (std::size_t i = 0; i < context.link_given_up.size() && i < commands.size(); ++i) {
+    if (context.link_given_up[i].empty()) continue;
+    commands[i] = {};
+    (void)world.set_robot_present(static_cast<int>(i), false);
+  }
+}
 
 HighLevelCommand to_robot_frame(double vx_field, double vy_field, double omega, double orientation) {
   const kinematics::PlanarVector v_robot = kinematics::field_to_robot(vx_field, vy_field, orientation);
@@ -66,7 +75,7 @@ std::unique_ptr<WaypointScenario> WaypointScenario::square(const field::World& w
   return std::make_unique<WaypointScenario>(std::move(legs));
 }
 
-void WaypointScenario::command(field::World& world, const ScenarioContext&, std::span<HighLevelCommand> commands) {
+void WaypointScenario::command(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands) {
   const auto robots = static_cast<std::size_t>(world.robot_count());
   const double now = world.time_s();
   if (!initialised_) {
@@ -113,6 +122,7 @@ void WaypointScenario::command(field::World& world, const ScenarioContext&, std:
       }
     }
   }
+  take_out_given_up(world, context, commands);
 }
 
 bool WaypointScenario::finished() const {

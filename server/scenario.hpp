@@ -29,6 +29,7 @@ struct ScenarioContext {
   std::span<const proto::WheelOutput> outputs;  ///< per robot, the last answer
   std::span<const double> last_answer_time_s;   ///< per robot, sim time of the last answer (−1: none yet)
   std::span<const std::uint64_t> consecutive_missed;  ///< per robot, exchanges in a row without an answer
+  std::span<const std::string> link_given_up;  ///< per robot, why the link no longer waits for it ("": it does), or empty
   double vision_period_s = 1.0 / 60;
 };
 
@@ -41,6 +42,10 @@ class Scenario {
   /// True once the scenario has nothing more to do.
   virtual bool finished() const = 0;
 };
+
+/// The rule a match applies too: a robot whose agent the link gave up on (missed
+/// deadlines, persistently slow) is stopped and taken out of play. Scenarios call it first.
+void take_out_given_up(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands);
 
 /// Field-frame velocity to frame R for a robot with orientation ψ (docs/frames.md).
 HighLevelCommand to_robot_frame(double vx_field_mps, double vy_field_mps, double omega_radps, double orientation_rad);

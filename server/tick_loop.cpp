@@ -47,7 +47,7 @@ void TickLoop::tick() {
   const int robots = world_.robot_count();
   // Command: the scenario (or strategy) at vision rate.
   if (tick_ % static_cast<std::uint64_t>(ticks_per_vision_) == 0) {
-    const ScenarioContext context{outputs_, last_answer_time_s_, consecutive_missed_,
+    const ScenarioContext context{outputs_, last_answer_time_s_, consecutive_missed_, link_.given_up(),
                                   ticks_per_vision_ * config_.control_period_s};
     scenario_.command(world_, context, commands_);
     command_issued_tick_ = tick_;

@@ -105,6 +105,39 @@ TEST(AgentProcesses, LockstepSquareMatchesTheInProcessRunBitForBit) {
       << "the agent processes must be deterministic given their inputs";
 }
 
+TEST(AgentProcesses, ADeadAgentInScenarioModeIsTakenOutAfterThreeDeadlinesAndTheOthersPlayOn) {
+  // Issue #10, defect 7: one dead agent made the server grind at one tick per deadline
+  // and the healthy agents, hearing nothing for 1 s, quit too. Yellow 0 registers from a
+  // socket of this test and never answers a tick.
+  Server server = start_server({"--robots", "2", "--scenario", "square", "--clock", "lockstep"}, "dead_agent_server");
+  ASSERT_GT(server.port, 0);
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<std::uint16_t>(server.port));
+  inet_pton(AF_INET, "127.0.0.1", &to.sin_addr);
+  proto::AgentPacket hello;
+  hello.mutable_hello()->set_team("yellow");
+  hello.mutable_hello()->set_robot_number(0);
+  hello.mutable_hello()->set_token(kToken);
+  hello.mutable_hello()->set_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
+  const std::string bytes = hello.SerializeAsString();
+  ::sendto(fd, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+  auto blue = start_agent(server.port, "blue", 0, kToken, "dead_agent_blue0");
+  ASSERT_EQ(server.process->wait(60.0), 0) << server.process->errors();
+  ::close(fd);
+  EXPECT_EQ(blue->wait(5.0), 0) << blue->errors();
+  EXPECT_THAT(blue->errors(), HasSubstr("match over")) << "the healthy agent played to the end";
+  const nlohmann::json summary = summary_of(*server.process);
+  ASSERT_TRUE(summary.is_object()) << server.process->output();
+  EXPECT_TRUE(summary["scenario_finished"].get<bool>());
+  EXPECT_THAT(summary["robots"][1]["taken_out"].get<std::string>(), HasSubstr("missed 3 lockstep deadlines"));
+  EXPECT_EQ(summary["robots"][1]["missing"].get<int>(), 3) << "three deadlines, then no more waiting";
+  EXPECT_EQ(summary["robots"][0]["taken_out"].get<std::string>(), "");
+  EXPECT_EQ(summary["robots"][0]["missing"].get<int>(), 0);
+  for (const auto& arrival : summary["arrivals"]) EXPECT_LT(arrival["position_error_m"].get<double>(), 0.03);
+}
+
 TEST(AgentProcesses, RealtimeModeCompletesTheSquare) {
   Server server = start_server({"--robots", "2", "--scenario", "square", "--clock", "realtime"}, "realtime_server");
   ASSERT_GT(server.port, 0);

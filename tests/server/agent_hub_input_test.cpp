@@ -7,9 +7,12 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <limits>
+#include <thread>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "proto/agent_link_checks.hpp"
@@ -34,14 +37,51 @@ class RawAgent {
     inet_pton(AF_INET, "127.0.0.1", &server.sin_addr);
     ::connect(fd_, reinterpret_cast<const sockaddr*>(&server), sizeof server);
   }
-  ~RawAgent() { ::close(fd_); }
+  ~RawAgent() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    ::close(fd_);
+  }
   void send(const proto::AgentPacket& packet) const {
     const std::string bytes = packet.SerializeAsString();
     ::send(fd_, bytes.data(), bytes.size(), 0);
   }
+  void hello(const std::string& team, int number) const {
+    proto::AgentPacket packet;
+    packet.mutable_hello()->set_team(team);
+    packet.mutable_hello()->set_robot_number(static_cast<std::uint32_t>(number));
+    packet.mutable_hello()->set_token(kToken);
+    packet.mutable_hello()->set_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
+    send(packet);
+  }
+  /// In a thread: answers every ControlTick after `delay` (never, if `silent`), counting ticks.
+  void answer_ticks(int wheels, std::chrono::milliseconds delay, bool silent) {
+    const timeval timeout{0, 10000};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    thread_ = std::thread([this, wheels, delay, silent] {
+      char buffer[2048];
+      while (!stop_) {
+        const ssize_t size = ::recv(fd_, buffer, sizeof buffer, 0);
+        if (size <= 0) continue;
+        proto::ServerPacket packet;
+        if (!packet.ParseFromArray(buffer, static_cast<int>(size)) || !packet.has_tick()) continue;
+        ++ticks_seen_;
+        if (silent) continue;
+        std::this_thread::sleep_for(delay);
+        proto::AgentPacket answer;
+        answer.mutable_output()->set_tick(packet.tick().tick());
+        for (int w = 0; w < wheels; ++w) answer.mutable_output()->add_voltage_v(0.0);
+        send(answer);
+      }
+    });
+  }
+  int ticks_seen() const { return ticks_seen_; }
 
  private:
   int fd_ = -1;
+  std::thread thread_;
+  std::atomic<bool> stop_{false};
+  std::atomic<int> ticks_seen_{0};
 };
 
 proto::WheelOutput answer_with_motions(int numbers, int wheels) {
@@ -151,6 +191,75 @@ TEST(AgentHub, AnswersThatDoNotFitTheRobotAreCountedAndDroppedBeforeTheMonitorSe
     dropped_so_far = hub.robot_counters()[0].malformed;
   }
   EXPECT_EQ(dropped_so_far, 5u);
+}
+
+TEST(AgentHub, LockstepStopsWaitingForAnAgentThatMissesOrIsPersistentlySlow) {
+  // Issue #10, defect 7: a dead agent used to cost 17 deadlines, and one answering just
+  // under the deadline made the match crawl for ever. Three robots: one prompt, one that
+  // never answers, one that answers every tick 20 ms late against a 10 ms budget.
+  const field::WorldSpec spec = scenario_world(3, 1);
+  HubConfig config;
+  config.token = kToken;
+  config.clock = Clock::lockstep;
+  config.lockstep_deadline_s = 0.1;
+  config.max_consecutive_missed = 3;
+  config.slow_answer_budget_s = 0.01;
+  config.slow_window_s = 0.3;
+  AgentHub hub = AgentHub::create(config, scenario_slots(spec, 0.001)).value();
+  const int wheels = hub.robots()[0].welcome.robot().axis_angles_rad_size();
+  std::vector<std::unique_ptr<RawAgent>> agents;
+  for (std::size_t r = 0; r < hub.robots().size(); ++r) {
+    agents.push_back(std::make_unique<RawAgent>(hub.port()));
+    agents.back()->hello(hub.robots()[r].team, hub.robots()[r].number);
+  }
+  ASSERT_TRUE(hub.wait_for_agents(5.0).ok());
+  agents[0]->answer_ticks(wheels, std::chrono::milliseconds(0), false);
+  agents[1]->answer_ticks(wheels, std::chrono::milliseconds(0), true);
+  agents[2]->answer_ticks(wheels, std::chrono::milliseconds(20), false);
+
+  std::vector<proto::ControlTick> ticks(3);
+  std::vector<proto::WheelOutput> outputs(3);
+  bool received[3] = {};
+  int exchanges = 0;
+  for (; exchanges < 200 && (hub.given_up()[1].empty() || hub.given_up()[2].empty()); ++exchanges) {
+    for (auto& t : ticks) t.set_tick(static_cast<std::uint64_t>(exchanges));
+    std::fill(std::begin(received), std::end(received), false);
+    hub.exchange(ticks, outputs, received);
+    EXPECT_TRUE(received[0]) << "the prompt agent answers tick " << exchanges;
+    if (exchanges == 2) {
+      EXPECT_THAT(hub.given_up()[1], ::testing::HasSubstr("missed 3 lockstep deadlines")) << "after exactly 3";
+    }
+    if (exchanges < 2) {
+      EXPECT_TRUE(hub.given_up()[1].empty());
+    }
+  }
+  ASSERT_LT(exchanges, 200);
+  EXPECT_THAT(hub.given_up()[2], ::testing::HasSubstr("too slow to wait for"));
+  EXPECT_TRUE(hub.given_up()[0].empty());
+  // Once given up, an agent gets no more ticks: the others go on at their own pace.
+  const int silent_seen = agents[1]->ticks_seen();
+  const int slow_seen = agents[2]->ticks_seen();
+  for (int k = 0; k < 20; ++k) {
+    for (auto& t : ticks) t.set_tick(static_cast<std::uint64_t>(exchanges + k));
+    std::fill(std::begin(received), std::end(received), false);
+    hub.exchange(ticks, outputs, received);
+    EXPECT_TRUE(received[0]);
+    EXPECT_FALSE(received[1]);
+    EXPECT_FALSE(received[2]);
+  }
+  EXPECT_EQ(silent_seen, 3);
+  EXPECT_EQ(agents[1]->ticks_seen(), silent_seen);
+  EXPECT_EQ(agents[2]->ticks_seen(), slow_seen);
+  EXPECT_EQ(agents[0]->ticks_seen(), exchanges + 20);
+}
+
+TEST(AgentHub, RefusesADeadlineTheAgentsWouldTakeForSilence) {
+  HubConfig config;
+  config.token = kToken;
+  config.lockstep_deadline_s = kAgentSilenceLimitS;  // the agents would give up on the server while it waits
+  const Result<AgentHub> hub = AgentHub::create(config, scenario_slots(scenario_world(1, 1), 0.001));
+  ASSERT_FALSE(hub.ok());
+  EXPECT_THAT(hub.error().message, ::testing::HasSubstr("at most"));
 }
 
 }  // namespace

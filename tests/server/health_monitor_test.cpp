@@ -114,5 +114,18 @@ TEST(HealthMonitor, ARobotThatDoesNotMoveAsCommandedIsMarkedDegradedByObservatio
   EXPECT_EQ(rig.monitor.records()[1].state, strategy::RobotHealth::healthy);  // not commanded: fine
 }
 
+TEST(HealthMonitor, ARobotTheLinkGaveUpOnIsTakenOutWithTheLinksReason) {
+  Rig rig;
+  const std::vector<std::string> given_up = {"", "its agent answered in 480 ms on average over the last 1.0 s"};
+  std::vector<int> removed;
+  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, &removed, given_up);
+  EXPECT_EQ(rig.monitor.records()[0].state, strategy::RobotHealth::healthy);
+  EXPECT_EQ(rig.monitor.records()[1].state, strategy::RobotHealth::unresponsive);
+  EXPECT_EQ(rig.monitor.records()[1].reason, given_up[1]);
+  EXPECT_TRUE(rig.monitor.records()[1].removed);
+  EXPECT_EQ(removed, std::vector<int>{1});
+  EXPECT_FALSE(rig.world.robot(1).present);
+}
+
 }  // namespace
 }  // namespace omni::server
