@@ -55,6 +55,9 @@ find_package(box2d 2.4 REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
+# libsodium (Debian's libsodium-dev) authenticates the agent link; it ships a pkg-config file.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(sodium REQUIRED IMPORTED_TARGET libsodium)
 # Standalone Asio (Debian's libasio-dev) is header-only and has no CMake package.
 find_path(ASIO_INCLUDE_DIR asio.hpp REQUIRED)
 add_library(omni_asio INTERFACE)

@@ -20,6 +20,7 @@ packages=(
   libcli11-dev         # command-line parsing
   nlohmann-json3-dev   # JSON output (--json, summaries)
   zlib1g-dev           # match logs: compressed records; PNG reading in the viewer test
+  libsodium-dev        # agent link authentication (session keys, MACs)
   chromium             # the match viewer's test runs it headless
 )
 

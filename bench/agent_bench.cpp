@@ -10,6 +10,7 @@
 #include <benchmark/benchmark.h>
 
 #include "field/robot_spec.hpp"
+#include "proto/link_auth.hpp"
 #include "robot_agent/agent_session.hpp"
 #include "server/robot_description.hpp"
 
@@ -77,6 +78,57 @@ void BM_AgentSessionTick(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_AgentSessionTick);
+
+// Authentication cost per datagram (issue #10 budget: under 1 µs): sealing a WheelOutput
+// of the 4-wheel robot with its full status, and opening (verifying) it, as the agent and
+// the hub do once per control tick each way.
+proto::AgentPacket typical_answer() {
+  proto::AgentPacket packet;
+  proto::WheelOutput* out = packet.mutable_output();
+  out->set_tick(123456);
+  for (int w = 0; w < 4; ++w) {
+    out->add_voltage_v(3.21 + w);
+    out->mutable_status()->add_wheel_health(proto::WHEEL_HEALTH_OK);
+  }
+  out->mutable_status()->set_slip_residual_mps(0.012);
+  out->mutable_status()->set_estimated_vx_mps(0.4);
+  out->mutable_status()->set_estimated_vy_mps(1.1);
+  out->mutable_status()->set_estimated_omega_radps(0.7);
+  out->mutable_status()->mutable_capability()->set_omnidirectional(true);
+  out->mutable_status()->mutable_capability()->set_speed_scale(1.0);
+  for (int i = 0; i < 9; ++i) out->mutable_status()->mutable_capability()->add_achievable_motions(i % 4 == 0 ? 1.0 : 0.0);
+  return packet;
+}
+
+void BM_LinkAuthSeal(benchmark::State& state) {
+  if (!proto::link_auth::initialise()) state.SkipWithError("libsodium");
+  const proto::link_auth::Key key = proto::link_auth::master_key("bench");
+  const std::string payload = typical_answer().SerializeAsString();
+  std::string datagram;
+  datagram.reserve(payload.size() + proto::link_auth::kTrailerBytes);
+  std::uint64_t sequence = 0;
+  for (auto _ : state) {
+    datagram.assign(payload);
+    proto::link_auth::seal(key, proto::link_auth::Direction::agent_to_server, 7, ++sequence, &datagram);
+    benchmark::DoNotOptimize(datagram.data());
+  }
+  state.counters["bytes"] = static_cast<double>(datagram.size());
+}
+BENCHMARK(BM_LinkAuthSeal);
+
+void BM_LinkAuthOpen(benchmark::State& state) {
+  if (!proto::link_auth::initialise()) state.SkipWithError("libsodium");
+  const proto::link_auth::Key key = proto::link_auth::master_key("bench");
+  std::string datagram = typical_answer().SerializeAsString();
+  proto::link_auth::seal(key, proto::link_auth::Direction::agent_to_server, 7, 1, &datagram);
+  for (auto _ : state) {
+    std::uint64_t sequence = 0;
+    std::size_t payload = 0;
+    benchmark::DoNotOptimize(proto::link_auth::open(key, proto::link_auth::Direction::agent_to_server, 7, datagram.data(),
+                                                    datagram.size(), &sequence, &payload));
+  }
+}
+BENCHMARK(BM_LinkAuthOpen);
 
 }  // namespace
 

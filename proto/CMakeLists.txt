@@ -20,8 +20,8 @@ foreach(file ${omni_proto_files})
     VERBATIM)
 endforeach()
 # agent_link_checks: what a received message may hold, checked once per message type.
-add_library(omni_proto ${omni_proto_sources} ${omni_proto_headers} agent_link_checks.cc protobuf_log.cc)
+add_library(omni_proto ${omni_proto_sources} ${omni_proto_headers} agent_link_checks.cc protobuf_log.cc link_auth.cc)
 add_library(omni::proto ALIAS omni_proto)
 # Generated headers are included as "proto/agent_link.pb.h".
 target_include_directories(omni_proto PUBLIC ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-target_link_libraries(omni_proto PUBLIC protobuf::libprotobuf)
+target_link_libraries(omni_proto PUBLIC protobuf::libprotobuf PRIVATE PkgConfig::sodium)

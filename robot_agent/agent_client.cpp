@@ -10,6 +10,8 @@
 
 #include <asio.hpp>
 
+#include "proto/link_auth.hpp"
+
 namespace omni::agent {
 namespace {
 
@@ -40,10 +42,17 @@ class Client {
     signals_.async_wait([this](const asio::error_code& e, int signal) {
       if (!e) exit_ = ClientExit{ClientExit::Reason::signal, "stopped by signal " + std::to_string(signal)};
     });
-    hello_.mutable_hello()->set_team(config_.team);
-    hello_.mutable_hello()->set_robot_number(static_cast<std::uint32_t>(config_.robot_number));
-    hello_.mutable_hello()->set_token(config_.token);
-    hello_.mutable_hello()->set_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
+    if (!proto::link_auth::initialise()) return {ClientExit::Reason::error, "libsodium cannot be initialised"};
+    // The token never travels: the Hello proves it with a MAC, and the session key that
+    // authenticates every later datagram is derived from it and both sides' nonces.
+    master_ = proto::link_auth::master_key(config_.token);
+    agent_nonce_ = proto::link_auth::random_nonce();
+    proto::Hello* hello = hello_.mutable_hello();
+    hello->set_team(config_.team);
+    hello->set_robot_number(static_cast<std::uint32_t>(config_.robot_number));
+    hello->set_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
+    hello->set_agent_nonce(agent_nonce_);
+    proto::link_auth::sign_hello(master_, hello);
     hello_.SerializeToString(&hello_bytes_);
 
     const auto retry = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.hello_retry_s));
@@ -87,28 +96,29 @@ class Client {
   static constexpr std::chrono::microseconds kPollInterval{50000};
 
   void handle(std::size_t size) {
-    if (size > kMaxDatagramBytes || !packet_.ParseFromArray(receive_buffer_.data(), static_cast<int>(size))) {
+    if (size > kMaxDatagramBytes) {
       ++malformed_;
       return;
     }
-    if (packet_.has_welcome()) {
-      if (session_) return;  // a repeated welcome
-      const proto::Welcome& welcome = packet_.welcome();
-      if (!welcome.accepted()) {
-        exit_ = ClientExit{ClientExit::Reason::refused, "the server refused robot " + config_.team + " " +
-                                                            std::to_string(config_.robot_number) + ": " + welcome.reason()};
-        return;
-      }
-      Result<AgentSession> session = AgentSession::create(welcome, config_.tuning);
-      if (!session) {
-        exit_ = ClientExit{ClientExit::Reason::error, session.error().message};
-        return;
-      }
-      session_.emplace(std::move(session).value());
-      last_heard_ = Clock::now();
+    const char* data = receive_buffer_.data();
+    if (!session_) {
+      handle_registration(data, size);
       return;
     }
-    if (!session_) return;  // ticks before the welcome: ignore
+    // A session: only datagrams its key authenticates, each newer than the last.
+    std::uint64_t sequence = 0;
+    std::size_t payload = 0;
+    if (!proto::link_auth::open(session_key_, proto::link_auth::Direction::server_to_agent, session_id_, data, size,
+                                &sequence, &payload)) {
+      ++forged_;
+      return;
+    }
+    if (sequence <= received_sequence_) return;  // a replay, or the repeated welcome
+    received_sequence_ = sequence;
+    if (!packet_.ParseFromArray(data, static_cast<int>(payload))) {
+      ++malformed_;
+      return;
+    }
     last_heard_ = Clock::now();
     if (packet_.has_match_over()) {
       exit_ = ClientExit{ClientExit::Reason::match_over, "match over: " + packet_.match_over().reason()};
@@ -121,8 +131,55 @@ class Client {
         return;
       }
       output_.SerializeToString(&send_buffer_);
+      proto::link_auth::seal(session_key_, proto::link_auth::Direction::agent_to_server, session_id_, ++sent_sequence_,
+                             &send_buffer_);
       ::send(socket_.native_handle(), send_buffer_.data(), send_buffer_.size(), 0);
     }
+  }
+
+  // Before the welcome: an authentic (sealed) answer to our Hello, or a plain refusal.
+  void handle_registration(const char* data, std::size_t size) {
+    const std::uint32_t id = proto::link_auth::trailer_session_id(data, size);
+    if (id != 0 && packet_.ParseFromArray(data, static_cast<int>(size - proto::link_auth::kTrailerBytes)) &&
+        packet_.has_welcome() && packet_.welcome().session_id() == id &&
+        packet_.welcome().server_nonce().size() == proto::link_auth::kNonceBytes) {
+      const proto::link_auth::Key key =
+          proto::link_auth::session_key(master_, agent_nonce_, packet_.welcome().server_nonce(), id, config_.team,
+                                        static_cast<std::uint32_t>(config_.robot_number));
+      std::uint64_t sequence = 0;
+      std::size_t payload = 0;
+      if (proto::link_auth::open(key, proto::link_auth::Direction::server_to_agent, id, data, size, &sequence, &payload)) {
+        const proto::Welcome& welcome = packet_.welcome();
+        if (!welcome.accepted()) {
+          exit_ = ClientExit{ClientExit::Reason::refused, "the server refused robot " + config_.team + " " +
+                                                              std::to_string(config_.robot_number) + ": " + welcome.reason()};
+          return;
+        }
+        Result<AgentSession> session = AgentSession::create(welcome, config_.tuning);
+        if (!session) {
+          exit_ = ClientExit{ClientExit::Reason::error, session.error().message};
+          return;
+        }
+        session_.emplace(std::move(session).value());
+        session_key_ = key;
+        session_id_ = id;
+        received_sequence_ = sequence;
+        last_heard_ = Clock::now();
+        return;
+      }
+    }
+    // A plain refusal cannot be authenticated (the server refuses a Hello whose MAC is
+    // wrong, e.g. a wrong token, without a key to seal with): believe it only when it
+    // repeats, so one spoofed datagram cannot stop an agent.
+    if (packet_.ParseFromArray(data, static_cast<int>(size)) && packet_.has_welcome() && !packet_.welcome().accepted()) {
+      if (++plain_refusals_ >= 3) {
+        exit_ = ClientExit{ClientExit::Reason::refused, "the server refused robot " + config_.team + " " +
+                                                            std::to_string(config_.robot_number) + ": " +
+                                                            packet_.welcome().reason()};
+      }
+      return;
+    }
+    ++malformed_;
   }
 
   ClientConfig config_;
@@ -139,6 +196,14 @@ class Client {
   std::optional<ClientExit> exit_;
   Clock::time_point last_heard_{};
   std::uint64_t malformed_ = 0;
+  std::uint64_t forged_ = 0;
+  int plain_refusals_ = 0;
+  proto::link_auth::Key master_{};
+  std::string agent_nonce_;
+  proto::link_auth::Key session_key_{};
+  std::uint32_t session_id_ = 0;
+  std::uint64_t received_sequence_ = 0;
+  std::uint64_t sent_sequence_ = 0;
   int since_poll_ = 0;
   bool ticking_ = false;
 };

@@ -47,6 +47,7 @@ const char* to_string(Clock clock) { return clock == Clock::lockstep ? "lockstep
 
 Result<AgentHub> AgentHub::create(const HubConfig& config, std::vector<RobotSlot> robots) {
   if (config.token.empty()) return Error{"agent hub: a match token is required"};
+  if (!proto::link_auth::initialise()) return Error{"agent hub: libsodium cannot be initialised"};
   if (!std::isfinite(config.lockstep_deadline_s) || config.lockstep_deadline_s <= 0.0 ||
       config.lockstep_deadline_s > kAgentSilenceLimitS / 2) {
     return Error{"agent hub: the lockstep deadline must be > 0 and at most " + std::to_string(kAgentSilenceLimitS / 2 * 1000) +
@@ -87,6 +88,8 @@ AgentHub::AgentHub(const HubConfig& config, std::vector<RobotSlot> robots, int f
   const std::size_t n = robots_.size();
   endpoints_.resize(n);
   bound_.assign(n, false);
+  sessions_.resize(n);
+  master_ = proto::link_auth::master_key(config_.token);
   robot_counters_.resize(n);
   newest_answer_.assign(n, 0);
   latest_.resize(n);
@@ -109,7 +112,8 @@ AgentHub::AgentHub(AgentHub&& other) noexcept
       port_(other.port_),
       endpoints_(std::move(other.endpoints_)),
       bound_(std::move(other.bound_)),
-      robot_by_endpoint_(std::move(other.robot_by_endpoint_)),
+      sessions_(std::move(other.sessions_)),
+      master_(other.master_),
       robot_counters_(std::move(other.robot_counters_)),
       counters_(other.counters_),
       refusals_(std::move(other.refusals_)),
@@ -133,32 +137,41 @@ AgentHub::~AgentHub() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-std::uint64_t AgentHub::key(const sockaddr_in& address) {
-  return (static_cast<std::uint64_t>(address.sin_addr.s_addr) << 16) | address.sin_port;
-}
-
 void AgentHub::send_to(const sockaddr_in& to, const proto::ServerPacket& packet) {
   std::string bytes;
   packet.SerializeToString(&bytes);
   ::sendto(fd_, bytes.data(), bytes.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&to), sizeof to);
 }
 
+void AgentHub::send_sealed(std::size_t r, const sockaddr_in& to, const proto::ServerPacket& packet) {
+  Session& session = sessions_[r];
+  std::string bytes;
+  packet.SerializeToString(&bytes);
+  proto::link_auth::seal(session.key, proto::link_auth::Direction::server_to_agent, session.id, ++session.sent_sequence,
+                         &bytes);
+  ::sendto(fd_, bytes.data(), bytes.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+}
+
 void AgentHub::handle_hello(const sockaddr_in& from, const proto::Hello& hello) {
-  auto refuse = [&](const std::string& reason) {
+  auto note = [&](const std::string& reason) {
+    ++counters_.refused;
+    if (refusals_.size() < 100) refusals_.push_back(reason + " (from " + describe(from) + ")");
+  };
+  // Refusals of a Hello that does not prove the token cannot be sealed: they go plain.
+  auto refuse_plain = [&](const std::string& reason) {
     proto::ServerPacket packet;
     packet.mutable_welcome()->set_accepted(false);
     packet.mutable_welcome()->set_reason(reason);
     send_to(from, packet);
-    ++counters_.refused;
-    if (refusals_.size() < 100) refusals_.push_back(reason + " (from " + describe(from) + ")");
+    note(reason);
   };
   if (hello.protocol_version() != proto::PROTOCOL_VERSION_CURRENT) {
-    refuse("protocol version " + std::to_string(hello.protocol_version()) + " is not supported; this server speaks " +
-           std::to_string(proto::PROTOCOL_VERSION_CURRENT));
+    refuse_plain("protocol version " + std::to_string(hello.protocol_version()) + " is not supported; this server speaks " +
+                 std::to_string(proto::PROTOCOL_VERSION_CURRENT));
     return;
   }
-  if (hello.token() != config_.token) {
-    refuse("wrong match token");
+  if (!proto::link_auth::hello_is_authentic(master_, hello)) {
+    refuse_plain("wrong match token");
     return;
   }
   int slot = -1;
@@ -168,54 +181,93 @@ void AgentHub::handle_hello(const sockaddr_in& from, const proto::Hello& hello) 
     }
   }
   const std::string name = hello.team() + " " + std::to_string(hello.robot_number());
+  // An authentic Hello gets a sealed answer, so the agent can trust a refusal too.
+  auto answer = [&](const proto::Welcome& welcome_fields, Session* session) {
+    proto::ServerPacket packet;
+    *packet.mutable_welcome() = welcome_fields;
+    packet.mutable_welcome()->set_session_id(session->id);
+    packet.mutable_welcome()->set_server_nonce(proto::link_auth::random_nonce());
+    session->key = proto::link_auth::session_key(master_, hello.agent_nonce(), packet.welcome().server_nonce(), session->id,
+                                                 hello.team(), hello.robot_number());
+    std::string bytes;
+    packet.SerializeToString(&bytes);
+    proto::link_auth::seal(session->key, proto::link_auth::Direction::server_to_agent, session->id, ++session->sent_sequence,
+                           &bytes);
+    ::sendto(fd_, bytes.data(), bytes.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&from), sizeof from);
+    return bytes;
+  };
+  auto refuse_sealed = [&](const std::string& reason) {
+    Session once;
+    once.id = proto::link_auth::random_session_id();
+    proto::Welcome welcome;
+    welcome.set_accepted(false);
+    welcome.set_reason(reason);
+    answer(welcome, &once);
+    note(reason);
+  };
   if (slot < 0) {
-    refuse("there is no robot " + name + " in this match");
+    refuse_sealed("there is no robot " + name + " in this match");
     return;
   }
   const auto index = static_cast<std::size_t>(slot);
-  const auto existing = robot_by_endpoint_.find(key(from));
+  Session& session = sessions_[index];
   if (bound_[index]) {
-    if (key(endpoints_[index]) != key(from)) {
-      refuse("robot " + name + " already has an agent");
+    if (session.agent_nonce != hello.agent_nonce()) {
+      refuse_sealed("robot " + name + " already has an agent");
       return;
     }
-  } else if (existing != robot_by_endpoint_.end()) {
-    refuse("this endpoint already drives another robot");
+    // The same agent again (it retries until it hears back): the same welcome.
+    ::sendto(fd_, session.welcome.data(), session.welcome.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&from),
+             sizeof from);
     return;
-  } else {
-    bound_[index] = true;
-    endpoints_[index] = from;
-    robot_by_endpoint_[key(from)] = slot;
   }
-  // New or repeated (the agent retries until it hears back): send the welcome.
-  proto::ServerPacket packet;
-  *packet.mutable_welcome() = robots_[index].welcome;
-  send_to(from, packet);
+  session = Session{};
+  session.id = proto::link_auth::random_session_id();
+  session.agent_nonce = hello.agent_nonce();
+  session.welcome = answer(robots_[index].welcome, &session);
+  bound_[index] = true;
+  endpoints_[index] = from;
 }
 
 void AgentHub::handle(const sockaddr_in& from, const char* data, std::size_t size, bool truncated,
                       std::uint64_t lockstep_tick) {
-  const auto found = robot_by_endpoint_.find(key(from));
-  const int robot = found == robot_by_endpoint_.end() ? -1 : found->second;
   if (truncated || size > kMaxDatagramBytes) {
     ++counters_.oversized;
     return;
   }
-  if (!packet_.ParseFromArray(data, static_cast<int>(size)) ||
-      packet_.body_case() == proto::AgentPacket::BODY_NOT_SET) {
-    if (robot >= 0) {
-      ++robot_counters_[static_cast<std::size_t>(robot)].malformed;
-    } else {
+  // A datagram of a live session? Its trailer names the session; its tag must prove it.
+  int robot = -1;
+  const std::uint32_t session_id = proto::link_auth::trailer_session_id(data, size);
+  for (std::size_t i = 0; session_id != 0 && i < robots_.size(); ++i) {
+    if (bound_[i] && sessions_[i].id == session_id) robot = static_cast<int>(i);
+  }
+  if (robot < 0) {
+    // Outside a session only a Hello may come.
+    if (!packet_.ParseFromArray(data, static_cast<int>(size)) || packet_.body_case() == proto::AgentPacket::BODY_NOT_SET) {
       ++counters_.malformed;
+    } else if (packet_.has_hello()) {
+      handle_hello(from, packet_.hello());
+    } else {
+      ++counters_.unregistered;
     }
     return;
   }
-  if (packet_.has_hello()) {
-    handle_hello(from, packet_.hello());
+  Session& session = sessions_[static_cast<std::size_t>(robot)];
+  std::uint64_t sequence = 0;
+  std::size_t payload = 0;
+  if (!proto::link_auth::open(session.key, proto::link_auth::Direction::agent_to_server, session_id, data, size, &sequence,
+                              &payload)) {
+    ++counters_.forged;
     return;
   }
-  if (robot < 0) {
-    ++counters_.unregistered;
+  if (sequence <= session.received_sequence) {
+    ++robot_counters_[static_cast<std::size_t>(robot)].replayed;
+    return;
+  }
+  session.received_sequence = sequence;
+  endpoints_[static_cast<std::size_t>(robot)] = from;  // ticks go where the agent is now
+  if (!packet_.ParseFromArray(data, static_cast<int>(payload)) || !packet_.has_output()) {
+    ++robot_counters_[static_cast<std::size_t>(robot)].malformed;
     return;
   }
   const auto r = static_cast<std::size_t>(robot);
@@ -344,6 +396,9 @@ void AgentHub::exchange(std::span<const proto::ControlTick> ticks, std::span<pro
     for (; next < robots_.size() && batch < kBatch; ++next) {
       if (!bound_[next] || next >= ticks.size() || !given_up_[next].empty()) continue;
       frame_tick(ticks[next], &send_buffers_[next]);
+      Session& session = sessions_[next];
+      proto::link_auth::seal(session.key, proto::link_auth::Direction::server_to_agent, session.id,
+                             ++session.sent_sequence, &send_buffers_[next]);
       vectors[batch] = {send_buffers_[next].data(), send_buffers_[next].size()};
       messages[batch] = {};
       messages[batch].msg_hdr.msg_iov = &vectors[batch];
@@ -446,7 +501,7 @@ void AgentHub::send_match_over(const std::string& reason) {
   packet.mutable_match_over()->set_reason(reason);
   for (int repeat = 0; repeat < 3; ++repeat) {
     for (std::size_t r = 0; r < robots_.size(); ++r) {
-      if (bound_[r]) send_to(endpoints_[r], packet);
+      if (bound_[r]) send_sealed(r, endpoints_[r], packet);
     }
   }
 }
@@ -454,8 +509,8 @@ void AgentHub::send_match_over(const std::string& reason) {
 void AgentHub::release(int robot) {
   const auto r = static_cast<std::size_t>(robot);
   if (r >= robots_.size() || !bound_[r]) return;
-  robot_by_endpoint_.erase(key(endpoints_[r]));
   bound_[r] = false;
+  sessions_[r] = Session{};
 }
 
 }  // namespace omni::server

@@ -4,7 +4,10 @@
 //   lockstep: send tick k to all, wait for every answer to k (up to a deadline), then step;
 //   realtime: send tick k to all, never wait, use the newest answer each robot has sent.
 // Nothing a peer sends can crash or stall it: every datagram is bounded, parsed and
-// checked; bad ones are counted and dropped.
+// checked; bad ones are counted and dropped. Datagrams are authenticated, not endpoints
+// (proto/link_auth.hpp): a Hello proves the match token with a MAC, registration gives
+// the agent a session key, and every later datagram carries its session id, a sequence
+// number and a tag; anything else is dropped and counted.
 //
 // Sends and receives are batched with sendmmsg/recvmmsg on the socket's descriptor (Asio
 // has no batched calls): with many agents, system calls are the cost.
@@ -13,11 +16,11 @@
 #include <chrono>
 #include <cstdint>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include <netinet/in.h>
 
+#include "proto/link_auth.hpp"
 #include "server/agent_link.hpp"
 
 namespace omni::server {
@@ -61,13 +64,15 @@ struct RobotLinkCounters {
   std::uint64_t late = 0;       ///< an answer to an earlier tick (lockstep: after its deadline)
   std::uint64_t duplicate = 0;  ///< a second answer to the same tick
   std::uint64_t stale = 0;      ///< realtime: older than an answer already used; or from the future
-  std::uint64_t malformed = 0;  ///< from this robot's endpoint, not a valid packet
+  std::uint64_t malformed = 0;  ///< authentic, but not a valid answer
+  std::uint64_t replayed = 0;   ///< authentic, but its sequence number is not newer than the last
 };
 
 /// Counters of datagrams that belong to no robot.
 struct HubCounters {
-  std::uint64_t unregistered = 0;  ///< from an endpoint that has not registered
-  std::uint64_t malformed = 0;     ///< unparseable, from an unknown endpoint
+  std::uint64_t unregistered = 0;  ///< an answer outside any authenticated session
+  std::uint64_t forged = 0;        ///< names a live session, but its tag does not authenticate it
+  std::uint64_t malformed = 0;     ///< unparseable, outside any session
   std::uint64_t oversized = 0;     ///< larger than kMaxDatagramBytes
   std::uint64_t refused = 0;       ///< Hellos refused (token, version, unknown or taken robot)
 };
@@ -124,15 +129,25 @@ class AgentHub final : public AgentLink {
   // Lockstep, after each exchange: gives up on agents that miss or are persistently slow.
   void apply_lockstep_rules(std::span<const bool> received);
   void send_to(const sockaddr_in& to, const proto::ServerPacket& packet);
-  static std::uint64_t key(const sockaddr_in& address);
+  // Sends `packet` sealed with robot r's session (its next sequence number).
+  void send_sealed(std::size_t r, const sockaddr_in& to, const proto::ServerPacket& packet);
 
   HubConfig config_;
   std::vector<RobotSlot> robots_;
   int fd_ = -1;
   std::uint16_t port_ = 0;
-  std::vector<sockaddr_in> endpoints_;    // per robot, valid if bound_[i]
+  std::vector<sockaddr_in> endpoints_;    // per robot, valid if bound_[i]: where its last authentic datagram came from
   std::vector<bool> bound_;
-  std::unordered_map<std::uint64_t, int> robot_by_endpoint_;  // lookups only; never iterated
+  struct Session {
+    std::uint32_t id = 0;  // 0: none
+    proto::link_auth::Key key{};
+    std::string agent_nonce;
+    std::uint64_t received_sequence = 0;  // newest accepted from the agent
+    std::uint64_t sent_sequence = 0;      // last used towards the agent
+    std::string welcome;                  // the sealed welcome, resent to a repeated Hello
+  };
+  std::vector<Session> sessions_;
+  proto::link_auth::Key master_{};
   std::vector<RobotLinkCounters> robot_counters_;
   HubCounters counters_;
   std::vector<std::string> refusals_;

@@ -235,6 +235,7 @@ int main(int argc, char** argv) {
                             {"duplicate", c.duplicate},
                             {"stale", c.stale},
                             {"malformed", c.malformed},
+                            {"replayed", c.replayed},
                             {"pose", {pose.x_m, pose.y_m, pose.orientation_rad}},
                             {"wheel_health", wheel_health(loop.value().outputs()[i].status())},
                             {"taken_out", hub.value().given_up()[i]}});
@@ -243,6 +244,7 @@ int main(int argc, char** argv) {
     const omni::server::HubCounters& hc = hub.value().counters();
     summary["dropped"] = {{"unregistered", hc.unregistered},
                           {"malformed", hc.malformed},
+                          {"forged", hc.forged},
                           {"oversized", hc.oversized},
                           {"refused_hellos", hc.refused},
                           {"protobuf_log_messages", omni::proto::protobuf_log_messages()}};

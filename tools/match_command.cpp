@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "proto/link_auth.hpp"
 #include "replay/tools/html_viewer.hpp"
 #include "tools/child_process.hpp"
 
@@ -43,13 +44,6 @@ struct MatchOptions {
   bool html = false;
   std::string agent_binary;  // empty: omniteam-agent next to omniteam
 };
-
-std::string random_token() {
-  std::random_device device;  // a fresh secret per match, never in results
-  char text[33];
-  for (int i = 0; i < 32; i += 8) std::snprintf(text + i, 9, "%08x", device());
-  return text;
-}
 
 std::filesystem::path own_directory() {
   std::error_code error;
@@ -118,7 +112,12 @@ int run_match(MatchOptions o) {
       return 1;
     }
   }
-  const std::string token = random_token();
+  // A fresh 128-bit secret per match (libsodium's CSPRNG), never in results.
+  if (!proto::link_auth::initialise()) {
+    std::cerr << "omniteam match: libsodium cannot be initialised\n";
+    return 1;
+  }
+  const std::string token = proto::link_auth::random_token();
   char half[32];
   std::snprintf(half, sizeof half, "%g", o.duration_s / 2);
   // The token travels in the environment, never on a command line (readable by every local user).

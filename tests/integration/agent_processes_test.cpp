@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "proto/link_auth.hpp"
 #include "server/inproc_link.hpp"
 #include "server/robot_description.hpp"
 #include "server/scenario.hpp"
@@ -119,8 +120,9 @@ TEST(AgentProcesses, ADeadAgentInScenarioModeIsTakenOutAfterThreeDeadlinesAndThe
   proto::AgentPacket hello;
   hello.mutable_hello()->set_team("yellow");
   hello.mutable_hello()->set_robot_number(0);
-  hello.mutable_hello()->set_token(kToken);
   hello.mutable_hello()->set_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
+  hello.mutable_hello()->set_agent_nonce(proto::link_auth::random_nonce());
+  proto::link_auth::sign_hello(proto::link_auth::master_key(kToken), hello.mutable_hello());
   const std::string bytes = hello.SerializeAsString();
   ::sendto(fd, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
   auto blue = start_agent(server.port, "blue", 0, kToken, "dead_agent_blue0");

@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "proto/agent_link_checks.hpp"
+#include "proto/link_auth.hpp"
 #include "server/agent_hub.hpp"
 #include "server/health_monitor.hpp"
 #include "server/match.hpp"
@@ -29,8 +30,14 @@ constexpr const char* kToken = "hub-input-test";
 // A hand-made agent: a UDP socket on loopback that speaks the link's messages.
 class RawAgent {
  public:
-  explicit RawAgent(std::uint16_t port) {
+  /// local_port 0: any free port.
+  explicit RawAgent(std::uint16_t port, std::uint16_t local_port = 0) {
     fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in local{};
+    local.sin_family = AF_INET;
+    local.sin_port = htons(local_port);
+    inet_pton(AF_INET, "127.0.0.1", &local.sin_addr);
+    bound_ = ::bind(fd_, reinterpret_cast<const sockaddr*>(&local), sizeof local) == 0;
     sockaddr_in server{};
     server.sin_family = AF_INET;
     server.sin_port = htons(port);
@@ -42,17 +49,45 @@ class RawAgent {
     if (thread_.joinable()) thread_.join();
     ::close(fd_);
   }
-  void send(const proto::AgentPacket& packet) const {
-    const std::string bytes = packet.SerializeAsString();
+  /// Sends `packet` sealed with the session (after hello() and welcome()).
+  void send(const proto::AgentPacket& packet) {
+    std::string bytes = packet.SerializeAsString();
+    proto::link_auth::seal(key_, proto::link_auth::Direction::agent_to_server, session_id_, ++sequence_, &bytes);
     ::send(fd_, bytes.data(), bytes.size(), 0);
   }
-  void hello(const std::string& team, int number) const {
+  void hello(const std::string& team, int number) {
+    team_ = team;
+    number_ = number;
+    nonce_ = proto::link_auth::random_nonce();
     proto::AgentPacket packet;
     packet.mutable_hello()->set_team(team);
     packet.mutable_hello()->set_robot_number(static_cast<std::uint32_t>(number));
-    packet.mutable_hello()->set_token(kToken);
     packet.mutable_hello()->set_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
-    send(packet);
+    packet.mutable_hello()->set_agent_nonce(nonce_);
+    proto::link_auth::sign_hello(proto::link_auth::master_key(kToken), packet.mutable_hello());
+    const std::string bytes = packet.SerializeAsString();
+    ::send(fd_, bytes.data(), bytes.size(), 0);
+  }
+  /// Reads the sealed welcome (after the hub has answered) and derives the session key.
+  bool welcome() {
+    char buffer[2048];
+    const timeval timeout{2, 0};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    const ssize_t size = ::recv(fd_, buffer, sizeof buffer, 0);
+    if (size <= 0) return false;
+    const auto n = static_cast<std::size_t>(size);
+    proto::ServerPacket packet;
+    if (!packet.ParseFromArray(buffer, static_cast<int>(n - proto::link_auth::kTrailerBytes)) || !packet.has_welcome()) {
+      return false;
+    }
+    session_id_ = packet.welcome().session_id();
+    key_ = proto::link_auth::session_key(proto::link_auth::master_key(kToken), nonce_, packet.welcome().server_nonce(),
+                                         session_id_, team_, static_cast<std::uint32_t>(number_));
+    std::uint64_t sequence = 0;
+    std::size_t payload = 0;
+    return proto::link_auth::open(key_, proto::link_auth::Direction::server_to_agent, session_id_, buffer, n, &sequence,
+                                  &payload) &&
+           packet.welcome().accepted();
   }
   /// In a thread: answers every ControlTick after `delay` (never, if `silent`), counting ticks.
   void answer_ticks(int wheels, std::chrono::milliseconds delay, bool silent) {
@@ -64,7 +99,13 @@ class RawAgent {
         const ssize_t size = ::recv(fd_, buffer, sizeof buffer, 0);
         if (size <= 0) continue;
         proto::ServerPacket packet;
-        if (!packet.ParseFromArray(buffer, static_cast<int>(size)) || !packet.has_tick()) continue;
+        std::uint64_t sequence = 0;
+        std::size_t payload = 0;
+        if (!proto::link_auth::open(key_, proto::link_auth::Direction::server_to_agent, session_id_, buffer,
+                                    static_cast<std::size_t>(size), &sequence, &payload) ||
+            !packet.ParseFromArray(buffer, static_cast<int>(payload)) || !packet.has_tick()) {
+          continue;
+        }
         ++ticks_seen_;
         if (silent) continue;
         std::this_thread::sleep_for(delay);
@@ -76,9 +117,32 @@ class RawAgent {
     });
   }
   int ticks_seen() const { return ticks_seen_; }
+  bool bound() const { return bound_; }
+  std::uint16_t local_port() const {
+    sockaddr_in local{};
+    socklen_t length = sizeof local;
+    ::getsockname(fd_, reinterpret_cast<sockaddr*>(&local), &length);
+    return ntohs(local.sin_port);
+  }
+  /// Sends bytes as they are (an attacker's datagram).
+  void send_raw(const std::string& bytes) const { ::send(fd_, bytes.data(), bytes.size(), 0); }
+  std::uint32_t session_id() const { return session_id_; }
+  /// The sealed datagram send() would produce next, without sending it.
+  std::string sealed(const proto::AgentPacket& packet) {
+    std::string bytes = packet.SerializeAsString();
+    proto::link_auth::seal(key_, proto::link_auth::Direction::agent_to_server, session_id_, ++sequence_, &bytes);
+    return bytes;
+  }
 
  private:
   int fd_ = -1;
+  bool bound_ = false;
+  std::string team_;
+  int number_ = 0;
+  std::string nonce_;
+  proto::link_auth::Key key_{};
+  std::uint32_t session_id_ = 0;
+  std::uint64_t sequence_ = 0;
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<int> ticks_seen_{0};
@@ -149,13 +213,9 @@ TEST(AgentHub, AnswersThatDoNotFitTheRobotAreCountedAndDroppedBeforeTheMonitorSe
   const int wheels = hub.robots()[0].welcome.robot().axis_angles_rad_size();
   ASSERT_GT(wheels, 0);
   RawAgent agent(hub.port());
-  proto::AgentPacket hello;
-  hello.mutable_hello()->set_team("blue");
-  hello.mutable_hello()->set_robot_number(0);
-  hello.mutable_hello()->set_token(kToken);
-  hello.mutable_hello()->set_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
-  agent.send(hello);
+  agent.hello("blue", 0);
   ASSERT_TRUE(hub.wait_for_agents(5.0).ok());
+  ASSERT_TRUE(agent.welcome());
 
   field::World world = field::World::create(spec).value();
   HealthMonitor monitor({}, {TeamColor::blue}, {0});
@@ -213,6 +273,7 @@ TEST(AgentHub, LockstepStopsWaitingForAnAgentThatMissesOrIsPersistentlySlow) {
     agents.back()->hello(hub.robots()[r].team, hub.robots()[r].number);
   }
   ASSERT_TRUE(hub.wait_for_agents(5.0).ok());
+  for (auto& agent : agents) ASSERT_TRUE(agent->welcome());
   agents[0]->answer_ticks(wheels, std::chrono::milliseconds(0), false);
   agents[1]->answer_ticks(wheels, std::chrono::milliseconds(0), true);
   agents[2]->answer_ticks(wheels, std::chrono::milliseconds(20), false);
@@ -260,6 +321,99 @@ TEST(AgentHub, RefusesADeadlineTheAgentsWouldTakeForSilence) {
   const Result<AgentHub> hub = AgentHub::create(config, scenario_slots(scenario_world(1, 1), 0.001));
   ASSERT_FALSE(hub.ok());
   EXPECT_THAT(hub.error().message, ::testing::HasSubstr("at most"));
+}
+
+TEST(LinkAuth, ASealedDatagramOpensOnlyWithItsKeyDirectionAndSession) {
+  ASSERT_TRUE(proto::link_auth::initialise());
+  const proto::link_auth::Key master = proto::link_auth::master_key("token");
+  const proto::link_auth::Key key = proto::link_auth::session_key(master, std::string(16, 'a'), std::string(16, 'b'), 7, "blue", 1);
+  const proto::link_auth::Key other = proto::link_auth::session_key(master, std::string(16, 'a'), std::string(16, 'c'), 7, "blue", 1);
+  std::string datagram = "payload bytes";
+  proto::link_auth::seal(key, proto::link_auth::Direction::agent_to_server, 7, 42, &datagram);
+  ASSERT_EQ(datagram.size(), 13 + proto::link_auth::kTrailerBytes);
+  EXPECT_EQ(proto::link_auth::trailer_session_id(datagram.data(), datagram.size()), 7u);
+  std::uint64_t sequence = 0;
+  std::size_t payload = 0;
+  using proto::link_auth::Direction;
+  EXPECT_TRUE(proto::link_auth::open(key, Direction::agent_to_server, 7, datagram.data(), datagram.size(), &sequence, &payload));
+  EXPECT_EQ(sequence, 42u);
+  EXPECT_EQ(payload, 13u);
+  EXPECT_FALSE(proto::link_auth::open(other, Direction::agent_to_server, 7, datagram.data(), datagram.size(), &sequence, &payload));
+  EXPECT_FALSE(proto::link_auth::open(key, Direction::server_to_agent, 7, datagram.data(), datagram.size(), &sequence, &payload))
+      << "a datagram cannot be reflected back to its sender";
+  EXPECT_FALSE(proto::link_auth::open(key, Direction::agent_to_server, 8, datagram.data(), datagram.size(), &sequence, &payload));
+  for (std::size_t at = 0; at < datagram.size(); ++at) {
+    std::string flipped = datagram;
+    flipped[at] = static_cast<char>(flipped[at] ^ 0x01);
+    EXPECT_FALSE(proto::link_auth::open(key, Direction::agent_to_server, 7, flipped.data(), flipped.size(), &sequence, &payload))
+        << "byte " << at;
+  }
+  proto::Hello hello;
+  hello.set_team("blue");
+  hello.set_robot_number(1);
+  hello.set_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
+  hello.set_agent_nonce(proto::link_auth::random_nonce());
+  proto::link_auth::sign_hello(master, &hello);
+  EXPECT_TRUE(proto::link_auth::hello_is_authentic(master, hello));
+  EXPECT_FALSE(proto::link_auth::hello_is_authentic(proto::link_auth::master_key("tokem"), hello));
+  hello.set_robot_number(2);
+  EXPECT_FALSE(proto::link_auth::hello_is_authentic(master, hello)) << "the MAC covers the robot it claims";
+}
+
+TEST(AgentHub, AProcessOnADeadAgentsPortCannotDriveItsRobot) {
+  // Issue #10, defect 3: after an agent died, a process that bound the same UDP port was
+  // accepted as that robot. Now the session's key, not the endpoint, decides.
+  const field::WorldSpec spec = scenario_world(1, 1);
+  HubConfig config;
+  config.token = kToken;
+  config.clock = Clock::realtime;
+  AgentHub hub = AgentHub::create(config, scenario_slots(spec, 0.001)).value();
+  const int wheels = hub.robots()[0].welcome.robot().axis_angles_rad_size();
+  std::uint16_t port = 0;
+  std::uint32_t session = 0;
+  std::string captured;  // a genuine answer, captured on the wire
+  proto::AgentPacket answer;
+  answer.mutable_output()->set_tick(0);
+  for (int w = 0; w < wheels; ++w) answer.mutable_output()->add_voltage_v(1.0);
+  {
+    RawAgent agent(hub.port());
+    agent.hello("blue", 0);
+    ASSERT_TRUE(hub.wait_for_agents(5.0).ok());
+    ASSERT_TRUE(agent.welcome());
+    port = agent.local_port();
+    session = agent.session_id();
+    captured = agent.sealed(answer);
+    agent.send_raw(captured);
+  }  // the agent dies
+  std::vector<proto::ControlTick> ticks(1);
+  std::vector<proto::WheelOutput> outputs(1);
+  bool received[1] = {false};
+  for (int attempt = 0; attempt < 200 && !received[0]; ++attempt) {
+    hub.exchange(ticks, outputs, received);
+    if (!received[0]) hub.receive_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(5));
+  }
+  ASSERT_TRUE(received[0]) << "the genuine answer is used";
+  const std::uint64_t answered = hub.robot_counters()[0].answered;
+
+  RawAgent intruder(hub.port(), port);  // the same port
+  ASSERT_TRUE(intruder.bound());
+  intruder.send_raw(answer.SerializeAsString());  // plain: outside any session
+  std::string forged = answer.SerializeAsString();
+  proto::link_auth::seal(proto::link_auth::master_key("guessed"), proto::link_auth::Direction::agent_to_server, session, 99,
+                         &forged);
+  intruder.send_raw(forged);    // names the session, wrong key
+  intruder.send_raw(captured);  // a replay of the genuine datagram
+  for (int k = 1; k <= 20; ++k) {
+    ticks[0].set_tick(static_cast<std::uint64_t>(k));
+    received[0] = false;
+    hub.exchange(ticks, outputs, received);
+    EXPECT_FALSE(received[0]);
+    hub.receive_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(2));
+  }
+  EXPECT_EQ(hub.robot_counters()[0].answered, answered);
+  EXPECT_EQ(hub.counters().unregistered, 1u);
+  EXPECT_EQ(hub.counters().forged, 1u);
+  EXPECT_EQ(hub.robot_counters()[0].replayed, 1u);
 }
 
 }  // namespace

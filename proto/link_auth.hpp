@@ -1,0 +1,71 @@
+#pragma once
+// Authentication of the agent link (issue #10, defect 3): datagrams are authenticated, not
+// endpoints. libsodium does the cryptography; nothing here is hand-written crypto.
+//
+//   master key   = BLAKE2b-256(match token)                       (crypto_generichash)
+//   hello key    = crypto_kdf_derive_from_key(master, 1, "omniHELO")
+//   Hello.mac    = HMAC-SHA-512-256(hello key, "omniteam hello 2" | team | robot | version | agent nonce)
+//   session key  = BLAKE2b-256 keyed by master over
+//                  "omniteam session 2" | agent nonce | server nonce | session id | team | robot
+//
+// The token never travels. Every datagram after the Hello — the Welcome included — is
+// `payload | trailer`, the trailer being session id (u32 LE), sequence (u64 LE) and a
+// 16-byte tag: ChaCha20-Poly1305 (IETF) over payload, session id and sequence as
+// associated data, with an empty message, nonce = direction (u32) | sequence (u64). Each
+// side sends strictly increasing sequence numbers, and drops what is not newer.
+// MAC and tag comparisons are constant-time (libsodium's verify functions).
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "proto/agent_link.pb.h"
+
+namespace omni::proto::link_auth {
+
+inline constexpr std::size_t kKeyBytes = 32;
+inline constexpr std::size_t kNonceBytes = 16;
+inline constexpr std::size_t kTagBytes = 16;
+inline constexpr std::size_t kTrailerBytes = 4 + 8 + kTagBytes;
+
+using Key = std::array<unsigned char, kKeyBytes>;
+
+enum class Direction : std::uint32_t { agent_to_server = 1, server_to_agent = 2 };
+
+/// Initialises libsodium (once; thread-safe). False if it cannot (no entropy source).
+bool initialise();
+
+/// The master key of a match token.
+Key master_key(std::string_view token);
+/// kNonceBytes random bytes (libsodium's CSPRNG).
+std::string random_nonce();
+/// A random session id, never 0.
+std::uint32_t random_session_id();
+/// A random 128-bit token as 32 hex digits, for launchers.
+std::string random_token();
+
+/// Sets hello.mac for the other fields (team, robot number, version, agent nonce).
+void sign_hello(const Key& master, Hello* hello);
+/// True if hello.mac proves knowledge of the master key (constant-time).
+bool hello_is_authentic(const Key& master, const Hello& hello);
+
+/// The session key for one registration.
+Key session_key(const Key& master, const std::string& agent_nonce, const std::string& server_nonce,
+                std::uint32_t session_id, const std::string& team, std::uint32_t robot_number);
+
+/// Appends the trailer for `session_id` and `sequence` to the payload already in *datagram.
+/// Tick-safe: no allocation once *datagram has room for the trailer.
+void seal(const Key& key, Direction direction, std::uint32_t session_id, std::uint64_t sequence, std::string* datagram);
+
+/// The session id in a datagram's trailer (0 if it is too short to have one).
+std::uint32_t trailer_session_id(const char* data, std::size_t size);
+
+/// True if the datagram's trailer authenticates it for `key`, `direction` and
+/// `session_id`; then *sequence is its sequence number and *payload_size the length of
+/// the payload before the trailer. Constant-time in the tag. Tick-safe.
+bool open(const Key& key, Direction direction, std::uint32_t session_id, const char* data, std::size_t size,
+          std::uint64_t* sequence, std::size_t* payload_size);
+
+}  // namespace omni::proto::link_auth
