@@ -20,6 +20,7 @@
 #include "server/scenario.hpp"
 #include "server/scenario_setup.hpp"
 #include "server/tick_loop.hpp"
+#include "tools/cli_checks.hpp"
 
 namespace {
 
@@ -70,19 +71,21 @@ int main(int argc, char** argv) {
   // every local user can read a command line in /proc/PID/cmdline.
   std::string token_on_command_line;
   app.add_option("--token", token_on_command_line)->group("");  // hidden: refused below with the reason
-  app.add_option("--duration-s", duration_s, "Longest sim time to run [s]")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--duration-s", duration_s, "Longest sim time to run [s]")->check(omni::tools::finite_number(0.0, 1e6, true))->capture_default_str();
   app.add_option("--control-period-ms", control_period_ms, "Control period [ms], a whole number of 1 ms physics steps")
-      ->check(CLI::PositiveNumber)
+      ->check(omni::tools::finite_number(1.0, 100.0))
       ->capture_default_str();
-  app.add_option("--seed", seed, "Sensor-noise seed")->capture_default_str();
-  app.add_option("--register-timeout-s", register_timeout_s, "Wait this long for all agents [s]")->capture_default_str();
+  app.add_option("--seed", seed, "Sensor-noise seed")->check(omni::tools::whole_u64())->capture_default_str();
+  app.add_option("--register-timeout-s", register_timeout_s, "Wait this long for all agents [s]")
+      ->check(omni::tools::finite_number(0.0, 3600.0, true))
+      ->capture_default_str();
   app.add_option("--deadline-ms", deadline_ms,
                  "Lockstep: wait this long for every answer [ms]; at most half the agents' 1 s silence limit")
-      ->check(CLI::Range(1.0, 500.0))
+      ->check(omni::tools::finite_number(1.0, 500.0))
       ->capture_default_str();
   app.add_option("--slow-answer-ms", slow_answer_ms,
                  "Lockstep: an agent whose answers take longer than this on average over 1 s is taken out [ms]")
-      ->check(CLI::Range(1.0, 500.0))
+      ->check(omni::tools::finite_number(1.0, 500.0))
       ->capture_default_str();
   app.add_option("--summary-json", summary_path, "Also write the summary to this file");
   app.add_flag("--measure-latency", latency, "Record every tick's round trip and report percentiles");
@@ -101,7 +104,7 @@ int main(int argc, char** argv) {
   app.add_option("--blue", match_options.match.blue, "Match: blue's strategy")->capture_default_str();
   app.add_option("--yellow", match_options.match.yellow, "Match: yellow's strategy")->capture_default_str();
   app.add_option("--half-s", match_options.match.referee.half_s, "Match: length of each half [s]")
-      ->check(CLI::PositiveNumber)
+      ->check(omni::tools::finite_number(0.0, 5e5, true))
       ->capture_default_str();
   app.add_option("--fault", match_options.faults, "Match: team:robot:motorN:kind@Ts, e.g. blue:2:motor1:open@30s");
   app.add_option("--division", division, "Match: field, a or b")->check(CLI::IsMember({"a", "b"}))->capture_default_str();
@@ -111,13 +114,13 @@ int main(int argc, char** argv) {
   app.add_flag("--print-events", match_options.match.print_events, "Match: print every event to stderr");
   double vision_latency_ms = 0.0;
   app.add_option("--vision-noise-m", match_options.match.vision_noise_m, "Match: vision position noise, std dev [m]")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(omni::tools::finite_number(0.0, 1.0));
   app.add_option("--vision-noise-rad", match_options.match.vision_noise_rad, "Match: vision orientation noise [rad]")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(omni::tools::finite_number(0.0, 1.0));
   app.add_option("--vision-latency-ms", vision_latency_ms, "Match: vision latency [ms], in whole 1/60 s frames")
-      ->check(CLI::Range(0.0, 1000.0));
+      ->check(omni::tools::finite_number(0.0, 1000.0));
   app.add_option("--log", match_options.log_path, "Match: write the match log (.omlog) here, for omniteam replay");
-  CLI11_PARSE(app, argc, argv);
+  if (int code = 0; !omni::tools::parse_command_line(app, argc, argv, "omniteam-server", &code)) return code;
   if (!token_on_command_line.empty()) {
     std::fprintf(stderr,
                  "omniteam-server: --token is not accepted: a command line is readable by every local user; "

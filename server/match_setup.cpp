@@ -1,5 +1,7 @@
 #include "server/match_setup.hpp"
 
+#include <cmath>
+
 namespace omni::server {
 namespace {
 
@@ -27,30 +29,43 @@ Result<ScheduledFault> parse_fault(const std::string& text, int robots_per_team)
   if (!time.empty() && time.back() == 's') time.pop_back();
   char* end = nullptr;
   const double time_s = std::strtod(time.c_str(), &end);
-  if (time.empty() || *end != '\0' || !(time_s >= 0.0)) return Error{"fault '" + text + "': '" + text.substr(at + 1) + "' is not a time"};
+  if (time.empty() || *end != '\0' || !std::isfinite(time_s) || time_s < 0.0 || time_s > 1e6) {
+    return Error{"fault '" + text + "': '" + text.substr(at + 1) + "' is not a time (a finite number of seconds >= 0)"};
+  }
   const std::vector<std::string> parts = split(text.substr(0, at), ':');
   if (parts.size() != 4) return Error{"fault '" + text + "': expected team:robot:motorN:kind@time"};
   ScheduledFault result;
   result.text = text;
   result.time_s = time_s;
   if (parts[0] != "blue" && parts[0] != "yellow") return Error{"fault '" + text + "': team '" + parts[0] + "' is not blue or yellow"};
-  const int number = std::atoi(parts[1].c_str());
-  if (parts[1].empty() || parts[1].find_first_not_of("0123456789") != std::string::npos || number >= robots_per_team) {
+  // Digits only and at most two of them: no sign, no overflow into another robot's index.
+  const bool digits = !parts[1].empty() && parts[1].size() <= 2 && parts[1].find_first_not_of("0123456789") == std::string::npos;
+  const int number = digits ? std::stoi(parts[1]) : -1;
+  if (!digits || number >= robots_per_team) {
     return Error{"fault '" + text + "': robot '" + parts[1] + "' is not 0 … " + std::to_string(robots_per_team - 1)};
   }
   result.fault.robot = (parts[0] == "blue" ? 0 : robots_per_team) + number;
-  if (parts[2].rfind("motor", 0) != 0 || parts[2].size() < 6) {
+  const std::string motor_digits = parts[2].rfind("motor", 0) == 0 ? parts[2].substr(5) : std::string();
+  if (motor_digits.empty() || motor_digits.size() > 2 || motor_digits.find_first_not_of("0123456789") != std::string::npos) {
     return Error{"fault '" + text + "': '" + parts[2] + "' is not motorN (motors numbered from 1)"};
   }
-  const int motor = std::atoi(parts[2].c_str() + 5);
+  const int motor = std::stoi(motor_digits);
   if (motor < 1 || motor > kinematics::kMaxWheels) return Error{"fault '" + text + "': no motor " + parts[2].substr(5)};
   result.fault.wheel = motor - 1;
   std::string kind = parts[3];
   double value = 0.5;
+  bool has_value = false;
   if (const auto eq = kind.find('='); eq != std::string::npos) {
-    value = std::strtod(kind.c_str() + eq + 1, nullptr);
+    const std::string value_text = kind.substr(eq + 1);
+    char* value_end = nullptr;
+    value = std::strtod(value_text.c_str(), &value_end);
     kind = kind.substr(0, eq);
+    has_value = true;
+    if (value_text.empty() || *value_end != '\0' || !std::isfinite(value) || value <= 0.0 || value > 1.0) {
+      return Error{"fault '" + text + "': '" + value_text + "' is not a torque scale (a number in (0, 1])"};
+    }
   }
+  if (has_value && kind != "weak") return Error{"fault '" + text + "': only weak takes a value (weak=0.5)"};
   if (kind == "open") {
     result.fault.kind = field::FaultKind::motor_open;
   } else if (kind == "weak") {

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "proto/protobuf_log.hpp"
+#include "tools/cli_checks.hpp"
 #include "tools/layout_command.hpp"
 #include "tools/match_command.hpp"
 #include "tools/replay_command.hpp"
@@ -18,9 +19,7 @@ int main(int argc, char** argv) {
   omni::tools::add_match_command(app, &exit_code);
   omni::tools::add_replay_command(app, &exit_code);
   try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& error) {
-    return app.exit(error);
+    if (int code = 0; !omni::tools::parse_command_line(app, argc, argv, "omniteam", &code)) return code;
   } catch (const std::exception& error) {
     std::cerr << "omniteam: " << error.what() << "\n";
     return 1;

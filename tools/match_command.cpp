@@ -18,6 +18,7 @@
 #include "proto/link_auth.hpp"
 #include "replay/tools/html_viewer.hpp"
 #include "tools/child_process.hpp"
+#include "tools/cli_checks.hpp"
 
 namespace omni::tools {
 namespace {
@@ -94,6 +95,13 @@ void print_summary(const nlohmann::json& s) {
   }
 }
 
+// A double as text that reads back as the same double (std::to_string rounds to 6 places).
+std::string exact(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.17g", value);
+  return text;
+}
+
 // match.omlog -> match.html, next to it.
 std::string html_path_for(const std::string& log) {
   std::filesystem::path path(log);
@@ -118,21 +126,20 @@ int run_match(MatchOptions o) {
     return 1;
   }
   const std::string token = proto::link_auth::random_token();
-  char half[32];
-  std::snprintf(half, sizeof half, "%g", o.duration_s / 2);
+  const std::string half = exact(o.duration_s / 2);
   // The token travels in the environment, never on a command line (readable by every local user).
   const std::vector<std::string> secret_environment = {"OMNITEAM_TOKEN=" + token};
   std::vector<std::string> args = {server_binary, "--match", "--robots-per-team",
                                    std::to_string(o.robots_per_team), "--half-s", half, "--blue", o.blue, "--yellow",
-                                   o.yellow, "--clock", o.clock, "--control-period-ms", std::to_string(o.control_period_ms),
+                                   o.yellow, "--clock", o.clock, "--control-period-ms", exact(o.control_period_ms),
                                    "--seed", std::to_string(o.seed), "--division", o.division, "--agents", o.agents};
   if (o.vision_noise_m > 0) {
     args.push_back("--vision-noise-m");
-    args.push_back(std::to_string(o.vision_noise_m));
+    args.push_back(exact(o.vision_noise_m));
   }
   if (o.vision_latency_ms > 0) {
     args.push_back("--vision-latency-ms");
-    args.push_back(std::to_string(o.vision_latency_ms));
+    args.push_back(exact(o.vision_latency_ms));
   }
   for (const std::string& fault : o.faults) {
     args.push_back("--fault");
@@ -267,15 +274,15 @@ void add_match_command(CLI::App& app, int* exit_code) {
   CLI::App* command = app.add_subcommand("match", "Play a match: a server and one agent process per robot");
   command->add_option("--robots-per-team", o->robots_per_team)->check(CLI::Range(1, 11))->capture_default_str();
   command->add_option("--duration-s", o->duration_s, "Length of the match [s of sim time], two halves")
-      ->check(CLI::PositiveNumber)
+      ->check(finite_number(0.0, 1e6, true))
       ->capture_default_str();
   command->add_option("--blue", o->blue, "Blue's strategy: idle, formation, basic")->capture_default_str();
   command->add_option("--yellow", o->yellow, "Yellow's strategy")->capture_default_str();
   command->add_option("--clock", o->clock, "lockstep (deterministic, fast) or realtime")
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
-  command->add_option("--control-period-ms", o->control_period_ms)->check(CLI::PositiveNumber)->capture_default_str();
-  command->add_option("--seed", o->seed)->capture_default_str();
+  command->add_option("--control-period-ms", o->control_period_ms)->check(finite_number(1.0, 100.0))->capture_default_str();
+  command->add_option("--seed", o->seed)->check(whole_u64())->capture_default_str();
   command->add_option("--fault", o->faults, "team:robot:motorN:kind@Ts, e.g. blue:2:motor1:open@30s (repeatable)");
   command->add_option("--division", o->division)->check(CLI::IsMember({"a", "b"}))->capture_default_str();
   command->add_option("--agents", o->agents, "process (one omniteam-agent each) or inproc (same code, no sockets)")
@@ -284,9 +291,9 @@ void add_match_command(CLI::App& app, int* exit_code) {
   command->add_option("--summary-json", o->summary_json, "Write the summary as JSON to this file");
   command->add_flag("--quiet", o->quiet, "No progress line");
   command->add_option("--vision-noise-m", o->vision_noise_m, "Seeded noise on what strategies see, std dev [m]")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(finite_number(0.0, 1.0));
   command->add_option("--vision-latency-ms", o->vision_latency_ms, "Delay of what strategies see [ms]")
-      ->check(CLI::Range(0.0, 1000.0));
+      ->check(finite_number(0.0, 1000.0));
   command->add_option("--log", o->log, "Write the match log here (.omlog), for omniteam replay");
   command->add_option("--agent-binary", o->agent_binary,
                       "Run this firmware for every robot instead of the omniteam-agent next to omniteam");

@@ -64,9 +64,11 @@ Result<double> parse_time(const std::string& text) {
   }
   char* end = nullptr;
   const double seconds = std::strtod(t.c_str(), &end);
-  if (t.empty() || *end != '\0' || !std::isfinite(seconds) || seconds < 0 || minutes < 0) {
+  if (t.empty() || *end != '\0' || !std::isfinite(seconds) || !std::isfinite(minutes) || seconds < 0 || minutes < 0) {
     return Error{"'" + text + "' is not a time (e.g. 41.5s or 1:05)"};
   }
+  // Longer than any match log (about 115 days): refused rather than overflow a tick count.
+  if (minutes * 60 + seconds > 1e7) return Error{"'" + text + "' is later than any log can reach (at most 10000000 s)"};
   return minutes * 60 + seconds;
 }
 
