@@ -152,6 +152,7 @@ void MatchRecorder::write_events(bool final) {
 void MatchRecorder::record_frame(std::uint64_t tick, const ScenarioContext& context,
                                  std::span<const HighLevelCommand> commands) {
   const ScopeTimer timer(&recording_s_);
+  writer_.set_play_time(world_.time_s());  // bounds how much play the writer may trail by
   flush_block();
   const replay::WorldFrame frame = capture_frame(world_, match_, context.outputs, commands, tick, control_period_s_);
   proto::log::Frame record = frames_encoder_.encode(frame);

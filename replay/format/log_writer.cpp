@@ -1,9 +1,7 @@
 #include "replay/format/log_writer.hpp"
 
 #include <fcntl.h>
-#include <sched.h>
 #include <sys/resource.h>
-#include <sys/syscall.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -37,12 +35,12 @@ Result<std::unique_ptr<LogWriter>> LogWriter::open(const std::string& path, cons
 }
 
 LogWriter::LogWriter(std::string path, int fd, const LogWriterOptions& options)
-    : path_(std::move(path)), fd_(fd), options_(options) {}
+    : path_(std::move(path)), fd_(fd), options_(options), ring_(kRingSlots) {}
 
 LogWriter::~LogWriter() {
+  stopping_.store(true);
   {
-    std::lock_guard lock(mutex_);
-    stopping_ = true;
+    std::lock_guard lock(wake_mutex_);
   }
   wake_writer_.notify_one();
   if (thread_.joinable()) thread_.join();
@@ -50,14 +48,37 @@ LogWriter::~LogWriter() {
 }
 
 Status LogWriter::status() const {
+  if (!failed_.load(std::memory_order_acquire)) return Status::success();
   std::lock_guard lock(mutex_);
-  if (error_) return *error_;
-  return Status::success();
+  return *error_;
 }
 
 LogWriterStats LogWriter::stats() const {
   std::lock_guard lock(mutex_);
-  return stats_;
+  LogWriterStats stats = stats_;
+  stats.written_play_s = written_play_s_.load();
+  return stats;
+}
+
+bool LogWriter::must_wait(std::size_t bytes) const {
+  const std::uint64_t head = head_.load(std::memory_order_relaxed);
+  const std::uint64_t tail = tail_.load(std::memory_order_acquire);
+  if (head == tail) return false;  // nothing waiting: always room for one record
+  if (head - tail >= kRingSlots) return true;
+  if (queued_bytes_.load() + bytes > options_.max_buffered_bytes) return true;
+  // Play not yet on disk: from the newest written record (or the first, before any) to now.
+  const double written = tail == 0 ? first_play_s_ : written_play_s_.load();
+  return play_time_s_ - written > options_.max_unwritten_play_s;
+}
+
+bool LogWriter::urgent() const {
+  const std::uint64_t head = head_.load(std::memory_order_acquire);
+  const std::uint64_t tail = tail_.load(std::memory_order_relaxed);
+  if (head == tail) return false;
+  if (head - tail >= kRingSlots / 2 || queued_bytes_.load() > options_.max_buffered_bytes / 4) return true;
+  const double newest = ring_[(head - 1) % kRingSlots].play_time_s;
+  const double written = tail == 0 ? ring_[0].play_time_s : written_play_s_.load();
+  return newest - written > options_.max_unwritten_play_s / 2;
 }
 
 Status LogWriter::append(RecordType type, const google::protobuf::MessageLite& message,
@@ -70,21 +91,34 @@ Status LogWriter::append(RecordType type, std::string payload, std::optional<std
     return Error{"match log '" + path_ + "': a " + std::string(to_string(type)) + " record of " +
                  std::to_string(payload.size()) + " bytes is larger than the format allows"};
   }
-  std::unique_lock lock(mutex_);
-  if (error_) return *error_;
-  if (closed_ || stopping_) return Error{"match log '" + path_ + "': already closed"};
-  if (queued_bytes_ + payload.size() > options_.max_buffered_bytes && !queue_.empty()) {
+  if (Status s = status(); !s) return s;
+  if (closed_ || stopping_.load()) return Error{"match log '" + path_ + "': already closed"};
+  if (first_play_s_ < 0) first_play_s_ = play_time_s_;
+  if (must_wait(payload.size())) {
     ++stats_.append_waits;
-    wake_writer_.notify_one();
-    space_.wait(lock, [&] { return error_ || queued_bytes_ + payload.size() <= options_.max_buffered_bytes || queue_.empty(); });
-    if (error_) return *error_;
+    for (;;) {
+      const std::uint64_t seen = progress_.load();
+      if (failed_.load() || !must_wait(payload.size())) break;
+      {
+        std::lock_guard lock(wake_mutex_);
+      }
+      wake_writer_.notify_one();
+      progress_.wait(seen);  // the writer bumps progress_ after every batch (and on failure)
+    }
+    if (Status s = status(); !s) return s;
   }
-  queued_bytes_ += payload.size();
-  stats_.payload_bytes += payload.size();
+  const std::uint64_t head = head_.load(std::memory_order_relaxed);
+  Pending& slot = ring_[head % kRingSlots];
+  slot.type = type;
+  slot.payload = std::move(payload);
+  slot.keyframe_tick = keyframe_tick;
+  slot.play_time_s = play_time_s_;
+  queued_bytes_.fetch_add(slot.payload.size());
+  stats_.payload_bytes += slot.payload.size();
   ++stats_.records;
-  queue_.push_back({type, std::move(payload), keyframe_tick});
-  // The writer wakes by itself every flush interval; only a filling buffer hurries it.
-  if (queued_bytes_ > options_.max_buffered_bytes / 4) wake_writer_.notify_one();
+  head_.store(head + 1, std::memory_order_release);
+  // The writer wakes by itself every flush interval; only a filling ring hurries it.
+  if (urgent()) wake_writer_.notify_one();
   return Status::success();
 }
 
@@ -128,9 +162,13 @@ bool LogWriter::write_all(const std::string& bytes) {
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
       const std::string reason = n < 0 ? std::strerror(errno) : "nothing written";
-      std::lock_guard lock(mutex_);
-      error_ = Error{"match log '" + path_ + "': write failed at offset " + std::to_string(offset_ + done) + ": " + reason};
-      space_.notify_all();
+      {
+        std::lock_guard lock(mutex_);
+        error_ = Error{"match log '" + path_ + "': write failed at offset " + std::to_string(offset_ + done) + ": " + reason};
+      }
+      failed_.store(true, std::memory_order_release);
+      progress_.fetch_add(1);
+      progress_.notify_all();
       return false;
     }
     done += static_cast<std::size_t>(n);
@@ -142,37 +180,37 @@ bool LogWriter::write_all(const std::string& bytes) {
 }
 
 void LogWriter::run() {
-  // Compression and writing use the time the match leaves over: SCHED_IDLE runs this
-  // thread only on an otherwise idle core, and any waking tick thread or agent takes the
-  // core back at once. (A lockstep match leaves plenty: it waits on wake-ups, not CPU. If
-  // the buffer ever fills, the tick thread waits and so frees a core for this one.)
-  sched_param idle{};
-  if (sched_setscheduler(static_cast<pid_t>(syscall(SYS_gettid)), SCHED_IDLE, &idle) != 0) {
-    (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 19);
-  }
+  // Normal priority: a writer that only runs on an idle core fell behind by minutes under
+  // a CPU-bound tick thread (issue #10, defect 8). The ring bounds how far it may fall.
   const auto interval = std::chrono::duration<double>(options_.flush_interval_s);
   std::string bytes;
   for (;;) {
-    std::deque<Pending> taken;
-    bool stop = false;
     {
-      std::unique_lock lock(mutex_);
-      wake_writer_.wait_for(lock, interval, [&] { return stopping_ || queued_bytes_ > options_.max_buffered_bytes / 4; });
-      taken.swap(queue_);
-      stop = stopping_;
-      writing_ = !taken.empty();
+      std::unique_lock lock(wake_mutex_);
+      wake_writer_.wait_for(lock, interval, [&] { return stopping_.load() || urgent(); });
     }
+    const bool stop = stopping_.load();
+    const std::uint64_t head = head_.load(std::memory_order_acquire);
+    const std::uint64_t tail = tail_.load(std::memory_order_relaxed);
     bytes.clear();
-    for (const Pending& record : taken) frame(record, &bytes);
-    const bool ok = bytes.empty() || write_all(bytes);
-    {
-      std::lock_guard lock(mutex_);
-      queued_bytes_ = 0;
-      for (const Pending& record : queue_) queued_bytes_ += record.payload.size();
-      writing_ = false;
+    std::size_t taken_bytes = 0;
+    double newest_play_s = written_play_s_.load();
+    for (std::uint64_t i = tail; i < head; ++i) {
+      Pending& record = ring_[i % kRingSlots];
+      frame(record, &bytes);
+      taken_bytes += record.payload.size();
+      newest_play_s = record.play_time_s;
+      record.payload.clear();
     }
-    space_.notify_all();
-    if (!ok || stop) {
+    const bool ok = bytes.empty() || write_all(bytes);
+    if (ok) {
+      written_play_s_.store(newest_play_s);
+      queued_bytes_.fetch_sub(taken_bytes);
+      tail_.store(head, std::memory_order_release);
+    }
+    progress_.fetch_add(1);
+    progress_.notify_all();
+    if (!ok || (stop && head_.load() == head)) {
       rusage usage{};
       if (getrusage(RUSAGE_THREAD, &usage) == 0) {
         std::lock_guard lock(mutex_);
@@ -185,11 +223,11 @@ void LogWriter::run() {
 }
 
 Status LogWriter::close(const proto::log::LogEnd& end) {
+  if (closed_) return Error{"match log '" + path_ + "': already closed"};
+  closed_ = true;
+  stopping_.store(true);
   {
-    std::lock_guard lock(mutex_);
-    if (closed_) return Error{"match log '" + path_ + "': already closed"};
-    closed_ = true;
-    stopping_ = true;
+    std::lock_guard lock(wake_mutex_);
   }
   wake_writer_.notify_one();
   if (thread_.joinable()) thread_.join();

@@ -1,17 +1,20 @@
 #pragma once
-// Writes a .omlog as the match runs. The tick thread hands over serialised records;
-// a writer thread compresses, frames and writes them, so the tick never waits on the
-// disk. The hand-over buffer is bounded: when it is full, append() waits (a record is
-// never dropped). Whatever reaches write(2) survives a killed server; the writer
-// thread writes at least every flush_interval_s of wall time.
+// Writes a .omlog as the match runs. The tick thread hands over serialised records
+// through a single-producer, single-consumer ring (no lock on the tick thread's path); a
+// writer thread at normal priority compresses, frames and writes them. The hand-over is
+// bounded by play not yet on disk: append() waits while the records waiting span more
+// than max_unwritten_play_s of play (and by count and bytes), so the file never trails
+// the match by more than that — a killed server loses at most that much, and a write
+// error is noticed within it. A record is never dropped. Whatever reaches write(2)
+// survives a killed server; the writer also writes at least every flush_interval_s.
 //
 // A write that fails (disk full, no permission, an I/O error) is sticky: every later
 // append() and close() returns the error, naming the file, the offset and the reason,
 // and the server stops the match.
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -27,7 +30,8 @@ namespace omni::replay {
 
 struct LogWriterOptions {
   std::size_t max_buffered_bytes = 32u << 20;  ///< hand-over buffer; append() waits beyond it
-  double flush_interval_s = 0.1;               ///< the writer thread writes at least this often
+  double max_unwritten_play_s = 0.5;           ///< append() waits while more play than this is not yet written [s]
+  double flush_interval_s = 0.1;               ///< the writer thread writes at least this often [s of wall time]
   bool compress = true;                        ///< zlib (level 1) where it makes a record smaller
 };
 
@@ -35,7 +39,8 @@ struct LogWriterStats {
   std::uint64_t records = 0;
   std::uint64_t payload_bytes = 0;   ///< before compression
   std::uint64_t file_bytes = 0;      ///< written so far
-  std::uint64_t append_waits = 0;    ///< times append() found the buffer full
+  std::uint64_t append_waits = 0;    ///< times append() waited for the writer
+  double written_play_s = 0.0;       ///< play time of the newest record on disk [s]
   double writer_cpu_s = 0.0;         ///< CPU time of the writer thread (known once it has stopped)
 };
 
@@ -59,6 +64,9 @@ class LogWriter {
   /// the file. Errors as append().
   Status close(const proto::log::LogEnd& end);
 
+  /// Stamps the records appended from now on with this play (sim) time [s]. Tick thread.
+  void set_play_time(double play_time_s) { play_time_s_ = play_time_s; }
+
   /// The sticky error, if any (cheap; for the tick thread to poll).
   Status status() const;
   LogWriterStats stats() const;
@@ -66,27 +74,40 @@ class LogWriter {
 
  private:
   struct Pending {
-    RecordType type;
+    RecordType type{};
     std::string payload;
     std::optional<std::uint64_t> keyframe_tick;
+    double play_time_s = 0.0;
   };
+  static constexpr std::size_t kRingSlots = 4096;  // a power of two
   LogWriter(std::string path, int fd, const LogWriterOptions& options);
   void run();
   bool write_all(const std::string& bytes);  // on the writer thread (or before it starts)
   void frame(const Pending& record, std::string* out);
+  bool must_wait(std::size_t bytes) const;    // tick thread: the ring is full, or holds too much
+  bool urgent() const;                        // the writer should not wait for its interval
 
   std::string path_;
   int fd_ = -1;
   LogWriterOptions options_;
-  mutable std::mutex mutex_;
+  // The ring: the tick thread fills slots and advances head_; the writer thread takes
+  // them and advances tail_, then bumps progress_ (what a waiting append() sleeps on).
+  std::vector<Pending> ring_;
+  std::atomic<std::uint64_t> head_{0};
+  std::atomic<std::uint64_t> tail_{0};
+  std::atomic<std::uint64_t> progress_{0};
+  std::atomic<std::size_t> queued_bytes_{0};
+  std::atomic<double> written_play_s_{0.0};
+  std::atomic<bool> stopping_{false};
+  std::atomic<bool> failed_{false};
+  double play_time_s_ = 0.0;  // tick thread
+  double first_play_s_ = -1.0;  // tick thread: play time of the first record
+  // The writer sleeps on this between batches; the tick thread only notifies it.
+  std::mutex wake_mutex_;
   std::condition_variable wake_writer_;
-  std::condition_variable space_;
-  std::deque<Pending> queue_;
-  std::size_t queued_bytes_ = 0;
-  bool stopping_ = false;
-  bool writing_ = false;  // the writer thread holds records taken from the queue
+  mutable std::mutex mutex_;  // error_ and the writer's stats
   std::optional<Error> error_;
-  LogWriterStats stats_;
+  LogWriterStats stats_;      // records, payload_bytes, append_waits: tick thread; the rest under mutex_
   std::uint64_t offset_ = 0;  // writer thread only (after open)
   std::vector<proto::log::IndexEntry> index_;  // writer thread only
   std::thread thread_;

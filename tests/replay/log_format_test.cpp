@@ -4,11 +4,14 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -467,6 +470,53 @@ TEST(ControlCodec, AnswersThatDoNotFitTheRobotAreRefusedAtLoad) {
   const Status s = decoder.load(extra_wheels);
   ASSERT_FALSE(s.ok());
   EXPECT_THAT(s.error().message, HasSubstr("wheel_health"));
+}
+
+TEST(LogWriter, UnderACpuBoundTickThreadTheFileTrailsTheMatchByAtMostTheBound) {
+  // Issue #10, defect 8: a writer thread that only ran on an idle core fell behind by
+  // minutes. Here both cores are kept busy by other threads and the tick thread appends as
+  // fast as it can: the play on disk must never be more than max_unwritten_play_s (plus the
+  // one record in hand) behind what was appended.
+  const std::string path = temp_path("bounded_play.omlog");
+  LogWriterOptions options;
+  options.max_unwritten_play_s = 0.5;
+  proto::log::LogHeader header;
+  header.set_source("test");
+  Result<std::unique_ptr<LogWriter>> writer = LogWriter::open(path, header, options);
+  ASSERT_TRUE(writer.ok()) << writer.error().message;
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> load;
+  for (int i = 0; i < 2; ++i) {
+    load.emplace_back([&stop] {
+      volatile double x = 1.0;
+      while (!stop.load(std::memory_order_relaxed)) x = x * 1.0000001 + 1e-9;
+    });
+  }
+  std::mt19937 random(5);
+  std::string payload(4000, '\0');
+  constexpr double kFrame_s = 1.0 / 60;
+  constexpr int kFrames = 60 * 30;  // 30 s of play
+  double worst_lag_s = 0.0;
+  for (int k = 0; k < kFrames; ++k) {
+    for (char& c : payload) c = static_cast<char>(random() & 0x0f);  // compressible, not trivially
+    const double play_s = k * kFrame_s;
+    writer.value()->set_play_time(play_s);
+    ASSERT_TRUE(writer.value()->append(RecordType::frame, payload).ok());
+    worst_lag_s = std::max(worst_lag_s, play_s - writer.value()->stats().written_play_s);
+  }
+  stop = true;
+  for (std::thread& t : load) t.join();
+  EXPECT_LE(worst_lag_s, options.max_unwritten_play_s + kFrame_s + 1e-9);
+  EXPECT_GT(worst_lag_s, 0.0) << "the writer does run behind the tick thread";
+  // What the bound promises a killed server: the file already holds all but the last 0.5 s.
+  Result<LogReader> reader = LogReader::open(path);
+  ASSERT_TRUE(reader.ok()) << reader.error().message;
+  LogRecord record;
+  int frames_on_disk = 0;
+  while (reader.value().next(&record)) frames_on_disk += record.type == RecordType::frame;
+  EXPECT_GE(frames_on_disk, kFrames - static_cast<int>(std::ceil((options.max_unwritten_play_s + kFrame_s) / kFrame_s)) - 1);
+  ASSERT_TRUE(writer.value()->close({}).ok());
+  std::remove(path.c_str());
 }
 
 }  // namespace
