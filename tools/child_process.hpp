@@ -48,6 +48,9 @@ class ChildProcess {
   /// if it was still running (it is then killed and reaped) or never started.
   int wait(double timeout_s);
 
+  /// Peak resident memory of the child [KiB] (ru_maxrss), known once it has been reaped; 0 before.
+  long peak_rss_kib() const { return peak_rss_kib_; }
+
   std::string output() const;
   std::string errors() const;
 
@@ -60,6 +63,7 @@ class ChildProcess {
   pid_t pid_ = -1;
   bool exited_ = false;
   int exit_code_ = -1;
+  long peak_rss_kib_ = 0;
   std::string start_error_;
   std::string directory_;
   std::string stdout_path_;

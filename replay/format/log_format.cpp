@@ -4,6 +4,17 @@
 
 namespace omni::replay {
 
+std::uint32_t max_payload_bytes(RecordType type) {
+  switch (type) {
+    case RecordType::frame:
+    case RecordType::events: return 1u << 20;
+    case RecordType::control:
+    case RecordType::header: return 4u << 20;
+    case RecordType::index: return kMaxRecordBytes;
+  }
+  return 1u << 20;
+}
+
 std::string_view to_string(RecordType type) {
   switch (type) {
     case RecordType::header: return "header";

@@ -35,6 +35,12 @@ inline constexpr int kMaxHeaderWheels = 8;
 enum class RecordType : std::uint8_t { header = 1, frame = 2, control = 3, events = 4, index = 5 };
 inline constexpr std::uint8_t kCompressedBit = 0x80;
 
+/// The largest payload (inflated) a record of this type may have: what the biggest match
+/// (64 robots of 8 wheels) writes, with room to spare — so a crafted record cannot make a
+/// reader allocate more (issue #10, defect 9). Frames and events: 1 MiB; control blocks:
+/// 4 MiB; headers: 4 MiB; the index: 64 MiB (one keyframe a second for years of play).
+std::uint32_t max_payload_bytes(RecordType type);
+
 std::string_view to_string(RecordType type);
 bool is_known(std::uint8_t type_without_flag);
 

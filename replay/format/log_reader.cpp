@@ -143,8 +143,10 @@ bool LogReader::read_at(std::uint64_t offset, LogRecord* record, std::uint64_t* 
     *problem = "unknown record type " + std::to_string(type) + " (a damaged byte?)";
     return false;
   }
-  if (length > kMaxRecordBytes) {
-    *problem = "record length " + std::to_string(length) + " is beyond the format's limit (a damaged byte?)";
+  const auto kind = static_cast<RecordType>(type & ~kCompressedBit);
+  if (length > kMaxRecordBytes || length > max_payload_bytes(kind) + 64) {
+    *problem = "record length " + std::to_string(length) + " is beyond the format's limit for a " +
+               std::string(to_string(kind)) + " record (a damaged byte?)";
     return false;
   }
   if (offset + kRecordHeaderBytes + length > end) {
@@ -172,8 +174,9 @@ bool LogReader::read_at(std::uint64_t offset, LogRecord* record, std::uint64_t* 
       return false;
     }
     const std::uint32_t raw = get_u32(reinterpret_cast<const std::uint8_t*>(body.data()));
-    if (raw > kMaxRecordBytes) {
-      *problem = "compressed record claims " + std::to_string(raw) + " bytes, beyond the format's limit";
+    if (raw > max_payload_bytes(kind)) {
+      *problem = "compressed " + std::string(to_string(kind)) + " record claims " + std::to_string(raw) +
+                 " bytes, beyond the format's limit of " + std::to_string(max_payload_bytes(kind));
       return false;
     }
     record->payload.assign(raw, '\0');

@@ -87,7 +87,7 @@ Status LogWriter::append(RecordType type, const google::protobuf::MessageLite& m
 }
 
 Status LogWriter::append(RecordType type, std::string payload, std::optional<std::uint64_t> keyframe_tick) {
-  if (payload.size() > kMaxRecordBytes) {
+  if (payload.size() > max_payload_bytes(type)) {
     return Error{"match log '" + path_ + "': a " + std::string(to_string(type)) + " record of " +
                  std::to_string(payload.size()) + " bytes is larger than the format allows"};
   }

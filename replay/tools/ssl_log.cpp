@@ -16,6 +16,8 @@ namespace omni::replay {
 namespace {
 
 constexpr std::uint32_t kMaxSslMessage = 16u << 20;
+constexpr std::uint32_t kMaxSslCameras = 16;   // the largest SSL fields use 8
+constexpr std::uint32_t kMaxSslRobotIds = 16;  // SSL robot ids are 0 … 15
 
 void put_be32(std::string* out, std::uint32_t v) {
   for (int i = 3; i >= 0; --i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xff));
@@ -154,20 +156,25 @@ Status export_ssl_log(const Recording& recording, const std::string& path) {
 }
 
 Result<Recording> read_ssl_log(const std::string& path) {
+  // Streamed: the file is read one message at a time, never whole (a sparse or huge file
+  // must not become one allocation); each message is bounded by kMaxSslMessage.
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{"'" + path + "': cannot open: " + std::strerror(errno)};
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
-  if (bytes.size() < 16 || bytes.compare(0, 12, "SSL_LOG_FILE") != 0) {
+  in.seekg(0, std::ios::end);
+  const auto file_size = static_cast<std::size_t>(std::max<std::streamoff>(0, in.tellg()));
+  in.seekg(0, std::ios::beg);
+  unsigned char prefix[16] = {};
+  in.read(reinterpret_cast<char*>(prefix), sizeof prefix);
+  if (file_size < 16 || !in || std::memcmp(prefix, "SSL_LOG_FILE", 12) != 0) {
     return Error{"'" + path + "': offset 0: not an SSL log file (no \"SSL_LOG_FILE\" header)"};
   }
-  const auto version = static_cast<std::int32_t>(get_be(data + 12, 4));
+  const auto version = static_cast<std::int32_t>(get_be(prefix + 12, 4));
   if (version != 1) {
     return Error{"'" + path + "': offset 12: SSL log version " + std::to_string(version) + "; version 1 is supported"};
   }
   Recording rec;
   rec.kind = LogKind::ssl;
-  rec.file_bytes = bytes.size();
+  rec.file_bytes = file_size;
   rec.header.set_source("ssl-log");
   rec.header.set_software("SSL log file");
   rec.header.mutable_settings()->set_control_period_s(0.001);
@@ -209,25 +216,35 @@ Result<Recording> read_ssl_log(const std::string& path) {
   int state = 0;
   int last_command = -1;
   std::size_t at = 16;
-  rec.stop = {true, bytes.size(), "end of log"};
-  while (at < bytes.size()) {
-    if (bytes.size() - at < 16) {
-      rec.stop = {false, at, "cut short inside a message header (" + std::to_string(bytes.size() - at) + " of 16 bytes)"};
+  rec.stop = {true, file_size, "end of log"};
+  std::string payload;
+  while (at < file_size) {
+    if (file_size - at < 16) {
+      rec.stop = {false, at, "cut short inside a message header (" + std::to_string(file_size - at) + " of 16 bytes)"};
       break;
     }
-    const auto time_ns = static_cast<std::int64_t>(get_be(data + at, 8));
-    const auto type = static_cast<std::int32_t>(get_be(data + at + 8, 4));
-    const auto size = static_cast<std::int32_t>(get_be(data + at + 12, 4));
+    unsigned char head[16];
+    if (!in.read(reinterpret_cast<char*>(head), sizeof head)) {
+      rec.stop = {false, at, "read error"};
+      break;
+    }
+    const auto time_ns = static_cast<std::int64_t>(get_be(head, 8));
+    const auto type = static_cast<std::int32_t>(get_be(head + 8, 4));
+    const auto size = static_cast<std::int32_t>(get_be(head + 12, 4));
     if (size < 0 || static_cast<std::uint32_t>(size) > kMaxSslMessage) {
       rec.stop = {false, at, "message size " + std::to_string(size) + " is not plausible (a damaged byte?)"};
       break;
     }
-    if (bytes.size() - at - 16 < static_cast<std::size_t>(size)) {
-      rec.stop = {false, at, "cut short inside a message (" + std::to_string(bytes.size() - at - 16) + " of " +
+    if (file_size - at - 16 < static_cast<std::size_t>(size)) {
+      rec.stop = {false, at, "cut short inside a message (" + std::to_string(file_size - at - 16) + " of " +
                                  std::to_string(size) + " bytes)"};
       break;
     }
-    const std::string payload = bytes.substr(at + 16, static_cast<std::size_t>(size));
+    payload.resize(static_cast<std::size_t>(size));
+    if (size > 0 && !in.read(payload.data(), size)) {
+      rec.stop = {false, at, "read error"};
+      break;
+    }
     const std::size_t message_at = at;
     at += 16 + static_cast<std::size_t>(size);
     ++rec.records;
@@ -256,11 +273,14 @@ Result<Recording> read_ssl_log(const std::string& path) {
       }
       if (!packet.has_detection()) continue;
       const proto::ssl::SSL_DetectionFrame& d = packet.detection();
+      // The SSL's fields have at most 8 cameras and robot ids 0 … 15: anything beyond is
+      // skipped, so a crafted log cannot grow the import without bound.
+      if (d.camera_id() >= kMaxSslCameras) continue;
       Camera& camera = cameras[d.camera_id()];
       camera.robots.clear();
       for (int team = 0; team < 2; ++team) {
         for (const proto::ssl::SSL_DetectionRobot& r : team == 0 ? d.robots_blue() : d.robots_yellow()) {
-          if (!r.has_robot_id() || r.robot_id() > 63) continue;
+          if (!r.has_robot_id() || r.robot_id() >= kMaxSslRobotIds) continue;
           const std::pair<int, int> key{team, static_cast<int>(r.robot_id())};
           camera.robots[key] = {r.x() / 1000.0, r.y() / 1000.0, static_cast<double>(r.orientation())};
           seen.insert(key);

@@ -1,0 +1,146 @@
+// omniteam replay on crafted files (issue #10, defect 9): what a reader allocates is
+// bounded by what the format allows, whatever the file claims. Each file is read by the
+// real binary; its peak resident memory stays under 200 MB and it stops with the reason.
+
+#include <unistd.h>
+#include <zlib.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "proto/match_log.pb.h"
+#include "proto/ssl/ssl_vision.pb.h"
+#include "replay/format/log_format.hpp"
+#include "replay/format/log_writer.hpp"
+#include "tools/child_process.hpp"
+
+namespace omni {
+namespace {
+
+using ::testing::HasSubstr;
+using tools::ChildProcess;
+
+constexpr long kBudgetKiB = 200 * 1024;
+
+std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("omniteam_hostile_" + std::to_string(::getpid()) + "_" + name)).string();
+}
+
+void put_be(std::string* out, std::uint64_t value, int bytes) {
+  for (int i = bytes - 1; i >= 0; --i) out->push_back(static_cast<char>((value >> (8 * i)) & 0xff));
+}
+
+struct ReplayRun {
+  int code = -1;
+  long peak_kib = 0;
+  std::string text;
+};
+
+ReplayRun replay(const std::vector<std::string>& arguments) {
+  std::vector<std::string> argv = {OMNITEAM, "replay"};
+  argv.insert(argv.end(), arguments.begin(), arguments.end());
+  ChildProcess child(argv, "hostile");
+  ReplayRun run;
+  run.code = child.wait(300.0);
+  run.peak_kib = child.peak_rss_kib();
+  run.text = child.output() + child.errors();
+  return run;
+}
+
+TEST(HostileFiles, AnSslLogWithEveryCameraAndRobotIdStaysBounded) {
+  // 12 000 small vision packets, each from a new camera with robots of huge ids, each a
+  // frame later than the last: the import used to keep every camera and every id.
+  const std::string path = temp_path("ids.log");
+  std::string bytes = "SSL_LOG_FILE";
+  put_be(&bytes, 1, 4);
+  for (std::uint32_t k = 0; k < 12000; ++k) {
+    proto::ssl::SSL_WrapperPacket packet;
+    proto::ssl::SSL_DetectionFrame* d = packet.mutable_detection();
+    d->set_frame_number(k);
+    d->set_t_capture(k / 60.0);
+    d->set_t_sent(k / 60.0);
+    d->set_camera_id(k * 7919u);
+    for (std::uint32_t r = 0; r < 3; ++r) {
+      proto::ssl::SSL_DetectionRobot* robot = d->add_robots_blue();
+      robot->set_robot_id(k * 3 + r);
+      robot->set_confidence(1);
+      robot->set_x(0);
+      robot->set_y(0);
+      robot->set_pixel_x(0);
+      robot->set_pixel_y(0);
+    }
+    const std::string payload = packet.SerializeAsString();
+    put_be(&bytes, static_cast<std::uint64_t>(k) * 17'000'000ull, 8);
+    put_be(&bytes, 4, 4);  // vision 2014
+    put_be(&bytes, payload.size(), 4);
+    bytes += payload;
+  }
+  { std::ofstream(path, std::ios::binary) << bytes; }
+  const ReplayRun run = replay({path});
+  EXPECT_EQ(run.code, 0) << run.text;
+  EXPECT_LT(run.peak_kib, kBudgetKiB) << "peak RSS " << run.peak_kib << " KiB";
+  std::printf("peak RSS %ld KiB\n", run.peak_kib);
+  std::remove(path.c_str());
+}
+
+TEST(HostileFiles, ASparseHalfGigabyteSslLogIsStreamedNotLoaded) {
+  const std::string path = temp_path("sparse.log");
+  {
+    std::ofstream file(path, std::ios::binary);
+    std::string prefix = "SSL_LOG_FILE";
+    put_be(&prefix, 1, 4);
+    file << prefix;
+  }
+  std::filesystem::resize_file(path, 512ull << 20);  // zeros: empty messages of an unknown type
+  const ReplayRun run = replay({path, "--summary-json", "-"});
+  EXPECT_EQ(run.code, 0) << run.text.substr(0, 400);
+  EXPECT_LT(run.peak_kib, kBudgetKiB) << "peak RSS " << run.peak_kib << " KiB: the file was loaded whole";
+  std::remove(path.c_str());
+}
+
+TEST(HostileFiles, AMatchLogRecordThatInflatesBeyondItsTypesLimitIsRefusedWithItsOffset) {
+  const std::string path = temp_path("bomb.omlog");
+  proto::log::LogHeader header;
+  header.set_source("omniteam");
+  { auto writer = replay::LogWriter::open(path, header).value(); }  // header only, unclosed
+  // Frame records whose zlib body claims 60 MB each (zeros compress 1000:1). Built in a
+  // scope: the child's peak RSS counts what this process holds when it forks.
+  std::uint64_t at = 0;
+  {
+  const std::string zeros(60u << 20, '\0');
+  uLongf size = compressBound(static_cast<uLong>(zeros.size()));
+  std::string compressed(size, '\0');
+  ASSERT_EQ(compress2(reinterpret_cast<Bytef*>(compressed.data()), &size, reinterpret_cast<const Bytef*>(zeros.data()),
+                      static_cast<uLong>(zeros.size()), 9),
+            Z_OK);
+  compressed.resize(size);
+  std::string body(4, '\0');
+  replay::put_u32(reinterpret_cast<std::uint8_t*>(body.data()), static_cast<std::uint32_t>(zeros.size()));
+  body += compressed;
+  std::uint8_t head[replay::kRecordHeaderBytes];
+  replay::put_u32(head, static_cast<std::uint32_t>(body.size()));
+  head[4] = static_cast<std::uint8_t>(replay::RecordType::frame) | replay::kCompressedBit;
+  std::uint32_t crc = replay::crc32(std::span<const std::uint8_t>(&head[4], 1));
+  crc = replay::crc32(std::span(reinterpret_cast<const std::uint8_t*>(body.data()), body.size()), crc);
+  replay::put_u32(head + 5, crc);
+  at = std::filesystem::file_size(path);
+  std::ofstream file(path, std::ios::binary | std::ios::app);
+  for (int k = 0; k < 20; ++k) {
+    file.write(reinterpret_cast<const char*>(head), sizeof head);
+    file << body;
+  }
+  }
+  const ReplayRun run = replay({path});
+  EXPECT_LT(run.peak_kib, kBudgetKiB) << "peak RSS " << run.peak_kib << " KiB";
+  std::printf("peak RSS %ld KiB\n", run.peak_kib);
+  EXPECT_THAT(run.text, HasSubstr("offset " + std::to_string(at)));
+  EXPECT_THAT(run.text, HasSubstr("beyond the format's limit"));
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace omni
