@@ -24,3 +24,4 @@ target_link_libraries(omni_server PUBLIC omni::field omni::proto omni::replay_fo
 
 add_executable(omniteam-server main.cpp)
 target_link_libraries(omniteam-server PRIVATE omni::server CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
+add_dependencies(omniteam-server omniteam-strategy-host)

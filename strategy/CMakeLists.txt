@@ -4,10 +4,16 @@ add_library(omni_strategy
   host.cpp
   builtin.cpp
   plugin_loader.cpp
+  process_strategy.cpp
+  detail/wire.cpp
 )
 add_library(omni::strategy ALIAS omni_strategy)
 target_include_directories(omni_strategy PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(omni_strategy PUBLIC omni::kinematics PRIVATE omni::warnings ${CMAKE_DL_LIBS})
+
+# External plug-ins run in this small host process, never inside the server.
+add_executable(omniteam-strategy-host plugin_host_main.cpp)
+target_link_libraries(omniteam-strategy-host PRIVATE omni::strategy omni::warnings)
 
 # The plug-in interface is the one public header a strategy author needs.
 install(FILES include/omniteam/strategy_plugin.h DESTINATION include/omniteam)

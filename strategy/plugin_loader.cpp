@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "omniteam/strategy_plugin.h"
+#include "strategy/process_strategy.hpp"
 #include "strategy/registry.hpp"
 
 namespace omni::strategy {
@@ -136,7 +137,8 @@ bool is_plugin_path(const std::string& name_or_path) {
 }
 
 Result<std::unique_ptr<Strategy>> make_strategy(const std::string& name_or_path) {
-  return is_plugin_path(name_or_path) ? load_plugin(name_or_path) : make_builtin(name_or_path);
+  // A plug-in never runs inside the caller: its own process shares nothing but a socket.
+  return is_plugin_path(name_or_path) ? start_plugin_process(name_or_path) : make_builtin(name_or_path);
 }
 
 }  // namespace omni::strategy

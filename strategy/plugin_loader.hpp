@@ -18,7 +18,8 @@ Result<std::unique_ptr<Strategy>> load_plugin(const std::string& path);
 /// rather than a built-in strategy.
 bool is_plugin_path(const std::string& name_or_path);
 
-/// A built-in name or, if it contains '/' or ends in ".so", a plug-in path.
+/// A built-in name or, if it contains '/' or ends in ".so", a plug-in path — started in
+/// its own process (process_strategy.hpp), never loaded into the caller.
 Result<std::unique_ptr<Strategy>> make_strategy(const std::string& name_or_path);
 
 }  // namespace omni::strategy

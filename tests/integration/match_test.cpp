@@ -208,3 +208,65 @@ TEST(Match, UnknownStrategyAndBadFaultAreClearErrors) {
 
 }  // namespace
 }  // namespace omni
+
+namespace omni {
+namespace {
+
+// Issue #10, defect 6: a plug-in that crashes, aborts, hangs or hoards memory ends only its
+// own process; the match plays on with that team stopped, and the error is an event.
+void expect_team_stopped_and_match_completed(const std::string& plugin, const std::string& name,
+                                             const std::string& reason) {
+  const std::string summary_path = temp_path(name + ".json");
+  ChildProcess match({OMNITEAM, "match", "--agents", "inproc", "--robots-per-team", "2", "--duration-s", "4", "--blue",
+                      plugin, "--yellow", "formation", "--summary-json", summary_path, "--quiet"},
+                     name);
+  ASSERT_EQ(match.wait(120.0), 0) << match.errors();
+  const nlohmann::json summary = read_json(summary_path);
+  ASSERT_TRUE(summary.is_object());
+  EXPECT_NEAR(summary["sim_time_s"].get<double>(), 4.0, 0.1) << "the match played to its end";
+  bool reported = false;
+  int errors = 0;
+  for (const auto& e : summary["events"]) {
+    if (e["kind"] == "strategy_error" && e["team"] == "blue") {
+      ++errors;
+      reported = reported || e["detail"].get<std::string>().find(reason) != std::string::npos;
+    }
+  }
+  EXPECT_TRUE(reported) << "no strategy_error for blue saying '" << reason << "': " << summary["events"].dump().substr(0, 2000);
+  EXPECT_EQ(errors, 1) << "reported once, then the team stays stopped";
+  std::filesystem::remove(summary_path);
+}
+
+TEST(PluginIsolation, ACrashingPluginStopsOnlyItsTeam) {
+  expect_team_stopped_and_match_completed(CRASH_PLUGIN, "plugin_crash", "killed by signal 11");
+}
+
+TEST(PluginIsolation, AnAbortingPluginStopsOnlyItsTeam) {
+  expect_team_stopped_and_match_completed(ABORT_PLUGIN, "plugin_abort", "killed by signal 6");
+}
+
+TEST(PluginIsolation, AHangingPluginIsStoppedAfterItsDeadline) {
+  expect_team_stopped_and_match_completed(HANG_PLUGIN, "plugin_hang", "did not answer within 500 ms");
+}
+
+TEST(PluginIsolation, APluginThatHoardsMemoryHitsItsLimitAndStopsOnlyItsTeam) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "sanitizer builds cannot limit a process's address space";
+#else
+  // Whichever comes first: the 2 GB limit (malloc fails, it aborts) or the tick deadline.
+  expect_team_stopped_and_match_completed(HOARD_PLUGIN, "plugin_hoard", "its process");
+#endif
+}
+
+TEST(PluginIsolation, CtrlCEndsAMatchWhosePluginHangs) {
+  ChildProcess match({OMNITEAM, "match", "--agents", "inproc", "--robots-per-team", "2", "--duration-s", "600", "--blue",
+                      HANG_PLUGIN, "--quiet"},
+                     "plugin_hang_interrupted");
+  ASSERT_TRUE(match.started());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the plug-in hangs at its 10th tick
+  match.signal(SIGINT);
+  EXPECT_EQ(match.wait(10.0), 0) << match.errors();
+}
+
+}  // namespace
+}  // namespace omni

@@ -1,0 +1,47 @@
+// A plug-in that misbehaves on purpose, once the match is under way (its 10th tick), as
+// chosen at build time: MISBEHAVIOUR 1 segfaults, 2 aborts, 3 loops for ever, 4 allocates
+// without end. Until then it stands still. For the tests of process isolation.
+#include <cstdlib>
+#include <cstring>
+#include <vector>
+
+#include "omniteam/strategy_plugin.h"
+
+namespace {
+
+int ticks = 0;
+
+void* create(const char*, int, unsigned long long) { return &ticks; }
+void destroy(void*) {}
+
+int tick(void*, const omniteam_snapshot*, omniteam_command*, int, char*, int) {
+  if (++ticks < 10) return 0;
+#if MISBEHAVIOUR == 1
+  volatile int* nowhere = nullptr;
+  *nowhere = 1;
+#elif MISBEHAVIOUR == 2
+  std::abort();
+#elif MISBEHAVIOUR == 3
+  volatile unsigned long spin = 0;
+  for (;;) {
+    spin = spin + 1;
+  }
+#elif MISBEHAVIOUR == 4
+  static std::vector<char*> hoard;
+  for (;;) {
+    char* block = static_cast<char*>(std::malloc(64 << 20));
+    if (block == nullptr) std::abort();  // what a careless plug-in does when memory runs out
+    std::memset(block, 1, 64 << 20);
+    hoard.push_back(block);
+  }
+#endif
+  return 0;
+}
+
+const omniteam_strategy_v1 kTable = {OMNITEAM_STRATEGY_ABI_VERSION, "misbehaving", create, destroy, tick};
+
+}  // namespace
+
+extern "C" __attribute__((visibility("default"))) const omniteam_strategy_v1* omniteam_strategy_entry(void) {
+  return &kTable;
+}
