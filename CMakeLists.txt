@@ -24,11 +24,19 @@ endif()
 option(OMNI_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (on by default when CI is set)" ${omni_werror_default})
 option(OMNI_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(OMNI_BUILD_BENCHMARKS "Build the Google Benchmark programs under bench/" ON)
+option(OMNI_FUZZ "Build the libFuzzer targets under tests/fuzz (clang only)" OFF)
 
 if(OMNI_SANITIZE)
   # A global flag on purpose (STYLE.md §20): sanitizers must instrument every target
   # alike, or ASan reports false container overflows across library boundaries.
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(OMNI_FUZZ)
+  # Global on purpose (STYLE.md §20): coverage instrumentation and the sanitizers must
+  # reach every library the fuzz targets exercise.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -80,6 +88,10 @@ if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
+endif()
+
+if(OMNI_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(OMNI_BUILD_BENCHMARKS)

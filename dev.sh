@@ -2,7 +2,8 @@
 # The README's two commands:
 #   ./dev.sh demo   installs missing Debian packages (or says which), builds, runs the demo
 #   ./dev.sh test   installs missing Debian packages (or says which), builds, runs every test
-# Both build with CMake presets: `release` (build/release) and, for tests, also `asan`
+# Both build with CMake presets: `release` (build/release) and, for tests, also `fuzz`
+# (build/fuzz: clang libFuzzer targets, run for a bounded time each) and `asan`
 # (build/asan: Debug with AddressSanitizer and UndefinedBehaviorSanitizer).
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -38,6 +39,21 @@ case "$1" in
   test)
     configure_and_build release
     ctest --preset release -j "$jobs"
+    # Fuzzing (issue #10): each libFuzzer target for a bounded time on its seed corpus, with
+    # ASan and UBSan; any crash fails the run and leaves the input in build/fuzz/.
+    configure_and_build fuzz
+    for target in agent_datagram server_datagram omlog; do
+      work=$(mktemp -d)
+      if ! (cd build/fuzz && "bin/${target}_fuzz" -max_total_time="${OMNI_FUZZ_SECONDS:-20}" -rss_limit_mb=2048 \
+              -print_final_stats=1 "$work" "../../tests/fuzz/corpus/$target" >"fuzz-$target.log" 2>&1); then
+        tail -n 40 "build/fuzz/fuzz-$target.log" >&2
+        echo "fuzz $target: FAILED (log: build/fuzz/fuzz-$target.log)" >&2
+        exit 1
+      fi
+      runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "build/fuzz/fuzz-$target.log" | grep -o '[0-9]*$' || echo "?")
+      echo "fuzz $target: $runs executions in ${OMNI_FUZZ_SECONDS:-20} s, no crash"
+      rm -rf "$work"
+    done
     configure_and_build asan
     ctest --preset asan -j "$jobs"
     ;;

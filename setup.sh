@@ -22,6 +22,8 @@ packages=(
   zlib1g-dev           # match logs: compressed records; PNG reading in the viewer test
   libsodium-dev        # agent link authentication (session keys, MACs)
   chromium             # the match viewer's test runs it headless
+  clang                # the fuzz targets (libFuzzer) build with clang 14
+  libclang-rt-14-dev   # libFuzzer and the sanitizer runtimes for clang
 )
 
 missing=()

@@ -133,7 +133,10 @@ void seal(const Key& key, Direction direction, std::uint32_t session_id, std::ui
   unsigned char nonce[12];
   make_nonce(direction, sequence, nonce);
   unsigned long long tag_size = 0;
-  crypto_aead_chacha20poly1305_ietf_encrypt_detached(nullptr, bytes + payload + 12, &tag_size, nullptr, 0, bytes,
+  // Authentication only: an empty message (libsodium declares its pointers non-null, so
+  // they point at a byte that is never read or written).
+  unsigned char empty[1] = {0};
+  crypto_aead_chacha20poly1305_ietf_encrypt_detached(empty, bytes + payload + 12, &tag_size, empty, 0, bytes,
                                                      payload + 12, nullptr, nonce, key.data());
 }
 
@@ -151,7 +154,8 @@ bool open(const Key& key, Direction direction, std::uint32_t session_id, const c
   const std::uint64_t seq = get_u64(bytes + payload + 4);
   unsigned char nonce[12];
   make_nonce(direction, seq, nonce);
-  if (crypto_aead_chacha20poly1305_ietf_decrypt_detached(nullptr, nullptr, nullptr, 0, bytes + payload + 12, bytes,
+  unsigned char empty[1] = {0};
+  if (crypto_aead_chacha20poly1305_ietf_decrypt_detached(empty, nullptr, empty, 0, bytes + payload + 12, bytes,
                                                          payload + 12, nonce, key.data()) != 0) {
     return false;
   }

@@ -5,6 +5,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -97,7 +98,7 @@ AgentHub::AgentHub(const HubConfig& config, std::vector<RobotSlot> robots, int f
   if (config_.record_latency) latencies_s_.reserve(1 << 22);
   send_buffers_.resize(n);
   consecutive_missed_.assign(n, 0);
-  answer_time_sum_s_.assign(n, 0.0);
+  fastest_answer_s_.assign(n, 1e9);
   answer_count_.assign(n, 0);
   answer_time_s_.assign(n, 0.0);
   given_up_.resize(n);
@@ -123,7 +124,7 @@ AgentHub::AgentHub(AgentHub&& other) noexcept
       sent_at_(other.sent_at_),
       latencies_s_(std::move(other.latencies_s_)),
       consecutive_missed_(std::move(other.consecutive_missed_)),
-      answer_time_sum_s_(std::move(other.answer_time_sum_s_)),
+      fastest_answer_s_(std::move(other.fastest_answer_s_)),
       answer_count_(std::move(other.answer_count_)),
       answer_time_s_(std::move(other.answer_time_s_)),
       given_up_(std::move(other.given_up_)),
@@ -460,7 +461,7 @@ void AgentHub::apply_lockstep_rules(std::span<const bool> received) {
     if (!bound_[r] || !given_up_[r].empty()) continue;
     if (received[r]) {
       consecutive_missed_[r] = 0;
-      answer_time_sum_s_[r] += answer_time_s_[r];
+      fastest_answer_s_[r] = std::min(fastest_answer_s_[r], answer_time_s_[r]);
       ++answer_count_[r];
     } else if (++consecutive_missed_[r] >= static_cast<std::uint64_t>(config_.max_consecutive_missed)) {
       std::snprintf(reason, sizeof reason, "its agent missed %llu lockstep deadlines of %.0f ms in a row",
@@ -473,16 +474,14 @@ void AgentHub::apply_lockstep_rules(std::span<const bool> received) {
   const double window_s = std::chrono::duration<double>(now - window_start_).count();
   if (window_s < config_.slow_window_s) return;
   for (std::size_t r = 0; r < robots_.size(); ++r) {
-    if (bound_[r] && given_up_[r].empty() && answer_count_[r] > 0) {
-      const double mean_s = answer_time_sum_s_[r] / answer_count_[r];
-      if (mean_s > config_.slow_answer_budget_s) {
-        std::snprintf(reason, sizeof reason,
-                      "its agent answered in %.0f ms on average over the last %.1f s (budget %.0f ms): too slow to wait for",
-                      mean_s * 1000, window_s, config_.slow_answer_budget_s * 1000);
-        given_up_[r].assign(reason);
-      }
+    if (bound_[r] && given_up_[r].empty() && answer_count_[r] >= 2 && fastest_answer_s_[r] > config_.slow_answer_budget_s) {
+      std::snprintf(reason, sizeof reason,
+                    "its agent's %u answers over the last %.1f s each took over %.0f ms (the fastest %.0f ms): "
+                    "too slow to wait for",
+                    answer_count_[r], window_s, config_.slow_answer_budget_s * 1000, fastest_answer_s_[r] * 1000);
+      given_up_[r].assign(reason);
     }
-    answer_time_sum_s_[r] = 0.0;
+    fastest_answer_s_[r] = 1e9;
     answer_count_[r] = 0;
   }
   window_start_ = now;

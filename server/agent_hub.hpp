@@ -41,9 +41,10 @@ struct HubConfig {
   /// Lockstep: after this many missed deadlines in a row the hub stops waiting for that
   /// agent (and stops sending to it); the match takes its robot out.
   int max_consecutive_missed = 3;
-  /// Lockstep: an agent whose answers take longer than this on average over a window of
-  /// slow_window_s of wall time is not waited for any more either (an agent that answers
-  /// every tick just under the deadline would otherwise make the match crawl).
+  /// Lockstep: an agent every one of whose answers (at least 2) in a window of
+  /// slow_window_s of wall time took longer than this is not waited for any more either
+  /// (an agent that answers every tick just under the deadline would otherwise make the
+  /// match crawl). The fastest answer decides, so one slow start-up answer does not.
   double slow_answer_budget_s = 0.05;
   double slow_window_s = 1.0;
   bool record_latency = false;       ///< keep every answer's round-trip time (benchmarks)
@@ -164,7 +165,7 @@ class AgentHub final : public AgentLink {
   std::size_t answered_this_tick_ = 0;
   // Lockstep rules for agents that do not keep up (per robot).
   std::vector<std::uint64_t> consecutive_missed_;
-  std::vector<double> answer_time_sum_s_;  // this window, answers taken in
+  std::vector<double> fastest_answer_s_;  // this window, the fastest answer taken in
   std::vector<std::uint32_t> answer_count_;
   std::vector<double> answer_time_s_;      // this tick's answer, when received
   std::vector<std::string> given_up_;      // capacity reserved: giving up does not allocate

@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
       ->check(omni::tools::finite_number(1.0, 500.0))
       ->capture_default_str();
   app.add_option("--slow-answer-ms", slow_answer_ms,
-                 "Lockstep: an agent whose answers take longer than this on average over 1 s is taken out [ms]")
+                 "Lockstep: an agent whose every answer over 1 s takes longer than this is taken out [ms]")
       ->check(omni::tools::finite_number(1.0, 500.0))
       ->capture_default_str();
   app.add_option("--summary-json", summary_path, "Also write the summary to this file");

@@ -26,7 +26,7 @@ struct MatchRunOptions {
   /// A missed answer waits this long (3 in a row: unresponsive). At most half the agents'
   /// 1 s server-silence limit, so the other agents keep hearing from the server meanwhile.
   double lockstep_deadline_s = 0.5;
-  /// Answers slower than this on average over 1 s: the agent is taken out (HubConfig).
+  /// Every answer over 1 s slower than this: the agent is taken out (HubConfig).
   double slow_answer_budget_s = 0.05;
   std::vector<std::string> faults;     ///< "blue:2:motor1:open@30s", …
   double progress_interval_s = 1.0;    ///< wall time between progress lines (0: none)

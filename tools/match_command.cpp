@@ -236,7 +236,9 @@ int run_match(MatchOptions o) {
     return 1;
   }
   if (exit_code != 0) {
-    std::cerr << "omniteam match: " << server.errors();
+    std::string errors = server.errors();
+    if (errors.empty() && exit_code > 128) errors = "the server was ended by signal " + std::to_string(exit_code - 128) + "\n";
+    std::cerr << "omniteam match: " << (errors.empty() ? "the server failed with exit status " + std::to_string(exit_code) + "\n" : errors);
     return exit_code;
   }
   const std::string out = server.output();

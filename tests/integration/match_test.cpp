@@ -238,7 +238,12 @@ void expect_team_stopped_and_match_completed(const std::string& plugin, const st
 }
 
 TEST(PluginIsolation, ACrashingPluginStopsOnlyItsTeam) {
+#if defined(__SANITIZE_ADDRESS__)
+  // AddressSanitizer catches the segfault itself and exits with status 1.
+  expect_team_stopped_and_match_completed(CRASH_PLUGIN, "plugin_crash", "its process ended");
+#else
   expect_team_stopped_and_match_completed(CRASH_PLUGIN, "plugin_crash", "killed by signal 11");
+#endif
 }
 
 TEST(PluginIsolation, AnAbortingPluginStopsOnlyItsTeam) {
@@ -260,10 +265,15 @@ TEST(PluginIsolation, APluginThatHoardsMemoryHitsItsLimitAndStopsOnlyItsTeam) {
 
 TEST(PluginIsolation, CtrlCEndsAMatchWhosePluginHangs) {
   ChildProcess match({OMNITEAM, "match", "--agents", "inproc", "--robots-per-team", "2", "--duration-s", "600", "--blue",
-                      HANG_PLUGIN, "--quiet"},
+                      HANG_PLUGIN},
                      "plugin_hang_interrupted");
   ASSERT_TRUE(match.started());
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the plug-in hangs at its 10th tick
+  // The first progress line comes after 1 s of wall time: the plug-in (hanging at its 10th
+  // tick, 0.17 s of play) has been stopped by then, and the server is running.
+  for (int i = 0; i < 1200 && match.errors().find("real time") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_THAT(match.errors(), HasSubstr("real time"));
   match.signal(SIGINT);
   EXPECT_EQ(match.wait(10.0), 0) << match.errors();
 }

@@ -1,0 +1,33 @@
+// libFuzzer target: an answer as the server receives it: the Hello's MAC check, then the
+// WheelOutput bounds (proto::wheel_output_problem) and, for answers that pass, what the
+// health monitor reads of them (the capability basis). Nothing may crash or overflow.
+#include <cstddef>
+#include <cstdint>
+
+#include "proto/agent_link_checks.hpp"
+#include "proto/link_auth.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static const bool initialised = omni::proto::link_auth::initialise();
+  static const omni::proto::link_auth::Key master = omni::proto::link_auth::master_key("fuzz");
+  if (!initialised) return 0;
+  omni::proto::AgentPacket packet;
+  if (!packet.ParseFromArray(data, static_cast<int>(size))) return 0;
+  if (packet.has_hello()) {
+    (void)omni::proto::link_auth::hello_is_authentic(master, packet.hello());
+    return 0;
+  }
+  if (!packet.has_output()) return 0;
+  for (int wheels = 3; wheels <= omni::proto::kMaxWheels; ++wheels) {
+    if (omni::proto::wheel_output_problem(packet.output(), wheels) != nullptr) continue;
+    // What passed must be safe to read as the monitor does: whole 3-vectors, at most 3.
+    const omni::proto::Capability& c = packet.output().status().capability();
+    double sum = 0;
+    for (int k = 0; k < c.achievable_motions_size() / 3 && k < omni::proto::kMaxAchievableMotions; ++k) {
+      for (int r = 0; r < 3; ++r) sum += c.achievable_motions(3 * k + r);
+    }
+    if (c.achievable_motions_size() > 3 * omni::proto::kMaxAchievableMotions) __builtin_trap();
+    (void)sum;
+  }
+  return 0;
+}
