@@ -144,13 +144,13 @@ void AgentHub::send_to(const sockaddr_in& to, const proto::ServerPacket& packet)
   ::sendto(fd_, bytes.data(), bytes.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&to), sizeof to);
 }
 
-void AgentHub::send_sealed(std::size_t r, const sockaddr_in& to, const proto::ServerPacket& packet) {
-  Session& session = sessions_[r];
+std::string AgentHub::send_sealed(Session& session, const sockaddr_in& to, const proto::ServerPacket& packet) {
   std::string bytes;
   packet.SerializeToString(&bytes);
   proto::link_auth::seal(session.key, proto::link_auth::Direction::server_to_agent, session.id, ++session.sent_sequence,
                          &bytes);
   ::sendto(fd_, bytes.data(), bytes.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+  return bytes;
 }
 
 void AgentHub::handle_hello(const sockaddr_in& from, const proto::Hello& hello) {
@@ -190,12 +190,7 @@ void AgentHub::handle_hello(const sockaddr_in& from, const proto::Hello& hello) 
     packet.mutable_welcome()->set_server_nonce(proto::link_auth::random_nonce());
     session->key = proto::link_auth::session_key(master_, hello.agent_nonce(), packet.welcome().server_nonce(), session->id,
                                                  hello.team(), hello.robot_number());
-    std::string bytes;
-    packet.SerializeToString(&bytes);
-    proto::link_auth::seal(session->key, proto::link_auth::Direction::server_to_agent, session->id, ++session->sent_sequence,
-                           &bytes);
-    ::sendto(fd_, bytes.data(), bytes.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&from), sizeof from);
-    return bytes;
+    return send_sealed(*session, from, packet);
   };
   auto refuse_sealed = [&](const std::string& reason) {
     Session once;
@@ -500,7 +495,7 @@ void AgentHub::send_match_over(const std::string& reason) {
   packet.mutable_match_over()->set_reason(reason);
   for (int repeat = 0; repeat < 3; ++repeat) {
     for (std::size_t r = 0; r < robots_.size(); ++r) {
-      if (bound_[r]) send_sealed(r, endpoints_[r], packet);
+      if (bound_[r]) send_sealed(sessions_[r], endpoints_[r], packet);
     }
   }
 }

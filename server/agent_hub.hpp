@@ -130,8 +130,6 @@ class AgentHub final : public AgentLink {
   // Lockstep, after each exchange: gives up on agents that miss or are persistently slow.
   void apply_lockstep_rules(std::span<const bool> received);
   void send_to(const sockaddr_in& to, const proto::ServerPacket& packet);
-  // Sends `packet` sealed with robot r's session (its next sequence number).
-  void send_sealed(std::size_t r, const sockaddr_in& to, const proto::ServerPacket& packet);
 
   HubConfig config_;
   std::vector<RobotSlot> robots_;
@@ -147,6 +145,8 @@ class AgentHub final : public AgentLink {
     std::uint64_t sent_sequence = 0;      // last used towards the agent
     std::string welcome;                  // the sealed welcome, resent to a repeated Hello
   };
+  // Sends `packet` sealed with `session` (its next sequence number); returns the datagram.
+  std::string send_sealed(Session& session, const sockaddr_in& to, const proto::ServerPacket& packet);
   std::vector<Session> sessions_;
   proto::link_auth::Key master_{};
   std::vector<RobotLinkCounters> robot_counters_;

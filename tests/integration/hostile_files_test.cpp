@@ -51,6 +51,35 @@ ReplayRun replay(const std::vector<std::string>& arguments) {
   return run;
 }
 
+// Appends `count` frame records whose zlib body claims 60 MB each (zeros compress
+// 1000:1); returns the offset of the first.
+std::uint64_t append_zlib_bomb_frames(const std::string& path, int count) {
+  const std::string zeros(60u << 20, '\0');
+  uLongf size = compressBound(static_cast<uLong>(zeros.size()));
+  std::string compressed(size, '\0');
+  if (compress2(reinterpret_cast<Bytef*>(compressed.data()), &size, reinterpret_cast<const Bytef*>(zeros.data()),
+                static_cast<uLong>(zeros.size()), 9) != Z_OK) {
+    return 0;
+  }
+  compressed.resize(size);
+  std::string body(4, '\0');
+  replay::put_u32(reinterpret_cast<std::uint8_t*>(body.data()), static_cast<std::uint32_t>(zeros.size()));
+  body += compressed;
+  std::uint8_t head[replay::kRecordHeaderBytes];
+  replay::put_u32(head, static_cast<std::uint32_t>(body.size()));
+  head[4] = static_cast<std::uint8_t>(replay::RecordType::frame) | replay::kCompressedBit;
+  std::uint32_t crc = replay::crc32(std::span<const std::uint8_t>(&head[4], 1));
+  crc = replay::crc32(std::span(reinterpret_cast<const std::uint8_t*>(body.data()), body.size()), crc);
+  replay::put_u32(head + 5, crc);
+  const std::uint64_t at = std::filesystem::file_size(path);
+  std::ofstream file(path, std::ios::binary | std::ios::app);
+  for (int k = 0; k < count; ++k) {
+    file.write(reinterpret_cast<const char*>(head), sizeof head);
+    file << body;
+  }
+  return at;
+}
+
 TEST(HostileFiles, AnSslLogWithEveryCameraAndRobotIdStaysBounded) {
   // 12 000 small vision packets, each from a new camera with robots of huge ids, each a
   // frame later than the last: the import used to keep every camera and every id.
@@ -107,33 +136,9 @@ TEST(HostileFiles, AMatchLogRecordThatInflatesBeyondItsTypesLimitIsRefusedWithIt
   proto::log::LogHeader header;
   header.set_source("omniteam");
   { auto writer = replay::LogWriter::open(path, header).value(); }  // header only, unclosed
-  // Frame records whose zlib body claims 60 MB each (zeros compress 1000:1). Built in a
-  // scope: the child's peak RSS counts what this process holds when it forks.
-  std::uint64_t at = 0;
-  {
-  const std::string zeros(60u << 20, '\0');
-  uLongf size = compressBound(static_cast<uLong>(zeros.size()));
-  std::string compressed(size, '\0');
-  ASSERT_EQ(compress2(reinterpret_cast<Bytef*>(compressed.data()), &size, reinterpret_cast<const Bytef*>(zeros.data()),
-                      static_cast<uLong>(zeros.size()), 9),
-            Z_OK);
-  compressed.resize(size);
-  std::string body(4, '\0');
-  replay::put_u32(reinterpret_cast<std::uint8_t*>(body.data()), static_cast<std::uint32_t>(zeros.size()));
-  body += compressed;
-  std::uint8_t head[replay::kRecordHeaderBytes];
-  replay::put_u32(head, static_cast<std::uint32_t>(body.size()));
-  head[4] = static_cast<std::uint8_t>(replay::RecordType::frame) | replay::kCompressedBit;
-  std::uint32_t crc = replay::crc32(std::span<const std::uint8_t>(&head[4], 1));
-  crc = replay::crc32(std::span(reinterpret_cast<const std::uint8_t*>(body.data()), body.size()), crc);
-  replay::put_u32(head + 5, crc);
-  at = std::filesystem::file_size(path);
-  std::ofstream file(path, std::ios::binary | std::ios::app);
-  for (int k = 0; k < 20; ++k) {
-    file.write(reinterpret_cast<const char*>(head), sizeof head);
-    file << body;
-  }
-  }
+  // Built in a function: the child's peak RSS counts what this process holds when it forks.
+  const std::uint64_t at = append_zlib_bomb_frames(path, 20);
+  ASSERT_GT(at, 0u);
   const ReplayRun run = replay({path});
   EXPECT_LT(run.peak_kib, kBudgetKiB) << "peak RSS " << run.peak_kib << " KiB";
   std::printf("peak RSS %ld KiB\n", run.peak_kib);
