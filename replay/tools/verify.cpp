@@ -298,7 +298,13 @@ Result<VerifyReport> verify_log(const std::string& path, const VerifyPlugins& pl
   report.sim_time_s = scenario.last_time_s();
   report.matches = !scenario.diverged() && scenario.checked() > 0;
   report.divergence = scenario.diverged() ? scenario.divergence() : scenario.checked() == 0 ? "the log holds no frame" : "";
-  if (!stream.problem().empty()) report.note = "the log ends early: " + stream.problem();
+  if (!stream.problem().empty()) {
+    report.note = "the log ends early: " + stream.problem();
+  } else if (!reader.index()) {
+    // Cut exactly at a record boundary, or never closed (a killed server): the records
+    // read, but the log's end is missing, so the whole match is not proven.
+    report.note = "the log ends early: it was never closed (" + reader.index_problem() + ")";
+  }
   return report;
 }
 

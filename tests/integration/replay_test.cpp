@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "png_image.hpp"
+#include "replay/format/log_reader.hpp"
 #include "replay/tools/html_viewer.hpp"
 #include "replay/tools/recording.hpp"
 #include "replay/tools/verify.hpp"
@@ -328,6 +329,30 @@ TEST(MatchLogProcess, AVerifyLoadsAPlugInOnlyWhenTheUserNamesIt) {
   EXPECT_THAT(named.output(), HasSubstr("verify: OK"));
   std::remove(log.c_str());
   std::remove(plugin.c_str());
+}
+
+TEST(MatchLogProcess, AVerifyOfALogCutExactlyAtARecordBoundaryIsIncompleteToo) {
+  // Cut where a record ends, the log reads cleanly up to there, but its end (the index)
+  // is missing: the match is not proven, so verify must not say OK.
+  const std::string log = temp_path("boundary_verify.omlog");
+  ChildProcess match({OMNITEAM, "match", "--agents", "inproc", "--robots-per-team", "2", "--duration-s", "6", "--log",
+                      log, "--quiet"},
+                     "boundary_verify_match");
+  ASSERT_EQ(match.wait(120.0), 0) << match.errors();
+  std::uint64_t boundary = 0;
+  {
+    Result<replay::LogReader> reader = replay::LogReader::open(log);
+    ASSERT_TRUE(reader.ok()) << reader.error().message;
+    replay::LogRecord record;
+    for (int k = 0; k < 100 && reader.value().next(&record); ++k) boundary = record.offset;
+  }
+  ASSERT_GT(boundary, 0u);
+  std::filesystem::resize_file(log, boundary);
+  ChildProcess verify({OMNITEAM, "replay", log, "--verify"}, "boundary_verify");
+  EXPECT_EQ(verify.wait(120.0), 4) << verify.output() << verify.errors();
+  EXPECT_THAT(verify.output(), HasSubstr("verify: INCOMPLETE"));
+  EXPECT_THAT(verify.output(), HasSubstr("never closed"));
+  std::remove(log.c_str());
 }
 
 TEST(MatchLogProcess, AVerifyOfACutLogSaysHowFarItGotAndFails) {
