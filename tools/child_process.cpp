@@ -12,9 +12,6 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <thread>
 
 extern char** environ;
@@ -40,14 +37,23 @@ std::string make_private_directory() {
 }
 
 int open_private_file(const std::string& path) {
-  return ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600);
+  return ::open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600);
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream file(path);
-  std::stringstream content;
-  content << file.rdbuf();
-  return content.str();
+// Everything written to `fd` so far, read from its start without moving the offset the
+// child writes at.
+std::string read_whole(int fd) {
+  std::string content;
+  if (fd < 0) return content;
+  char buffer[4096];
+  for (off_t offset = 0;;) {
+    const ssize_t got = ::pread(fd, buffer, sizeof buffer, offset);
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) break;
+    content.append(buffer, static_cast<std::size_t>(got));
+    offset += got;
+  }
+  return content;
 }
 
 // The inherited environment with `extra` (NAME=VALUE) added, replacing same-named entries.
@@ -71,25 +77,35 @@ ChildProcess::ChildProcess(std::vector<std::string> argv, const std::string& nam
     start_error_ = "no program to start";
     return;
   }
-  directory_ = make_private_directory();
-  if (directory_.empty()) {
+  const std::string directory = make_private_directory();
+  if (directory.empty()) {
     start_error_ = std::string("cannot make a private temp directory: ") + std::strerror(errno);
     return;
   }
   const std::string label = safe_label(name);
-  stdout_path_ = directory_ + "/" + label + ".out";
-  stderr_path_ = directory_ + "/" + label + ".err";
-  const int out_fd = open_private_file(stdout_path_);
-  const int err_fd = open_private_file(stderr_path_);
+  const std::string stdout_path = directory + "/" + label + ".out";
+  const std::string stderr_path = directory + "/" + label + ".err";
+  out_fd_ = open_private_file(stdout_path);
+  const int out_error = errno;
+  err_fd_ = open_private_file(stderr_path);
+  const int err_error = errno;
+  // The files live on only as descriptors (this one's and the child's): nothing is left in
+  // the temp directory whatever ends the launcher, SIGKILL included.
+  ::unlink(stdout_path.c_str());
+  ::unlink(stderr_path.c_str());
+  ::rmdir(directory.c_str());
   const int null_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
   int exec_pipe[2] = {-1, -1};
-  if (out_fd < 0 || err_fd < 0 || null_fd < 0 || ::pipe2(exec_pipe, O_CLOEXEC) != 0) {
-    start_error_ = std::string("cannot create the output files in ") + directory_ + ": " + std::strerror(errno);
-    for (int fd : {out_fd, err_fd, null_fd, exec_pipe[0], exec_pipe[1]}) {
+  if (out_fd_ < 0 || err_fd_ < 0 || null_fd < 0 || ::pipe2(exec_pipe, O_CLOEXEC) != 0) {
+    const int error = out_fd_ < 0 ? out_error : err_fd_ < 0 ? err_error : errno;
+    start_error_ = std::string("cannot create the output files in ") + directory + ": " + std::strerror(error);
+    for (int fd : {null_fd, exec_pipe[0], exec_pipe[1]}) {
       if (fd >= 0) ::close(fd);
     }
     return;
   }
+  const int out_fd = out_fd_;
+  const int err_fd = err_fd_;
 
   // Everything the child needs is built before fork(): after it, in a threaded parent,
   // the child may only make async-signal-safe calls.
@@ -122,8 +138,6 @@ ChildProcess::ChildProcess(std::vector<std::string> argv, const std::string& nam
   }
   const int fork_error = errno;
   ::close(exec_pipe[1]);
-  ::close(out_fd);
-  ::close(err_fd);
   ::close(null_fd);
   if (pid < 0) {
     ::close(exec_pipe[0]);
@@ -149,10 +163,9 @@ ChildProcess::ChildProcess(std::vector<std::string> argv, const std::string& nam
 
 ChildProcess::~ChildProcess() {
   if (started() && !exited_) kill_and_reap();
-  std::error_code ignored;
-  if (!stdout_path_.empty()) std::filesystem::remove(stdout_path_, ignored);
-  if (!stderr_path_.empty()) std::filesystem::remove(stderr_path_, ignored);
-  if (!directory_.empty()) std::filesystem::remove(directory_, ignored);
+  for (int fd : {out_fd_, err_fd_}) {
+    if (fd >= 0) ::close(fd);
+  }
 }
 
 void ChildProcess::signal(int number) const {
@@ -202,10 +215,10 @@ int ChildProcess::wait(double timeout_s) {
   return -1;
 }
 
-std::string ChildProcess::output() const { return stdout_path_.empty() ? std::string() : read_file(stdout_path_); }
+std::string ChildProcess::output() const { return read_whole(out_fd_); }
 std::string ChildProcess::errors() const {
   if (!start_error_.empty()) return start_error_ + "\n";
-  return stderr_path_.empty() ? std::string() : read_file(stderr_path_);
+  return read_whole(err_fd_);
 }
 
 bool ChildProcess::wait_for_output(const std::string& text, double timeout_s) {

@@ -11,7 +11,9 @@
 // - Secrets travel in the environment (`environment`), never on the command line, which
 //   every local user can read in /proc/PID/cmdline.
 // - Output goes to files in a private directory (mode 0700, made with mkdtemp), opened with
-//   O_CREAT|O_EXCL|O_NOFOLLOW and mode 0600, so a planted symlink cannot redirect them.
+//   O_CREAT|O_EXCL|O_NOFOLLOW and mode 0600, so a planted symlink cannot redirect them; the
+//   files and the directory are unlinked at once and live on as descriptors only, so
+//   nothing is left behind in the temp directory, whatever ends the launcher.
 
 #include <sys/types.h>
 
@@ -29,7 +31,7 @@ class ChildProcess {
   ChildProcess(std::vector<std::string> argv, const std::string& name, std::vector<std::string> environment = {});
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;
-  /// Kills (SIGKILL, the child's group) and reaps a child still running; removes the files.
+  /// Kills (SIGKILL, the child's group) and reaps a child still running; closes the output.
   ~ChildProcess();
 
   bool started() const { return pid_ > 1; }
@@ -65,9 +67,8 @@ class ChildProcess {
   int exit_code_ = -1;
   long peak_rss_kib_ = 0;
   std::string start_error_;
-  std::string directory_;
-  std::string stdout_path_;
-  std::string stderr_path_;
+  int out_fd_ = -1;  // the child's stdout and stderr, already unlinked
+  int err_fd_ = -1;
 };
 
 }  // namespace omni::tools

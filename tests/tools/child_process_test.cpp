@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -134,22 +135,66 @@ TEST(ChildProcess, OutputFilesArePrivateAndAPlantedSymlinkIsNotFollowed) {
   {
     ChildProcess child({"/bin/sh", "-c", "echo hello; sleep 30"}, "planted");
     ASSERT_TRUE(child.wait_for_output("hello", 10.0));
-    // Find the child's stdout through /proc: a file in a private directory.
-    const std::filesystem::path out = std::filesystem::read_symlink("/proc/" + std::to_string(child.pid()) + "/fd/1");
+    // Find the child's stdout through /proc: a private file that no longer has a name.
+    const std::string fd_link = "/proc/" + std::to_string(child.pid()) + "/fd/1";
+    const std::string out = std::filesystem::read_symlink(fd_link).string();
+    EXPECT_THAT(out, HasSubstr("/omniteam-"));
+    EXPECT_THAT(out, HasSubstr("(deleted)"));
+    EXPECT_THAT(out, Not(HasSubstr(planted)));
     struct stat file_info {};
-    ASSERT_EQ(::stat(out.c_str(), &file_info), 0);
+    ASSERT_EQ(::stat(fd_link.c_str(), &file_info), 0);  // follows the descriptor, name or not
     EXPECT_EQ(file_info.st_mode & 0777, 0600u);
-    struct stat directory_info {};
-    ASSERT_EQ(::stat(out.parent_path().c_str(), &directory_info), 0);
-    EXPECT_EQ(directory_info.st_mode & 0777, 0700u);
-    EXPECT_NE(out.string(), planted);
   }
   EXPECT_EQ(read_file(victim), "precious\n");
   std::filesystem::remove(planted);
   std::filesystem::remove(victim);
 }
 
+// A temp directory of the test's own, made the launcher's TMPDIR for the test's duration.
+class PrivateTmpdir {
+ public:
+  PrivateTmpdir() {
+    std::string pattern = std::filesystem::temp_directory_path().string() + "/child_process_test-XXXXXX";
+    path_ = ::mkdtemp(pattern.data()) != nullptr ? pattern : std::string();
+    const char* old = std::getenv("TMPDIR");
+    had_old_ = old != nullptr;
+    if (had_old_) old_ = old;
+    ::setenv("TMPDIR", path_.c_str(), 1);
+  }
+  ~PrivateTmpdir() {
+    if (had_old_) {
+      ::setenv("TMPDIR", old_.c_str(), 1);
+    } else {
+      ::unsetenv("TMPDIR");
+    }
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  const std::string& path() const { return path_; }
+  bool empty() const { return std::filesystem::is_empty(path_); }
+
+ private:
+  std::string path_;
+  std::string old_;
+  bool had_old_ = false;
+};
+
+TEST(ChildProcess, OutputStaysReadableWithNothingLeftInTheTempDirectory) {
+  PrivateTmpdir tmp;
+  ASSERT_FALSE(tmp.path().empty());
+  ChildProcess child({"/bin/sh", "-c", "echo oops >&2; echo first; sleep 30"}, "unnamed");
+  ASSERT_TRUE(child.started()) << child.start_error();
+  ASSERT_TRUE(child.wait_for_output("first", 10.0));
+  EXPECT_TRUE(tmp.empty()) << "the running child's output files have names in " << tmp.path();
+  EXPECT_EQ(child.output(), "first\n");
+  EXPECT_EQ(child.output(), "first\n");  // reading does not consume
+  EXPECT_EQ(child.errors(), "oops\n");
+  EXPECT_EQ(child.wait(0.05), -1);
+  EXPECT_EQ(child.output(), "first\n");  // still there after the child is gone
+}
+
 TEST(ChildProcess, ChildrenDieWithTheirLauncherWhateverEndsIt) {
+  PrivateTmpdir tmp;
   // This process adopts orphans, so the grandchild can be waited for here.
   ASSERT_EQ(::prctl(PR_SET_CHILD_SUBREAPER, 1), 0);
   for (int signal_number : {SIGKILL, SIGHUP}) {
@@ -173,6 +218,7 @@ TEST(ChildProcess, ChildrenDieWithTheirLauncherWhateverEndsIt) {
     ASSERT_TRUE(reaped_within(launcher, 5.0));
     const bool ended = reaped_within(grandchild, 2.0);
     EXPECT_TRUE(ended) << "the child outlived its launcher (signal " << signal_number << ")";
+    EXPECT_TRUE(tmp.empty()) << "the killed launcher left files in " << tmp.path();
     if (!ended) {  // never leave it behind
       ::kill(grandchild, SIGKILL);
       reaped_within(grandchild, 1.0);
