@@ -252,7 +252,8 @@ Result<Recording> read_ssl_log(const std::string& path) {
       first_ns = time_ns;
       have_first = true;
     }
-    const double t = static_cast<double>(time_ns - first_ns) * 1e-9;
+    // In double: two int64 receive times from a file need not have a difference that fits.
+    const double t = (static_cast<double>(time_ns) - static_cast<double>(first_ns)) * 1e-9;
     if (type == kSslVision2014 || type == kSslVision2010) {
       proto::ssl::SSL_WrapperPacket packet;
       if (!packet.ParseFromString(payload)) {
@@ -321,7 +322,7 @@ Result<Recording> read_ssl_log(const std::string& path) {
       const auto event = [&](const std::string& kind, const std::string& team, const std::string& detail) {
         proto::log::Event& e = rec.events.emplace_back();
         e.set_time_s(t);
-        e.set_tick(static_cast<std::uint64_t>(std::llround(t / 0.001)));
+        e.set_tick(t > 0.0 && t < 1e15 ? static_cast<std::uint64_t>(std::llround(t / 0.001)) : 0);
         e.set_kind(kind);
         e.set_team(team);
         e.set_robot(-1);

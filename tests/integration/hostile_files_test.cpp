@@ -22,6 +22,7 @@ namespace omni {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 using tools::ChildProcess;
 
 constexpr long kBudgetKiB = 200 * 1024;
@@ -113,6 +114,33 @@ TEST(HostileFiles, AnSslLogWithEveryCameraAndRobotIdStaysBounded) {
   EXPECT_EQ(run.code, 0) << run.text;
   EXPECT_LT(run.peak_kib, kBudgetKiB) << "peak RSS " << run.peak_kib << " KiB";
   std::printf("peak RSS %ld KiB\n", run.peak_kib);
+  std::remove(path.c_str());
+}
+
+TEST(HostileFiles, AnSslLogWhoseReceiveTimesSpanTheWholeInt64RangeReadsWithFiniteTimes) {
+  // Found by the ssl_log fuzz target: the difference of two int64 receive times overflowed
+  // (undefined behaviour, caught by UBSan in the sanitizer build).
+  const std::string path = temp_path("times.log");
+  std::string bytes = "SSL_LOG_FILE";
+  put_be(&bytes, 1, 4);
+  proto::ssl::SSL_WrapperPacket packet;
+  packet.mutable_detection()->set_frame_number(1);
+  packet.mutable_detection()->set_t_capture(0);
+  packet.mutable_detection()->set_t_sent(0);
+  packet.mutable_detection()->set_camera_id(0);
+  const std::string payload = packet.SerializeAsString();
+  for (std::uint64_t time : {std::uint64_t{0x7fffffffffffffff}, std::uint64_t{0x8000000000000000}, std::uint64_t{0}}) {
+    put_be(&bytes, time, 8);
+    put_be(&bytes, 4, 4);  // vision 2014
+    put_be(&bytes, payload.size(), 4);
+    bytes += payload;
+  }
+  { std::ofstream(path, std::ios::binary) << bytes; }
+  const ReplayRun run = replay({path, "--summary-json", "-"});
+  EXPECT_EQ(run.code, 0) << run.text.substr(0, 400);
+  EXPECT_THAT(run.text, Not(HasSubstr("runtime error")));
+  EXPECT_THAT(run.text, HasSubstr("\"records\": 3")) << "every message read";
+  EXPECT_THAT(run.text, HasSubstr("\"complete\": true"));
   std::remove(path.c_str());
 }
 
