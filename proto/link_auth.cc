@@ -145,6 +145,28 @@ std::uint32_t trailer_session_id(const char* data, std::size_t size) {
   return get_u32(reinterpret_cast<const unsigned char*>(data) + size - kTrailerBytes);
 }
 
+std::uint64_t trailer_sequence(const char* data, std::size_t size) {
+  if (size < kTrailerBytes) return 0;
+  return get_u64(reinterpret_cast<const unsigned char*>(data) + size - kTrailerBytes + 4);
+}
+
+bool ReplayWindow::accept(std::uint64_t sequence) {
+  if (sequence == 0) return false;
+  if (sequence > newest_) {
+    const std::uint64_t shift = sequence - newest_;
+    seen_ = shift >= kSize ? 0 : seen_ << shift;
+    seen_ |= 1;
+    newest_ = sequence;
+    return true;
+  }
+  const std::uint64_t age = newest_ - sequence;
+  if (age >= kSize) return false;
+  const std::uint64_t bit = std::uint64_t{1} << age;
+  if ((seen_ & bit) != 0) return false;
+  seen_ |= bit;
+  return true;
+}
+
 bool open(const Key& key, Direction direction, std::uint32_t session_id, const char* data, std::size_t size,
           std::uint64_t* sequence, std::size_t* payload_size) {
   if (size < kTrailerBytes) return false;

@@ -12,7 +12,9 @@
 // `payload | trailer`, the trailer being session id (u32 LE), sequence (u64 LE) and a
 // 16-byte tag: ChaCha20-Poly1305 (IETF) over payload, session id and sequence as
 // associated data, with an empty message, nonce = direction (u32) | sequence (u64). Each
-// side sends strictly increasing sequence numbers, and drops what is not newer.
+// side sends strictly increasing sequence numbers; the receiver takes each sequence number
+// at most once, within a window of the newest 64 (ReplayWindow), so a datagram the network
+// delayed past a newer one still counts while a replayed or duplicated one never does.
 // MAC and tag comparisons are constant-time (libsodium's verify functions).
 
 #include <array>
@@ -61,6 +63,23 @@ void seal(const Key& key, Direction direction, std::uint32_t session_id, std::ui
 
 /// The session id in a datagram's trailer (0 if it is too short to have one).
 std::uint32_t trailer_session_id(const char* data, std::size_t size);
+
+/// The sequence number in a datagram's trailer, unauthenticated (0 if too short).
+std::uint64_t trailer_sequence(const char* data, std::size_t size);
+
+/// Which sequence numbers a receiver has taken: any newer than the newest, or one of the
+/// 64 before it not taken yet (like IPsec's and DTLS's anti-replay windows).
+class ReplayWindow {
+ public:
+  static constexpr std::uint64_t kSize = 64;
+  /// True, and marks it taken, if `sequence` (> 0) is new; false for a repeat or one too old.
+  bool accept(std::uint64_t sequence);
+  std::uint64_t newest() const { return newest_; }
+
+ private:
+  std::uint64_t newest_ = 0;
+  std::uint64_t seen_ = 0;  // bit i: newest_ − i was taken
+};
 
 /// True if the datagram's trailer authenticates it for `key`, `direction` and
 /// `session_id`; then *sequence is its sequence number and *payload_size the length of

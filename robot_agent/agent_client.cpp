@@ -1,6 +1,7 @@
 #include "robot_agent/agent_client.hpp"
 
 #include <array>
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <optional>
@@ -73,7 +74,19 @@ class Client {
                                                                   " s: motors off, exiting"};
         break;
       }
+      // A quarter of the silence limit without a tick: the last answer again, as a probe. A
+      // live server counts it as a repeat; a dead one's port makes the kernel refuse it, and
+      // the next receive says so at once (ECONNREFUSED), long before the silence limit.
+      if (ticking_ && now - last_heard_ > silence / 4 && now >= next_probe_) {
+        resend_answer();
+        next_probe_ = now + silence / 4;
+      }
       const ssize_t size = ::recv(socket_.native_handle(), receive_buffer_.data(), receive_buffer_.size(), 0);
+      if (size < 0 && errno == ECONNREFUSED && ticking_) {
+        exit_ = ClientExit{ClientExit::Reason::server_silent,
+                           "the server's port refuses datagrams (the server is gone): motors off, exiting"};
+        break;
+      }
       if (size >= 0) {
         handle(static_cast<std::size_t>(size));
         // A busy link never times out: give Asio its turn every so often anyway.
@@ -113,8 +126,7 @@ class Client {
       ++forged_;
       return;
     }
-    if (sequence <= received_sequence_) return;  // a replay, or the repeated welcome
-    received_sequence_ = sequence;
+    if (!received_.accept(sequence)) return;  // a replay, a duplicate, or the repeated welcome
     if (!packet_.ParseFromArray(data, static_cast<int>(payload))) {
       ++malformed_;
       return;
@@ -125,16 +137,34 @@ class Client {
       return;
     }
     if (packet_.has_tick()) {
+      const std::uint64_t tick = packet_.tick().tick();
+      if (answered_ && tick == answered_tick_) {
+        resend_answer();  // the server sent this tick again: our answer was lost, or late
+        return;
+      }
+      if (answered_ && tick < answered_tick_) return;  // an old tick the network delayed
       ticking_ = true;
       if (!session_->handle(packet_.tick(), output_.mutable_output()).ok()) {
         ++malformed_;
         return;
       }
+      answered_ = true;
+      answered_tick_ = tick;
       output_.SerializeToString(&send_buffer_);
       proto::link_auth::seal(session_key_, proto::link_auth::Direction::agent_to_server, session_id_, ++sent_sequence_,
                              &send_buffer_);
       ::send(socket_.native_handle(), send_buffer_.data(), send_buffer_.size(), 0);
     }
+  }
+
+  // The last answer again, under a new sequence number: the controller runs once per tick,
+  // whatever the network repeats.
+  void resend_answer() {
+    if (!answered_) return;
+    send_buffer_.resize(send_buffer_.size() - proto::link_auth::kTrailerBytes);
+    proto::link_auth::seal(session_key_, proto::link_auth::Direction::agent_to_server, session_id_, ++sent_sequence_,
+                           &send_buffer_);
+    ::send(socket_.native_handle(), send_buffer_.data(), send_buffer_.size(), 0);
   }
 
   // Before the welcome: an authentic (sealed) answer to our Hello, or a plain refusal.
@@ -163,7 +193,7 @@ class Client {
         session_.emplace(std::move(session).value());
         session_key_ = key;
         session_id_ = id;
-        received_sequence_ = sequence;
+        (void)received_.accept(sequence);
         last_heard_ = Clock::now();
         return;
       }
@@ -202,10 +232,13 @@ class Client {
   std::string agent_nonce_;
   proto::link_auth::Key session_key_{};
   std::uint32_t session_id_ = 0;
-  std::uint64_t received_sequence_ = 0;
+  proto::link_auth::ReplayWindow received_;
   std::uint64_t sent_sequence_ = 0;
   int since_poll_ = 0;
   bool ticking_ = false;
+  bool answered_ = false;
+  std::uint64_t answered_tick_ = 0;
+  Clock::time_point next_probe_{};
 };
 
 }  // namespace

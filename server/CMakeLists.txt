@@ -6,6 +6,7 @@ add_library(omni_server
   tick_loop.cpp
   inproc_link.cpp
   agent_hub.cpp
+  link_report.cpp
   clock_driver.cpp
   scenario_setup.cpp
   referee.cpp

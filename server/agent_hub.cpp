@@ -46,6 +46,41 @@ void frame_tick(const proto::ControlTick& tick, std::string* out) {
 
 const char* to_string(Clock clock) { return clock == Clock::lockstep ? "lockstep" : "realtime"; }
 
+Result<LinkChaos> parse_link_chaos(const std::string& text) {
+  LinkChaos chaos;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string part = text.substr(start, comma - start);
+    start = comma + 1;
+    const std::size_t equals = part.find('=');
+    if (equals == std::string::npos) return Error{"link chaos: '" + part + "' is not name=value"};
+    const std::string name = part.substr(0, equals);
+    const std::string value = part.substr(equals + 1);
+    char* end = nullptr;
+    errno = 0;
+    if (name == "seed") {
+      const bool digits = !value.empty() && value.size() <= 20 && value.find_first_not_of("0123456789") == std::string::npos;
+      const unsigned long long seed = digits ? std::strtoull(value.c_str(), &end, 10) : 0;
+      if (!digits || errno == ERANGE) return Error{"link chaos: seed '" + value + "' is not a whole number 0 … 2^64 - 1"};
+      chaos.seed = seed;
+      continue;
+    }
+    const double number = std::strtod(value.c_str(), &end);
+    const bool whole = !value.empty() && end != nullptr && *end == '\0' && errno == 0 && std::isfinite(number);
+    if (name == "loss" || name == "duplicate") {
+      if (!whole || number < 0.0 || number > 0.9) return Error{"link chaos: " + name + " '" + value + "' is not a probability in [0, 0.9]"};
+      (name == "loss" ? chaos.loss : chaos.duplicate) = number;
+    } else if (name == "delay-ms") {
+      if (!whole || number < 0.0 || number > 100.0) return Error{"link chaos: delay-ms '" + value + "' is not in [0, 100]"};
+      chaos.delay_max_s = number / 1000.0;
+    } else {
+      return Error{"link chaos: unknown setting '" + name + "' (loss, duplicate, delay-ms, seed)"};
+    }
+  }
+  return chaos;
+}
+
 Result<AgentHub> AgentHub::create(const HubConfig& config, std::vector<RobotSlot> robots) {
   if (config.token.empty()) return Error{"agent hub: a match token is required"};
   if (!proto::link_auth::initialise()) return Error{"agent hub: libsodium cannot be initialised"};
@@ -58,6 +93,14 @@ Result<AgentHub> AgentHub::create(const HubConfig& config, std::vector<RobotSlot
   if (!std::isfinite(config.slow_answer_budget_s) || config.slow_answer_budget_s <= 0.0 ||
       !std::isfinite(config.slow_window_s) || config.slow_window_s <= 0.0) {
     return Error{"agent hub: the slow-answer budget and its window must be > 0 s"};
+  }
+  if (!std::isfinite(config.retransmit_after_s) || config.retransmit_after_s <= 0.0) {
+    return Error{"agent hub: the retransmission interval must be > 0 s"};
+  }
+  const LinkChaos& chaos = config.chaos;
+  if (!(chaos.loss >= 0.0 && chaos.loss <= 0.9 && chaos.duplicate >= 0.0 && chaos.duplicate <= 0.9 &&
+        chaos.delay_max_s >= 0.0 && chaos.delay_max_s <= 0.1)) {
+    return Error{"agent hub: link chaos probabilities must be in [0, 0.9] and its delay in [0, 100] ms"};
   }
   sockaddr_in address{};
   address.sin_family = AF_INET;
@@ -104,6 +147,9 @@ AgentHub::AgentHub(const HubConfig& config, std::vector<RobotSlot> robots, int f
   given_up_.resize(n);
   for (std::string& reason : given_up_) reason.reserve(200);
   receive_buffer_.resize(static_cast<std::size_t>(kBatch) * (kMaxDatagramBytes + 1));
+  chaos_rng_.seed(config_.chaos.seed);
+  to_send_.reserve(n);
+  waiting_for_.reserve(n);
 }
 
 AgentHub::AgentHub(AgentHub&& other) noexcept
@@ -129,6 +175,10 @@ AgentHub::AgentHub(AgentHub&& other) noexcept
       answer_time_s_(std::move(other.answer_time_s_)),
       given_up_(std::move(other.given_up_)),
       window_start_(other.window_start_),
+      chaos_rng_(other.chaos_rng_),
+      delayed_(std::move(other.delayed_)),
+      to_send_(std::move(other.to_send_)),
+      waiting_for_(std::move(other.waiting_for_)),
       send_buffers_(std::move(other.send_buffers_)),
       receive_buffer_(std::move(other.receive_buffer_)) {
   other.fd_ = -1;
@@ -256,11 +306,13 @@ void AgentHub::handle(const sockaddr_in& from, const char* data, std::size_t siz
     ++counters_.forged;
     return;
   }
-  if (sequence <= session.received_sequence) {
-    ++robot_counters_[static_cast<std::size_t>(robot)].replayed;
+  RobotLinkCounters& link = robot_counters_[static_cast<std::size_t>(robot)];
+  if (!session.received.accept(sequence)) {
+    ++link.replayed;
     return;
   }
-  session.received_sequence = sequence;
+  ++link.authentic;
+  link.sequence_high = std::max(link.sequence_high, sequence);
   endpoints_[static_cast<std::size_t>(robot)] = from;  // ticks go where the agent is now
   if (!packet_.ParseFromArray(data, static_cast<int>(payload)) || !packet_.has_output()) {
     ++robot_counters_[static_cast<std::size_t>(robot)].malformed;
@@ -329,7 +381,10 @@ void AgentHub::pump(int timeout_us, std::uint64_t lockstep_tick, bool precise) {
   if (timeout_us > 0 && precise) {
     pollfd descriptor{fd_, POLLIN, 0};
     const timespec timeout{timeout_us / 1000000, static_cast<long>(timeout_us % 1000000) * 1000};
-    if (::ppoll(&descriptor, 1, &timeout, nullptr) <= 0) return;  // nothing, or a signal
+    if (::ppoll(&descriptor, 1, &timeout, nullptr) <= 0) {  // nothing, or a signal
+      release_delayed(lockstep_tick);
+      return;
+    }
   } else if (timeout_us > 0) {
     flags = MSG_WAITFORONE;
   }
@@ -346,14 +401,67 @@ void AgentHub::pump(int timeout_us, std::uint64_t lockstep_tick, bool precise) {
       messages[i].msg_hdr.msg_namelen = sizeof sources[i];
     }
     const int count = ::recvmmsg(fd_, messages, kBatch, flags, nullptr);
-    if (count <= 0) return;  // EAGAIN: drained or timed out; EINTR: a signal; else: try again next pump
+    if (count <= 0) break;  // EAGAIN: drained or timed out; EINTR: a signal; else: try again next pump
     flags = MSG_DONTWAIT;
     for (int i = 0; i < count; ++i) {
       const bool truncated = (messages[i].msg_hdr.msg_flags & MSG_TRUNC) != 0 || messages[i].msg_len > kMaxDatagramBytes;
-      handle(sources[i], static_cast<const char*>(vectors[i].iov_base), messages[i].msg_len, truncated, lockstep_tick);
+      const char* data = static_cast<const char*>(vectors[i].iov_base);
+      const int copies = truncated ? 1 : chaos_copies(sources[i], data, messages[i].msg_len);
+      for (int c = 0; c < copies; ++c) handle(sources[i], data, messages[i].msg_len, truncated, lockstep_tick);
     }
-    if (count < kBatch) return;
+    if (count < kBatch) break;
   }
+  release_delayed(lockstep_tick);
+}
+
+int AgentHub::chaos_copies(const sockaddr_in& from, const char* data, std::size_t size) {
+  const LinkChaos& chaos = config_.chaos;
+  if (!chaos.enabled()) return 1;
+  const std::uint32_t id = proto::link_auth::trailer_session_id(data, size);
+  std::size_t robot = robots_.size();
+  for (std::size_t i = 0; id != 0 && i < robots_.size(); ++i) {
+    if (bound_[i] && sessions_[i].id == id) robot = i;
+  }
+  if (robot == robots_.size()) return 1;  // not session traffic: chaos is for the tick link only
+  RobotLinkCounters& counters = robot_counters_[robot];
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  if (uniform(chaos_rng_) < chaos.loss) {
+    ++counters.chaos_dropped_in;
+    counters.sequence_high = std::max(counters.sequence_high, proto::link_auth::trailer_sequence(data, size));
+    return 0;
+  }
+  int copies = 1;
+  if (uniform(chaos_rng_) < chaos.duplicate) {
+    ++counters.chaos_duplicated_in;
+    copies = 2;
+  }
+  if (chaos.delay_max_s <= 0.0) return copies;
+  // Each copy arrives after its own delay, so answers overtake each other.
+  const auto now = std::chrono::steady_clock::now();
+  for (int c = 0; c < copies; ++c) {
+    ++counters.chaos_delayed_in;
+    const auto delay = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(uniform(chaos_rng_) * chaos.delay_max_s));
+    delayed_.push_back({now + delay, from, std::string(data, size)});
+  }
+  return 0;
+}
+
+void AgentHub::release_delayed(std::uint64_t lockstep_tick) {
+  if (delayed_.empty()) return;
+  const auto now = std::chrono::steady_clock::now();
+  // Not sorted by due time (each has its own delay): take out every one that is due.
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < delayed_.size(); ++i) {
+    if (delayed_[i].due <= now) {
+      const Delayed due = std::move(delayed_[i]);
+      handle(due.from, due.bytes.data(), due.bytes.size(), false, lockstep_tick);
+    } else {
+      if (kept != i) delayed_[kept] = std::move(delayed_[i]);
+      ++kept;
+    }
+  }
+  delayed_.resize(kept);
 }
 
 Status AgentHub::wait_for_agents(double timeout_s, const volatile bool* stop) {
@@ -373,36 +481,38 @@ Status AgentHub::wait_for_agents(double timeout_s, const volatile bool* stop) {
   return Error{"no agent registered for robot(s) " + missing + " within " + std::to_string(timeout_s) + " s"};
 }
 
-void AgentHub::exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
-                        std::span<bool> received) {
-  const std::uint64_t tick = ticks.empty() ? 0 : ticks[0].tick();
-  current_tick_ = tick;
-  outputs_ = outputs;
-  received_ = received;
-  answered_this_tick_ = 0;
-
-  // Send tick k to every bound agent in one batch.
-  sent_at_[tick % sent_at_.size()] = std::chrono::steady_clock::now();
+void AgentHub::send_ticks(std::span<const std::size_t> robots) {
   mmsghdr messages[kBatch];
   iovec vectors[kBatch];
-  std::size_t expected = 0;
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const LinkChaos& chaos = config_.chaos;
   std::size_t next = 0;
-  while (next < robots_.size()) {
+  while (next < robots.size()) {
     int batch = 0;
-    for (; next < robots_.size() && batch < kBatch; ++next) {
-      if (!bound_[next] || next >= ticks.size() || !given_up_[next].empty()) continue;
-      frame_tick(ticks[next], &send_buffers_[next]);
-      Session& session = sessions_[next];
-      proto::link_auth::seal(session.key, proto::link_auth::Direction::server_to_agent, session.id,
-                             ++session.sent_sequence, &send_buffers_[next]);
-      vectors[batch] = {send_buffers_[next].data(), send_buffers_[next].size()};
-      messages[batch] = {};
-      messages[batch].msg_hdr.msg_iov = &vectors[batch];
-      messages[batch].msg_hdr.msg_iovlen = 1;
-      messages[batch].msg_hdr.msg_name = &endpoints_[next];
-      messages[batch].msg_hdr.msg_namelen = sizeof endpoints_[next];
-      ++batch;
-      ++expected;
+    for (; next < robots.size() && batch + 2 <= kBatch; ++next) {
+      const std::size_t r = robots[next];
+      RobotLinkCounters& counters = robot_counters_[r];
+      ++counters.sent;
+      int copies = 1;
+      if (chaos.enabled()) {
+        if (uniform(chaos_rng_) < chaos.loss) {
+          ++counters.chaos_dropped_out;
+          continue;
+        }
+        if (uniform(chaos_rng_) < chaos.duplicate) {
+          ++counters.chaos_duplicated_out;
+          copies = 2;
+        }
+      }
+      for (int c = 0; c < copies; ++c) {
+        vectors[batch] = {send_buffers_[r].data(), send_buffers_[r].size()};
+        messages[batch] = {};
+        messages[batch].msg_hdr.msg_iov = &vectors[batch];
+        messages[batch].msg_hdr.msg_iovlen = 1;
+        messages[batch].msg_hdr.msg_name = &endpoints_[r];
+        messages[batch].msg_hdr.msg_namelen = sizeof endpoints_[r];
+        ++batch;
+      }
     }
     // Never block on a send: on loopback, datagrams an agent has not read yet are charged
     // to the server's socket, and a slow agent must not stall the server (in realtime it
@@ -419,18 +529,68 @@ void AgentHub::exchange(std::span<const proto::ControlTick> ticks, std::span<pro
       sent += count;
     }
   }
+}
+
+void AgentHub::exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
+                        std::span<bool> received) {
+  const std::uint64_t tick = ticks.empty() ? 0 : ticks[0].tick();
+  current_tick_ = tick;
+  outputs_ = outputs;
+  received_ = received;
+  answered_this_tick_ = 0;
+
+  // Send tick k to every bound agent, in batches.
+  sent_at_[tick % sent_at_.size()] = std::chrono::steady_clock::now();
+  waiting_for_.clear();
+  for (std::size_t r = 0; r < robots_.size() && r < ticks.size(); ++r) {
+    if (!bound_[r] || !given_up_[r].empty()) continue;
+    frame_tick(ticks[r], &send_buffers_[r]);
+    Session& session = sessions_[r];
+    proto::link_auth::seal(session.key, proto::link_auth::Direction::server_to_agent, session.id, ++session.sent_sequence,
+                           &send_buffers_[r]);
+    waiting_for_.push_back(r);
+  }
+  send_ticks(waiting_for_);
+  const std::size_t expected = waiting_for_.size();
 
   if (config_.clock == Clock::lockstep) {
-    const auto deadline =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(config_.lockstep_deadline_s);
+    const std::chrono::steady_clock::time_point deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                               std::chrono::duration<double>(config_.lockstep_deadline_s));
     // Spin briefly first: on a machine where agents answer within microseconds, a core
     // that sleeps costs a wake-up (an interrupt, a VM exit) per answer.
     const auto spin_until = std::chrono::steady_clock::now() + std::chrono::microseconds(config_.spin_us);
     while (answered_this_tick_ < expected && std::chrono::steady_clock::now() < spin_until) pump(0, tick);
+    // A tick not answered in time is sent again (a new sequence number, the same tick),
+    // at doubling intervals up to 8 times the first, until the deadline: a few dozen tries
+    // in a 0.5 s deadline, so even a link that loses 30 % misses no deadline.
+    auto interval = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(config_.retransmit_after_s));
+    const auto max_interval = interval * 8;
+    auto next_retransmit = sent_at_[tick % sent_at_.size()] + interval;
     while (answered_this_tick_ < expected) {
-      const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) break;
-      pump(static_cast<int>(left.count()), tick);
+      const auto now = std::chrono::steady_clock::now();
+      if (now >= deadline) break;
+      if (now >= next_retransmit) {
+        to_send_.clear();
+        for (std::size_t r : waiting_for_) {
+          if (r >= received.size() || received[r] || !given_up_[r].empty()) continue;
+          std::string& datagram = send_buffers_[r];
+          datagram.resize(datagram.size() - proto::link_auth::kTrailerBytes);
+          Session& session = sessions_[r];
+          proto::link_auth::seal(session.key, proto::link_auth::Direction::server_to_agent, session.id,
+                                 ++session.sent_sequence, &datagram);
+          ++robot_counters_[r].retransmitted;
+          to_send_.push_back(r);
+        }
+        send_ticks(to_send_);
+        interval = std::min(interval * 2, max_interval);
+        next_retransmit = now + interval;
+      }
+      const auto until = std::min(deadline, next_retransmit);
+      const auto left = std::chrono::duration_cast<std::chrono::microseconds>(until - std::chrono::steady_clock::now());
+      // Waits shorter than the socket's 2 ms receive timeout end on time (ppoll).
+      pump(static_cast<int>(std::max<std::int64_t>(left.count(), 1)), tick, /*precise=*/left.count() < 2000);
     }
     for (std::size_t r = 0; r < robots_.size() && r < received.size(); ++r) {
       if (bound_[r] && !received[r] && given_up_[r].empty()) ++robot_counters_[r].missing;  // sent, not answered

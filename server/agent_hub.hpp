@@ -15,6 +15,8 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <deque>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -26,6 +28,21 @@
 namespace omni::server {
 
 enum class Clock { lockstep, realtime };
+
+/// Faults injected on the tick traffic (ticks out, answers in) by the hub itself, seeded:
+/// for tests and robustness studies of a lossy radio. Off by default. Registration and
+/// the match-over message are not touched.
+struct LinkChaos {
+  double loss = 0.0;         ///< probability a datagram is dropped, each direction
+  double duplicate = 0.0;    ///< probability a datagram is delivered twice
+  double delay_max_s = 0.0;  ///< answers are held a uniform 0 … this long (so they reorder)
+  std::uint64_t seed = 1;
+  bool enabled() const { return loss > 0.0 || duplicate > 0.0 || delay_max_s > 0.0; }
+};
+
+/// "loss=0.1,duplicate=0.05,delay-ms=3,seed=7" (any subset, any order). Errors name the
+/// part that is wrong: probabilities in [0, 0.9], a delay of at most 100 ms.
+Result<LinkChaos> parse_link_chaos(const std::string& text);
 
 /// "lockstep" / "realtime".
 const char* to_string(Clock clock);
@@ -47,6 +64,12 @@ struct HubConfig {
   /// match crawl). The fastest answer decides, so one slow start-up answer does not.
   double slow_answer_budget_s = 0.05;
   double slow_window_s = 1.0;
+  /// Lockstep: a tick still unanswered after this long is sent again, then after twice as
+  /// long, and so on (at most 8 times as long) until the deadline; an agent answers a
+  /// repeated tick with the answer it already gave, so a lost datagram costs
+  /// milliseconds, not a deadline.
+  double retransmit_after_s = 0.005;
+  LinkChaos chaos;
   bool record_latency = false;       ///< keep every answer's round-trip time (benchmarks)
   int spin_us = 0;                   ///< lockstep: poll without sleeping this long before blocking
 };
@@ -58,8 +81,20 @@ struct RobotSlot {
   proto::Welcome welcome;  ///< what an accepted agent gets
 };
 
-/// Per-robot link counters. Every dropped datagram is counted exactly once.
+/// Per-robot link counters. Every dropped datagram is counted exactly once. The agent
+/// numbers its datagrams 1, 2, 3, …, so what it sent is accounted for:
+///   sequence_high = authentic + chaos_dropped_in + lost on the way
+///   replayed      = chaos_duplicated_in + repeats by anyone else
 struct RobotLinkCounters {
+  std::uint64_t sent = 0;            ///< ticks sent to the agent (retransmissions included)
+  std::uint64_t retransmitted = 0;   ///< of them, repeats of a tick not answered yet
+  std::uint64_t authentic = 0;       ///< datagrams its session key authenticated, each sequence number once
+  std::uint64_t sequence_high = 0;   ///< the newest sequence number seen from the agent
+  std::uint64_t chaos_dropped_out = 0;     ///< LinkChaos: ticks not sent
+  std::uint64_t chaos_duplicated_out = 0;  ///< LinkChaos: ticks sent twice
+  std::uint64_t chaos_dropped_in = 0;      ///< LinkChaos: answers dropped on arrival
+  std::uint64_t chaos_duplicated_in = 0;   ///< LinkChaos: answers handled twice
+  std::uint64_t chaos_delayed_in = 0;      ///< LinkChaos: answers held back
   std::uint64_t answered = 0;   ///< answers used
   std::uint64_t missing = 0;    ///< lockstep: no answer by the deadline
   std::uint64_t late = 0;       ///< an answer to an earlier tick (lockstep: after its deadline)
@@ -130,6 +165,11 @@ class AgentHub final : public AgentLink {
   // Lockstep, after each exchange: gives up on agents that miss or are persistently slow.
   void apply_lockstep_rules(std::span<const bool> received);
   void send_to(const sockaddr_in& to, const proto::ServerPacket& packet);
+  // Sends the tick datagrams in send_buffers_ of `robots` in batches (LinkChaos applied).
+  void send_ticks(std::span<const std::size_t> robots);
+  // LinkChaos on arrival: how many copies to handle now (0: dropped, or held back in delayed_).
+  int chaos_copies(const sockaddr_in& from, const char* data, std::size_t size);
+  void release_delayed(std::uint64_t lockstep_tick);
 
   HubConfig config_;
   std::vector<RobotSlot> robots_;
@@ -141,7 +181,7 @@ class AgentHub final : public AgentLink {
     std::uint32_t id = 0;  // 0: none
     proto::link_auth::Key key{};
     std::string agent_nonce;
-    std::uint64_t received_sequence = 0;  // newest accepted from the agent
+    proto::link_auth::ReplayWindow received;  // sequence numbers taken from the agent
     std::uint64_t sent_sequence = 0;      // last used towards the agent
     std::string welcome;                  // the sealed welcome, resent to a repeated Hello
   };
@@ -170,6 +210,17 @@ class AgentHub final : public AgentLink {
   std::vector<double> answer_time_s_;      // this tick's answer, when received
   std::vector<std::string> given_up_;      // capacity reserved: giving up does not allocate
   std::chrono::steady_clock::time_point window_start_{};
+
+  // LinkChaos (allocates while it holds answers back; off in a normal match).
+  std::mt19937_64 chaos_rng_;
+  struct Delayed {
+    std::chrono::steady_clock::time_point due;
+    sockaddr_in from;
+    std::string bytes;
+  };
+  std::deque<Delayed> delayed_;
+  std::vector<std::size_t> to_send_;      // robots whose tick goes out now
+  std::vector<std::size_t> waiting_for_;  // lockstep: robots sent this tick
 
   // Buffers, reused every tick (no allocation in the loop once warm).
   std::vector<std::string> send_buffers_;

@@ -16,6 +16,7 @@
 #include "proto/protobuf_log.hpp"
 #include "server/agent_hub.hpp"
 #include "server/clock_driver.hpp"
+#include "server/link_report.hpp"
 #include "server/match_runner.hpp"
 #include "server/scenario.hpp"
 #include "server/scenario_setup.hpp"
@@ -87,6 +88,14 @@ int main(int argc, char** argv) {
                  "Lockstep: an agent whose every answer over 1 s takes longer than this is taken out [ms]")
       ->check(omni::tools::finite_number(1.0, 500.0))
       ->capture_default_str();
+  double retransmit_ms = 5.0;
+  app.add_option("--retransmit-ms", retransmit_ms,
+                 "Lockstep: resend a tick not answered after this long, then after twice as long, … [ms]")
+      ->check(omni::tools::finite_number(1.0, 500.0))
+      ->capture_default_str();
+  std::string link_chaos_text;
+  app.add_option("--link-chaos", link_chaos_text,
+                 "Inject faults on the tick link, seeded: loss=P,duplicate=P,delay-ms=D,seed=N (testing)");
   app.add_option("--summary-json", summary_path, "Also write the summary to this file");
   app.add_flag("--measure-latency", latency, "Record every tick's round trip and report percentiles");
   app.add_option("--spin-us", spin_us, "Lockstep: busy-poll this long for answers before sleeping [µs]")
@@ -128,6 +137,15 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (const char* from_environment = std::getenv("OMNITEAM_TOKEN")) token = from_environment;
+  omni::server::LinkChaos link_chaos;
+  if (!link_chaos_text.empty()) {
+    omni::Result<omni::server::LinkChaos> parsed = omni::server::parse_link_chaos(link_chaos_text);
+    if (!parsed) {
+      std::fprintf(stderr, "omniteam-server: --link-chaos: %s\n", parsed.error().message.c_str());
+      return 1;
+    }
+    link_chaos = parsed.value();
+  }
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -150,6 +168,8 @@ int main(int argc, char** argv) {
     match_options.register_timeout_s = register_timeout_s;
     match_options.lockstep_deadline_s = deadline_ms / 1000.0;
     match_options.slow_answer_budget_s = slow_answer_ms / 1000.0;
+    match_options.retransmit_after_s = retransmit_ms / 1000.0;
+    match_options.link_chaos = link_chaos;
     auto result = omni::server::run_match(
         match_options, &g_stop,
         [](std::uint16_t bound) {
@@ -190,6 +210,8 @@ int main(int argc, char** argv) {
     hub_config.clock = clock == "lockstep" ? omni::server::Clock::lockstep : omni::server::Clock::realtime;
     hub_config.lockstep_deadline_s = deadline_ms / 1000.0;
     hub_config.slow_answer_budget_s = slow_answer_ms / 1000.0;
+    hub_config.retransmit_after_s = retransmit_ms / 1000.0;
+    hub_config.chaos = link_chaos;
     hub_config.record_latency = latency;
     hub_config.spin_us = spin_us;
     omni::Result<omni::server::AgentHub> hub =
@@ -230,27 +252,16 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < slots.size(); ++i) {
       const omni::server::RobotLinkCounters& c = hub.value().robot_counters()[i];
       const omni::field::Pose pose = world.value().robot(static_cast<int>(i)).pose_field;
-      robot_list.push_back({{"team", slots[i].team},
-                            {"number", slots[i].number},
-                            {"answered", c.answered},
-                            {"missing", c.missing},
-                            {"late", c.late},
-                            {"duplicate", c.duplicate},
-                            {"stale", c.stale},
-                            {"malformed", c.malformed},
-                            {"replayed", c.replayed},
-                            {"pose", {pose.x_m, pose.y_m, pose.orientation_rad}},
-                            {"wheel_health", wheel_health(loop.value().outputs()[i].status())},
-                            {"taken_out", hub.value().given_up()[i]}});
+      nlohmann::json entry = omni::server::robot_link_report(c);
+      entry["team"] = slots[i].team;
+      entry["number"] = slots[i].number;
+      entry["pose"] = {pose.x_m, pose.y_m, pose.orientation_rad};
+      entry["wheel_health"] = wheel_health(loop.value().outputs()[i].status());
+      entry["taken_out"] = hub.value().given_up()[i];
+      robot_list.push_back(entry);
     }
     summary["robots"] = robot_list;
-    const omni::server::HubCounters& hc = hub.value().counters();
-    summary["dropped"] = {{"unregistered", hc.unregistered},
-                          {"malformed", hc.malformed},
-                          {"forged", hc.forged},
-                          {"oversized", hc.oversized},
-                          {"refused_hellos", hc.refused},
-                          {"protobuf_log_messages", omni::proto::protobuf_log_messages()}};
+    summary["dropped"] = omni::server::dropped_report(hub.value().counters());
     summary["refusals"] = hub.value().refusals();
     if (latency) {
       std::vector<float> samples = hub.value().latencies_s();

@@ -6,6 +6,7 @@
 
 #include "server/clock_driver.hpp"
 #include "server/inproc_link.hpp"
+#include "server/link_report.hpp"
 #include "server/match_recorder.hpp"
 #include "server/robot_description.hpp"
 #include "server/tick_loop.hpp"
@@ -90,6 +91,8 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile 
     config.clock = options.clock;
     config.lockstep_deadline_s = options.lockstep_deadline_s;
     config.slow_answer_budget_s = options.slow_answer_budget_s;
+    config.retransmit_after_s = options.retransmit_after_s;
+    config.chaos = options.link_chaos;
     Result<AgentHub> created = AgentHub::create(config, slots);
     if (!created) return created.error();
     hub = std::make_unique<AgentHub>(std::move(created).value());
@@ -209,8 +212,8 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile 
                             {"answered", loop.value().stats()[static_cast<std::size_t>(i)].answered},
                             {"missing", loop.value().stats()[static_cast<std::size_t>(i)].missing}};
     if (hub) {
-      const RobotLinkCounters& c = hub->robot_counters()[static_cast<std::size_t>(i)];
-      robot["packets"] = {{"late", c.late}, {"duplicate", c.duplicate}, {"stale", c.stale}, {"malformed", c.malformed}};
+      robot["packets"] = robot_link_report(hub->robot_counters()[static_cast<std::size_t>(i)]);
+      robot["taken_out"] = hub->given_up()[static_cast<std::size_t>(i)];
     }
     robots.push_back(robot);
   }
@@ -226,11 +229,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile 
                       {"robot", match.number_of(f.fault.robot)}, {"detail", f.text}});
   }
   summary["events"] = events;
-  if (hub) {
-    const HubCounters& c = hub->counters();
-    summary["dropped"] = {{"unregistered", c.unregistered}, {"malformed", c.malformed}, {"oversized", c.oversized},
-                          {"refused_hellos", c.refused}};
-  }
+  if (hub) summary["dropped"] = dropped_report(hub->counters());
   return summary;
 }
 

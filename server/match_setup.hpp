@@ -28,6 +28,9 @@ struct MatchRunOptions {
   double lockstep_deadline_s = 0.5;
   /// Every answer over 1 s slower than this: the agent is taken out (HubConfig).
   double slow_answer_budget_s = 0.05;
+  /// Lockstep: resend an unanswered tick after this long (then doubling), HubConfig.
+  double retransmit_after_s = 0.005;
+  LinkChaos link_chaos;                ///< faults injected on the tick link (off)
   std::vector<std::string> faults;     ///< "blue:2:motor1:open@30s", …
   double progress_interval_s = 1.0;    ///< wall time between progress lines (0: none)
   std::string log_path;                ///< write the match log here (empty: no log)

@@ -239,14 +239,26 @@ TEST(AgentProcesses, AgentRetriesUntilTheServerAnswersAndExitsWhenItFallsSilent)
   ASSERT_EQ(server.process->wait(20.0), 0) << server.process->errors();
   EXPECT_EQ(agent->wait(5.0), 0) << agent->errors();  // registered, ran, told the match is over
 
-  // A server that dies without a word: the agent turns its motors off and exits.
+  // A server that dies without a word: the agent's probe finds its port closed, and it
+  // turns its motors off and exits.
   Server doomed = start_server({"--robots", "1", "--scenario", "idle", "--duration-s", "60", "--clock", "realtime"},
                                "doomed_server");
   auto orphan = start_agent(doomed.port, "blue", 0, kToken, "orphan");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   doomed.process->signal(SIGKILL);
   EXPECT_EQ(orphan->wait(5.0), 3);
-  EXPECT_THAT(orphan->errors(), HasSubstr("no word from the server"));
+  EXPECT_THAT(orphan->errors(), HasSubstr("the server is gone"));
+
+  // A server that is there but silent (frozen): no refusal comes back, so the silence
+  // limit ends it.
+  Server frozen = start_server({"--robots", "1", "--scenario", "idle", "--duration-s", "60", "--clock", "realtime"},
+                               "frozen_server");
+  auto waiting = start_agent(frozen.port, "blue", 0, kToken, "waiting");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  frozen.process->signal(SIGSTOP);
+  EXPECT_EQ(waiting->wait(5.0), 3);
+  EXPECT_THAT(waiting->errors(), HasSubstr("no word from the server"));
+  frozen.process->signal(SIGKILL);
 }
 
 TEST(AgentProcesses, AgentStopsCleanlyOnSigterm) {

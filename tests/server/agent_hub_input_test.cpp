@@ -89,7 +89,8 @@ class RawAgent {
                                   &payload) &&
            packet.welcome().accepted();
   }
-  /// In a thread: answers every ControlTick after `delay` (never, if `silent`), counting ticks.
+  /// In a thread: answers every ControlTick after `delay` (never, if `silent`), counting ticks
+  /// (a resent tick once).
   void answer_ticks(int wheels, std::chrono::milliseconds delay, bool silent) {
     const timeval timeout{0, 10000};
     ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
@@ -106,9 +107,14 @@ class RawAgent {
             !packet.ParseFromArray(buffer, static_cast<int>(payload)) || !packet.has_tick()) {
           continue;
         }
-        ++ticks_seen_;
+        // The hub resends a tick not answered in time: like the real agent, count each
+        // tick once and answer a repeat at once with the same answer.
+        const bool repeat = any_tick_ && packet.tick().tick() == last_tick_;
+        any_tick_ = true;
+        last_tick_ = packet.tick().tick();
+        if (!repeat) ++ticks_seen_;
         if (silent) continue;
-        std::this_thread::sleep_for(delay);
+        if (!repeat) std::this_thread::sleep_for(delay);
         proto::AgentPacket answer;
         answer.mutable_output()->set_tick(packet.tick().tick());
         for (int w = 0; w < wheels; ++w) answer.mutable_output()->add_voltage_v(0.0);
@@ -146,6 +152,8 @@ class RawAgent {
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<int> ticks_seen_{0};
+  bool any_tick_ = false;
+  std::uint64_t last_tick_ = 0;
 };
 
 proto::WheelOutput answer_with_motions(int numbers, int wheels) {
@@ -414,6 +422,58 @@ TEST(AgentHub, AProcessOnADeadAgentsPortCannotDriveItsRobot) {
   EXPECT_EQ(hub.counters().unregistered, 1u);
   EXPECT_EQ(hub.counters().forged, 1u);
   EXPECT_EQ(hub.robot_counters()[0].replayed, 1u);
+}
+
+}  // namespace
+}  // namespace omni::server
+
+namespace omni::server {
+namespace {
+
+TEST(LinkAuth, TheReplayWindowTakesEachSequenceNumberOnceEvenOutOfOrder) {
+  proto::link_auth::ReplayWindow window;
+  EXPECT_FALSE(window.accept(0)) << "0 is never a sequence number";
+  EXPECT_TRUE(window.accept(1));
+  EXPECT_TRUE(window.accept(3));
+  EXPECT_TRUE(window.accept(2)) << "delayed past a newer one: still new";
+  EXPECT_FALSE(window.accept(2));
+  EXPECT_FALSE(window.accept(3));
+  EXPECT_TRUE(window.accept(100));
+  EXPECT_EQ(window.newest(), 100u);
+  const std::uint64_t oldest_kept = 100 - proto::link_auth::ReplayWindow::kSize + 1;
+  EXPECT_FALSE(window.accept(oldest_kept - 1)) << "older than the window: refused, it might be a replay";
+  EXPECT_TRUE(window.accept(oldest_kept));
+  EXPECT_FALSE(window.accept(oldest_kept));
+  EXPECT_TRUE(window.accept(99));
+  EXPECT_FALSE(window.accept(100));
+  EXPECT_TRUE(window.accept(100 + 1000)) << "a jump clears the window";
+  EXPECT_FALSE(window.accept(100 + 1000));
+  EXPECT_TRUE(window.accept(100 + 1000 - 1));
+}
+
+TEST(LinkChaosSettings, AreParsedWholeAndRangeChecked) {
+  Result<LinkChaos> chaos = parse_link_chaos("loss=0.3,duplicate=0.05,delay-ms=2.5,seed=18446744073709551615");
+  ASSERT_TRUE(chaos) << chaos.error().message;
+  EXPECT_DOUBLE_EQ(chaos.value().loss, 0.3);
+  EXPECT_DOUBLE_EQ(chaos.value().duplicate, 0.05);
+  EXPECT_DOUBLE_EQ(chaos.value().delay_max_s, 0.0025);
+  EXPECT_EQ(chaos.value().seed, 18446744073709551615ull);
+  EXPECT_TRUE(chaos.value().enabled());
+  EXPECT_FALSE(LinkChaos{}.enabled());
+  for (const char* bad : {"loss=1.5", "loss=0.1x", "loss=nan", "duplicate=-0.1", "delay-ms=101", "delay-ms=", "seed=-1",
+                          "seed=18446744073709551616", "jitter=3", "loss", ""}) {
+    Result<LinkChaos> refused = parse_link_chaos(bad);
+    ASSERT_FALSE(refused) << bad;
+    EXPECT_THAT(refused.error().message, ::testing::HasSubstr("link chaos")) << bad;
+  }
+  // The hub refuses what the parser would, when built in code.
+  HubConfig config;
+  config.token = "t";
+  config.chaos.loss = 0.95;
+  EXPECT_FALSE(AgentHub::create(config, {}));
+  config.chaos.loss = 0.0;
+  config.retransmit_after_s = 0.0;
+  EXPECT_FALSE(AgentHub::create(config, {}));
 }
 
 }  // namespace
