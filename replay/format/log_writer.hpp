@@ -79,7 +79,10 @@ class LogWriter {
     std::optional<std::uint64_t> keyframe_tick;
     double play_time_s = 0.0;
   };
-  static constexpr std::size_t kRingSlots = 4096;  // a power of two
+  // A power of two. Half a second of an 11 v 11 match is about 60 records, so 256 slots
+  // leave room; each slot keeps the buffer of the last record it held, so more slots hold
+  // more memory (4096 held 5 MB, measured by Soak.*).
+  static constexpr std::size_t kRingSlots = 256;
   LogWriter(std::string path, int fd, const LogWriterOptions& options);
   void run();
   bool write_all(const std::string& bytes);  // on the writer thread (or before it starts)

@@ -87,6 +87,7 @@ Result<Recording> read_recording(const std::string& path) {
   recording.kind = LogKind::omlog;
   recording.header = reader.value().header();
   recording.file_bytes = reader.value().file_size();
+  recording.records = 1;  // the header, which open() read
   read_omlog_records(reader.value(), &recording);
   return recording;
 }

@@ -23,7 +23,7 @@ struct Recording {
   std::vector<proto::log::Event> events;
   std::optional<proto::log::LogEnd> end;  ///< a closed log's ending
   ReadStop stop;                          ///< where and why reading ended
-  std::uint64_t records = 0;              ///< records read after the header
+  std::uint64_t records = 0;              ///< records read, the header's included (as the writer counts them); SSL: messages
   std::uint64_t control_blocks = 0;
   std::uint64_t file_bytes = 0;
 };

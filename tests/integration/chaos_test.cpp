@@ -35,6 +35,8 @@ struct ChaosCase {
   const char* chaos;
 };
 
+void PrintTo(const ChaosCase& c, std::ostream* out) { *out << c.name << " (" << c.chaos << ")"; }
+
 class LinkChaosMatch : public ::testing::TestWithParam<ChaosCase> {};
 
 TEST_P(LinkChaosMatch, LeavesALockstepMatchIdenticalWithEveryDatagramAccountedFor) {

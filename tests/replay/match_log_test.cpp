@@ -70,8 +70,8 @@ TEST_F(RecordedMatch, TheLogReadsBackWithEveryRecordFrameAndEvent) {
   ASSERT_TRUE(recording.ok()) << recording.error().message;
   const Recording& r = recording.value();
   EXPECT_TRUE(r.stop.clean) << r.stop.reason;
-  // The writer counted the header too.
-  EXPECT_EQ(r.records + 1, log["records"].get<std::uint64_t>());
+  // Both count the header record.
+  EXPECT_EQ(r.records, log["records"].get<std::uint64_t>());
   EXPECT_EQ(r.frames.size(), log["frames"].get<std::uint64_t>());
   EXPECT_EQ(r.events.size(), log["events"].get<std::uint64_t>());
   ASSERT_TRUE(r.end.has_value());
