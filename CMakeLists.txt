@@ -25,12 +25,19 @@ option(OMNI_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (on by default
 option(OMNI_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(OMNI_BUILD_BENCHMARKS "Build the Google Benchmark programs under bench/" ON)
 option(OMNI_FUZZ "Build the libFuzzer targets under tests/fuzz (clang only)" OFF)
+option(OMNI_TSAN "Build everything with ThreadSanitizer" OFF)
 
 if(OMNI_SANITIZE)
   # A global flag on purpose (STYLE.md §20): sanitizers must instrument every target
   # alike, or ASan reports false container overflows across library boundaries.
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(OMNI_TSAN)
+  # Global on purpose (STYLE.md §20): a race is seen only where both sides are instrumented.
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 if(OMNI_FUZZ)

@@ -3,8 +3,9 @@
 #   ./dev.sh demo   installs missing Debian packages (or says which), builds, runs the demo
 #   ./dev.sh test   installs missing Debian packages (or says which), builds, runs every test
 # Both build with CMake presets: `release` (build/release) and, for tests, also `fuzz`
-# (build/fuzz: clang libFuzzer targets, run for a bounded time each) and `asan`
-# (build/asan: Debug with AddressSanitizer and UndefinedBehaviorSanitizer).
+# (build/fuzz: clang libFuzzer targets, run for a bounded time each), `tsan` (build/tsan:
+# ThreadSanitizer over the threaded parts: log writer, hub, launcher, plug-in host) and
+# `asan` (build/asan: Debug at -O1 with AddressSanitizer and UndefinedBehaviorSanitizer).
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -54,6 +55,9 @@ case "$1" in
       echo "fuzz $target: $runs executions in ${OMNI_FUZZ_SECONDS:-20} s, no crash"
       rm -rf "$work"
     done
+    # ThreadSanitizer: the test programs of the threaded parts only; a race fails the run.
+    configure_and_build tsan
+    ctest --preset tsan -j "$jobs"
     configure_and_build asan
     ctest --preset asan -j "$jobs"
     ;;
