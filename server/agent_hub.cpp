@@ -273,6 +273,14 @@ void AgentHub::handle_hello(const sockaddr_in& from, const proto::Hello& hello) 
   session.welcome = answer(robots_[index].welcome, &session);
   bound_[index] = true;
   endpoints_[index] = from;
+  // A fresh agent for a robot whose agent was released: it starts with a clean record.
+  given_up_[index].clear();
+  consecutive_missed_[index] = 0;
+  fastest_answer_s_[index] = 1e9;
+  answer_count_[index] = 0;
+  newest_answer_[index] = 0;
+  fresh_[index] = false;
+  ++robot_counters_[index].registrations;
 }
 
 void AgentHub::handle(const sockaddr_in& from, const char* data, std::size_t size, bool truncated,

@@ -86,6 +86,7 @@ struct RobotSlot {
 ///   sequence_high = authentic + chaos_dropped_in + lost on the way
 ///   replayed      = chaos_duplicated_in + repeats by anyone else
 struct RobotLinkCounters {
+  std::uint64_t registrations = 0;   ///< agents accepted for this robot (a second one after a release: a rejoin)
   std::uint64_t sent = 0;            ///< ticks sent to the agent (retransmissions included)
   std::uint64_t retransmitted = 0;   ///< of them, repeats of a tick not answered yet
   std::uint64_t authentic = 0;       ///< datagrams its session key authenticated, each sequence number once
@@ -142,6 +143,7 @@ class AgentHub final : public AgentLink {
   /// Round-trip times [s] from sending a tick to taking in its answer, if recorded.
   const std::vector<float>& latencies_s() const { return latencies_s_; }
   /// Drops a robot's agent binding (it is out of play); its datagrams count as unregistered.
+  /// A fresh agent may then register for the robot (a rejoin).
   void release(int robot);
 
   const std::vector<RobotLinkCounters>& robot_counters() const { return robot_counters_; }

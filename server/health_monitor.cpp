@@ -37,12 +37,30 @@ void HealthMonitor::observe(field::World& world, std::span<const proto::WheelOut
                             std::span<const double> last_answer_time_s,
                             std::span<const std::uint64_t> consecutive_missed,
                             std::span<const HighLevelCommand> commanded, std::vector<int>* removed,
-                            std::span<const std::string> link_given_up) {
+                            std::span<const std::string> link_given_up, bool stoppage) {
   const double now = world.time_s();
   for (int i = 0; i < world.robot_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
     RobotHealthRecord& record = records_[k];
-    if (record.removed) continue;
+    if (record.removed) {
+      // Back: its link does not give up on it, and it has answered since it was taken out,
+      // lately and without a miss in between.
+      const bool given_up = k < link_given_up.size() && !link_given_up[k].empty();
+      const bool answering = last_answer_time_s[k] > record.removed_at_s && now - last_answer_time_s[k] <= config_.unresponsive_s &&
+                             (k >= consecutive_missed.size() || consecutive_missed[k] == 0);
+      if (stoppage && answering && !given_up) {
+        (void)world.set_robot_present(i, true, entry_pose(world, i, team_[k], number_[k]));
+        record.removed = false;
+        record.speed_scale = 1.0;
+        record.omnidirectional = true;
+        record.achievable = kinematics::BodyBasis::Identity(3, 3);
+        last_slip_s_[k] = -1e9;
+        not_moving_since_s_[k] = -1.0;
+        change(i, strategy::RobotHealth::healthy, "its agent rejoined", now);
+        events_.push_back({now, "adaptation", to_string(team_[k]), number_[k], "back in play at the touch line"});
+      }
+      continue;
+    }
     // Unresponsive: no answer for too long (a crashed agent, a lost radio). In lockstep every
     // missed answer already cost a wall-clock deadline, so a few in a row are enough.
     const bool silent = now - last_answer_time_s[k] > config_.unresponsive_s;
@@ -56,6 +74,7 @@ void HealthMonitor::observe(field::World& world, std::span<const proto::WheelOut
                       : "its agent missed " + std::to_string(consecutive_missed[k]) + " lockstep deadlines in a row",
              now);
       record.removed = true;
+      record.removed_at_s = now;
       (void)world.set_robot_present(i, false);
       events_.push_back({now, "adaptation", to_string(team_[k]), number_[k], "stopped and taken out of play"});
       if (removed != nullptr) removed->push_back(i);
@@ -113,6 +132,14 @@ void HealthMonitor::observe(field::World& world, std::span<const proto::WheelOut
       change(i, strategy::RobotHealth::healthy, "all motors respond", now);
     }
   }
+}
+
+field::Pose HealthMonitor::entry_pose(const field::World& world, int robot, TeamColor team, int number) {
+  (void)robot;
+  const field::FieldSpec& f = world.field();
+  const double side = team == TeamColor::blue ? -1.0 : 1.0;  // own half
+  const double x = side * std::min(0.3 + 0.3 * number, f.length_m / 2 - 0.3);
+  return {x, -f.width_m / 2 + 0.1, 3.141592653589793 / 2};
 }
 
 HighLevelCommand HealthMonitor::adapt(int robot, const HighLevelCommand& wanted, const HighLevelCommand& previous,

@@ -34,6 +34,7 @@ struct RobotHealthRecord {
   bool omnidirectional = true;
   kinematics::BodyBasis achievable = kinematics::BodyBasis::Identity(3, 3);
   bool removed = false;     ///< taken out of play
+  double removed_at_s = -1.0;  ///< when it was last taken out (sim time)
   double max_commanded_speed_mps_since_change = 0.0;
   struct Change {
     double time_s;
@@ -51,10 +52,17 @@ class HealthMonitor {
   /// Takes unresponsive robots out of play (world) and reports them in `removed`: silent
   /// for unresponsive_s, max_consecutive_missed deadlines missed in a row, or given up by
   /// the link (`link_given_up[i]` non-empty: its reason, e.g. persistently slow answers).
+  /// A robot taken out whose agent answers again (a fresh agent registered for it) is
+  /// put back at the next stoppage (`stoppage`: play is stopped), on its own half of the
+  /// touch line at the halfway line, as a substitute comes on.
   void observe(field::World& world, std::span<const proto::WheelOutput> outputs,
                std::span<const double> last_answer_time_s, std::span<const std::uint64_t> consecutive_missed,
                std::span<const HighLevelCommand> commanded, std::vector<int>* removed,
-               std::span<const std::string> link_given_up = {});
+               std::span<const std::string> link_given_up = {}, bool stoppage = false);
+
+  /// Where robot i comes back on: its own half, on the touch line (−y side) near the
+  /// halfway line, facing into the field.
+  static field::Pose entry_pose(const field::World& world, int robot, TeamColor team, int number);
 
   /// Adapts robot i's command (frame R) to what it can do; `previous` is the last
   /// adapted command (for acceleration limits over dt_s).

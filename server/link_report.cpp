@@ -5,7 +5,8 @@
 namespace omni::server {
 
 nlohmann::json robot_link_report(const RobotLinkCounters& c) {
-  return {{"answered", c.answered},
+  return {{"registrations", c.registrations},
+          {"answered", c.answered},
           {"missing", c.missing},
           {"late", c.late},
           {"duplicate", c.duplicate},

@@ -135,7 +135,7 @@ void Match::command(field::World& world, const ScenarioContext& context, std::sp
   record(referee_.take_events());
   std::vector<int> removed;
   monitor_.observe(world, context.outputs, context.last_answer_time_s, context.consecutive_missed, previous_, &removed,
-                   context.link_given_up);
+                   context.link_given_up, referee_.state() == strategy::GameState::stopped);
   record(monitor_.take_events());
   if (removed_callback_) {
     for (int robot : removed) removed_callback_(robot);

@@ -210,3 +210,60 @@ TEST(Chaos, AFloodFromAnotherProcessLeavesALockstepMatchIdentical) {
 
 }  // namespace
 }  // namespace omni
+
+namespace omni {
+namespace {
+
+// Waits (bounded) until the server's stderr (its --print-events lines) holds `text`.
+bool wait_for_event(const tools::ChildProcess& server, const std::string& text, double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (server.errors().find(text) != std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
+TEST(Chaos, AFreshAgentForARobotTakenOutRejoinsAndPlaysAgainFromTheNextStoppage) {
+  constexpr int kPerTeam = 2;
+  auto processes = start_match_processes(kPerTeam, {"--half-s", "15", "--print-events"}, "rejoin");
+  ASSERT_GT(processes.port, 0) << processes.server->errors();
+  ASSERT_TRUE(processes.server->wait_for_output("progress: t", 30.0)) << processes.server->errors();
+  processes.agent("yellow", 1, kPerTeam).signal(SIGKILL);
+  ASSERT_TRUE(wait_for_event(*processes.server, "yellow 1 stopped and taken out of play", 10.0)) << processes.server->errors();
+  auto fresh = testing_support::start_agent_process(processes.port, "yellow", 1, "rejoin_fresh");
+
+  ASSERT_EQ(processes.server->wait(120.0), 0) << processes.server->errors();
+  EXPECT_EQ(fresh->wait(10.0), 0) << fresh->errors();
+  const nlohmann::json summary = server_summary(*processes.server);
+  ASSERT_TRUE(summary.is_object());
+  EXPECT_TRUE(summary["finished"].get<bool>());
+  const nlohmann::json* back = robot_entry(summary, "yellow", 1);
+  ASSERT_NE(back, nullptr);
+  EXPECT_NE((*back)["state"], "unresponsive");
+  EXPECT_EQ((*back)["packets"]["registrations"].get<int>(), 2);
+  EXPECT_EQ((*back)["taken_out"], "") << "the fresh agent's link is not given up";
+  // Its health history: out, then back.
+  double out_at = -1;
+  double back_at = -1;
+  for (const auto& h : (*back)["health_events"]) {
+    if (h["state"] == "unresponsive" && out_at < 0) out_at = h["time_s"].get<double>();
+    if (h["state"] == "healthy" && h["reason"] == "its agent rejoined") back_at = h["time_s"].get<double>();
+  }
+  ASSERT_GE(out_at, 0.0);
+  ASSERT_GT(back_at, out_at);
+  // It came back at a stoppage: a restart (kick-off, free kick, …) lies between the two.
+  bool restart_between = false;
+  for (const auto& e : summary["events"]) {
+    const std::string kind = e["kind"];
+    const double t = e["time_s"].get<double>();
+    const bool restart = kind == "kickoff" || kind == "free_kick" || kind == "ball_out" || kind == "goal" ||
+                         kind == "half_time" || kind == "no_progress";
+    restart_between = restart_between || (restart && t >= out_at && t <= back_at);
+  }
+  EXPECT_TRUE(restart_between);
+  std::printf("yellow 1 out at %.2f s, back at %.2f s of play\n", out_at, back_at);
+}
+
+}  // namespace
+}  // namespace omni

@@ -129,3 +129,52 @@ TEST(HealthMonitor, ARobotTheLinkGaveUpOnIsTakenOutWithTheLinksReason) {
 
 }  // namespace
 }  // namespace omni::server
+
+namespace omni::server {
+namespace {
+
+TEST(HealthMonitor, ARobotTakenOutComesBackAtTheNextStoppageOnceItsAgentAnswersAgain) {
+  Rig rig;
+  for (int i = 0; i < 400; ++i) rig.world.step();  // 0.4 s without a word from robot 0's agent
+  rig.answered[1] = rig.world.time_s();
+  std::vector<int> removed;
+  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, &removed);
+  ASSERT_EQ(removed, std::vector<int>{0});
+  ASSERT_FALSE(rig.world.robot(0).present);
+  (void)rig.monitor.take_events();
+
+  // A fresh agent answers for it. During play it stays out …
+  for (int i = 0; i < 20; ++i) rig.world.step();
+  rig.answered = {rig.world.time_s(), rig.world.time_s()};
+  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, nullptr, {}, /*stoppage=*/false);
+  EXPECT_TRUE(rig.monitor.records()[0].removed);
+  EXPECT_FALSE(rig.world.robot(0).present);
+  // … and not while the link still gives up on it, or it misses answers.
+  const std::vector<std::string> given_up = {"its agent missed 3 lockstep deadlines of 500 ms in a row", ""};
+  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, nullptr, given_up, true);
+  EXPECT_TRUE(rig.monitor.records()[0].removed);
+  rig.missed[0] = 1;
+  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, nullptr, {}, true);
+  EXPECT_TRUE(rig.monitor.records()[0].removed);
+  rig.missed[0] = 0;
+
+  // At a stoppage it comes on at the touch line of its own half, healthy.
+  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, nullptr, {}, true);
+  const RobotHealthRecord& record = rig.monitor.records()[0];
+  EXPECT_FALSE(record.removed);
+  EXPECT_EQ(record.state, strategy::RobotHealth::healthy);
+  EXPECT_EQ(record.reason, "its agent rejoined");
+  ASSERT_TRUE(rig.world.robot(0).present);
+  const field::Pose pose = rig.world.robot(0).pose_field;
+  EXPECT_LT(pose.x_m, 0.0) << "blue's own half";
+  EXPECT_NEAR(pose.y_m, -rig.world.field().width_m / 2, 0.2) << "on the touch line";
+  bool announced = false;
+  for (const MatchEvent& e : rig.monitor.take_events()) announced = announced || (e.kind == "adaptation" && e.robot == 0);
+  EXPECT_TRUE(announced);
+  const HighLevelCommand c = rig.monitor.adapt(0, {1.0, 0.0, 0.0, 0.0, false}, {1.0, 0.0, 0.0, 0.0, false}, 1.0 / 60,
+                                               rig.world.robot(0));
+  EXPECT_GT(c.vx_mps, 0.0) << "it is commanded again";
+}
+
+}  // namespace
+}  // namespace omni::server
