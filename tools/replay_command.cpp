@@ -4,6 +4,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "replay/tools/html_viewer.hpp"
 #include "replay/tools/seek.hpp"
@@ -151,7 +152,20 @@ int run_replay(const ReplayOptions& o) {
                 r.divergence.c_str());
     return 3;
   }
-  Result<replay::Recording> recording = replay::read_recording(o.log);
+  // One streaming pass feeds every output asked for; nothing holds the frames.
+  std::optional<replay::ViewerBuilder> viewer;
+  if (!o.html.empty()) viewer.emplace();
+  std::optional<replay::SslLogWriter> ssl;
+  if (!o.export_ssl.empty()) {
+    Result<replay::SslLogWriter> created = replay::SslLogWriter::create(o.export_ssl);
+    if (!created) return fail(created.error().message);
+    ssl.emplace(std::move(created).value());
+  }
+  Result<replay::Recording> recording =
+      replay::read_recording(o.log, [&](const proto::log::LogHeader& header, const replay::WorldFrame& frame) {
+        if (viewer) viewer->add(header, frame);
+        if (ssl) ssl->add(header, frame);
+      });
   if (!recording) return fail(recording.error().message);
   const replay::Recording& rec = recording.value();
   if (!rec.stop.clean) {
@@ -159,14 +173,15 @@ int run_replay(const ReplayOptions& o) {
               << "\n";
   }
   bool wrote = false;
-  if (!o.html.empty()) {
-    if (Status s = replay::write_html_viewer(rec, o.html); !s) return fail(s.error().message);
-    std::printf("Match viewer: %s\n", o.html.c_str());
+  if (viewer) {
+    if (Status s = viewer->write(rec, o.html); !s) return fail(s.error().message);
+    std::printf("Match viewer: %s%s\n", o.html.c_str(), viewer->truncated() ? " (the first part of the match: the rest is beyond its size)" : "");
     wrote = true;
   }
-  if (!o.export_ssl.empty()) {
-    if (Status s = replay::export_ssl_log(rec, o.export_ssl); !s) return fail(s.error().message);
-    std::printf("SSL log: %s (%zu vision frames)\n", o.export_ssl.c_str(), rec.frames.size());
+  if (ssl) {
+    const std::uint64_t frames = ssl->frames();
+    if (Status s = ssl->finish(rec.end.has_value()); !s) return fail(s.error().message);
+    std::printf("SSL log: %s (%llu vision frames)\n", o.export_ssl.c_str(), static_cast<unsigned long long>(frames));
     wrote = true;
   }
   if (!o.summary_json.empty()) {

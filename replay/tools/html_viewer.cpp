@@ -3,7 +3,11 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
+#include <sstream>
+#include <type_traits>
 
 #include <nlohmann/json.hpp>
 
@@ -278,7 +282,55 @@ std::int32_t mm(double metres) { return static_cast<std::int32_t>(std::lround(me
 
 }  // namespace
 
-std::string html_viewer(const Recording& rec) {
+void ViewerBuilder::add(const proto::log::LogHeader& header, const WorldFrame& frame) {
+  (void)header;
+  // Frames at up to 30 per second of play.
+  if (truncated_ || frame.time_s - last_s_ < 1.0 / 30 - 1e-3) return;
+  if (wheel_ints_.empty()) wheel_ints_.resize(frame.robots.size());
+  std::size_t numbers = 5 + 6 * wheel_ints_.size();
+  for (const RobotFrame& robot : frame.robots) numbers += static_cast<std::size_t>(std::clamp(robot.wheel_count, 0, kMaxFrameWheels));
+  if (numbers_ + numbers > kViewerMaxNumbers) {
+    truncated_ = true;
+    return;
+  }
+  numbers_ += numbers;
+  last_s_ = frame.time_s;
+  t_.push_back(std::round(frame.time_s * 1000) / 1000);
+  ball_.push_back(mm(frame.ball.x_m));
+  ball_.push_back(mm(frame.ball.y_m));
+  state_.push_back(frame.game_state);
+  score_.push_back(frame.blue_goals);
+  score_.push_back(frame.yellow_goals);
+  for (std::size_t r = 0; r < wheel_ints_.size(); ++r) {
+    const RobotFrame& robot = r < frame.robots.size() ? frame.robots[r] : RobotFrame{};
+    robot_ints_.insert(robot_ints_.end(), {robot.present ? 1 : 0, mm(robot.x_m), mm(robot.y_m), mm(robot.orientation_rad),
+                                           robot.health, mm(robot.slip_residual_mps)});
+    for (int w = 0; w < std::clamp(robot.wheel_count, 0, kMaxFrameWheels); ++w) {
+      wheel_ints_[r].push_back(static_cast<std::int32_t>(std::lround(robot.wheel_speed_radps[static_cast<std::size_t>(w)] * 100)));
+    }
+  }
+}
+
+namespace {
+
+template <class Number>
+void write_numbers(std::ostream& out, const std::vector<Number>& numbers) {
+  out << '[';
+  char text[32];
+  for (std::size_t i = 0; i < numbers.size(); ++i) {
+    if constexpr (std::is_floating_point_v<Number>) {
+      std::snprintf(text, sizeof text, "%s%.3f", i == 0 ? "" : ",", numbers[i]);
+    } else {
+      std::snprintf(text, sizeof text, "%s%d", i == 0 ? "" : ",", static_cast<int>(numbers[i]));
+    }
+    out << text;
+  }
+  out << ']';
+}
+
+}  // namespace
+
+void ViewerBuilder::write_page(const Recording& rec, std::ostream& out) const {
   nlohmann::json data;
   const proto::log::FieldInfo& f = rec.header.field();
   data["field"] = {{"length", f.length_m()}, {"width", f.width_m()}, {"boundary", f.boundary_m()},
@@ -288,7 +340,13 @@ std::string html_viewer(const Recording& rec) {
   data["pixels_per_metre"] = kViewerPixelsPerMetre;
   data["margin_px"] = kViewerMarginPx;
   const proto::log::MatchSettings& s = rec.header.settings();
-  data["title"] = "blue (" + s.blue_strategy() + ") v yellow (" + s.yellow_strategy() + ") — " + rec.header.software();
+  std::string title = "blue (" + s.blue_strategy() + ") v yellow (" + s.yellow_strategy() + ") — " + rec.header.software();
+  if (truncated_) {
+    char shown[96];
+    std::snprintf(shown, sizeof shown, " (the first %.0f s of play: the rest is beyond the viewer's size)", last_s_);
+    title += shown;
+  }
+  data["title"] = title;
   nlohmann::json robots = nlohmann::json::array();
   const std::vector<int> wheels = wheel_counts(rec.header);
   for (int i = 0; i < rec.header.robots_size(); ++i) {
@@ -298,30 +356,6 @@ std::string html_viewer(const Recording& rec) {
                       {"wheels", wheels[static_cast<std::size_t>(i)]}});
   }
   data["robots"] = robots;
-  // Frames at up to 30 per second of play.
-  std::vector<double> t;
-  std::vector<std::int32_t> ball, state, score, robot_ints;
-  std::vector<std::vector<std::int32_t>> wheel_ints(wheels.size());
-  double last = -1e9;
-  for (const WorldFrame& frame : rec.frames) {
-    if (frame.time_s - last < 1.0 / 30 - 1e-3) continue;
-    last = frame.time_s;
-    t.push_back(std::round(frame.time_s * 1000) / 1000);
-    ball.push_back(mm(frame.ball.x_m));
-    ball.push_back(mm(frame.ball.y_m));
-    state.push_back(frame.game_state);
-    score.push_back(frame.blue_goals);
-    score.push_back(frame.yellow_goals);
-    for (std::size_t r = 0; r < wheels.size(); ++r) {
-      const RobotFrame& robot = r < frame.robots.size() ? frame.robots[r] : RobotFrame{};
-      robot_ints.insert(robot_ints.end(), {robot.present ? 1 : 0, mm(robot.x_m), mm(robot.y_m), mm(robot.orientation_rad),
-                                           robot.health, mm(robot.slip_residual_mps)});
-      for (int w = 0; w < wheels[r]; ++w) {
-        wheel_ints[r].push_back(static_cast<std::int32_t>(std::lround(robot.wheel_speed_radps[static_cast<std::size_t>(w)] * 100)));
-      }
-    }
-  }
-  data["frames"] = {{"t", t}, {"ball", ball}, {"state", state}, {"score", score}, {"robots", robot_ints}, {"wheels", wheel_ints}};
   nlohmann::json events = nlohmann::json::array();
   for (const proto::log::Event& e : rec.events) events.push_back({e.time_s(), e.kind(), e.team(), e.robot(), e.detail()});
   data["events"] = events;
@@ -329,29 +363,57 @@ std::string html_viewer(const Recording& rec) {
   // Nothing in the data may end the script element.
   std::string safe;
   safe.reserve(json.size());
-  for (std::size_t i = 0; i < json.size(); ++i) {
-    if (json[i] == '<') {
+  for (char c : json) {
+    if (c == '<') {
       safe += "\\u003c";
     } else {
-      safe += json[i];
+      safe += c;
     }
   }
-  return std::string(kPageHead) + safe + kPageTail;
+  safe.pop_back();  // the closing brace: the frames go in before it, written as they are (numbers only)
+  out << kPageHead << safe << ",\"frames\":{\"t\":";
+  write_numbers(out, t_);
+  out << ",\"ball\":";
+  write_numbers(out, ball_);
+  out << ",\"state\":";
+  write_numbers(out, state_);
+  out << ",\"score\":";
+  write_numbers(out, score_);
+  out << ",\"robots\":";
+  write_numbers(out, robot_ints_);
+  out << ",\"wheels\":[";
+  // One list per robot of the header (an empty one for a robot no frame had).
+  for (int r = 0; r < rec.header.robots_size(); ++r) {
+    if (r > 0) out << ',';
+    write_numbers(out, static_cast<std::size_t>(r) < wheel_ints_.size() ? wheel_ints_[static_cast<std::size_t>(r)]
+                                                                         : std::vector<std::int32_t>{});
+  }
+  out << "]}}" << kPageTail;
 }
 
-Status write_html_viewer(const std::string& log_path, const std::string& html_path) {
-  Result<Recording> recording = read_recording(log_path);
-  if (!recording) return recording.error();
-  return write_html_viewer(recording.value(), html_path);
-}
-
-Status write_html_viewer(const Recording& recording, const std::string& html_path) {
+Status ViewerBuilder::write(const Recording& recording, const std::string& html_path) const {
   std::ofstream out(html_path, std::ios::trunc);
   if (!out) return Error{"'" + html_path + "': cannot create: " + std::strerror(errno)};
-  out << html_viewer(recording);
+  write_page(recording, out);
   out.close();
   if (!out) return Error{"'" + html_path + "': write failed"};
   return Status::success();
+}
+
+std::string html_viewer(const Recording& recording) {
+  ViewerBuilder builder;
+  for (const WorldFrame& frame : recording.frames) builder.add(recording.header, frame);
+  std::ostringstream page;
+  builder.write_page(recording, page);
+  return page.str();
+}
+
+Status write_html_viewer(const std::string& log_path, const std::string& html_path) {
+  ViewerBuilder builder;
+  Result<Recording> recording =
+      read_recording(log_path, [&](const proto::log::LogHeader& header, const WorldFrame& frame) { builder.add(header, frame); });
+  if (!recording) return recording.error();
+  return builder.write(recording.value(), html_path);
 }
 
 }  // namespace omni::replay

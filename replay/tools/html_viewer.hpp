@@ -9,7 +9,10 @@
 // and keeps a machine-readable account of what it drew in <pre id="probe"> (for the
 // viewer's own test and for scripts).
 
+#include <cstdint>
+#include <ostream>
 #include <string>
+#include <vector>
 
 #include "kinematics/result.hpp"
 #include "replay/tools/recording.hpp"
@@ -20,12 +23,35 @@ namespace omni::replay {
 inline constexpr double kViewerPixelsPerMetre = 100.0;
 inline constexpr double kViewerMarginPx = 10.0;
 
-/// The page for a recording (frames are embedded at up to 30 per second of play).
+/// The viewer holds at most this many numbers of frame data (more would make a page no
+/// browser opens; 16 million is about 40 minutes of 11 v 11 at 30 frames per second).
+inline constexpr std::size_t kViewerMaxNumbers = 16'000'000;
+
+/// The viewer's data, gathered frame by frame as a log streams past (30 frames per second
+/// of play; beyond kViewerMaxNumbers the page shows the play up to there and says so).
+class ViewerBuilder {
+ public:
+  void add(const proto::log::LogHeader& header, const WorldFrame& frame);
+  /// The page: the recording's header and events, and the frames added.
+  void write_page(const Recording& recording, std::ostream& out) const;
+  /// The page to a file. Errors: it cannot be written.
+  Status write(const Recording& recording, const std::string& html_path) const;
+  bool truncated() const { return truncated_; }
+
+ private:
+  std::vector<double> t_;
+  std::vector<std::int32_t> ball_, state_, score_, robot_ints_;
+  std::vector<std::vector<std::int32_t>> wheel_ints_;
+  std::size_t numbers_ = 0;
+  double last_s_ = -1e9;
+  bool truncated_ = false;
+};
+
+/// The page for a recording read with KeepFrames::yes.
 std::string html_viewer(const Recording& recording);
 
-/// Writes the viewer of a recording. Errors: the file cannot be written.
-Status write_html_viewer(const Recording& recording, const std::string& html_path);
-/// Reads the log (either kind) and writes the viewer. Errors: unreadable log, unwritable file.
+/// Reads the log (either kind) in one streaming pass and writes the viewer. Errors:
+/// unreadable log, unwritable file.
 Status write_html_viewer(const std::string& log_path, const std::string& html_path);
 
 }  // namespace omni::replay

@@ -37,7 +37,22 @@ Result<LogKind> detect_log_kind(const std::string& path) {
   return Error{"'" + path + "': offset 0: neither an omniteam match log (\"OMNILOG\") nor an SSL log file (\"SSL_LOG_FILE\")"};
 }
 
-void read_omlog_records(LogReader& reader, Recording* out) {
+void Recording::note_frame(const WorldFrame& frame, bool keep_all) {
+  ++frame_count;
+  if (!first_frame) first_frame = frame;
+  last_frame = frame;
+  if (keep_all) frames.push_back(frame);
+}
+
+void Recording::note_event(proto::log::Event event) {
+  if (events.size() < kMaxEventsKept) {
+    events.push_back(std::move(event));
+  } else {
+    ++events_not_kept;
+  }
+}
+
+void read_omlog_records(LogReader& reader, Recording* out, const FrameVisitor& visit, KeepFrames keep) {
   FrameDecoder decoder(wheel_counts(reader.header()), control_period_s(reader.header()));
   LogRecord record;
   while (reader.next(&record)) {
@@ -54,7 +69,8 @@ void read_omlog_records(LogReader& reader, Recording* out) {
           out->stop = {false, record.offset, s.error().message};
           return;
         }
-        out->frames.push_back(std::move(decoded));
+        if (visit) visit(out->header, decoded);
+        out->note_frame(decoded, keep == KeepFrames::yes);
         break;
       }
       case RecordType::events: {
@@ -63,7 +79,7 @@ void read_omlog_records(LogReader& reader, Recording* out) {
           out->stop = {false, record.offset, "events record does not parse"};
           return;
         }
-        for (proto::log::Event& e : *events.mutable_events()) out->events.push_back(std::move(e));
+        for (proto::log::Event& e : *events.mutable_events()) out->note_event(std::move(e));
         break;
       }
       case RecordType::control:
@@ -77,10 +93,10 @@ void read_omlog_records(LogReader& reader, Recording* out) {
   if (reader.index()) out->end = reader.index()->end();
 }
 
-Result<Recording> read_recording(const std::string& path) {
+Result<Recording> read_recording(const std::string& path, const FrameVisitor& visit, KeepFrames keep) {
   Result<LogKind> kind = detect_log_kind(path);
   if (!kind) return kind.error();
-  if (kind.value() == LogKind::ssl) return read_ssl_log(path);
+  if (kind.value() == LogKind::ssl) return read_ssl_log(path, visit, keep);
   Result<LogReader> reader = LogReader::open(path);
   if (!reader) return reader.error();
   Recording recording;
@@ -88,7 +104,7 @@ Result<Recording> read_recording(const std::string& path) {
   recording.header = reader.value().header();
   recording.file_bytes = reader.value().file_size();
   recording.records = 1;  // the header, which open() read
-  read_omlog_records(reader.value(), &recording);
+  read_omlog_records(reader.value(), &recording, visit, keep);
   return recording;
 }
 

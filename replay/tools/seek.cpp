@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <optional>
 
 namespace omni::replay {
 namespace {
@@ -91,15 +92,17 @@ Result<SeekResult> frame_at(const std::string& path, double time_s) {
   if (!kind) return kind.error();
   SeekResult result;
   if (kind.value() == LogKind::ssl) {
-    Result<Recording> recording = read_recording(path);
+    // Streamed: the last frame at or before the moment (the first, before it).
+    bool found = false;
+    Result<Recording> recording = read_recording(path, [&](const proto::log::LogHeader&, const WorldFrame& f) {
+      if (!found || f.time_s <= time_s) result.frame = f;
+      found = true;
+    });
     if (!recording) return recording.error();
-    if (recording.value().frames.empty()) return Error{"'" + path + "': no vision frame in the log"};
+    if (!found) return Error{"'" + path + "': no vision frame in the log"};
     result.header = recording.value().header;
     result.note = "SSL log: read from the start";
-    const auto& frames = recording.value().frames;
-    auto it = std::upper_bound(frames.begin(), frames.end(), time_s, [](double t, const WorldFrame& f) { return t < f.time_s; });
-    result.frame = it == frames.begin() ? frames.front() : *(it - 1);
-    result.frames_decoded = frames.size();
+    result.frames_decoded = recording.value().frame_count;
     return result;
   }
   Result<LogReader> opened = LogReader::open(path);
@@ -129,15 +132,28 @@ Result<RobotSeries> robot_series(const std::string& path, const std::string& rob
   if (!kind) return kind.error();
   RobotSeries series;
   if (kind.value() == LogKind::ssl) {
-    Result<Recording> recording = read_recording(path);
+    // Streamed: the robot is found in the header (complete before the first frame), and
+    // only its samples in the interval are kept.
+    std::optional<std::size_t> index;
+    std::string problem;
+    Result<Recording> recording = read_recording(path, [&](const proto::log::LogHeader& header, const WorldFrame& f) {
+      if (!index && problem.empty()) {
+        Result<std::size_t> found = find_robot(header, robot);
+        if (!found) {
+          problem = found.error().message;
+        } else {
+          index = found.value();
+        }
+      }
+      if (index && f.time_s >= from_s - 1e-9 && f.time_s <= to_s + 1e-9 && *index < f.robots.size()) {
+        series.samples.push_back({f.time_s, f.robots[*index]});
+      }
+    });
     if (!recording) return recording.error();
     series.header = recording.value().header;
-    Result<std::size_t> index = find_robot(series.header, robot);
-    if (!index) return index.error();
-    series.robot = index.value();
-    for (const WorldFrame& f : recording.value().frames) {
-      if (f.time_s >= from_s - 1e-9 && f.time_s <= to_s + 1e-9) series.samples.push_back({f.time_s, f.robots[series.robot]});
-    }
+    Result<std::size_t> found = find_robot(series.header, robot);
+    if (!found) return found.error();
+    series.robot = found.value();
     return series;
   }
   Result<LogReader> opened = LogReader::open(path);

@@ -40,10 +40,10 @@ nlohmann::json summary_json(const Recording& r) {
   int blue = 0;
   int yellow = 0;
   double duration = 0;
-  if (!r.frames.empty()) {
-    blue = r.frames.back().blue_goals;
-    yellow = r.frames.back().yellow_goals;
-    duration = r.frames.back().time_s - r.frames.front().time_s;
+  if (r.last_frame) {
+    blue = r.last_frame->blue_goals;
+    yellow = r.last_frame->yellow_goals;
+    duration = r.last_frame->time_s - r.first_frame->time_s;
   }
   if (r.end) {
     blue = static_cast<int>(r.end->blue_goals());
@@ -52,7 +52,7 @@ nlohmann::json summary_json(const Recording& r) {
   }
   j["score"] = {{"blue", blue}, {"yellow", yellow}};
   j["duration_s"] = duration;
-  j["frames"] = r.frames.size();
+  j["frames"] = r.frame_count;
   nlohmann::json events = nlohmann::json::array();
   nlohmann::json goals = nlohmann::json::array();
   std::map<std::string, nlohmann::json> health;
@@ -64,6 +64,7 @@ nlohmann::json summary_json(const Recording& r) {
     events.push_back(event);
   }
   j["events"] = events;
+  if (r.events_not_kept > 0) j["events_not_kept"] = r.events_not_kept;
   j["goals"] = goals;
   nlohmann::json robots = nlohmann::json::array();
   for (int i = 0; i < r.header.robots_size(); ++i) {
@@ -71,7 +72,9 @@ nlohmann::json summary_json(const Recording& r) {
     const std::string key = info.team() + ":" + std::to_string(info.number());
     nlohmann::json robot = {{"team", info.team()}, {"number", info.number()}};
     robot["health_history"] = health.count(key) ? health[key] : nlohmann::json::array();
-    if (!r.frames.empty()) robot["final_health"] = health_name(r.frames.back().robots[static_cast<std::size_t>(i)].health);
+    if (r.last_frame && static_cast<std::size_t>(i) < r.last_frame->robots.size()) {
+      robot["final_health"] = health_name(r.last_frame->robots[static_cast<std::size_t>(i)].health);
+    }
     robots.push_back(robot);
   }
   j["robots"] = robots;
@@ -102,7 +105,9 @@ std::string summary_text(const Recording& r) {
     add("Teams: blue (%s) v yellow (%s)\n", s.blue_strategy().c_str(), s.yellow_strategy().c_str());
   }
   add("Score: blue %d : %d yellow\n", j["score"]["blue"].get<int>(), j["score"]["yellow"].get<int>());
-  add("Duration: %.2f s, %zu frames, %zu events\n", j["duration_s"].get<double>(), r.frames.size(), r.events.size());
+  add("Duration: %.2f s, %llu frames, %zu events%s\n", j["duration_s"].get<double>(),
+      static_cast<unsigned long long>(r.frame_count), r.events.size(),
+      r.events_not_kept > 0 ? (" (and " + std::to_string(r.events_not_kept) + " more, not kept)").c_str() : "");
   if (!j["goals"].empty()) out += "Goals:\n";
   for (const auto& g : j["goals"]) {
     add("  %7.2f s  %-6s %s\n", g["time_s"].get<double>(), g["team"].get<std::string>().c_str(), g["detail"].get<std::string>().c_str());

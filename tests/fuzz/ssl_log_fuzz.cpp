@@ -15,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (fd < 0) return 0;
   if (::write(fd, data, size) == static_cast<ssize_t>(size)) {
     auto recording = omni::replay::read_ssl_log("/proc/self/fd/" + std::to_string(fd));
-    if (recording) (void)recording.value().frames.size();
+    if (recording) (void)recording.value().frame_count;
   }
   ::close(fd);
   return 0;

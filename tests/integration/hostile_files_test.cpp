@@ -14,6 +14,7 @@
 
 #include "proto/match_log.pb.h"
 #include "proto/ssl/ssl_vision.pb.h"
+#include "replay/format/frame_codec.hpp"
 #include "replay/format/log_format.hpp"
 #include "replay/format/log_writer.hpp"
 #include "tools/child_process.hpp"
@@ -79,6 +80,65 @@ std::uint64_t append_zlib_bomb_frames(const std::string& path, int count) {
     file << body;
   }
   return at;
+}
+
+TEST(HostileFiles, ThirtyThousandFramesOf64RobotsAreStreamedByEveryReplayTool) {
+  // Unchanged difference frames compress to a few bytes each, but each decodes to 64
+  // robots of 8 wheels (about 20 KB): held whole, this log would take 600 MB.
+  const std::string path = temp_path("long.omlog");
+  constexpr int kRobots = 64;
+  constexpr int kFrames = 30000;
+  {
+    proto::log::LogHeader header;
+    header.set_source("omniteam");
+    header.mutable_settings()->set_control_period_s(0.001);
+    header.mutable_settings()->set_robots_per_team(kRobots / 2);
+    for (int r = 0; r < kRobots; ++r) {
+      proto::log::RobotInfo& info = *header.add_robots();
+      info.set_team(r < kRobots / 2 ? "blue" : "yellow");
+      info.set_number(static_cast<std::uint32_t>(r % (kRobots / 2)));
+      for (int w = 0; w < replay::kMaxFrameWheels; ++w) info.mutable_description()->add_axis_angles_rad(0.5 + 0.7 * w);
+    }
+    auto writer = replay::LogWriter::open(path, header).value();
+    replay::FrameEncoder encoder(kFrames);
+    replay::WorldFrame frame;
+    frame.robots.resize(kRobots);
+    for (replay::RobotFrame& robot : frame.robots) robot.wheel_count = replay::kMaxFrameWheels;
+    for (int k = 0; k < kFrames; ++k) {
+      frame.tick = 17u * static_cast<std::uint64_t>(k);
+      frame.time_s = static_cast<double>(frame.tick) * 0.001;
+      writer->set_play_time(frame.time_s);
+      ASSERT_TRUE(writer->append(replay::RecordType::frame, encoder.encode(frame),
+                                 k == 0 ? std::optional<std::uint64_t>(0) : std::nullopt).ok());
+    }
+    proto::log::LogEnd end;
+    end.set_frames(kFrames);
+    end.set_duration_s(frame.time_s);
+    ASSERT_TRUE(writer->close(end).ok());
+  }
+  std::printf("log of %d frames: %llu bytes\n", kFrames, static_cast<unsigned long long>(std::filesystem::file_size(path)));
+  const std::string html = temp_path("long.html");
+  const std::string ssl = temp_path("long.ssl.log");
+  const std::vector<std::vector<std::string>> tools = {{path},
+                                                       {path, "--html", html},
+                                                       {path, "--export-ssl", ssl},
+                                                       {path, "--at", "400s"},
+                                                       {path, "--robot", "blue:3", "--from", "0", "--to", "600"},
+                                                       {ssl},
+                                                       {ssl, "--at", "400s"}};
+  for (const auto& arguments : tools) {
+    std::string named;
+    for (const std::string& a : arguments) named += " " + a;
+    SCOPED_TRACE("omniteam replay" + named);
+    const ReplayRun run = replay(arguments);
+    EXPECT_EQ(run.code, 0) << run.text.substr(0, 400);
+    EXPECT_LT(run.peak_kib, kBudgetKiB) << "peak RSS " << run.peak_kib << " KiB";
+    std::printf("omniteam replay%s: peak RSS %ld KiB\n", named.c_str(), run.peak_kib);
+  }
+  EXPECT_GT(std::filesystem::file_size(html), 1000u);
+  std::remove(path.c_str());
+  std::remove(html.c_str());
+  std::remove(ssl.c_str());
 }
 
 TEST(HostileFiles, AnSslLogWithEveryCameraAndRobotIdStaysBounded) {

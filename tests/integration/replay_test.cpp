@@ -51,7 +51,7 @@ TEST(MatchLogProcess, AServerKilledMidMatchLeavesALogThatReadsAndReSimulatesUpTo
   ASSERT_GE(size_of(log), 150'000u) << server.errors();
   server.signal(SIGKILL);
   EXPECT_EQ(server.wait(10.0), 128 + SIGKILL);
-  Result<replay::Recording> recording = replay::read_recording(log);
+  Result<replay::Recording> recording = replay::read_recording(log, {}, replay::KeepFrames::yes);
   ASSERT_TRUE(recording.ok()) << recording.error().message;
   const replay::Recording& r = recording.value();
   EXPECT_FALSE(r.end.has_value());  // never closed
@@ -88,7 +88,7 @@ TEST(MatchLogProcess, ALogThatCannotBeWrittenMidMatchStopsTheMatchWithAClearErro
   EXPECT_THAT(server.output(), ::testing::Not(HasSubstr("summary:")));
   EXPECT_LE(size_of(log), 64u * 1024u);
   // What was written reads.
-  Result<replay::Recording> recording = replay::read_recording(log);
+  Result<replay::Recording> recording = replay::read_recording(log, {}, replay::KeepFrames::yes);
   ASSERT_TRUE(recording.ok()) << recording.error().message;
   EXPECT_GT(recording.value().frames.size(), 10u);
   std::remove(log.c_str());
@@ -204,7 +204,7 @@ TEST(Viewer, HeadlessChromiumDrawsRobotsAndBallWhereTheLogSaysAndTheSliderMovesT
                       "viewer_server");
   ASSERT_EQ(server.wait(120.0), 0) << server.errors();
   ASSERT_TRUE(replay::write_html_viewer(log, html).ok());
-  Result<replay::Recording> recording = replay::read_recording(log);
+  Result<replay::Recording> recording = replay::read_recording(log, {}, replay::KeepFrames::yes);
   ASSERT_TRUE(recording.ok());
   const replay::Recording& rec = recording.value();
   const double length = rec.header.field().length_m(), width = rec.header.field().width_m();

@@ -35,6 +35,13 @@ std::string temp_path(const std::string& name) {
   return (std::filesystem::temp_directory_path() / ("omniteam_log_" + std::to_string(::getpid()) + "_" + name)).string();
 }
 
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream content;
+  content << in.rdbuf();
+  return content.str();
+}
+
 // One recorded match shared by the tests: 3 v 3, 20 s, a motor failure at 8 s.
 class RecordedMatch : public ::testing::Test {
  protected:
@@ -66,7 +73,7 @@ TEST_F(RecordedMatch, TheLogReadsBackWithEveryRecordFrameAndEvent) {
   const nlohmann::json& log = (*summary_)["log"];
   ASSERT_TRUE(log.is_object());
   EXPECT_EQ(log["bytes"].get<std::uint64_t>(), std::filesystem::file_size(*path_));
-  Result<Recording> recording = read_recording(*path_);
+  Result<Recording> recording = read_recording(*path_, {}, KeepFrames::yes);
   ASSERT_TRUE(recording.ok()) << recording.error().message;
   const Recording& r = recording.value();
   EXPECT_TRUE(r.stop.clean) << r.stop.reason;
@@ -112,7 +119,7 @@ TEST_F(RecordedMatch, TheLogReadsBackWithEveryRecordFrameAndEvent) {
 }
 
 TEST_F(RecordedMatch, SeekingThroughTheIndexGivesTheFrameReadingFromTheStartGives) {
-  Result<Recording> recording = read_recording(*path_);
+  Result<Recording> recording = read_recording(*path_, {}, KeepFrames::yes);
   ASSERT_TRUE(recording.ok());
   const std::vector<WorldFrame>& frames = recording.value().frames;
   for (double t : {0.0, 0.5, 7.99, 8.0, 10.0, 12.345, 17.2, 19.9, 1000.0}) {
@@ -206,7 +213,7 @@ TEST_F(RecordedMatch, VerifyFailsAtTheFirstDivergenceWhenOneRecordedOutputIsAlte
 TEST_F(RecordedMatch, EveryToolReadsADamagedLogUpToTheDamageWithoutCrashing) {
   std::ifstream in(*path_, std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  Result<Recording> whole = read_recording(*path_);
+  Result<Recording> whole = read_recording(*path_, {}, KeepFrames::yes);
   ASSERT_TRUE(whole.ok());
   std::mt19937_64 random(99);
   std::uniform_int_distribution<std::size_t> offset(0, bytes.size() - 1);
@@ -220,7 +227,7 @@ TEST_F(RecordedMatch, EveryToolReadsADamagedLogUpToTheDamageWithoutCrashing) {
       damaged[at] = static_cast<char>(damaged[at] ^ 0x10);  // one flipped bit
     }
     std::ofstream(damaged_path, std::ios::binary | std::ios::trunc).write(damaged.data(), static_cast<std::streamsize>(damaged.size()));
-    Result<Recording> r = read_recording(damaged_path);
+    Result<Recording> r = read_recording(damaged_path, {}, KeepFrames::yes);
     if (!r.ok()) {
       EXPECT_FALSE(r.error().message.empty());
       continue;
@@ -248,7 +255,7 @@ TEST_F(RecordedMatch, EveryToolReadsADamagedLogUpToTheDamageWithoutCrashing) {
 }
 
 TEST_F(RecordedMatch, SummaryNamesTeamsScoreEventsAndHealthHistory) {
-  Result<Recording> recording = read_recording(*path_);
+  Result<Recording> recording = read_recording(*path_, {}, KeepFrames::yes);
   ASSERT_TRUE(recording.ok());
   const nlohmann::json j = summary_json(recording.value());
   for (const char* key : {"score", "duration_s", "frames", "events", "robots", "goals", "blue", "yellow"}) {
@@ -264,15 +271,53 @@ TEST_F(RecordedMatch, SummaryNamesTeamsScoreEventsAndHealthHistory) {
   EXPECT_THAT(text, HasSubstr("complete"));
 }
 
+TEST_F(RecordedMatch, TheToolsReadFramesStreamedInOrderWithTheHeaderCompleteFromTheFirst) {
+  Result<Recording> kept = read_recording(*path_, {}, KeepFrames::yes);
+  ASSERT_TRUE(kept.ok());
+  std::vector<WorldFrame> streamed;
+  Result<Recording> recording = read_recording(*path_, [&](const proto::log::LogHeader& header, const WorldFrame& frame) {
+    EXPECT_EQ(header.robots_size(), kept.value().header.robots_size());
+    streamed.push_back(frame);
+  });
+  ASSERT_TRUE(recording.ok());
+  EXPECT_TRUE(recording.value().frames.empty()) << "a streamed read keeps no frames";
+  EXPECT_EQ(recording.value().frame_count, kept.value().frames.size());
+  EXPECT_EQ(streamed, kept.value().frames);
+  ASSERT_TRUE(recording.value().last_frame.has_value());
+  EXPECT_EQ(*recording.value().last_frame, kept.value().frames.back());
+  EXPECT_EQ(*recording.value().first_frame, kept.value().frames.front());
+
+  // The SSL export frame by frame writes the very bytes of the whole-recording export, and
+  // its import (two passes) hands out each frame with every robot already in the header.
+  const std::string whole = temp_path("whole.log");
+  const std::string streamed_path = temp_path("streamed.log");
+  ASSERT_TRUE(export_ssl_log(kept.value(), whole).ok());
+  Result<SslLogWriter> writer = SslLogWriter::create(streamed_path);
+  ASSERT_TRUE(writer.ok());
+  for (const WorldFrame& frame : streamed) writer.value().add(kept.value().header, frame);
+  ASSERT_TRUE(writer.value().finish(kept.value().end.has_value()).ok());
+  EXPECT_EQ(read_file(whole), read_file(streamed_path));
+  int first_robots = -1;
+  Result<Recording> imported = read_recording(streamed_path, [&](const proto::log::LogHeader& header, const WorldFrame& frame) {
+    if (first_robots < 0) first_robots = header.robots_size();
+    EXPECT_EQ(frame.robots.size(), static_cast<std::size_t>(header.robots_size()));
+  });
+  ASSERT_TRUE(imported.ok());
+  EXPECT_EQ(first_robots, imported.value().header.robots_size());
+  EXPECT_EQ(first_robots, kept.value().header.robots_size());
+  std::remove(whole.c_str());
+  std::remove(streamed_path.c_str());
+}
+
 TEST_F(RecordedMatch, SslExportThenImportGivesTheSamePositionsToTheMillimetre) {
-  Result<Recording> recording = read_recording(*path_);
+  Result<Recording> recording = read_recording(*path_, {}, KeepFrames::yes);
   ASSERT_TRUE(recording.ok());
   const std::string ssl = temp_path("match.log");
   ASSERT_TRUE(export_ssl_log(recording.value(), ssl).ok());
   Result<LogKind> kind = detect_log_kind(ssl);
   ASSERT_TRUE(kind.ok());
   EXPECT_EQ(kind.value(), LogKind::ssl);
-  Result<Recording> imported = read_recording(ssl);
+  Result<Recording> imported = read_recording(ssl, {}, KeepFrames::yes);
   ASSERT_TRUE(imported.ok()) << imported.error().message;
   const Recording& in = imported.value();
   EXPECT_TRUE(in.stop.clean) << in.stop.reason;
@@ -308,7 +353,7 @@ TEST_F(RecordedMatch, SslExportThenImportGivesTheSamePositionsToTheMillimetre) {
   for (int k = 1; k <= 20; ++k) {
     const std::size_t cut = bytes.size() * static_cast<std::size_t>(k) / 21 + static_cast<std::size_t>(k);
     std::ofstream(cut_path, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<std::streamsize>(cut));
-    Result<Recording> partial = read_recording(cut_path);
+    Result<Recording> partial = read_recording(cut_path, {}, KeepFrames::yes);
     ASSERT_TRUE(partial.ok()) << partial.error().message;
     EXPECT_LE(partial.value().stop.offset, cut);
     EXPECT_LE(partial.value().frames.size(), in.frames.size());
@@ -325,7 +370,7 @@ TEST_F(RecordedMatch, SslExportThenImportGivesTheSamePositionsToTheMillimetre) {
 }
 
 TEST_F(RecordedMatch, TheViewerPageIsSelfContainedAndHoldsTheMatch) {
-  Result<Recording> recording = read_recording(*path_);
+  Result<Recording> recording = read_recording(*path_, {}, KeepFrames::yes);
   ASSERT_TRUE(recording.ok());
   const std::string page = html_viewer(recording.value());
   EXPECT_THAT(page, HasSubstr("<canvas id=\"field\""));
@@ -383,7 +428,7 @@ TEST(SslLog, CamerasAreMergedRefereeMessagesBecomeEventsAndDamageIsReported) {
     }
   }
   std::ofstream(path, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  Result<Recording> recording = read_recording(path);
+  Result<Recording> recording = read_recording(path, {}, KeepFrames::yes);
   ASSERT_TRUE(recording.ok()) << recording.error().message;
   const Recording& r = recording.value();
   EXPECT_TRUE(r.stop.clean);
@@ -405,7 +450,7 @@ TEST(SslLog, CamerasAreMergedRefereeMessagesBecomeEventsAndDamageIsReported) {
   // Cut in the middle of a message: read up to it, and say where.
   const std::string cut = temp_path("hand_made_cut.log");
   std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() - 5));
-  Result<Recording> partial = read_recording(cut);
+  Result<Recording> partial = read_recording(cut, {}, KeepFrames::yes);
   ASSERT_TRUE(partial.ok());
   EXPECT_FALSE(partial.value().stop.clean);
   EXPECT_THAT(partial.value().stop.reason, HasSubstr("cut short"));
@@ -413,7 +458,7 @@ TEST(SslLog, CamerasAreMergedRefereeMessagesBecomeEventsAndDamageIsReported) {
   // Another version.
   bytes[15] = 2;
   std::ofstream(cut, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  Result<Recording> version = read_recording(cut);
+  Result<Recording> version = read_recording(cut, {}, KeepFrames::yes);
   ASSERT_FALSE(version.ok());
   EXPECT_THAT(version.error().message, HasSubstr("version 2"));
   std::remove(path.c_str());
@@ -440,7 +485,7 @@ TEST(MatchLog, RunsOfMissedAnswersBecomeLostPacketEvents) {
     recorder.value()->record_outputs(static_cast<std::uint64_t>(t), outputs, received);
   }
   ASSERT_TRUE(recorder.value()->finish("test").ok());
-  Result<Recording> recording = read_recording(path);
+  Result<Recording> recording = read_recording(path, {}, KeepFrames::yes);
   ASSERT_TRUE(recording.ok());
   std::vector<proto::log::Event> lost;
   for (const proto::log::Event& e : recording.value().events) {
@@ -464,7 +509,7 @@ TEST(MatchLog, RunsOfMissedAnswersBecomeLostPacketEvents) {
     realtime.value()->record_outputs(static_cast<std::uint64_t>(t), outputs, received);
   }
   ASSERT_TRUE(realtime.value()->finish("test").ok());
-  Result<Recording> second = read_recording(path);
+  Result<Recording> second = read_recording(path, {}, KeepFrames::yes);
   ASSERT_TRUE(second.ok());
   int events = 0;
   for (const proto::log::Event& e : second.value().events) {
@@ -488,6 +533,24 @@ TEST(MatchLog, ALogThatCannotBeCreatedStopsTheMatchBeforeItStarts) {
   ASSERT_FALSE(result.ok());
   EXPECT_THAT(result.error().message, HasSubstr("match log"));
   EXPECT_THAT(result.error().message, HasSubstr("No such file or directory"));
+}
+
+}  // namespace
+}  // namespace omni::replay
+
+namespace omni::replay {
+namespace {
+
+TEST(RecordingLimits, EventsBeyondTheKeptNumberAreCountedNotKept) {
+  Recording recording;
+  for (std::size_t k = 0; k < kMaxEventsKept + 5; ++k) {
+    proto::log::Event e;
+    e.set_time_s(static_cast<double>(k));
+    recording.note_event(std::move(e));
+  }
+  EXPECT_EQ(recording.events.size(), kMaxEventsKept);
+  EXPECT_EQ(recording.events_not_kept, 5u);
+  EXPECT_EQ(recording.events.back().time_s(), static_cast<double>(kMaxEventsKept - 1)) << "the first ones are kept";
 }
 
 }  // namespace
