@@ -36,7 +36,9 @@ endif()
 
 if(OMNI_TSAN)
   # Global on purpose (STYLE.md §20): a race is seen only where both sides are instrumented.
-  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  # GCC warns (-Wtsan) that ThreadSanitizer does not model atomic_thread_fence, which
+  # standalone Asio's handlers use: that can only hide a race, never invent one.
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer $<$<CXX_COMPILER_ID:GNU>:-Wno-tsan>)
   add_link_options(-fsanitize=thread)
 endif()
 
