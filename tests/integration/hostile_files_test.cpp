@@ -45,7 +45,14 @@ struct ReplayRun {
 ReplayRun replay(const std::vector<std::string>& arguments) {
   std::vector<std::string> argv = {OMNITEAM, "replay"};
   argv.insert(argv.end(), arguments.begin(), arguments.end());
-  ChildProcess child(argv, "hostile");
+#if defined(__SANITIZE_ADDRESS__)
+  // ASan holds freed memory in a quarantine (256 MB by default): the budget is the
+  // program's own, so the sanitizer build keeps a small one.
+  const std::vector<std::string> environment = {"ASAN_OPTIONS=quarantine_size_mb=16"};
+#else
+  const std::vector<std::string> environment;
+#endif
+  ChildProcess child(argv, "hostile", environment);
   ReplayRun run;
   run.code = child.wait(300.0);
   run.peak_kib = child.peak_rss_kib();

@@ -22,8 +22,14 @@ void* operator new(std::size_t size) {
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
+// The replacement operator new above takes its memory from malloc, so free() is the right
+// release; GCC 12 at -O1 and above (the sanitizer build) still pairs the inlined
+// `new TestClass` with this free() and warns of a mismatch.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 namespace omni::agent {
 namespace {
