@@ -90,13 +90,20 @@ class ProcessStrategy final : public Strategy {
   }
 
  private:
-  // Ends the host (if still running) and remembers why; returns the reason.
-  std::string fail(const std::string& why) {
+  // Ends the host (if still running) and remembers why; returns the reason. `exiting`: its
+  // end of the socket closed, so it is on its way out; its status is waited for briefly
+  // (descriptors close before a dying process can be reaped, a large one takes a while).
+  std::string fail(const std::string& why, bool exiting = false) {
     if (gone_.empty()) {
       std::string how;
       if (pid_ > 1) {
         int status = 0;
-        if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_t reaped = ::waitpid(pid_, &status, WNOHANG);
+        for (int i = 0; exiting && reaped == 0 && i < 250; ++i) {
+          ::usleep(2000);
+          reaped = ::waitpid(pid_, &status, WNOHANG);
+        }
+        if (reaped == pid_) {
           how = describe_status(status);
         } else {
           ::kill(pid_, SIGKILL);
@@ -119,7 +126,7 @@ class ProcessStrategy final : public Strategy {
     while (sent < frame_.size()) {
       const ssize_t n = ::send(fd_, frame_.data() + sent, frame_.size() - sent, MSG_NOSIGNAL);
       if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) throw std::runtime_error(fail("cannot be reached"));
+      if (n <= 0) throw std::runtime_error(fail("cannot be reached", /*exiting=*/true));
       sent += static_cast<std::size_t>(n);
     }
   }
@@ -140,7 +147,7 @@ class ProcessStrategy final : public Strategy {
       const ssize_t n = ::recv(fd_, out + got, size - got, 0);
       if (n < 0 && errno == EINTR) continue;
       if (n <= 0) {
-        fail("ended");
+        fail("ended", /*exiting=*/true);
         return false;
       }
       got += static_cast<std::size_t>(n);

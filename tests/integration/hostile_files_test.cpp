@@ -2,6 +2,7 @@
 // bounded by what the format allows, whatever the file claims. Each file is read by the
 // real binary; its peak resident memory stays under 200 MB and it stops with the reason.
 
+#include <sys/wait.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -89,40 +90,52 @@ std::uint64_t append_zlib_bomb_frames(const std::string& path, int count) {
   return at;
 }
 
+// Writes a log of `frames` unchanged frames of `robots` robots with 8 wheels each.
+bool write_long_log(const std::string& path, int robots, int frames) {
+  proto::log::LogHeader header;
+  header.set_source("omniteam");
+  header.mutable_settings()->set_control_period_s(0.001);
+  header.mutable_settings()->set_robots_per_team(static_cast<std::uint32_t>(robots / 2));
+  for (int r = 0; r < robots; ++r) {
+    proto::log::RobotInfo& info = *header.add_robots();
+    info.set_team(r < robots / 2 ? "blue" : "yellow");
+    info.set_number(static_cast<std::uint32_t>(r % (robots / 2)));
+    for (int w = 0; w < replay::kMaxFrameWheels; ++w) info.mutable_description()->add_axis_angles_rad(0.5 + 0.7 * w);
+  }
+  auto opened = replay::LogWriter::open(path, header);
+  if (!opened) return false;
+  auto writer = std::move(opened).value();
+  replay::FrameEncoder encoder(frames);
+  replay::WorldFrame frame;
+  frame.robots.resize(static_cast<std::size_t>(robots));
+  for (replay::RobotFrame& robot : frame.robots) robot.wheel_count = replay::kMaxFrameWheels;
+  for (int k = 0; k < frames; ++k) {
+    frame.tick = 17u * static_cast<std::uint64_t>(k);
+    frame.time_s = static_cast<double>(frame.tick) * 0.001;
+    writer->set_play_time(frame.time_s);
+    if (!writer->append(replay::RecordType::frame, encoder.encode(frame), k == 0 ? std::optional<std::uint64_t>(0) : std::nullopt)) {
+      return false;
+    }
+  }
+  proto::log::LogEnd end;
+  end.set_frames(static_cast<std::uint64_t>(frames));
+  end.set_duration_s(frame.time_s);
+  return writer->close(end).ok();
+}
+
 TEST(HostileFiles, ThirtyThousandFramesOf64RobotsAreStreamedByEveryReplayTool) {
   // Unchanged difference frames compress to a few bytes each, but each decodes to 64
   // robots of 8 wheels (about 20 KB): held whole, this log would take 600 MB.
   const std::string path = temp_path("long.omlog");
   constexpr int kRobots = 64;
   constexpr int kFrames = 30000;
-  {
-    proto::log::LogHeader header;
-    header.set_source("omniteam");
-    header.mutable_settings()->set_control_period_s(0.001);
-    header.mutable_settings()->set_robots_per_team(kRobots / 2);
-    for (int r = 0; r < kRobots; ++r) {
-      proto::log::RobotInfo& info = *header.add_robots();
-      info.set_team(r < kRobots / 2 ? "blue" : "yellow");
-      info.set_number(static_cast<std::uint32_t>(r % (kRobots / 2)));
-      for (int w = 0; w < replay::kMaxFrameWheels; ++w) info.mutable_description()->add_axis_angles_rad(0.5 + 0.7 * w);
-    }
-    auto writer = replay::LogWriter::open(path, header).value();
-    replay::FrameEncoder encoder(kFrames);
-    replay::WorldFrame frame;
-    frame.robots.resize(kRobots);
-    for (replay::RobotFrame& robot : frame.robots) robot.wheel_count = replay::kMaxFrameWheels;
-    for (int k = 0; k < kFrames; ++k) {
-      frame.tick = 17u * static_cast<std::uint64_t>(k);
-      frame.time_s = static_cast<double>(frame.tick) * 0.001;
-      writer->set_play_time(frame.time_s);
-      ASSERT_TRUE(writer->append(replay::RecordType::frame, encoder.encode(frame),
-                                 k == 0 ? std::optional<std::uint64_t>(0) : std::nullopt).ok());
-    }
-    proto::log::LogEnd end;
-    end.set_frames(kFrames);
-    end.set_duration_s(frame.time_s);
-    ASSERT_TRUE(writer->close(end).ok());
-  }
+  // Written by a child process: a forked child's peak RSS counts what its parent held when
+  // it forked, and this process is the parent of every tool measured below.
+  const pid_t writer = ::fork();
+  if (writer == 0) ::_exit(write_long_log(path, kRobots, kFrames) ? 0 : 1);
+  int status = -1;
+  ASSERT_EQ(::waitpid(writer, &status, 0), writer);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the log could not be written";
   std::printf("log of %d frames: %llu bytes\n", kFrames, static_cast<unsigned long long>(std::filesystem::file_size(path)));
   const std::string html = temp_path("long.html");
   const std::string ssl = temp_path("long.ssl.log");

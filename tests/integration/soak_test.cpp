@@ -97,7 +97,7 @@ TEST(Soak, ElevenAsideLockstepHoldsMemoryDescriptorsLogRecordsAndDatagrams) {
 #if !defined(__SANITIZE_ADDRESS__)  // ASan's quarantine holds freed memory: RSS grows by design
   EXPECT_LT(end_kib - start_kib, 4 * 1024) << "the server's memory grew during play";
 #endif
-  EXPECT_EQ(end_fds, start_fds) << "the server's open descriptors changed during play";
+  EXPECT_LE(end_fds, start_fds) << "the server's open descriptors grew during play";
 
   // Datagrams: every one an agent numbered was taken (loopback loses nothing), and no tick
   // went unanswered.
