@@ -149,6 +149,23 @@ void MatchRecorder::write_events(bool final) {
   (void)writer_.append(replay::RecordType::events, record);
 }
 
+void MatchRecorder::record_link_state(std::uint64_t tick, std::span<const std::string> given_up) {
+  if (given_up.empty()) return;  // a link that never gives up
+  if (link_given_up_.size() != given_up.size()) link_given_up_.resize(given_up.size());
+  for (std::size_t r = 0; r < given_up.size(); ++r) {
+    if (given_up[r] == link_given_up_[r]) continue;
+    link_given_up_[r] = given_up[r];
+    proto::log::Event e;
+    e.set_tick(tick);
+    e.set_time_s(static_cast<double>(tick) * control_period_s_);
+    e.set_kind(given_up[r].empty() ? "link_restored" : "link_given_up");
+    e.set_team(to_string(match_.team_of(static_cast<int>(r))));
+    e.set_robot(match_.number_of(static_cast<int>(r)));
+    e.set_detail(given_up[r].empty() ? "a fresh agent registered" : given_up[r]);
+    pending_events_.push_back(std::move(e));
+  }
+}
+
 void MatchRecorder::record_frame(std::uint64_t tick, const ScenarioContext& context,
                                  std::span<const HighLevelCommand> commands) {
   const ScopeTimer timer(&recording_s_);
@@ -185,8 +202,9 @@ void RecordingLink::exchange(std::span<const proto::ControlTick> ticks, std::spa
 
 void RecordingScenario::command(field::World& world, const ScenarioContext& context,
                                 std::span<HighLevelCommand> commands) {
-  inner_.command(world, context, commands);
   const auto tick = static_cast<std::uint64_t>(std::llround(world.time_s() / control_period_s_));
+  recorder_.record_link_state(tick, context.link_given_up);
+  inner_.command(world, context, commands);
   recorder_.record_frame(tick, context, commands);
   if (!recorder_.status().ok()) failed_ = true;
 }

@@ -29,6 +29,10 @@ class MatchRecorder {
 
   /// After the exchange of control tick `tick`.
   void record_outputs(std::uint64_t tick, std::span<const proto::WheelOutput> outputs, std::span<const bool> received);
+  /// At a vision tick, before the match decides: which robots the link gave up on (the
+  /// monitor takes them out), so that a re-simulation sees the same. Each change is a
+  /// link_given_up (detail: the reason) or link_restored event at this tick.
+  void record_link_state(std::uint64_t tick, std::span<const std::string> given_up);
   /// At a vision tick, after the match decided the commands.
   void record_frame(std::uint64_t tick, const ScenarioContext& context, std::span<const HighLevelCommand> commands);
   /// Writes what is pending, the index and closes the log. `ended`: why the match ended.
@@ -62,6 +66,7 @@ class MatchRecorder {
   std::vector<std::uint64_t> missed_since_;  // per robot: first tick of the current run of misses
   std::vector<std::uint64_t> missed_count_;
   std::vector<proto::log::Event> pending_events_;
+  std::vector<std::string> link_given_up_;  // per robot, as last recorded
   std::uint64_t frames_ = 0;
   std::uint64_t events_written_ = 0;
   std::uint64_t last_tick_ = 0;

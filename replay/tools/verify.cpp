@@ -47,9 +47,21 @@ class LogStream {
           problem_ = "offset " + std::to_string(record.offset) + ": " + s.error().message;
           continue;
         }
+        newest_frame_tick_ = decoded.tick;
+        control_after_frame_ = false;
         pending_frames_.push_back(std::move(decoded));
         ++frames_read_;
+      } else if (record.type == RecordType::events) {
+        proto::log::Events events;
+        if (!events.ParseFromString(record.payload)) {
+          problem_ = "offset " + std::to_string(record.offset) + ": events record does not parse";
+          continue;
+        }
+        for (const proto::log::Event& e : events.events()) {
+          if (e.kind() == "link_given_up" || e.kind() == "link_restored") link_events_.push_back(e);
+        }
       } else if (record.type == RecordType::control) {
+        if (frames_read_ > 0) control_after_frame_ = true;
         proto::log::ControlBlock block;
         if (!block.ParseFromString(record.payload)) {
           problem_ = "offset " + std::to_string(record.offset) + ": control block does not parse";
@@ -64,6 +76,13 @@ class LogStream {
     return true;
   }
 
+  /// True once everything the live run recorded at vision tick `tick` has been read: the
+  /// frame of that tick and the records after it, up to the next control block.
+  bool read_through_vision_tick(std::uint64_t tick) const {
+    return frames_read_ > 0 && newest_frame_tick_ >= tick && (control_after_frame_ || newest_frame_tick_ > tick);
+  }
+  /// The link's give-ups and restorations read so far, oldest first (taken by the caller).
+  std::deque<proto::log::Event>& link_events() { return link_events_; }
   ControlBlockDecoder& control() { return control_; }
   std::deque<WorldFrame>& frames() { return pending_frames_; }
   bool ended() const { return ended_; }
@@ -75,6 +94,9 @@ class LogStream {
   FrameDecoder frames_;
   ControlBlockDecoder control_;
   std::deque<WorldFrame> pending_frames_;
+  std::deque<proto::log::Event> link_events_;
+  std::uint64_t newest_frame_tick_ = 0;
+  bool control_after_frame_ = false;
   bool ended_ = false;
   std::string problem_;
   std::uint64_t frames_read_ = 0;
@@ -192,8 +214,23 @@ class CheckingScenario final : public server::Scenario {
 
   void command(field::World& world, const server::ScenarioContext& context,
                std::span<server::HighLevelCommand> commands) override {
-    match_.command(world, context, commands);
     const auto tick = static_cast<std::uint64_t>(std::llround(world.time_s() / period_));
+    // The robots the live link had given up on at this tick, as the log recorded them.
+    (void)stream_.fill([&] { return stream_.read_through_vision_tick(tick); });
+    auto& link_events = stream_.link_events();
+    while (!link_events.empty() && link_events.front().tick() <= tick) {
+      const proto::log::Event& e = link_events.front();
+      if (given_up_.empty()) given_up_.resize(static_cast<std::size_t>(world.robot_count()));
+      for (int r = 0; r < world.robot_count(); ++r) {
+        if (server::to_string(match_.team_of(r)) == e.team() && match_.number_of(r) == e.robot()) {
+          given_up_[static_cast<std::size_t>(r)] = e.kind() == "link_given_up" ? e.detail() : std::string();
+        }
+      }
+      link_events.pop_front();
+    }
+    server::ScenarioContext replayed = context;
+    if (!given_up_.empty()) replayed.link_given_up = given_up_;
+    match_.command(world, replayed, commands);
     auto& frames = stream_.frames();
     if (!stream_.fill([&] { return !frames.empty(); })) {
       done_ = true;
@@ -232,6 +269,7 @@ class CheckingScenario final : public server::Scenario {
   LogStream& stream_;
   const proto::log::LogHeader& header_;
   double period_;
+  std::vector<std::string> given_up_;  // per robot, from the log's link events
   bool done_ = false;
   bool diverged_ = false;
   std::string divergence_;

@@ -22,8 +22,12 @@
 #include "replay/tools/ssl_log.hpp"
 #include "replay/tools/summary.hpp"
 #include "replay/tools/verify.hpp"
+#include "server/inproc_link.hpp"
+#include "server/match_log.hpp"
 #include "server/match_recorder.hpp"
 #include "server/match_runner.hpp"
+#include "server/robot_description.hpp"
+#include "server/tick_loop.hpp"
 
 namespace omni::replay {
 namespace {
@@ -551,6 +555,82 @@ TEST(RecordingLimits, EventsBeyondTheKeptNumberAreCountedNotKept) {
   EXPECT_EQ(recording.events.size(), kMaxEventsKept);
   EXPECT_EQ(recording.events_not_kept, 5u);
   EXPECT_EQ(recording.events.back().time_s(), static_cast<double>(kMaxEventsKept - 1)) << "the first ones are kept";
+}
+
+}  // namespace
+}  // namespace omni::replay
+
+namespace omni::replay {
+namespace {
+
+// A link that answers every tick (through the real in-process agents) but, from one tick
+// on, reports that it gave up on one robot — as the UDP hub does for an agent that
+// answers, but persistently too slowly. A stand-in for the hub in this unit test; the real
+// hub's rule is tested in AgentHub.LockstepStopsWaitingForAnAgentThatMissesOrIsPersistentlySlow.
+class GivingUpLink final : public server::AgentLink {
+ public:
+  GivingUpLink(server::AgentLink& inner, std::size_t robots, int robot, std::uint64_t from_tick)
+      : inner_(inner), given_up_(robots), robot_(robot), from_tick_(from_tick) {}
+  void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
+                std::span<bool> received) override {
+    inner_.exchange(ticks, outputs, received);
+    if (!ticks.empty() && ticks[0].tick() >= from_tick_) {
+      given_up_[static_cast<std::size_t>(robot_)] = "its agent's 40 answers over the last 1.0 s each took over 50 ms";
+    }
+  }
+  std::span<const std::string> given_up() const override { return given_up_; }
+
+ private:
+  server::AgentLink& inner_;
+  std::vector<std::string> given_up_;
+  int robot_;
+  std::uint64_t from_tick_;
+};
+
+TEST(MatchLog, ARobotTheLinkGaveUpOnWhileItStillAnsweredReSimulatesFromTheLog) {
+  // The monitor takes such a robot out although its answers are all in the log; before the
+  // give-up was recorded, --verify re-simulated it playing on and diverged.
+  const std::string path = temp_path("given_up.omlog");
+  server::MatchRunOptions options;
+  options.match.robots_per_team = 2;
+  options.match.referee.half_s = 3.0;
+  options.inproc_agents = true;
+  options.log_path = path;
+  Result<server::MatchSetup> setup = server::setup_match(options);
+  ASSERT_TRUE(setup.ok()) << setup.error().message;
+  field::World& world = *setup.value().world;
+  server::Match& match = *setup.value().match;
+  const server::TickLoopConfig config{options.control_period_s, server::TickLoopConfig{}.vision_period_s};
+  auto log = LogWriter::open(path, server::make_log_header(options, setup.value(), config.vision_period_s));
+  ASSERT_TRUE(log.ok()) << log.error().message;
+  auto recorder = server::MatchRecorder::create(*log.value(), world, match, setup.value().faults, options.control_period_s);
+  ASSERT_TRUE(recorder.ok());
+  std::vector<proto::Welcome> welcomes;
+  for (int i = 0; i < world.robot_count(); ++i) {
+    welcomes.push_back(server::make_welcome(setup.value().spec.robots[static_cast<std::size_t>(i)].spec, options.control_period_s));
+  }
+  server::InprocLink agents = server::InprocLink::create(welcomes).value();
+  constexpr int kGivenUp = 3;  // yellow 1
+  GivingUpLink link(agents, static_cast<std::size_t>(world.robot_count()), kGivenUp, 1500);
+  server::RecordingLink recording_link(link, *recorder.value());
+  server::RecordingScenario recording_scenario(match, *recorder.value(), options.control_period_s);
+  server::TickLoop loop = server::TickLoop::create(world, recording_link, recording_scenario, config).value();
+  loop.run(2 * options.match.referee.half_s + 1.0);
+  ASSERT_TRUE(recorder.value()->finish("final whistle").ok());
+  ASSERT_TRUE(match.monitor().records()[kGivenUp].removed) << "the monitor took the robot out";
+
+  Result<Recording> recording = read_recording(path);
+  ASSERT_TRUE(recording.ok());
+  bool logged = false;
+  for (const proto::log::Event& e : recording.value().events) {
+    logged = logged || (e.kind() == "link_given_up" && e.team() == "yellow" && e.robot() == 1);
+  }
+  EXPECT_TRUE(logged) << "the give-up is an event of the log";
+  Result<VerifyReport> report = verify_log(path, {});
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  EXPECT_TRUE(report.value().matches) << report.value().divergence;
+  EXPECT_EQ(report.value().frames_checked, recording.value().frame_count);
+  std::remove(path.c_str());
 }
 
 }  // namespace
