@@ -1,0 +1,80 @@
+// Pinned state hashes: fixed seeds played to the end must land on the very same world
+// state, bit for bit. These values are golden on purpose — they are not derived from a
+// spec, they record what the simulation did when they were pinned. A commit that only
+// restructures code must leave every one unchanged; a commit that changes physics or
+// control on purpose updates them and says why in its message (issue #11).
+//
+// To re-pin after an intended change: run `server_tests --gtest_filter='StateHashPin.*'`
+// and copy the "actual" values printed by the failures.
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "server/inproc_link.hpp"
+#include "server/match_runner.hpp"
+#include "server/robot_description.hpp"
+#include "server/scenario.hpp"
+#include "server/tick_loop.hpp"
+
+namespace omni::server {
+namespace {
+
+nlohmann::json play(MatchRunOptions options) {
+  options.inproc_agents = true;
+  options.clock = Clock::lockstep;
+  options.progress_interval_s = 0;
+  Result<nlohmann::json> summary = run_match(options, nullptr, {}, {});
+  EXPECT_TRUE(summary.ok()) << (summary.ok() ? "" : summary.error().message);
+  return summary.ok() ? summary.value() : nlohmann::json();
+}
+
+TEST(StateHashPin, SixAgainstSixWithAnOpenMotorAndNoisyLateVision) {
+  MatchRunOptions options;
+  options.match.robots_per_team = 6;
+  options.match.blue = "basic";
+  options.match.yellow = "formation";
+  options.match.seed = 7;
+  options.match.referee.half_s = 15.0;
+  options.match.vision_noise_m = 0.002;
+  options.match.vision_noise_rad = 0.01;
+  options.match.vision_latency_frames = 2;
+  options.faults = {"blue:2:motor1:open@3s", "yellow:1:motor3:weak=0.4@5s"};
+  const nlohmann::json summary = play(options);
+  EXPECT_EQ(summary.value("state_hash", ""), "8c1749c24e23e3b3");
+  EXPECT_EQ(summary["score"].dump(), R"({"blue":2,"yellow":0})");
+}
+
+TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
+  MatchRunOptions options;
+  options.match.robots_per_team = 3;
+  options.match.blue = "formation";
+  options.match.yellow = "basic";
+  options.match.seed = 3;
+  options.match.referee.half_s = 5.0;
+  options.division_a = true;
+  options.control_period_s = 0.002;
+  options.faults = {"yellow:0:motor2:encoder_dead@2s"};
+  const nlohmann::json summary = play(options);
+  EXPECT_EQ(summary.value("state_hash", ""), "c67c74498a9a7f1f");
+}
+
+TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) {
+  field::WorldSpec spec = match_world(1, false, 11);
+  Result<field::World> world = field::World::create(spec);
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  std::vector<proto::Welcome> welcomes;
+  for (const auto& robot : spec.robots) welcomes.push_back(make_welcome(robot.spec, 0.001));
+  Result<InprocLink> link = InprocLink::create(welcomes);
+  ASSERT_TRUE(link.ok()) << link.error().message;
+  std::unique_ptr<WaypointScenario> square = WaypointScenario::square(world.value());
+  Result<TickLoop> loop = TickLoop::create(world.value(), link.value(), *square, {});
+  ASSERT_TRUE(loop.ok()) << loop.error().message;
+  loop.value().run(20.0);
+  EXPECT_EQ(square->arrivals().size(), 4u) << "the square has four corners";
+  char hash[17];
+  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(world.value().state_hash()));
+  EXPECT_EQ(std::string(hash), "74f2f83e5ff20c13");
+}
+
+}  // namespace
+}  // namespace omni::server
