@@ -83,6 +83,32 @@ target_compile_definitions(omni_asio INTERFACE ASIO_STANDALONE ASIO_NO_DEPRECATE
 target_link_libraries(omni_asio INTERFACE Threads::Threads)
 add_library(omni::asio ALIAS omni_asio)
 
+# omni_include_root(<target> <path>...): the target's public include root holds exactly
+# these paths of the source tree (folders or single headers), as symbolic links under
+# build/<preset>/include_roots/<target>. Includes are written from the repository root
+# ("field/world.hpp"), but a file can include only what its target links: the compiler
+# holds the layering, and tools/check_layering.sh holds it to docs/architecture.md.
+function(omni_include_root target)
+  set(root ${PROJECT_BINARY_DIR}/include_roots/${target})
+  foreach(path IN LISTS ARGN)
+    if(NOT EXISTS ${PROJECT_SOURCE_DIR}/${path})
+      message(FATAL_ERROR "omni_include_root(${target}): no ${path} in the source tree")
+    endif()
+    get_filename_component(parent ${root}/${path} DIRECTORY)
+    file(MAKE_DIRECTORY ${parent})
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${path} ${root}/${path} SYMBOLIC)
+  endforeach()
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL "INTERFACE_LIBRARY")
+    target_include_directories(${target} INTERFACE ${root})
+  elseif(type MATCHES "LIBRARY")
+    target_include_directories(${target} PUBLIC ${root})
+  else()
+    target_include_directories(${target} PRIVATE ${root})
+  endif()
+endfunction()
+
+add_subdirectory(core)
 add_subdirectory(kinematics)
 add_subdirectory(proto)
 add_subdirectory(field)

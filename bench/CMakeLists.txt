@@ -6,7 +6,6 @@ target_link_libraries(field_bench PRIVATE omni::field benchmark::benchmark omni:
 
 add_executable(link_bench link_bench.cpp)
 target_link_libraries(link_bench PRIVATE omni::process CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
-target_include_directories(link_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(link_bench PRIVATE OMNITEAM_SERVER="$<TARGET_FILE:omniteam-server>"
                                               OMNITEAM_AGENT="$<TARGET_FILE:omniteam-agent>")
 add_dependencies(link_bench omniteam-server omniteam-agent)
@@ -16,7 +15,6 @@ target_link_libraries(agent_bench PRIVATE omni::robot_agent omni::server benchma
 
 add_executable(match_bench match_bench.cpp)
 target_link_libraries(match_bench PRIVATE omni::process CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
-target_include_directories(match_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(match_bench PRIVATE OMNITEAM="$<TARGET_FILE:omniteam>")
 add_dependencies(match_bench omniteam)
 

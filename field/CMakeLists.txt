@@ -7,5 +7,5 @@ add_library(omni_field
   detail/wheel_model.cpp
 )
 add_library(omni::field ALIAS omni_field)
-target_include_directories(omni_field PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(omni_field PUBLIC omni::kinematics PRIVATE box2d::box2d omni::warnings)
+omni_include_root(omni_field field)
+target_link_libraries(omni_field PUBLIC omni::core omni::kinematics PRIVATE box2d::box2d omni::warnings)

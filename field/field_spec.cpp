@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <string>
 
-#include "kinematics/checks.hpp"
+#include "core/checks.hpp"
 
 namespace omni::field {
 namespace {

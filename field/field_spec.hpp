@@ -3,7 +3,7 @@
 // at the centre spot, x along the length (through both goals), y along
 // the width. All lengths in metres.
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 
 namespace omni::field {
 

@@ -7,7 +7,7 @@
 
 #include <Eigen/QR>
 
-#include "kinematics/checks.hpp"
+#include "core/checks.hpp"
 #include "kinematics/static_loads.hpp"
 
 namespace omni::field {

@@ -4,7 +4,7 @@
 
 #include <cstdint>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "kinematics/wheel_layout.hpp"
 
 namespace omni::field {

@@ -12,7 +12,7 @@
 #include "field/faults.hpp"
 #include "field/field_spec.hpp"
 #include "field/robot_spec.hpp"
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "kinematics/types.hpp"
 
 namespace omni::field {

@@ -4,7 +4,7 @@
 // The per-tick functions below are the robot firmware's inner loop: they must not
 // allocate or throw, and they don't.
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "kinematics/types.hpp"
 #include "kinematics/wheel_layout.hpp"
 

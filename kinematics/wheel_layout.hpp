@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 
 namespace omni::kinematics {
 

@@ -6,7 +6,7 @@ set(omni_proto_headers)
 foreach(file ${omni_proto_files})
   get_filename_component(dir ${file} DIRECTORY)
   get_filename_component(stem ${file} NAME_WE)
-  set(out_dir ${PROJECT_BINARY_DIR}/proto)
+  set(out_dir ${PROJECT_BINARY_DIR}/generated/proto)
   if(dir)
     set(out_dir ${out_dir}/${dir})
   endif()
@@ -14,7 +14,7 @@ foreach(file ${omni_proto_files})
   list(APPEND omni_proto_headers ${out_dir}/${stem}.pb.h)
   add_custom_command(
     OUTPUT ${out_dir}/${stem}.pb.cc ${out_dir}/${stem}.pb.h
-    COMMAND protobuf::protoc --cpp_out=${PROJECT_BINARY_DIR} -I ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/${file}
+    COMMAND protobuf::protoc --cpp_out=${PROJECT_BINARY_DIR}/generated -I ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/${file}
     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${file} protobuf::protoc
     COMMENT "protoc ${file}"
     VERBATIM)
@@ -22,6 +22,7 @@ endforeach()
 # agent_link_checks: what a received message may hold, checked once per message type.
 add_library(omni_proto ${omni_proto_sources} ${omni_proto_headers} agent_link_checks.cc protobuf_log.cc link_auth.cc)
 add_library(omni::proto ALIAS omni_proto)
-# Generated headers are included as "proto/agent_link.pb.h".
-target_include_directories(omni_proto PUBLIC ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-target_link_libraries(omni_proto PUBLIC protobuf::libprotobuf PRIVATE PkgConfig::sodium)
+# Generated headers are included as "proto/agent_link.pb.h" (build/<preset>/generated).
+omni_include_root(omni_proto proto)
+target_include_directories(omni_proto PUBLIC ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(omni_proto PUBLIC omni::core protobuf::libprotobuf PRIVATE PkgConfig::sodium)

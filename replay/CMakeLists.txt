@@ -12,8 +12,8 @@ add_library(omni_replay_format
   format/control_codec.cpp
 )
 add_library(omni::replay_format ALIAS omni_replay_format)
-target_include_directories(omni_replay_format PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(omni_replay_format PUBLIC omni::proto omni::kinematics Threads::Threads PRIVATE ZLIB::ZLIB omni::warnings)
+omni_include_root(omni_replay_format replay/format)
+target_link_libraries(omni_replay_format PUBLIC omni::core omni::proto Threads::Threads PRIVATE ZLIB::ZLIB omni::warnings)
 
 add_library(omni_replay
   tools/recording.cpp
@@ -24,4 +24,5 @@ add_library(omni_replay
   tools/ssl_log.cpp
 )
 add_library(omni::replay ALIAS omni_replay)
+omni_include_root(omni_replay replay/tools)
 target_link_libraries(omni_replay PUBLIC omni::replay_format omni::server nlohmann_json::nlohmann_json PRIVATE omni::warnings)

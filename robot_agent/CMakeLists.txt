@@ -5,13 +5,14 @@ add_library(omni_robot_agent
   agent_session.cpp
 )
 add_library(omni::robot_agent ALIAS omni_robot_agent)
-target_include_directories(omni_robot_agent PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(omni_robot_agent PUBLIC omni::kinematics omni::proto PRIVATE omni::warnings)
+omni_include_root(omni_robot_agent robot_agent/controller.hpp robot_agent/agent_session.hpp)
+target_link_libraries(omni_robot_agent PUBLIC omni::core omni::kinematics omni::proto PRIVATE omni::warnings)
 
 # The UDP client is its own small library: only the agent process needs Asio.
 add_library(omni_agent_client agent_client.cpp)
 add_library(omni::agent_client ALIAS omni_agent_client)
+omni_include_root(omni_agent_client robot_agent/agent_client.hpp)
 target_link_libraries(omni_agent_client PUBLIC omni::robot_agent PRIVATE omni::asio omni::warnings)
 
 add_executable(omniteam-agent main.cpp)
-target_link_libraries(omniteam-agent PRIVATE omni::agent_client CLI11::CLI11 omni::warnings)
+target_link_libraries(omniteam-agent PRIVATE omni::agent_client omni::cli omni::warnings)

@@ -3,7 +3,7 @@
 // with the Controller. Transport-free, so the agent process, in-process agents and
 // tests share it.
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "proto/agent_link.pb.h"
 #include "robot_agent/controller.hpp"
 

@@ -7,7 +7,7 @@
 
 #include <Eigen/SVD>
 
-#include "kinematics/checks.hpp"
+#include "core/checks.hpp"
 #include "kinematics/layout_analysis.hpp"
 #include "kinematics/static_loads.hpp"
 

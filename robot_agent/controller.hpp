@@ -11,7 +11,7 @@
 
 #include "kinematics/degraded_allocation.hpp"
 #include "kinematics/kinematics.hpp"
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 
 namespace omni::agent {
 

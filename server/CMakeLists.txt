@@ -19,10 +19,10 @@ add_library(omni_server
 )
 add_library(omni::server ALIAS omni_server)
 target_compile_definitions(omni_server PRIVATE OMNITEAM_VERSION="${PROJECT_VERSION}")
-target_include_directories(omni_server PUBLIC ${PROJECT_SOURCE_DIR})
+omni_include_root(omni_server server)
 target_link_libraries(omni_server PUBLIC omni::field omni::proto omni::replay_format omni::robot_agent omni::strategy nlohmann_json::nlohmann_json
                                    PRIVATE omni::warnings)
 
 add_executable(omniteam-server main.cpp)
-target_link_libraries(omniteam-server PRIVATE omni::server CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
+target_link_libraries(omniteam-server PRIVATE omni::server omni::cli nlohmann_json::nlohmann_json omni::warnings)
 add_dependencies(omniteam-server omniteam-strategy-host)

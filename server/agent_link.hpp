@@ -6,7 +6,7 @@
 #include <span>
 #include <string>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "proto/agent_link.pb.h"
 
 namespace omni::server {

@@ -13,6 +13,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "core/hex.hpp"
 #include "proto/protobuf_log.hpp"
 #include "server/agent_hub.hpp"
 #include "server/clock_driver.hpp"
@@ -27,13 +28,6 @@ namespace {
 
 volatile bool g_stop = false;
 void on_signal(int) { g_stop = true; }
-
-char hex_digit(unsigned value) { return "0123456789abcdef"[value & 15]; }
-std::string hex(std::uint64_t value) {
-  std::string text(16, '0');
-  for (int i = 15; i >= 0; --i, value >>= 4) text[static_cast<std::size_t>(i)] = hex_digit(static_cast<unsigned>(value));
-  return text;
-}
 
 nlohmann::json wheel_health(const omni::proto::AgentStatus& status) {
   nlohmann::json list = nlohmann::json::array();
@@ -244,7 +238,7 @@ int main(int argc, char** argv) {
     summary["sim_time_s"] = world.value().time_s();
     summary["wall_time_s"] = wall_s;
     summary["real_time_factor"] = wall_s > 0 ? world.value().time_s() / wall_s : 0.0;
-    summary["state_hash"] = hex(world.value().state_hash());
+    summary["state_hash"] = omni::hex16(world.value().state_hash());
     summary["scenario_finished"] = scenario.value()->finished();
     summary["stopped_by_signal"] = static_cast<bool>(g_stop);
     nlohmann::json robot_list = nlohmann::json::array();

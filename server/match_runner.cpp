@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "core/hex.hpp"
 #include "server/clock_driver.hpp"
 #include "server/inproc_link.hpp"
 #include "server/link_report.hpp"
@@ -17,12 +18,6 @@ namespace {
 // Realtime: answers are taken as they come, so one arriving a tick or two late is
 // normal; this many control ticks in a row without any answer is a lost-packets event.
 constexpr int kRealtimeLostRunTicks = 10;
-
-std::string hex(std::uint64_t value) {
-  char text[17];
-  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(value));
-  return text;
-}
 
 // Ticks the loop, but also shows progress and stops on request.
 class ProgressScenario final : public Scenario {
@@ -178,7 +173,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile 
   summary["finished"] = match.finished();
   summary["stopped"] = stopped;
   if (recorder) summary["log"] = log_summary;
-  summary["state_hash"] = hex(world.state_hash());
+  summary["state_hash"] = hex16(world.state_hash());
   summary["seed"] = options.match.seed;
   nlohmann::json goals = nlohmann::json::array();
   for (const MatchEvent& g : match.referee().goals_scored()) {

@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "server/match_setup.hpp"
 
 namespace omni::server {

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "server/agent_hub.hpp"
 #include "server/match.hpp"
 

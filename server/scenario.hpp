@@ -11,7 +11,7 @@
 
 #include "field/world.hpp"
 #include "proto/agent_link.pb.h"
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 
 namespace omni::server {
 

@@ -8,8 +8,9 @@ add_library(omni_strategy
   detail/wire.cpp
 )
 add_library(omni::strategy ALIAS omni_strategy)
-target_include_directories(omni_strategy PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(omni_strategy PUBLIC omni::kinematics PRIVATE omni::warnings ${CMAKE_DL_LIBS})
+omni_include_root(omni_strategy strategy)
+target_include_directories(omni_strategy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(omni_strategy PUBLIC omni::core omni::kinematics PRIVATE omni::warnings ${CMAKE_DL_LIBS})
 
 # External plug-ins run in this small host process, never inside the server.
 add_executable(omniteam-strategy-host plugin_host_main.cpp)

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "strategy/strategy.hpp"
 
 namespace omni::strategy {

@@ -1,3 +1,4 @@
+add_subdirectory(core)
 add_subdirectory(kinematics)
 add_subdirectory(tools)
 add_subdirectory(field)

@@ -2,8 +2,14 @@
 # files, parent-death signal): its own small library, so tests link it without the tools.
 add_library(omni_process child_process.cpp)
 add_library(omni::process ALIAS omni_process)
-target_include_directories(omni_process PUBLIC ${PROJECT_SOURCE_DIR})
+omni_include_root(omni_process tools/child_process.hpp)
 target_link_libraries(omni_process PRIVATE omni::warnings)
+
+# The command-line number checks every executable's main uses (header-only, on CLI11).
+add_library(omni_cli INTERFACE)
+add_library(omni::cli ALIAS omni_cli)
+omni_include_root(omni_cli tools/cli_checks.hpp)
+target_link_libraries(omni_cli INTERFACE CLI11::CLI11)
 
 # The `omniteam` front end: a library of sub-commands and a thin main.cpp.
 add_library(omni_tools
@@ -13,7 +19,8 @@ add_library(omni_tools
   replay_command.cpp
 )
 add_library(omni::tools ALIAS omni_tools)
-target_link_libraries(omni_tools PUBLIC omni::kinematics omni::replay CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE omni::process omni::warnings)
+omni_include_root(omni_tools tools/layout_command.hpp tools/layout_report.hpp tools/match_command.hpp tools/replay_command.hpp)
+target_link_libraries(omni_tools PUBLIC omni::kinematics omni::replay omni::cli nlohmann_json::nlohmann_json PRIVATE omni::process omni::warnings)
 
 add_executable(omniteam main.cpp)
 target_link_libraries(omniteam PRIVATE omni::tools omni::warnings)

@@ -10,7 +10,7 @@
 #include <span>
 #include <vector>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "proto/agent_link.pb.h"
 #include "proto/match_log.pb.h"
 

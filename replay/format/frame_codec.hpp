@@ -12,7 +12,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "proto/match_log.pb.h"
 
 namespace omni::replay {

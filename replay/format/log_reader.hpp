@@ -8,7 +8,7 @@
 #include <optional>
 #include <string>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "proto/match_log.pb.h"
 #include "replay/format/log_format.hpp"
 

@@ -22,7 +22,7 @@
 #include <thread>
 #include <vector>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "proto/match_log.pb.h"
 #include "replay/format/log_format.hpp"
 

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "replay/tools/recording.hpp"
 
 namespace omni::replay {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "proto/match_log.pb.h"
 #include "replay/format/frame_codec.hpp"
 #include "replay/format/log_reader.hpp"

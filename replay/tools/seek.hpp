@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "replay/format/frame_codec.hpp"
 #include "replay/tools/recording.hpp"
 

@@ -13,7 +13,7 @@
 #include <optional>
 #include <string>
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 #include "replay/tools/recording.hpp"
 
 namespace omni::replay {

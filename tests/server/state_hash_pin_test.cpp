@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "core/hex.hpp"
 #include "server/inproc_link.hpp"
 #include "server/match_runner.hpp"
 #include "server/robot_description.hpp"
@@ -71,9 +72,7 @@ TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) {
   ASSERT_TRUE(loop.ok()) << loop.error().message;
   loop.value().run(20.0);
   EXPECT_EQ(square->arrivals().size(), 4u) << "the square has four corners";
-  char hash[17];
-  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(world.value().state_hash()));
-  EXPECT_EQ(std::string(hash), "74f2f83e5ff20c13");
+  EXPECT_EQ(hex16(world.value().state_hash()), "74f2f83e5ff20c13");
 }
 
 }  // namespace

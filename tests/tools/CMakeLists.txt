@@ -4,3 +4,11 @@ target_link_libraries(tools_tests PRIVATE omni::tools omni::process GTest::gtest
 target_compile_definitions(tools_tests PRIVATE OMNITEAM_BINARY="$<TARGET_FILE:omniteam>")
 add_dependencies(tools_tests omniteam)
 gtest_discover_tests(tools_tests)
+
+# The include graph follows docs/architecture.md; and the check does fail on a tree that
+# breaks its own table (the fixture: kinematics including field).
+add_test(NAME Layering.IncludesFollowDocsArchitecture COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check_layering.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME Layering.AnIncludeAgainstTheTableFailsTheCheck
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check_layering.sh ${CMAKE_CURRENT_SOURCE_DIR}/layering_fixture)
+set_tests_properties(Layering.AnIncludeAgainstTheTableFailsTheCheck PROPERTIES
+                     PASS_REGULAR_EXPRESSION "kinematics/lower.hpp:2: includes \"field/upper.hpp\": kinematics may not use field")

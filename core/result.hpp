@@ -1,8 +1,8 @@
 #pragma once
 // A small Result<T> for errors from outside input (STYLE.md §11): a value or an
 // error message that says what was wrong and where. std::expected does not build
-// with clang 14 here, so this is ours. Every omniteam library links omni::kinematics,
-// which is why this header lives here.
+// with clang 14 here, so this is ours. It lives in omni::core, which every omniteam
+// library links and which depends on the standard library alone.
 
 #include <cassert>
 #include <string>

@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "kinematics/checks.hpp"
+#include "core/checks.hpp"
 
 namespace omni {
 namespace {

@@ -2,7 +2,7 @@
 // The checks every config struct makes of its numbers, with the one wording users see:
 // "<owner>: <name> = <value>, must be a finite number > 0".
 
-#include "kinematics/result.hpp"
+#include "core/result.hpp"
 
 namespace omni {
 

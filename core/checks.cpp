@@ -1,4 +1,4 @@
-#include "kinematics/checks.hpp"
+#include "core/checks.hpp"
 
 #include <cmath>
 #include <cstdio>

@@ -1,0 +1,2 @@
+#pragma once
+#include "kinematics/lower.hpp"  // allowed

@@ -1,0 +1,2 @@
+#pragma once
+#include "field/upper.hpp"  // against the layering on purpose
