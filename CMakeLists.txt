@@ -90,6 +90,8 @@ add_library(omni::asio ALIAS omni_asio)
 # holds the layering, and tools/check_layering.sh holds it to docs/architecture.md.
 function(omni_include_root target)
   set(root ${PROJECT_BINARY_DIR}/include_roots/${target})
+  # Rebuilt at every configure (REMOVE_RECURSE removes the links, never what they point to).
+  file(REMOVE_RECURSE ${root})
   foreach(path IN LISTS ARGN)
     if(NOT EXISTS ${PROJECT_SOURCE_DIR}/${path})
       message(FATAL_ERROR "omni_include_root(${target}): no ${path} in the source tree")

@@ -11,7 +11,7 @@ target_compile_definitions(link_bench PRIVATE OMNITEAM_SERVER="$<TARGET_FILE:omn
 add_dependencies(link_bench omniteam-server omniteam-agent)
 
 add_executable(agent_bench agent_bench.cpp)
-target_link_libraries(agent_bench PRIVATE omni::robot_agent omni::server benchmark::benchmark omni::warnings)
+target_link_libraries(agent_bench PRIVATE omni::robot_agent omni::harness benchmark::benchmark omni::warnings)
 
 add_executable(match_bench match_bench.cpp)
 target_link_libraries(match_bench PRIVATE omni::process CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
@@ -19,4 +19,4 @@ target_compile_definitions(match_bench PRIVATE OMNITEAM="$<TARGET_FILE:omniteam>
 add_dependencies(match_bench omniteam)
 
 add_executable(replay_bench replay_bench.cpp)
-target_link_libraries(replay_bench PRIVATE omni::replay omni::server benchmark::benchmark omni::warnings)
+target_link_libraries(replay_bench PRIVATE omni::replay omni::server omni::harness benchmark::benchmark omni::warnings)

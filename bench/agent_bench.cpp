@@ -12,7 +12,7 @@
 #include "field/robot_spec.hpp"
 #include "proto/link_auth.hpp"
 #include "robot_agent/agent_session.hpp"
-#include "server/robot_description.hpp"
+#include "server/runtime/robot_description.hpp"
 
 namespace {
 

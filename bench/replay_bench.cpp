@@ -19,9 +19,10 @@
 #include <benchmark/benchmark.h>
 
 #include "replay/tools/seek.hpp"
-#include "server/match_recorder.hpp"
-#include "server/match_runner.hpp"
-#include "server/robot_description.hpp"
+#include "server/record/match_recorder.hpp"
+#include "server/harness/inproc_link.hpp"
+#include "server/run/match_runner.hpp"
+#include "server/runtime/robot_description.hpp"
 
 namespace {
 
@@ -142,7 +143,7 @@ int main(int argc, char** argv) {
     options.progress_interval_s = 0;
     options.log_path = g_log;
     std::fprintf(stderr, "recording a 10-minute 11 v 11 match (in-process agents) ...\n");
-    auto summary = omni::server::run_match(options, nullptr, nullptr, nullptr);
+    auto summary = omni::server::run_match(options, {.inproc = omni::server::inproc_agents()});
     if (!summary.ok()) {
       std::fprintf(stderr, "%s\n", summary.error().message.c_str());
       return 1;

@@ -25,4 +25,4 @@ add_library(omni_replay
 )
 add_library(omni::replay ALIAS omni_replay)
 omni_include_root(omni_replay replay/tools)
-target_link_libraries(omni_replay PUBLIC omni::replay_format omni::server nlohmann_json::nlohmann_json PRIVATE omni::warnings)
+target_link_libraries(omni_replay PUBLIC omni::replay_format omni::server_record nlohmann_json::nlohmann_json PRIVATE omni::warnings)

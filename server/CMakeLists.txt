@@ -1,28 +1,45 @@
-# The match runtime: the tick loop, scenarios, the agent links (in-process and the
-# UDP hub), and the omniteam-server executable.
-add_library(omni_server
-  robot_description.cpp
-  scenario.cpp
-  tick_loop.cpp
-  inproc_link.cpp
-  agent_hub.cpp
-  link_report.cpp
-  clock_driver.cpp
-  scenario_setup.cpp
-  referee.cpp
-  health_monitor.cpp
-  match.cpp
-  match_setup.cpp
-  match_log.cpp
-  match_recorder.cpp
-  match_runner.cpp
-)
+# The server, one target per part (docs/architecture.md):
+#   runtime/  the tick loop, the clocks, the command-source interface, scripted scenarios,
+#             what an agent is told about its robot
+#   link/     the UDP agent hub and its report
+#   match/    referee, health monitor, the match flow and how a match is set up
+#   record/   the match log: header, frame capture, the recorder
+#   run/      a whole run assembled (world, link, loop, recorder, summary) for the mains
+#   harness/  the in-process link: links the runtime and the firmware on purpose, so no
+#             server library does
+# and the omniteam-server executable.
+add_library(omni_server_runtime runtime/tick_loop.cpp runtime/clock_driver.cpp runtime/scenario.cpp runtime/robot_description.cpp)
+add_library(omni::server_runtime ALIAS omni_server_runtime)
+omni_include_root(omni_server_runtime server/runtime)
+target_link_libraries(omni_server_runtime PUBLIC omni::core omni::field omni::proto PRIVATE omni::warnings)
+
+add_library(omni_server_link link/agent_hub.cpp link/link_report.cpp)
+add_library(omni::server_link ALIAS omni_server_link)
+omni_include_root(omni_server_link server/link)
+target_link_libraries(omni_server_link PUBLIC omni::server_runtime nlohmann_json::nlohmann_json PRIVATE omni::warnings)
+
+add_library(omni_server_match match/referee.cpp match/health_monitor.cpp match/match.cpp match/match_setup.cpp)
+add_library(omni::server_match ALIAS omni_server_match)
+omni_include_root(omni_server_match server/match)
+target_link_libraries(omni_server_match PUBLIC omni::server_runtime omni::server_link omni::strategy PRIVATE omni::warnings)
+
+add_library(omni_server_record record/match_log.cpp record/match_recorder.cpp)
+add_library(omni::server_record ALIAS omni_server_record)
+omni_include_root(omni_server_record server/record)
+target_compile_definitions(omni_server_record PRIVATE OMNITEAM_VERSION="${PROJECT_VERSION}")
+target_link_libraries(omni_server_record PUBLIC omni::server_match omni::replay_format PRIVATE omni::warnings)
+
+add_library(omni_server run/match_runner.cpp run/scenario_setup.cpp)
 add_library(omni::server ALIAS omni_server)
-target_compile_definitions(omni_server PRIVATE OMNITEAM_VERSION="${PROJECT_VERSION}")
-omni_include_root(omni_server server)
-target_link_libraries(omni_server PUBLIC omni::field omni::proto omni::replay_format omni::robot_agent omni::strategy nlohmann_json::nlohmann_json
-                                   PRIVATE omni::warnings)
+omni_include_root(omni_server server/run)
+target_link_libraries(omni_server PUBLIC omni::server_record omni::server_match omni::server_link omni::server_runtime
+                                         nlohmann_json::nlohmann_json PRIVATE omni::warnings)
+
+add_library(omni_harness harness/inproc_link.cpp)
+add_library(omni::harness ALIAS omni_harness)
+omni_include_root(omni_harness server/harness)
+target_link_libraries(omni_harness PUBLIC omni::server_runtime omni::robot_agent PRIVATE omni::warnings)
 
 add_executable(omniteam-server main.cpp)
-target_link_libraries(omniteam-server PRIVATE omni::server omni::cli nlohmann_json::nlohmann_json omni::warnings)
+target_link_libraries(omniteam-server PRIVATE omni::server omni::harness omni::cli nlohmann_json::nlohmann_json omni::warnings)
 add_dependencies(omniteam-server omniteam-strategy-host)

@@ -15,13 +15,14 @@
 
 #include "core/hex.hpp"
 #include "proto/protobuf_log.hpp"
-#include "server/agent_hub.hpp"
-#include "server/clock_driver.hpp"
-#include "server/link_report.hpp"
-#include "server/match_runner.hpp"
-#include "server/scenario.hpp"
-#include "server/scenario_setup.hpp"
-#include "server/tick_loop.hpp"
+#include "server/link/agent_hub.hpp"
+#include "server/runtime/clock_driver.hpp"
+#include "server/link/link_report.hpp"
+#include "server/harness/inproc_link.hpp"
+#include "server/run/match_runner.hpp"
+#include "server/runtime/scenario.hpp"
+#include "server/run/scenario_setup.hpp"
+#include "server/runtime/tick_loop.hpp"
 #include "tools/cli_checks.hpp"
 
 namespace {
@@ -164,16 +165,18 @@ int main(int argc, char** argv) {
     match_options.slow_answer_budget_s = slow_answer_ms / 1000.0;
     match_options.retransmit_after_s = retransmit_ms / 1000.0;
     match_options.link_chaos = link_chaos;
-    auto result = omni::server::run_match(
-        match_options, &g_stop,
-        [](std::uint16_t bound) {
-          std::printf("omniteam-server: listening on 127.0.0.1:%u\n", static_cast<unsigned>(bound));
-          std::fflush(stdout);
-        },
-        [](const std::string& line) {
-          std::printf("progress: %s\n", line.c_str());
-          std::fflush(stdout);
-        });
+    omni::server::MatchRunHooks hooks;
+    hooks.stop = &g_stop;
+    hooks.listening = [](std::uint16_t bound) {
+      std::printf("omniteam-server: listening on 127.0.0.1:%u\n", static_cast<unsigned>(bound));
+      std::fflush(stdout);
+    };
+    hooks.progress = [](const std::string& line) {
+      std::printf("progress: %s\n", line.c_str());
+      std::fflush(stdout);
+    };
+    hooks.inproc = omni::server::inproc_agents();
+    auto result = omni::server::run_match(match_options, hooks);
     if (!result) {
       std::fprintf(stderr, "omniteam-server: %s\n", result.error().message.c_str());
       return 1;

@@ -8,9 +8,9 @@
 #include "replay/format/control_codec.hpp"
 #include "replay/format/log_reader.hpp"
 #include "replay/tools/recording.hpp"
-#include "server/agent_link.hpp"
-#include "server/match_log.hpp"
-#include "server/tick_loop.hpp"
+#include "server/runtime/agent_link.hpp"
+#include "server/record/match_log.hpp"
+#include "server/runtime/tick_loop.hpp"
 #include "strategy/plugin_loader.hpp"
 
 namespace omni::replay {

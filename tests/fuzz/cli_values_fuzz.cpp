@@ -9,7 +9,7 @@
 #include <string>
 
 #include "replay/tools/seek.hpp"
-#include "server/match_setup.hpp"
+#include "server/match/match_setup.hpp"
 #include "tools/cli_checks.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

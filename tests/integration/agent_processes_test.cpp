@@ -14,11 +14,11 @@
 #include <nlohmann/json.hpp>
 
 #include "proto/link_auth.hpp"
-#include "server/inproc_link.hpp"
-#include "server/robot_description.hpp"
-#include "server/scenario.hpp"
-#include "server/scenario_setup.hpp"
-#include "server/tick_loop.hpp"
+#include "server/harness/inproc_link.hpp"
+#include "server/runtime/robot_description.hpp"
+#include "server/runtime/scenario.hpp"
+#include "server/run/scenario_setup.hpp"
+#include "server/runtime/tick_loop.hpp"
 #include "tools/child_process.hpp"
 
 namespace omni {

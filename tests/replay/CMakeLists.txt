@@ -3,5 +3,5 @@ target_link_libraries(replay_format_tests PRIVATE omni::replay_format GTest::gte
 gtest_discover_tests(replay_format_tests)
 
 add_executable(replay_tests match_log_test.cpp)
-target_link_libraries(replay_tests PRIVATE omni::replay GTest::gtest_main GTest::gmock omni::warnings)
+target_link_libraries(replay_tests PRIVATE omni::replay omni::server omni::harness GTest::gtest_main GTest::gmock omni::warnings)
 gtest_discover_tests(replay_tests PROPERTIES TIMEOUT 300)

@@ -22,12 +22,12 @@
 #include "replay/tools/ssl_log.hpp"
 #include "replay/tools/summary.hpp"
 #include "replay/tools/verify.hpp"
-#include "server/inproc_link.hpp"
-#include "server/match_log.hpp"
-#include "server/match_recorder.hpp"
-#include "server/match_runner.hpp"
-#include "server/robot_description.hpp"
-#include "server/tick_loop.hpp"
+#include "server/harness/inproc_link.hpp"
+#include "server/record/match_log.hpp"
+#include "server/record/match_recorder.hpp"
+#include "server/run/match_runner.hpp"
+#include "server/runtime/robot_description.hpp"
+#include "server/runtime/tick_loop.hpp"
 
 namespace omni::replay {
 namespace {
@@ -58,7 +58,7 @@ class RecordedMatch : public ::testing::Test {
     options.faults = {"blue:1:motor2:open@8s"};
     options.log_path = *path_;
     options.progress_interval_s = 0;
-    Result<nlohmann::json> result = server::run_match(options, nullptr, nullptr, nullptr);
+    Result<nlohmann::json> result = server::run_match(options, {.inproc = server::inproc_agents()});
     ASSERT_TRUE(result.ok()) << result.error().message;
     summary_ = new nlohmann::json(result.value());
   }
@@ -533,7 +533,7 @@ TEST(MatchLog, ALogThatCannotBeCreatedStopsTheMatchBeforeItStarts) {
   options.inproc_agents = true;
   options.progress_interval_s = 0;
   options.log_path = temp_path("no_such_directory") + "/match.omlog";
-  Result<nlohmann::json> result = server::run_match(options, nullptr, nullptr, nullptr);
+  Result<nlohmann::json> result = server::run_match(options, {.inproc = server::inproc_agents()});
   ASSERT_FALSE(result.ok());
   EXPECT_THAT(result.error().message, HasSubstr("match log"));
   EXPECT_THAT(result.error().message, HasSubstr("No such file or directory"));

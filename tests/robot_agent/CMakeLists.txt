@@ -2,10 +2,10 @@ add_executable(robot_agent_tests
   controller_field_test.cpp
   slip_and_failure_test.cpp
 )
-target_link_libraries(robot_agent_tests PRIVATE omni::robot_agent omni::server omni::field GTest::gtest_main GTest::gmock omni::warnings)
+target_link_libraries(robot_agent_tests PRIVATE omni::robot_agent omni::harness omni::field GTest::gtest_main GTest::gmock omni::warnings)
 gtest_discover_tests(robot_agent_tests)
 
 # Replaces the global operator new: its own executable.
 add_executable(robot_agent_no_allocation_tests no_allocation_test.cpp)
-target_link_libraries(robot_agent_no_allocation_tests PRIVATE omni::robot_agent omni::server GTest::gtest_main omni::warnings)
+target_link_libraries(robot_agent_no_allocation_tests PRIVATE omni::robot_agent omni::harness GTest::gtest_main omni::warnings)
 gtest_discover_tests(robot_agent_no_allocation_tests)

@@ -11,7 +11,7 @@
 
 #include "field/robot_spec.hpp"
 #include "robot_agent/agent_session.hpp"
-#include "server/robot_description.hpp"
+#include "server/runtime/robot_description.hpp"
 
 namespace {
 std::atomic<long> g_allocations{0};

@@ -13,10 +13,10 @@
 #include "field/world.hpp"
 #include "kinematics/degraded_allocation.hpp"
 #include "robot_agent/agent_session.hpp"
-#include "server/inproc_link.hpp"
-#include "server/robot_description.hpp"
-#include "server/scenario.hpp"
-#include "server/tick_loop.hpp"
+#include "server/harness/inproc_link.hpp"
+#include "server/runtime/robot_description.hpp"
+#include "server/runtime/scenario.hpp"
+#include "server/runtime/tick_loop.hpp"
 
 namespace omni::agent {
 namespace {

@@ -17,10 +17,10 @@
 
 #include "proto/agent_link_checks.hpp"
 #include "proto/link_auth.hpp"
-#include "server/agent_hub.hpp"
-#include "server/health_monitor.hpp"
-#include "server/match.hpp"
-#include "server/scenario_setup.hpp"
+#include "server/link/agent_hub.hpp"
+#include "server/match/health_monitor.hpp"
+#include "server/match/match.hpp"
+#include "server/run/scenario_setup.hpp"
 
 namespace omni::server {
 namespace {

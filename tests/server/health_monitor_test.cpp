@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include "kinematics/degraded_allocation.hpp"
-#include "server/health_monitor.hpp"
-#include "server/match.hpp"
+#include "server/match/health_monitor.hpp"
+#include "server/match/match.hpp"
 
 namespace omni::server {
 namespace {

@@ -11,11 +11,11 @@
 #include <nlohmann/json.hpp>
 
 #include "core/hex.hpp"
-#include "server/inproc_link.hpp"
-#include "server/match_runner.hpp"
-#include "server/robot_description.hpp"
-#include "server/scenario.hpp"
-#include "server/tick_loop.hpp"
+#include "server/harness/inproc_link.hpp"
+#include "server/run/match_runner.hpp"
+#include "server/runtime/robot_description.hpp"
+#include "server/runtime/scenario.hpp"
+#include "server/runtime/tick_loop.hpp"
 
 namespace omni::server {
 namespace {
@@ -24,7 +24,7 @@ nlohmann::json play(MatchRunOptions options) {
   options.inproc_agents = true;
   options.clock = Clock::lockstep;
   options.progress_interval_s = 0;
-  Result<nlohmann::json> summary = run_match(options, nullptr, {}, {});
+  Result<nlohmann::json> summary = run_match(options, {.inproc = server::inproc_agents()});
   EXPECT_TRUE(summary.ok()) << (summary.ok() ? "" : summary.error().message);
   return summary.ok() ? summary.value() : nlohmann::json();
 }

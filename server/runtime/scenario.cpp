@@ -1,4 +1,4 @@
-#include "server/scenario.hpp"
+#include "server/runtime/scenario.hpp"
 
 #include <algorithm>
 #include <cmath>

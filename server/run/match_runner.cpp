@@ -1,16 +1,15 @@
-#include "server/match_runner.hpp"
+#include "server/run/match_runner.hpp"
 
 #include <chrono>
 #include <cstdio>
 #include <memory>
 
 #include "core/hex.hpp"
-#include "server/clock_driver.hpp"
-#include "server/inproc_link.hpp"
-#include "server/link_report.hpp"
-#include "server/match_recorder.hpp"
-#include "server/robot_description.hpp"
-#include "server/tick_loop.hpp"
+#include "server/runtime/clock_driver.hpp"
+#include "server/link/link_report.hpp"
+#include "server/record/match_recorder.hpp"
+#include "server/runtime/robot_description.hpp"
+#include "server/runtime/tick_loop.hpp"
 
 namespace omni::server {
 namespace {
@@ -36,9 +35,13 @@ class ProgressScenario final : public Scenario {
 
 }  // namespace
 
-Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile bool* stop,
-                                 const std::function<void(std::uint16_t)>& listening,
-                                 const std::function<void(const std::string&)>& progress) {
+Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunHooks& hooks) {
+  const volatile bool* stop = hooks.stop;
+  const std::function<void(std::uint16_t)>& listening = hooks.listening;
+  const std::function<void(const std::string&)>& progress = hooks.progress;
+  if (options.inproc_agents && !hooks.inproc) {
+    return Error{"in-process agents: this program was built without them (no server::inproc_agents())"};
+  }
   Result<MatchSetup> setup_result = setup_match(options);
   if (!setup_result) return setup_result.error();
   MatchSetup& setup = setup_result.value();
@@ -70,14 +73,14 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile 
                                                                                     options.control_period_s)});
   }
   std::unique_ptr<AgentHub> hub;
-  std::unique_ptr<InprocLink> inproc;
+  std::unique_ptr<AgentLink> inproc;
   AgentLink* link = nullptr;
   if (options.inproc_agents) {
     std::vector<proto::Welcome> welcomes;
     for (const RobotSlot& slot : slots) welcomes.push_back(slot.welcome);
-    Result<InprocLink> created = InprocLink::create(welcomes);
+    Result<std::unique_ptr<AgentLink>> created = hooks.inproc(welcomes);
     if (!created) return created.error();
-    inproc = std::make_unique<InprocLink>(std::move(created).value());
+    inproc = std::move(created).value();
     link = inproc.get();
   } else {
     HubConfig config;

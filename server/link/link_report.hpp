@@ -5,7 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "server/agent_hub.hpp"
+#include "server/link/agent_hub.hpp"
 
 namespace omni::server {
 

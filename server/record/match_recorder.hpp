@@ -12,8 +12,8 @@
 #include "replay/format/control_codec.hpp"
 #include "replay/format/frame_codec.hpp"
 #include "replay/format/log_writer.hpp"
-#include "server/agent_link.hpp"
-#include "server/match_log.hpp"
+#include "server/runtime/agent_link.hpp"
+#include "server/record/match_log.hpp"
 
 namespace omni::server {
 

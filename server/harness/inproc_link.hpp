@@ -1,12 +1,13 @@
 #pragma once
 // Agents inside the server process: the same AgentSession code the agent process runs,
 // called directly. For tests, batch runs and learning; identical results to agent
-// processes in lockstep.
+// processes in lockstep. Its own small target (omni::harness), which links the server's
+// runtime and the firmware on purpose: the server's libraries never link the firmware.
 
 #include <vector>
 
 #include "robot_agent/agent_session.hpp"
-#include "server/agent_link.hpp"
+#include "server/runtime/agent_link.hpp"
 
 namespace omni::server {
 
@@ -22,5 +23,8 @@ class InprocLink final : public AgentLink {
   explicit InprocLink(std::vector<agent::AgentSession> sessions) : sessions_(std::move(sessions)) {}
   std::vector<agent::AgentSession> sessions_;
 };
+
+/// The factory run_match uses for in-process agents (MatchRunHooks::inproc).
+InprocLinkFactory inproc_agents(const agent::ControllerTuning& tuning = {});
 
 }  // namespace omni::server

@@ -1,4 +1,4 @@
-#include "server/match_recorder.hpp"
+#include "server/record/match_recorder.hpp"
 
 #include <algorithm>
 #include <chrono>

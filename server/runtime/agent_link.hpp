@@ -3,6 +3,8 @@
 // back per robot per control period. Implemented by the UDP hub (agent processes) and
 // by the in-process link (agents as objects, same code, no sockets).
 
+#include <functional>
+#include <memory>
 #include <span>
 #include <string>
 
@@ -23,5 +25,10 @@ class AgentLink {
   /// span if the link never gives up on an agent). Read at vision rate, outside exchange().
   virtual std::span<const std::string> given_up() const { return {}; }
 };
+
+/// Makes a link whose agents run inside this process, one per Welcome. The server's own
+/// libraries never link the firmware: the harness target (server/harness) provides this
+/// (server::inproc_agents()) to the executables and tests that want in-process agents.
+using InprocLinkFactory = std::function<Result<std::unique_ptr<AgentLink>>(std::span<const proto::Welcome>)>;
 
 }  // namespace omni::server

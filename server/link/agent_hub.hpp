@@ -23,11 +23,10 @@
 #include <netinet/in.h>
 
 #include "proto/link_auth.hpp"
-#include "server/agent_link.hpp"
+#include "server/runtime/agent_link.hpp"
+#include "server/runtime/clock_driver.hpp"
 
 namespace omni::server {
-
-enum class Clock { lockstep, realtime };
 
 /// Faults injected on the tick traffic (ticks out, answers in) by the hub itself, seeded:
 /// for tests and robustness studies of a lossy radio. Off by default. Registration and
@@ -43,9 +42,6 @@ struct LinkChaos {
 /// "loss=0.1,duplicate=0.05,delay-ms=3,seed=7" (any subset, any order). Errors name the
 /// part that is wrong: probabilities in [0, 0.9], a delay of at most 100 ms.
 Result<LinkChaos> parse_link_chaos(const std::string& text);
-
-/// "lockstep" / "realtime".
-const char* to_string(Clock clock);
 
 struct HubConfig {
   std::string bind_address = "127.0.0.1";

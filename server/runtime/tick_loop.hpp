@@ -9,8 +9,8 @@
 
 #include "field/world.hpp"
 #include "proto/agent_link.pb.h"
-#include "server/agent_link.hpp"
-#include "server/scenario.hpp"
+#include "server/runtime/agent_link.hpp"
+#include "server/runtime/scenario.hpp"
 
 namespace omni::server {
 

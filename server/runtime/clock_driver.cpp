@@ -1,4 +1,4 @@
-#include "server/clock_driver.hpp"
+#include "server/runtime/clock_driver.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -7,16 +7,18 @@
 namespace omni::server {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using SteadyClock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
+double seconds_since(SteadyClock::time_point start) {
+  return std::chrono::duration<double>(SteadyClock::now() - start).count();
 }
 
 }  // namespace
 
+const char* to_string(Clock clock) { return clock == Clock::lockstep ? "lockstep" : "realtime"; }
+
 double run_lockstep(TickLoop& loop, double max_sim_s, double control_period_s, const volatile bool* stop) {
-  const auto start = Clock::now();
+  const auto start = SteadyClock::now();
   const auto ticks = static_cast<std::uint64_t>(std::llround(max_sim_s / control_period_s));
   while (loop.control_tick() < ticks && !loop.finished() && !(stop != nullptr && *stop)) loop.tick();
   return seconds_since(start);
@@ -24,15 +26,15 @@ double run_lockstep(TickLoop& loop, double max_sim_s, double control_period_s, c
 
 double run_realtime(TickLoop& loop, double max_sim_s, double control_period_s, const volatile bool* stop,
                     const std::function<void(std::chrono::steady_clock::time_point)>& idle) {
-  const auto start = Clock::now();
-  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(control_period_s));
+  const auto start = SteadyClock::now();
+  const auto period = std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(control_period_s));
   auto deadline = start;
   const auto ticks = static_cast<std::uint64_t>(std::llround(max_sim_s / control_period_s));
   while (loop.control_tick() < ticks && !loop.finished() && !(stop != nullptr && *stop)) {
     loop.tick();
     deadline += period;
     // If we fell behind by more than a few ticks, skip ahead rather than burst.
-    if (Clock::now() - deadline > 5 * period) deadline = Clock::now();
+    if (SteadyClock::now() - deadline > 5 * period) deadline = SteadyClock::now();
     if (idle) {
       idle(deadline);
     } else {

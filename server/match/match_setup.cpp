@@ -1,4 +1,4 @@
-#include "server/match_setup.hpp"
+#include "server/match/match_setup.hpp"
 
 #include <cmath>
 

@@ -1,9 +1,9 @@
-#include "server/match_log.hpp"
+#include "server/record/match_log.hpp"
 
 #include <chrono>
 #include <ctime>
 
-#include "server/robot_description.hpp"
+#include "server/runtime/robot_description.hpp"
 
 #ifndef OMNITEAM_VERSION
 #define OMNITEAM_VERSION "unknown"

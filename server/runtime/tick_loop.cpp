@@ -1,4 +1,4 @@
-#include "server/tick_loop.hpp"
+#include "server/runtime/tick_loop.hpp"
 
 #include <algorithm>
 #include <cmath>

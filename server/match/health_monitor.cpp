@@ -1,4 +1,4 @@
-#include "server/health_monitor.hpp"
+#include "server/match/health_monitor.hpp"
 
 #include <algorithm>
 #include <cassert>

@@ -1,4 +1,4 @@
-#include "server/link_report.hpp"
+#include "server/link/link_report.hpp"
 
 #include "proto/protobuf_log.hpp"
 

@@ -1,4 +1,4 @@
-#include "server/agent_hub.hpp"
+#include "server/link/agent_hub.hpp"
 
 #include <arpa/inet.h>
 #include <poll.h>
@@ -43,8 +43,6 @@ void frame_tick(const proto::ControlTick& tick, std::string* out) {
 }
 
 }  // namespace
-
-const char* to_string(Clock clock) { return clock == Clock::lockstep ? "lockstep" : "realtime"; }
 
 Result<LinkChaos> parse_link_chaos(const std::string& text) {
   LinkChaos chaos;

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "core/result.hpp"
-#include "server/agent_hub.hpp"
-#include "server/match.hpp"
+#include "server/link/agent_hub.hpp"
+#include "server/match/match.hpp"
 
 namespace omni::server {
 

@@ -1,4 +1,4 @@
-#include "server/referee.hpp"
+#include "server/match/referee.hpp"
 
 #include <cmath>
 #include <numbers>

@@ -1,4 +1,4 @@
-#include "server/robot_description.hpp"
+#include "server/runtime/robot_description.hpp"
 
 #include <cmath>
 #include <limits>

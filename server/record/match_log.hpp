@@ -8,7 +8,7 @@
 
 #include "proto/match_log.pb.h"
 #include "replay/format/frame_codec.hpp"
-#include "server/match_setup.hpp"
+#include "server/match/match_setup.hpp"
 
 namespace omni::server {
 

@@ -1,6 +1,6 @@
-#include "server/scenario_setup.hpp"
+#include "server/run/scenario_setup.hpp"
 
-#include "server/robot_description.hpp"
+#include "server/runtime/robot_description.hpp"
 
 namespace omni::server {
 

@@ -1,4 +1,4 @@
-#include "server/inproc_link.hpp"
+#include "server/harness/inproc_link.hpp"
 
 namespace omni::server {
 
@@ -17,6 +17,14 @@ void InprocLink::exchange(std::span<const proto::ControlTick> ticks, std::span<p
   for (std::size_t i = 0; i < sessions_.size() && i < ticks.size(); ++i) {
     received[i] = sessions_[i].handle(ticks[i], &outputs[i]).ok();
   }
+}
+
+InprocLinkFactory inproc_agents(const agent::ControllerTuning& tuning) {
+  return [tuning](std::span<const proto::Welcome> welcomes) -> Result<std::unique_ptr<AgentLink>> {
+    Result<InprocLink> link = InprocLink::create(welcomes, tuning);
+    if (!link) return link.error();
+    return std::unique_ptr<AgentLink>(std::make_unique<InprocLink>(std::move(link).value()));
+  };
 }
 
 }  // namespace omni::server

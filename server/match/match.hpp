@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "field/world.hpp"
-#include "server/health_monitor.hpp"
-#include "server/referee.hpp"
-#include "server/scenario.hpp"
+#include "server/match/health_monitor.hpp"
+#include "server/match/referee.hpp"
+#include "server/runtime/scenario.hpp"
 #include "strategy/host.hpp"
 
 namespace omni::server {

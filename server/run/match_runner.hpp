@@ -9,9 +9,18 @@
 #include <nlohmann/json.hpp>
 
 #include "core/result.hpp"
-#include "server/match_setup.hpp"
+#include "server/match/match_setup.hpp"
+#include "server/runtime/agent_link.hpp"
 
 namespace omni::server {
+
+/// What a run reports to, and how it is stopped.
+struct MatchRunHooks {
+  const volatile bool* stop = nullptr;                     ///< the run ends when *stop becomes true
+  std::function<void(std::uint16_t)> listening;            ///< the port, once agents can connect (process agents)
+  std::function<void(const std::string&)> progress;        ///< one line per progress interval
+  InprocLinkFactory inproc;                                ///< needed for options.inproc_agents: server::inproc_agents()
+};
 
 /// Runs the match; `listening` is called with the port once agents can connect (process
 /// agents only); `progress` gets one line per progress interval. The summary has at least
@@ -19,8 +28,7 @@ namespace omni::server {
 /// events, state_hash (and log with the log's path and size when one was written).
 /// With a log path, a log that cannot be written stops the match: the error says why
 /// and what the log holds.
-Result<nlohmann::json> run_match(const MatchRunOptions& options, const volatile bool* stop,
-                                 const std::function<void(std::uint16_t)>& listening,
-                                 const std::function<void(const std::string&)>& progress);
+/// In-process agents need hooks.inproc (else an error says so).
+Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunHooks& hooks);
 
 }  // namespace omni::server

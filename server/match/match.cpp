@@ -1,4 +1,4 @@
-#include "server/match.hpp"
+#include "server/match/match.hpp"
 
 #include <algorithm>
 #include <cmath>

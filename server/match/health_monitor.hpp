@@ -11,8 +11,8 @@
 
 #include "field/world.hpp"
 #include "proto/agent_link.pb.h"
-#include "server/referee.hpp"
-#include "server/scenario.hpp"
+#include "server/match/referee.hpp"
+#include "server/runtime/scenario.hpp"
 #include "strategy/strategy.hpp"
 
 namespace omni::server {

@@ -5,9 +5,15 @@
 #include <chrono>
 #include <functional>
 
-#include "server/tick_loop.hpp"
+#include "server/runtime/tick_loop.hpp"
 
 namespace omni::server {
+
+/// Which clock a run uses (DESIGN.md "Timing").
+enum class Clock { lockstep, realtime };
+
+/// "lockstep" / "realtime".
+const char* to_string(Clock clock);
 
 /// Runs ticks until max_sim_s, the scenario finishes, or *stop becomes true.
 /// Returns the wall time it took [s].
