@@ -34,7 +34,7 @@ struct RecorderRig {
   std::unique_ptr<omni::server::MatchRecorder> recorder;
   std::vector<omni::proto::WheelOutput> outputs;
   std::vector<omni::server::HighLevelCommand> commands;
-  std::unique_ptr<bool[]> received;
+  std::vector<omni::server::OutputFate> fates;
   std::string path;
 
   RecorderRig() {
@@ -44,21 +44,30 @@ struct RecorderRig {
     setup = std::move(omni::server::setup_match(options)).value();
     path = "/tmp/omniteam_replay_bench_" + std::to_string(::getpid()) + ".omlog";
     writer = std::move(omni::replay::LogWriter::open(path, omni::server::make_log_header(options, setup, 1.0 / 60))).value();
-    recorder = std::move(omni::server::MatchRecorder::create(*writer, *setup.world, *setup.match, {}, 0.001)).value();
+    recorder =
+        std::move(omni::server::MatchRecorder::create(*writer, *setup.world, *setup.match, {}, options.control_period)).value();
     const int robots = setup.world->robot_count();
     outputs.resize(static_cast<std::size_t>(robots));
     commands.resize(static_cast<std::size_t>(robots));
-    received = std::make_unique<bool[]>(static_cast<std::size_t>(robots));
+    fates.assign(static_cast<std::size_t>(robots), omni::server::OutputFate::answered);
     std::mt19937 random(1);
     std::uniform_real_distribution<double> volts(-6.0, 6.0);
     for (int r = 0; r < robots; ++r) {
-      received[static_cast<std::size_t>(r)] = true;
       omni::proto::WheelOutput& out = outputs[static_cast<std::size_t>(r)];
       for (int w = 0; w < 4; ++w) out.add_voltage_v(volts(random));
       for (int w = 0; w < 4; ++w) out.mutable_status()->add_wheel_health(omni::proto::WHEEL_HEALTH_OK);
       out.mutable_status()->mutable_capability()->set_speed_scale(1.0);
       out.mutable_status()->set_slip_residual_mps(0.01);
     }
+  }
+  // The loop's record of a tick at which every robot answered.
+  omni::server::TickRecord record(std::uint64_t tick, std::span<const omni::proto::WheelOutput> answers) const {
+    omni::server::TickRecord r;
+    r.tick = tick;
+    r.commands = commands;
+    r.outputs = answers;
+    r.fates = fates;
+    return r;
   }
   ~RecorderRig() {
     (void)recorder->finish("benchmark");
@@ -79,16 +88,14 @@ void BM_RecordControlTick(benchmark::State& state) {
     }
   }
   std::uint64_t tick = 0;
-  const std::span<const bool> received(rig.received.get(), robots);
   for (auto _ : state) {
     std::vector<omni::proto::WheelOutput>& outputs = sets[tick % sets.size()];
     for (omni::proto::WheelOutput& out : outputs) out.set_tick(tick);  // answers to this tick (lockstep)
-    rig.recorder->record_outputs(tick, outputs, received);
+    rig.recorder->after_tick(rig.record(tick, outputs), *rig.setup.world);
     ++tick;
     if (tick % 17 == 0) {
       state.PauseTiming();
-      const omni::server::ScenarioContext context{rig.outputs, {}, {}, {}, 1.0 / 60};
-      rig.recorder->record_frame(tick, context, rig.commands);
+      rig.recorder->at_vision(rig.record(tick, rig.outputs), *rig.setup.world);
       state.ResumeTiming();
     }
   }
@@ -98,10 +105,9 @@ BENCHMARK(BM_RecordControlTick);
 
 void BM_RecordVisionFrame(benchmark::State& state) {
   RecorderRig rig;
-  const omni::server::ScenarioContext context{rig.outputs, {}, {}, {}, 1.0 / 60};
   std::uint64_t tick = 0;
   for (auto _ : state) {
-    rig.recorder->record_frame(tick, context, rig.commands);
+    rig.recorder->at_vision(rig.record(tick, rig.outputs), *rig.setup.world);
     tick += 17;
   }
   state.SetLabel("22 robots, ball, events: capture + encode + hand-over");

@@ -8,10 +8,11 @@
 #   harness/  the in-process link: links the runtime and the firmware on purpose, so no
 #             server library does
 # and the omniteam-server executable.
-add_library(omni_server_runtime runtime/tick_loop.cpp runtime/clock_driver.cpp runtime/scenario.cpp runtime/robot_description.cpp)
+add_library(omni_server_runtime runtime/tick_loop.cpp runtime/tick_record.cpp runtime/event.cpp runtime/clock_driver.cpp
+                                runtime/scenario.cpp runtime/robot_description.cpp)
 add_library(omni::server_runtime ALIAS omni_server_runtime)
 omni_include_root(omni_server_runtime server/runtime)
-target_link_libraries(omni_server_runtime PUBLIC omni::core omni::field omni::proto PRIVATE omni::warnings)
+target_link_libraries(omni_server_runtime PUBLIC omni::core omni::field omni::proto omni::strategy PRIVATE omni::warnings)
 
 add_library(omni_server_link link/agent_hub.cpp link/link_report.cpp)
 add_library(omni::server_link ALIAS omni_server_link)

@@ -159,7 +159,12 @@ int main(int argc, char** argv) {
     match_options.inproc_agents = agents == "inproc";
     match_options.port = static_cast<std::uint16_t>(port);
     match_options.token = token;
-    match_options.control_period_s = control_period_ms / 1000.0;
+    omni::Result<omni::ControlPeriod> period = omni::ControlPeriod::from_seconds(control_period_ms / 1000.0);
+    if (!period) {
+      std::fprintf(stderr, "omniteam-server: --control-period-ms: %s\n", period.error().message.c_str());
+      return 1;
+    }
+    match_options.control_period = period.value();
     match_options.register_timeout_s = register_timeout_s;
     match_options.lockstep_deadline_s = deadline_ms / 1000.0;
     match_options.slow_answer_budget_s = slow_answer_ms / 1000.0;
@@ -222,14 +227,16 @@ int main(int argc, char** argv) {
       throw std::runtime_error(s.error().message);
     }
     omni::server::TickLoopConfig loop_config;
-    loop_config.control_period_s = period_s;
+    omni::Result<omni::ControlPeriod> period = omni::ControlPeriod::from_seconds(period_s);
+    if (!period) throw std::runtime_error(period.error().message);
+    loop_config.control_period = period.value();
     omni::Result<omni::server::TickLoop> loop =
         omni::server::TickLoop::create(world.value(), hub.value(), *scenario.value(), loop_config);
     if (!loop) throw std::runtime_error(loop.error().message);
 
     const double wall_s = hub_config.clock == omni::server::Clock::lockstep
-                              ? omni::server::run_lockstep(loop.value(), duration_s, period_s, &g_stop)
-                              : omni::server::run_realtime(loop.value(), duration_s, period_s, &g_stop,
+                              ? omni::server::run_lockstep(loop.value(), duration_s, &g_stop)
+                              : omni::server::run_realtime(loop.value(), duration_s, &g_stop,
                                                            [&](std::chrono::steady_clock::time_point until) {
                                                              hub.value().receive_until(until);
                                                            });

@@ -13,15 +13,6 @@
 
 namespace omni::strategy {
 
-/// What reaches a robot: a velocity in its frame R, kicker and dribbler.
-struct RobotOrder {
-  double vx_mps = 0.0;
-  double vy_mps = 0.0;
-  double omega_radps = 0.0;
-  double kick_speed_mps = 0.0;
-  bool dribbler_on = false;
-};
-
 struct HostLimits {
   double max_speed_mps = 3.0;              ///< faster target-pose motion is capped
   double max_acceleration_mps2 = 3.0;      ///< target-pose velocity changes at most this fast

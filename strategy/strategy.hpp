@@ -21,6 +21,16 @@ enum class GameState : std::uint8_t {
   free_kick,  ///< the kicking team takes it; the others keep 0.5 m from the ball
 };
 
+/// What reaches a robot: a velocity in its frame R, kicker and dribbler — what a
+/// strategy's command becomes after the host, and what the server sends the agent.
+struct RobotOrder {
+  double vx_mps = 0.0;
+  double vy_mps = 0.0;
+  double omega_radps = 0.0;
+  double kick_speed_mps = 0.0;
+  bool dribbler_on = false;
+};
+
 /// What the health monitor knows about a robot of the team (DESIGN.md "Health monitor").
 enum class RobotHealth : std::uint8_t { healthy, slipping, degraded, non_omnidirectional, unresponsive };
 

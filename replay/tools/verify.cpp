@@ -102,10 +102,33 @@ class LogStream {
   std::uint64_t frames_read_ = 0;
 };
 
-// The agents, as the log remembers them.
+// The agents, as the log remembers them: their answers, the answers the live loop refused,
+// and the robots the live link had given up on (its link_given_up / link_restored events).
 class ReplayLink final : public server::AgentLink {
  public:
-  ReplayLink(LogStream& stream, const field::World& world) : stream_(stream), world_(world) {}
+  ReplayLink(LogStream& stream, const field::World& world, const server::Match& match)
+      : stream_(stream), world_(world), match_(match), refused_(static_cast<std::size_t>(world.robot_count()), false) {}
+
+  std::span<const std::string> given_up_at(std::uint64_t tick) override {
+    // Everything the live run recorded at this vision tick has to be read first.
+    (void)stream_.fill([&] { return stream_.read_through_vision_tick(tick); });
+    auto& link_events = stream_.link_events();
+    while (!link_events.empty() && link_events.front().tick() <= tick) {
+      const proto::log::Event& e = link_events.front();
+      if (given_up_.empty()) given_up_.resize(static_cast<std::size_t>(world_.robot_count()));
+      for (int r = 0; r < world_.robot_count(); ++r) {
+        if (server::to_string(match_.team_of(r)) == e.team() && match_.number_of(r) == e.robot()) {
+          given_up_[static_cast<std::size_t>(r)] =
+              e.kind() == server::to_string(server::EventKind::link_given_up) ? e.detail() : std::string();
+        }
+      }
+      link_events.pop_front();
+    }
+    return given_up_;
+  }
+  std::span<const bool> refused_upstream() const override {
+    return {reinterpret_cast<const bool*>(refused_.data()), refused_.size()};
+  }
 
   void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
                 std::span<bool> received) override {
@@ -124,6 +147,7 @@ class ReplayLink final : public server::AgentLink {
     for (int r = 0; r < world_.robot_count(); ++r) {
       const auto i = static_cast<std::size_t>(r);
       received[i] = control.received(r);
+      refused_[i] = false;
       if (!received[i]) continue;
       const LoggedAnswer& answer = control.answer(r);
       proto::WheelOutput& out = outputs[i];
@@ -133,7 +157,7 @@ class ReplayLink final : public server::AgentLink {
       for (int w = 0; w < world_.robot(r).wheel_count; ++w) {
         out.add_voltage_v(field::pwm_voltage(motor, answer.duty[static_cast<std::size_t>(w)]));
       }
-      if (answer.refused) out.set_voltage_v(0, std::numeric_limits<double>::quiet_NaN());
+      refused_[i] = answer.refused;
       out.set_kick_speed_mps(answer.kick_speed_mps);
       out.set_dribbler_on(answer.dribbler_on);
       proto::AgentStatus& status = *out.mutable_status();
@@ -151,6 +175,9 @@ class ReplayLink final : public server::AgentLink {
  private:
   LogStream& stream_;
   const field::World& world_;
+  const server::Match& match_;
+  std::vector<unsigned char> refused_;  // per robot, for the last exchange (not vector<bool>: a span)
+  std::vector<std::string> given_up_;   // per robot, from the log's link events (empty: none yet)
   bool exhausted_ = false;
   std::uint64_t exhausted_at_ = 0;
 };
@@ -206,31 +233,14 @@ std::string describe_difference(const WorldFrame& recorded, const WorldFrame& no
   return text;
 }
 
-// The match, checking each frame it reaches against the log.
-class CheckingScenario final : public server::Scenario {
+// Checks each frame the re-simulation reaches against the log (an observer of the loop).
+class FrameChecker final : public server::TickObserver {
  public:
-  CheckingScenario(server::Match& match, LogStream& stream, const proto::log::LogHeader& header)
-      : match_(match), stream_(stream), header_(header), period_(control_period_s(header)) {}
+  FrameChecker(const server::Match& match, LogStream& stream, const proto::log::LogHeader& header, ControlPeriod period)
+      : match_(match), stream_(stream), header_(header), period_(period) {}
 
-  void command(field::World& world, const server::ScenarioContext& context,
-               std::span<server::HighLevelCommand> commands) override {
-    const auto tick = static_cast<std::uint64_t>(std::llround(world.time_s() / period_));
-    // The robots the live link had given up on at this tick, as the log recorded them.
-    (void)stream_.fill([&] { return stream_.read_through_vision_tick(tick); });
-    auto& link_events = stream_.link_events();
-    while (!link_events.empty() && link_events.front().tick() <= tick) {
-      const proto::log::Event& e = link_events.front();
-      if (given_up_.empty()) given_up_.resize(static_cast<std::size_t>(world.robot_count()));
-      for (int r = 0; r < world.robot_count(); ++r) {
-        if (server::to_string(match_.team_of(r)) == e.team() && match_.number_of(r) == e.robot()) {
-          given_up_[static_cast<std::size_t>(r)] = e.kind() == "link_given_up" ? e.detail() : std::string();
-        }
-      }
-      link_events.pop_front();
-    }
-    server::ScenarioContext replayed = context;
-    if (!given_up_.empty()) replayed.link_given_up = given_up_;
-    match_.command(world, replayed, commands);
+  void at_vision(const server::TickRecord& record, const field::World& world) override {
+    const std::uint64_t tick = record.tick;
     auto& frames = stream_.frames();
     if (!stream_.fill([&] { return !frames.empty(); })) {
       done_ = true;
@@ -250,14 +260,15 @@ class CheckingScenario final : public server::Scenario {
     last_time_s_ = world.time_s();
     if (recorded.state_hash == world.state_hash()) return;
     diverged_ = true;
-    const WorldFrame now = quantised(server::capture_frame(world, match_, context.outputs, commands, tick, period_));
+    const WorldFrame now =
+        quantised(server::capture_frame(world, match_, record.outputs, record.commands, tick, period_));
     char head[160];
     std::snprintf(head, sizeof head, "t = %.3f s (tick %llu): state hash %016llx recorded, %016llx re-simulated; ",
                   world.time_s(), static_cast<unsigned long long>(tick), static_cast<unsigned long long>(recorded.state_hash),
                   static_cast<unsigned long long>(world.state_hash()));
     divergence_ = head + describe_difference(recorded, now, header_);
   }
-  bool finished() const override { return done_ || diverged_; }
+  bool halted() const override { return done_ || diverged_; }
 
   bool diverged() const { return diverged_; }
   const std::string& divergence() const { return divergence_; }
@@ -265,11 +276,10 @@ class CheckingScenario final : public server::Scenario {
   double last_time_s() const { return last_time_s_; }
 
  private:
-  server::Match& match_;
+  const server::Match& match_;
   LogStream& stream_;
   const proto::log::LogHeader& header_;
-  double period_;
-  std::vector<std::string> given_up_;  // per robot, from the log's link events
+  ControlPeriod period_;
   bool done_ = false;
   bool diverged_ = false;
   std::string divergence_;
@@ -319,23 +329,25 @@ Result<VerifyReport> verify_log(const std::string& path, const VerifyPlugins& pl
                  " robots; the rebuilt match has " + std::to_string(world.robot_count())};
   }
   LogStream stream(reader);
-  ReplayLink link(stream, world);
-  CheckingScenario scenario(*setup.value().match, stream, reader.header());
+  server::Match& match = *setup.value().match;
+  ReplayLink link(stream, world, match);
+  FrameChecker checker(match, stream, reader.header(), options.value().control_period);
   server::TickLoopConfig config;
-  config.control_period_s = options.value().control_period_s;
+  config.control_period = options.value().control_period;
   if (reader.header().vision_period_s() > 0) config.vision_period_s = reader.header().vision_period_s();
-  Result<server::TickLoop> loop = server::TickLoop::create(world, link, scenario, config);
+  Result<server::TickLoop> loop = server::TickLoop::create(world, link, match, config);
   if (!loop) return Error{"'" + path + "': " + loop.error().message};
+  loop.value().observe(checker);
   const double max_s = 2 * options.value().match.referee.half_s + 1.0;
-  const auto max_ticks = static_cast<std::uint64_t>(std::llround(max_s / config.control_period_s));
-  while (loop.value().control_tick() < max_ticks && !scenario.finished() && !link.exhausted()) loop.value().tick();
+  const std::uint64_t max_ticks = config.control_period.ticks_in(max_s);
+  while (loop.value().control_tick() < max_ticks && !loop.value().finished() && !link.exhausted()) loop.value().tick();
 
   VerifyReport report;
-  report.frames_checked = scenario.checked();
+  report.frames_checked = checker.checked();
   report.frames_in_log = stream.frames_read();
-  report.sim_time_s = scenario.last_time_s();
-  report.matches = !scenario.diverged() && scenario.checked() > 0;
-  report.divergence = scenario.diverged() ? scenario.divergence() : scenario.checked() == 0 ? "the log holds no frame" : "";
+  report.sim_time_s = checker.last_time_s();
+  report.matches = !checker.diverged() && checker.checked() > 0;
+  report.divergence = checker.diverged() ? checker.divergence() : checker.checked() == 0 ? "the log holds no frame" : "";
   if (!stream.problem().empty()) {
     report.note = "the log ends early: " + stream.problem();
   } else if (!reader.index()) {

@@ -130,7 +130,11 @@ class AgentHub final : public AgentLink {
   void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
                 std::span<bool> received) override;
   /// Lockstep: per robot, why the hub stopped waiting for its agent ("" while it waits).
-  std::span<const std::string> given_up() const override { return given_up_; }
+  std::span<const std::string> given_up() const { return given_up_; }
+  std::span<const std::string> given_up_at(std::uint64_t tick) override {
+    (void)tick;
+    return given_up_;
+  }
   /// Tells every registered agent the match is over (a few times: UDP may drop one).
   void send_match_over(const std::string& reason);
   /// Realtime: keeps receiving until `deadline` (instead of sleeping), so answers are
@@ -140,7 +144,7 @@ class AgentHub final : public AgentLink {
   const std::vector<float>& latencies_s() const { return latencies_s_; }
   /// Drops a robot's agent binding (it is out of play); its datagrams count as unregistered.
   /// A fresh agent may then register for the robot (a rejoin).
-  void release(int robot);
+  void release(int robot) override;
 
   const std::vector<RobotLinkCounters>& robot_counters() const { return robot_counters_; }
   const HubCounters& counters() const { return counters_; }

@@ -29,15 +29,16 @@ void HealthMonitor::change(int robot, strategy::RobotHealth state, const std::st
   r.reason = reason;
   r.max_commanded_speed_mps_since_change = 0.0;
   r.history.push_back({time_s, state, reason});
-  events_.push_back({time_s, "health", to_string(team_[static_cast<std::size_t>(robot)]),
-                     number_[static_cast<std::size_t>(robot)], std::string(strategy::to_string(state)) + ": " + reason});
+  events_.push_back({time_s, EventKind::health, to_string(team_[static_cast<std::size_t>(robot)]),
+                     number_[static_cast<std::size_t>(robot)], std::string(strategy::to_string(state)) + ": " + reason,
+                     state});
 }
 
-void HealthMonitor::observe(field::World& world, std::span<const proto::WheelOutput> outputs,
+void HealthMonitor::observe(const field::World& world, Requests& requests, std::span<const proto::WheelOutput> outputs,
                             std::span<const double> last_answer_time_s,
                             std::span<const std::uint64_t> consecutive_missed,
-                            std::span<const HighLevelCommand> commanded, std::vector<int>* removed,
-                            std::span<const std::string> link_given_up, bool stoppage) {
+                            std::span<const HighLevelCommand> commanded, std::span<const std::string> link_given_up,
+                            bool stoppage) {
   const double now = world.time_s();
   for (int i = 0; i < world.robot_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
@@ -49,7 +50,7 @@ void HealthMonitor::observe(field::World& world, std::span<const proto::WheelOut
       const bool answering = last_answer_time_s[k] > record.removed_at_s && now - last_answer_time_s[k] <= config_.unresponsive_s &&
                              (k >= consecutive_missed.size() || consecutive_missed[k] == 0);
       if (stoppage && answering && !given_up) {
-        (void)world.set_robot_present(i, true, entry_pose(world, i, team_[k], number_[k]));
+        requests.put_back(i, entry_pose(world, i, team_[k], number_[k]));
         record.removed = false;
         record.speed_scale = 1.0;
         record.omnidirectional = true;
@@ -57,7 +58,7 @@ void HealthMonitor::observe(field::World& world, std::span<const proto::WheelOut
         last_slip_s_[k] = -1e9;
         not_moving_since_s_[k] = -1.0;
         change(i, strategy::RobotHealth::healthy, "its agent rejoined", now);
-        events_.push_back({now, "adaptation", to_string(team_[k]), number_[k], "back in play at the touch line"});
+        events_.push_back({now, EventKind::adaptation, to_string(team_[k]), number_[k], "back in play at the touch line"});
       }
       continue;
     }
@@ -75,9 +76,8 @@ void HealthMonitor::observe(field::World& world, std::span<const proto::WheelOut
              now);
       record.removed = true;
       record.removed_at_s = now;
-      (void)world.set_robot_present(i, false);
-      events_.push_back({now, "adaptation", to_string(team_[k]), number_[k], "stopped and taken out of play"});
-      if (removed != nullptr) removed->push_back(i);
+      requests.take_out(i);
+      events_.push_back({now, EventKind::adaptation, to_string(team_[k]), number_[k], "stopped and taken out of play"});
       continue;
     }
     const proto::AgentStatus& status = outputs[k].status();

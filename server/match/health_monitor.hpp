@@ -49,16 +49,17 @@ class HealthMonitor {
   HealthMonitor(HealthMonitorConfig config, std::vector<TeamColor> team, std::vector<int> number);
 
   /// Classifies each robot from its last answer (status) and when it came (sim time).
-  /// Takes unresponsive robots out of play (world) and reports them in `removed`: silent
+  /// Takes unresponsive robots out of play (a take-out request: the link releases the
+  /// agent too): silent
   /// for unresponsive_s, max_consecutive_missed deadlines missed in a row, or given up by
   /// the link (`link_given_up[i]` non-empty: its reason, e.g. persistently slow answers).
   /// A robot taken out whose agent answers again (a fresh agent registered for it) is
   /// put back at the next stoppage (`stoppage`: play is stopped), on its own half of the
   /// touch line at the halfway line, as a substitute comes on.
-  void observe(field::World& world, std::span<const proto::WheelOutput> outputs,
+  void observe(const field::World& world, Requests& requests, std::span<const proto::WheelOutput> outputs,
                std::span<const double> last_answer_time_s, std::span<const std::uint64_t> consecutive_missed,
-               std::span<const HighLevelCommand> commanded, std::vector<int>* removed,
-               std::span<const std::string> link_given_up = {}, bool stoppage = false);
+               std::span<const HighLevelCommand> commanded, std::span<const std::string> link_given_up = {},
+               bool stoppage = false);
 
   /// Where robot i comes back on: its own half, on the touch line (−y side) near the
   /// halfway line, facing into the field.

@@ -80,12 +80,13 @@ void Match::capture(const field::World& world) {
   f.ball_velocity = b.velocity_field;
 }
 
-void Match::record(std::vector<MatchEvent> events) {
+void Match::record(std::vector<MatchEvent> events, Requests& requests) {
   for (MatchEvent& e : events) {
     if (config_.print_events) {
-      std::fprintf(stderr, "[%7.2f s] %-13s %s%s%s %s\n", e.time_s, e.kind.c_str(), e.team.c_str(),
+      std::fprintf(stderr, "[%7.2f s] %-13s %s%s%s %s\n", e.time_s, to_string(e.kind), e.team.c_str(),
                    e.robot >= 0 ? " " : "", e.robot >= 0 ? std::to_string(e.robot).c_str() : "", e.detail.c_str());
     }
+    requests.report(e);
     events_.push_back(std::move(e));
   }
 }
@@ -130,28 +131,25 @@ strategy::WorldSnapshot Match::snapshot(const field::World& world, TeamColor tea
   return s;
 }
 
-void Match::command(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands) {
-  referee_.update(world);
-  record(referee_.take_events());
-  std::vector<int> removed;
-  monitor_.observe(world, context.outputs, context.last_answer_time_s, context.consecutive_missed, previous_, &removed,
+void Match::command(const field::World& world, const ScenarioContext& context, Requests& requests,
+                    std::span<HighLevelCommand> commands) {
+  referee_.update(world, requests);
+  record(referee_.take_events(), requests);
+  monitor_.observe(world, requests, context.outputs, context.last_answer_time_s, context.consecutive_missed, previous_,
                    context.link_given_up, referee_.state() == strategy::GameState::stopped);
-  record(monitor_.take_events());
-  if (removed_callback_) {
-    for (int robot : removed) removed_callback_(robot);
-  }
+  record(monitor_.take_events(), requests);
   capture(world);
   for (strategy::StrategyHost* host : {blue_.get(), yellow_.get()}) {
     const TeamColor team = host == blue_.get() ? TeamColor::blue : TeamColor::yellow;
     const std::vector<strategy::RobotOrder>& orders = host->tick(snapshot(world, team), context.vision_period_s);
     for (const strategy::StrategyError& error : host->take_new_errors()) {
-      record({{error.time_s, "strategy_error", to_string(team), -1, error.message}});
+      record({{error.time_s, EventKind::strategy_error, to_string(team), -1, error.message}}, requests);
     }
     int k = 0;
     for (std::size_t i = 0; i < team_.size(); ++i) {
       if (team_[i] != team) continue;
       const strategy::RobotOrder& o = orders[static_cast<std::size_t>(k++)];
-      HighLevelCommand wanted{o.vx_mps, o.vy_mps, o.omega_radps, o.kick_speed_mps, o.dribbler_on};
+      HighLevelCommand wanted = o;
       if (referee_.state() == strategy::GameState::stopped || referee_.finished()) wanted = {};
       commands[i] = monitor_.adapt(static_cast<int>(i), wanted, previous_[i], context.vision_period_s,
                                    world.robot(static_cast<int>(i)));

@@ -1,9 +1,9 @@
 #pragma once
 // A match: two strategies (one per team, each in its host), the referee and the health
 // monitor, as the tick loop's command source at vision rate. Phases each vision tick:
-// referee → monitor → snapshots → strategies → adaptation → commands.
+// referee → monitor (both through the tick's requests) → snapshots → strategies →
+// adaptation → commands.
 
-#include <functional>
 #include <memory>
 #include <random>
 #include <string>
@@ -41,11 +41,9 @@ class Match final : public Scenario {
   /// Errors: unknown strategy names, a world that does not hold 2 × robots_per_team robots.
   static Result<std::unique_ptr<Match>> create(const MatchConfig& config, const field::World& world);
 
-  void command(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands) override;
+  void command(const field::World& world, const ScenarioContext& context, Requests& requests,
+               std::span<HighLevelCommand> commands) override;
   bool finished() const override { return referee_.finished(); }
-
-  /// Called when the monitor takes a robot out of play (the hub stops expecting it).
-  void on_robot_removed(std::function<void(int robot)> callback) { removed_callback_ = std::move(callback); }
 
   const Referee& referee() const { return referee_; }
   const HealthMonitor& monitor() const { return monitor_; }
@@ -58,7 +56,7 @@ class Match final : public Scenario {
   Match(const MatchConfig& config, std::vector<TeamColor> team, std::vector<int> number,
         std::unique_ptr<strategy::StrategyHost> blue, std::unique_ptr<strategy::StrategyHost> yellow);
   strategy::WorldSnapshot snapshot(const field::World& world, TeamColor team) const;
-  void record(std::vector<MatchEvent> events);
+  void record(std::vector<MatchEvent> events, Requests& requests);
 
   MatchConfig config_;
   std::vector<TeamColor> team_;
@@ -80,7 +78,6 @@ class Match final : public Scenario {
   std::size_t captured_ = 0;
   std::mt19937_64 vision_rng_;
   std::vector<MatchEvent> events_;
-  std::function<void(int)> removed_callback_;
 };
 
 }  // namespace omni::server

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/result.hpp"
+#include "core/sim_time.hpp"
 #include "server/link/agent_hub.hpp"
 #include "server/match/match.hpp"
 
@@ -21,7 +22,7 @@ struct MatchRunOptions {
   bool inproc_agents = false;          ///< agents inside the server (no sockets), lockstep only
   std::uint16_t port = 0;
   std::string token;
-  double control_period_s = 0.001;
+  ControlPeriod control_period = ControlPeriod::one_millisecond();
   double register_timeout_s = 20.0;
   /// A missed answer waits this long (3 in a row: unresponsive). At most half the agents'
   /// 1 s server-silence limit, so the other agents keep hearing from the server meanwhile.

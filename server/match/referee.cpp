@@ -18,10 +18,9 @@ const char* to_string(TeamColor team) { return team == TeamColor::blue ? "blue" 
 Referee::Referee(RefereeConfig config, std::vector<TeamColor> robot_team, std::vector<int> robot_number)
     : config_(config), team_(std::move(robot_team)), number_(std::move(robot_number)) {}
 
-void Referee::event(double time_s, const std::string& kind, const std::string& team, int robot,
-                    const std::string& detail) {
+void Referee::event(double time_s, EventKind kind, const std::string& team, int robot, const std::string& detail) {
   MatchEvent e{time_s, kind, team, robot, detail};
-  if (kind == "goal") goal_events_.push_back(e);
+  if (kind == EventKind::goal) goal_events_.push_back(e);
   events_.push_back(std::move(e));
 }
 
@@ -31,7 +30,7 @@ std::vector<MatchEvent> Referee::take_events() {
   return out;
 }
 
-void Referee::place_robots_for_kickoff(field::World& world) {
+void Referee::place_robots_for_kickoff(const field::World& world, Requests& requests) {
   // Each team in its own half, in a fixed formation; the kicking team's first field
   // player just behind the ball.
   const field::FieldSpec& f = world.field();
@@ -55,50 +54,51 @@ void Referee::place_robots_for_kickoff(field::World& world) {
       }
     }
     const double facing = team == TeamColor::blue ? 0.0 : std::numbers::pi;
-    (void)world.place_robot(r, {x, y, facing});
+    requests.place_robot(r, {x, y, facing});
   }
-  world.place_ball({0.0, 0.0});
+  requests.place_ball({0.0, 0.0});
 }
 
-void Referee::start_kickoff(field::World& world, TeamColor team) {
+void Referee::start_kickoff(const field::World& world, Requests& requests, TeamColor team) {
   kicking_ = team;
-  place_robots_for_kickoff(world);
+  place_robots_for_kickoff(world, requests);
   state_ = strategy::GameState::stopped;
   pause_until_s_ = world.time_s() + config_.restart_pause_s;
   after_pause_ = strategy::GameState::kickoff;
   restart_spot_ = {0.0, 0.0};
-  event(world.time_s(), "kickoff", to_string(team), -1, "");
+  event(world.time_s(), EventKind::kickoff, to_string(team), -1, "");
 }
 
-void Referee::start_free_kick(field::World& world, TeamColor team, field::Vec2 spot, const std::string& reason) {
+void Referee::start_free_kick(const field::World& world, Requests& requests, TeamColor team, field::Vec2 spot,
+                              const std::string& reason) {
   kicking_ = team;
-  world.place_ball(spot);
+  requests.place_ball(spot);
   state_ = strategy::GameState::stopped;
   pause_until_s_ = world.time_s() + config_.restart_pause_s;
   after_pause_ = strategy::GameState::free_kick;
   restart_spot_ = spot;
-  event(world.time_s(), "free_kick", to_string(team), -1, reason);
+  event(world.time_s(), EventKind::free_kick, to_string(team), -1, reason);
 }
 
-void Referee::update(field::World& world) {
+void Referee::update(const field::World& world, Requests& requests) {
   const double now = world.time_s();
   if (finished_) return;
   if (!started_) {
     started_ = true;
-    start_kickoff(world, TeamColor::blue);
+    start_kickoff(world, requests, TeamColor::blue);
   }
   // Halves and the final whistle.
   if (now >= config_.half_s * half_) {
     if (half_ == 2) {
       finished_ = true;
       state_ = strategy::GameState::stopped;
-      event(now, "final_whistle", "", -1,
+      event(now, EventKind::final_whistle, "", -1,
             "blue " + std::to_string(blue_goals_) + " : " + std::to_string(yellow_goals_) + " yellow");
       return;
     }
     half_ = 2;
-    event(now, "half_time", "", -1, "");
-    start_kickoff(world, TeamColor::yellow);
+    event(now, EventKind::half_time, "", -1, "");
+    start_kickoff(world, requests, TeamColor::yellow);
     return;
   }
   // Robots that left the field (pushed over the boundary) are put back at its edge.
@@ -109,9 +109,9 @@ void Referee::update(field::World& world) {
     const double lx = f.length_m / 2 + f.boundary_width_m - 0.1;
     const double ly = f.width_m / 2 + f.boundary_width_m - 0.1;
     if (std::abs(robot.pose_field.x_m) > lx || std::abs(robot.pose_field.y_m) > ly) {
-      (void)world.place_robot(r, {std::clamp(robot.pose_field.x_m, -lx + 0.2, lx - 0.2),
+      requests.place_robot(r, {std::clamp(robot.pose_field.x_m, -lx + 0.2, lx - 0.2),
                                   std::clamp(robot.pose_field.y_m, -ly + 0.2, ly - 0.2), robot.pose_field.orientation_rad});
-      event(now, "robot_placed", to_string(team_[static_cast<std::size_t>(r)]), number_[static_cast<std::size_t>(r)],
+      event(now, EventKind::robot_placed, to_string(team_[static_cast<std::size_t>(r)]), number_[static_cast<std::size_t>(r)],
             "left the field");
     }
   }
@@ -151,12 +151,12 @@ void Referee::update(field::World& world) {
       by = std::string(to_string(team_[static_cast<std::size_t>(last_touch_)])) + " " +
            std::to_string(number_[static_cast<std::size_t>(last_touch_)]);
     }
-    event(now, "goal", to_string(scorer), last_touch_ >= 0 && team_[static_cast<std::size_t>(last_touch_)] == scorer
+    event(now, EventKind::goal, to_string(scorer), last_touch_ >= 0 && team_[static_cast<std::size_t>(last_touch_)] == scorer
                                                ? number_[static_cast<std::size_t>(last_touch_)]
                                                : -1,
           "last touch: " + (by.empty() ? std::string("nobody") : by) + "; blue " + std::to_string(blue_goals_) + " : " +
               std::to_string(yellow_goals_) + " yellow");
-    start_kickoff(world, scorer == TeamColor::blue ? TeamColor::yellow : TeamColor::blue);
+    start_kickoff(world, requests, scorer == TeamColor::blue ? TeamColor::yellow : TeamColor::blue);
     return;
   }
   // Out of the field (not a goal): free kick for the other team, 0.2 m inside.
@@ -165,8 +165,8 @@ void Referee::update(field::World& world) {
     const double my = f.width_m / 2 - 0.2;
     const field::Vec2 spot{std::clamp(ball.position_field.x, -mx, mx), std::clamp(ball.position_field.y, -my, my)};
     const TeamColor toucher = last_touch_ >= 0 ? team_[static_cast<std::size_t>(last_touch_)] : kicking_;
-    event(now, "ball_out", to_string(toucher), -1, "");
-    start_free_kick(world, toucher == TeamColor::blue ? TeamColor::yellow : TeamColor::blue, spot, "ball out");
+    event(now, EventKind::ball_out, to_string(toucher), -1, "");
+    start_free_kick(world, requests, toucher == TeamColor::blue ? TeamColor::yellow : TeamColor::blue, spot, "ball out");
     return;
   }
   // No progress: the ball stuck (in a pile, between robots): drop it where it is, for the
@@ -175,7 +175,7 @@ void Referee::update(field::World& world) {
     progress_spot_ = ball.position_field;
     progress_since_s_ = now;
   } else if (now - progress_since_s_ > config_.no_progress_s) {
-    event(now, "no_progress", "", -1, "ball did not move for " + std::to_string(config_.no_progress_s) + " s");
+    event(now, EventKind::no_progress, "", -1, "ball did not move for " + std::to_string(config_.no_progress_s) + " s");
     const TeamColor toucher = last_touch_ >= 0 ? team_[static_cast<std::size_t>(last_touch_)] : kicking_;
     // Move robots that crowd the spot out of the way, as a referee would.
     for (int r = 0; r < world.robot_count(); ++r) {
@@ -185,13 +185,13 @@ void Referee::update(field::World& world) {
       if (robot.present && d < 0.5) {
         const double ax = d > 1e-6 ? (p.x - ball.position_field.x) / d : 1.0;
         const double ay = d > 1e-6 ? (p.y - ball.position_field.y) / d : 0.0;
-        (void)world.place_robot(r, {ball.position_field.x + 0.6 * ax, ball.position_field.y + 0.6 * ay,
+        requests.place_robot(r, {ball.position_field.x + 0.6 * ax, ball.position_field.y + 0.6 * ay,
                                     robot.pose_field.orientation_rad});
       }
     }
     const double mx = f.length_m / 2 - 0.3;
     const double my = f.width_m / 2 - 0.3;
-    start_free_kick(world, toucher == TeamColor::blue ? TeamColor::yellow : TeamColor::blue,
+    start_free_kick(world, requests, toucher == TeamColor::blue ? TeamColor::yellow : TeamColor::blue,
                     {std::clamp(ball.position_field.x, -mx, mx), std::clamp(ball.position_field.y, -my, my)}, "no progress");
   }
 }

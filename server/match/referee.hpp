@@ -2,27 +2,22 @@
 // The match's referee: kick-off, goals and the restart after them, ball out of the field
 // (placement and a free kick for the other team), no progress (a dropped ball), robots
 // off the field put back, halves and the final whistle. It acts on the world the way a
-// human referee and ball boy would: it stops play, places ball and robots, restarts.
+// human referee and ball boy would — it stops play, places ball and robots, restarts —
+// through the tick's requests (it never edits the world itself).
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "field/world.hpp"
+#include "server/runtime/event.hpp"
+#include "server/runtime/tick_record.hpp"
 #include "strategy/strategy.hpp"
 
 namespace omni::server {
 
 enum class TeamColor : std::uint8_t { blue, yellow };
 const char* to_string(TeamColor team);
-
-struct MatchEvent {
-  double time_s = 0.0;
-  std::string kind;    ///< "kickoff", "goal", "ball_out", "free_kick", "no_progress", "half_time", "final_whistle", "robot_placed", "health", "adaptation", "strategy_error", "fault", "agent_lost"
-  std::string team;    ///< "blue" / "yellow" / ""
-  int robot = -1;      ///< robot number in its team, or −1
-  std::string detail;
-};
 
 struct RefereeConfig {
   double half_s = 60.0;              ///< length of each half [s of sim time]
@@ -37,8 +32,9 @@ class Referee {
   /// robot_team[i], robot_number[i]: who robot i of the world is. Blue defends −x.
   Referee(RefereeConfig config, std::vector<TeamColor> robot_team, std::vector<int> robot_number);
 
-  /// Once per control tick, before commands are issued. Places ball and robots as needed.
-  void update(field::World& world);
+  /// At each vision tick, before commands are decided. Asks for ball and robot placements
+  /// as needed.
+  void update(const field::World& world, Requests& requests);
 
   strategy::GameState state() const { return state_; }
   TeamColor kicking_team() const { return kicking_; }
@@ -49,10 +45,11 @@ class Referee {
   const std::vector<MatchEvent>& goals_scored() const { return goal_events_; }
 
  private:
-  void start_kickoff(field::World& world, TeamColor team);
-  void start_free_kick(field::World& world, TeamColor team, field::Vec2 spot, const std::string& reason);
-  void place_robots_for_kickoff(field::World& world);
-  void event(double time_s, const std::string& kind, const std::string& team, int robot, const std::string& detail);
+  void start_kickoff(const field::World& world, Requests& requests, TeamColor team);
+  void start_free_kick(const field::World& world, Requests& requests, TeamColor team, field::Vec2 spot,
+                       const std::string& reason);
+  void place_robots_for_kickoff(const field::World& world, Requests& requests);
+  void event(double time_s, EventKind kind, const std::string& team, int robot, const std::string& detail);
 
   RefereeConfig config_;
   std::vector<TeamColor> team_;

@@ -37,7 +37,7 @@ proto::log::LogHeader make_log_header(const MatchRunOptions& options, const Matc
   s.set_blue_strategy(c.blue);
   s.set_yellow_strategy(c.yellow);
   s.set_seed(c.seed);
-  s.set_control_period_s(options.control_period_s);
+  s.set_control_period_s(options.control_period.seconds());
   s.set_half_s(c.referee.half_s);
   s.set_kickoff_timeout_s(c.referee.kickoff_timeout_s);
   s.set_free_kick_timeout_s(c.referee.free_kick_timeout_s);
@@ -98,7 +98,9 @@ Result<MatchRunOptions> options_from_header(const proto::log::LogHeader& header)
   o.match.blue = s.blue_strategy();
   o.match.yellow = s.yellow_strategy();
   o.match.seed = s.seed();
-  o.control_period_s = s.control_period_s();
+  Result<ControlPeriod> period = ControlPeriod::from_seconds(s.control_period_s());
+  if (!period) return Error{"header: " + period.error().message};
+  o.control_period = period.value();
   o.match.referee.half_s = s.half_s();
   o.match.referee.kickoff_timeout_s = s.kickoff_timeout_s();
   o.match.referee.free_kick_timeout_s = s.free_kick_timeout_s();
@@ -115,16 +117,15 @@ Result<MatchRunOptions> options_from_header(const proto::log::LogHeader& header)
   o.match.vision_latency_frames = s.vision_latency_frames();
   for (const std::string& fault : s.faults()) o.faults.push_back(fault);
   o.lockstep_deadline_s = s.lockstep_deadline_s();
-  if (!(o.control_period_s > 0.0)) return Error{"header: control period " + std::to_string(o.control_period_s) + " s"};
   return o;
 }
 
 replay::WorldFrame capture_frame(const field::World& world, const Match& match,
                                  std::span<const proto::WheelOutput> outputs, std::span<const HighLevelCommand> commands,
-                                 std::uint64_t tick, double control_period_s) {
+                                 std::uint64_t tick, ControlPeriod control_period) {
   replay::WorldFrame frame;
   frame.tick = tick;
-  frame.time_s = static_cast<double>(tick) * control_period_s;
+  frame.time_s = control_period.time_at(tick);
   frame.state_hash = world.state_hash();
   frame.blue_goals = match.referee().goals(TeamColor::blue);
   frame.yellow_goals = match.referee().goals(TeamColor::yellow);

@@ -6,6 +6,7 @@
 #include <span>
 #include <string>
 
+#include "core/sim_time.hpp"
 #include "proto/match_log.pb.h"
 #include "replay/format/frame_codec.hpp"
 #include "server/match/match_setup.hpp"
@@ -25,6 +26,6 @@ Result<MatchRunOptions> options_from_header(const proto::log::LogHeader& header)
 /// agent's last status and the monitor's view.
 replay::WorldFrame capture_frame(const field::World& world, const Match& match,
                                  std::span<const proto::WheelOutput> outputs, std::span<const HighLevelCommand> commands,
-                                 std::uint64_t tick, double control_period_s);
+                                 std::uint64_t tick, ControlPeriod control_period);
 
 }  // namespace omni::server

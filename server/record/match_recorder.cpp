@@ -33,23 +33,23 @@ std::vector<int> wheel_counts(const field::World& world) {
 
 Result<std::unique_ptr<MatchRecorder>> MatchRecorder::create(replay::LogWriter& writer, const field::World& world,
                                                              const Match& match, std::vector<ScheduledFault> faults,
-                                                             double control_period_s, int min_missed_run) {
+                                                             ControlPeriod control_period, int min_missed_run) {
   if (world.robot_count() > replay::kMaxLoggedRobots) {
     return Error{"match log: " + std::to_string(world.robot_count()) + " robots; a log holds at most " +
                  std::to_string(replay::kMaxLoggedRobots)};
   }
   return std::unique_ptr<MatchRecorder>(
-      new MatchRecorder(writer, world, match, std::move(faults), control_period_s, min_missed_run));
+      new MatchRecorder(writer, world, match, std::move(faults), control_period, min_missed_run));
 }
 
 MatchRecorder::MatchRecorder(replay::LogWriter& writer, const field::World& world, const Match& match,
-                             std::vector<ScheduledFault> faults, double control_period_s, int min_missed_run)
+                             std::vector<ScheduledFault> faults, ControlPeriod control_period, int min_missed_run)
     : writer_(writer),
       world_(world),
       match_(match),
       faults_(std::move(faults)),
       fault_logged_(faults_.size(), false),
-      control_period_s_(control_period_s),
+      control_period_(control_period),
       min_missed_run_(static_cast<std::uint64_t>(std::max(1, min_missed_run))),
       block_(wheel_counts(world)),
       frames_encoder_(kKeyframeInterval),
@@ -58,32 +58,32 @@ MatchRecorder::MatchRecorder(replay::LogWriter& writer, const field::World& worl
   duties_.reserve(replay::kMaxDutyWheels);
 }
 
-void MatchRecorder::record_outputs(std::uint64_t tick, std::span<const proto::WheelOutput> outputs,
-                                   std::span<const bool> received) {
+void MatchRecorder::after_tick(const TickRecord& record, const field::World& world) {
+  (void)world;
   const ScopeTimer timer(&recording_s_);
+  const std::uint64_t tick = record.tick;
   last_tick_ = tick;
   block_.begin_tick(tick);
   for (int r = 0; r < world_.robot_count(); ++r) {
     const auto i = static_cast<std::size_t>(r);
-    if (!received[i]) {
+    if (record.fates[i] == OutputFate::missed) {
       if (missed_count_[i]++ == 0) missed_since_[i] = tick;
       continue;
     }
     if (missed_count_[i] > 0) end_missed_run(r, "");
-    const proto::WheelOutput& out = outputs[i];
+    const proto::WheelOutput& out = record.outputs[i];
     const field::MotorSpec& motor = world_.robot_spec(r).motor;
     const int wheels = world_.robot(r).wheel_count;
-    // What the tick loop applies: the first `wheels` voltages (missing ones 0), refused
-    // when anything is not finite.
-    bool refused = !std::isfinite(out.kick_speed_mps()) || out.kick_speed_mps() < 0.0;
+    // The first `wheels` voltages as PWM duties (missing ones 0); whether the loop applied
+    // them is the record's fate.
     duties_.clear();
     for (int w = 0; w < wheels; ++w) {
       const double v = w < out.voltage_v_size() ? out.voltage_v(w) : 0.0;
-      if (!std::isfinite(v)) refused = true;
       duties_.push_back(std::isfinite(v) ? field::pwm_duty(motor, v) : 0);
     }
     const std::uint64_t lag = tick >= out.tick() ? tick - out.tick() : 0;
-    block_.add_answer(r, duties_, out.kick_speed_mps(), out.dribbler_on(), lag, out.status(), refused);
+    block_.add_answer(r, duties_, out.kick_speed_mps(), out.dribbler_on(), lag, out.status(),
+                      record.fates[i] == OutputFate::refused);
   }
 }
 
@@ -95,8 +95,8 @@ void MatchRecorder::end_missed_run(int robot, const char* until) {
   }
   proto::log::Event e;
   e.set_tick(missed_since_[i]);
-  e.set_time_s(static_cast<double>(missed_since_[i]) * control_period_s_);
-  e.set_kind("lost_packets");
+  e.set_time_s(control_period_.time_at(missed_since_[i]));
+  e.set_kind(to_string(EventKind::lost_packets));
   e.set_team(to_string(match_.team_of(robot)));
   e.set_robot(match_.number_of(robot));
   e.set_detail("no answer to " + std::to_string(missed_count_[i]) + " control tick(s)" + until);
@@ -109,27 +109,25 @@ void MatchRecorder::flush_block() {
   (void)writer_.append(replay::RecordType::control, block_.take());
 }
 
-void MatchRecorder::write_events(bool final) {
+void MatchRecorder::write_events(std::span<const MatchEvent> events, bool final) {
   const double now = world_.time_s();
   for (std::size_t f = 0; f < faults_.size(); ++f) {
     if (fault_logged_[f] || faults_[f].time_s > now + 1e-9) continue;  // not yet due (or never, at the end)
     fault_logged_[f] = true;
     proto::log::Event e;
     e.set_time_s(faults_[f].time_s);
-    e.set_tick(static_cast<std::uint64_t>(std::llround(faults_[f].time_s / control_period_s_)));
-    e.set_kind("fault");
+    e.set_tick(control_period_.tick_at(faults_[f].time_s));
+    e.set_kind(to_string(EventKind::fault));
     e.set_team(to_string(match_.team_of(faults_[f].fault.robot)));
     e.set_robot(match_.number_of(faults_[f].fault.robot));
     e.set_detail("injected: " + faults_[f].text);
     pending_events_.push_back(std::move(e));
   }
-  const std::vector<MatchEvent>& events = match_.events();
-  for (; match_events_logged_ < events.size(); ++match_events_logged_) {
-    const MatchEvent& m = events[match_events_logged_];
+  for (const MatchEvent& m : events) {
     proto::log::Event e;
     e.set_time_s(m.time_s);
-    e.set_tick(static_cast<std::uint64_t>(std::llround(m.time_s / control_period_s_)));
-    e.set_kind(m.kind);
+    e.set_tick(control_period_.tick_at(m.time_s));
+    e.set_kind(to_string(m.kind));
     e.set_team(m.team);
     e.set_robot(m.robot);
     e.set_detail(m.detail);
@@ -157,8 +155,8 @@ void MatchRecorder::record_link_state(std::uint64_t tick, std::span<const std::s
     link_given_up_[r] = given_up[r];
     proto::log::Event e;
     e.set_tick(tick);
-    e.set_time_s(static_cast<double>(tick) * control_period_s_);
-    e.set_kind(given_up[r].empty() ? "link_restored" : "link_given_up");
+    e.set_time_s(control_period_.time_at(tick));
+    e.set_kind(to_string(given_up[r].empty() ? EventKind::link_restored : EventKind::link_given_up));
     e.set_team(to_string(match_.team_of(static_cast<int>(r))));
     e.set_robot(match_.number_of(static_cast<int>(r)));
     e.set_detail(given_up[r].empty() ? "a fresh agent registered" : given_up[r]);
@@ -166,22 +164,26 @@ void MatchRecorder::record_link_state(std::uint64_t tick, std::span<const std::s
   }
 }
 
-void MatchRecorder::record_frame(std::uint64_t tick, const ScenarioContext& context,
-                                 std::span<const HighLevelCommand> commands) {
+void MatchRecorder::at_vision(const TickRecord& record, const field::World& world) {
+  (void)world;
+  record_link_state(record.tick, record.link_given_up);
   const ScopeTimer timer(&recording_s_);
   writer_.set_play_time(world_.time_s());  // bounds how much play the writer may trail by
   flush_block();
-  const replay::WorldFrame frame = capture_frame(world_, match_, context.outputs, commands, tick, control_period_s_);
-  proto::log::Frame record = frames_encoder_.encode(frame);
-  const bool keyframe = record.keyframe();
-  (void)writer_.append(replay::RecordType::frame, record, keyframe ? std::optional<std::uint64_t>(tick) : std::nullopt);
+  const replay::WorldFrame frame =
+      capture_frame(world_, match_, record.outputs, record.commands, record.tick, control_period_);
+  proto::log::Frame encoded = frames_encoder_.encode(frame);
+  const bool keyframe = encoded.keyframe();
+  (void)writer_.append(replay::RecordType::frame, encoded,
+                       keyframe ? std::optional<std::uint64_t>(record.tick) : std::nullopt);
   ++frames_;
-  write_events(false);
+  write_events(record.events, false);
+  if (!writer_.status().ok()) failed_ = true;
 }
 
 Status MatchRecorder::finish(std::string ended) {
   flush_block();
-  write_events(true);
+  write_events({}, true);
   proto::log::LogEnd end;
   end.set_ticks(last_tick_ + 1);
   end.set_duration_s(world_.time_s());
@@ -192,21 +194,6 @@ Status MatchRecorder::finish(std::string ended) {
   end.set_state_hash(world_.state_hash());
   end.set_ended(std::move(ended));
   return writer_.close(end);
-}
-
-void RecordingLink::exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
-                             std::span<bool> received) {
-  inner_.exchange(ticks, outputs, received);
-  if (!ticks.empty()) recorder_.record_outputs(ticks[0].tick(), outputs, received);
-}
-
-void RecordingScenario::command(field::World& world, const ScenarioContext& context,
-                                std::span<HighLevelCommand> commands) {
-  const auto tick = static_cast<std::uint64_t>(std::llround(world.time_s() / control_period_s_));
-  recorder_.record_link_state(tick, context.link_given_up);
-  inner_.command(world, context, commands);
-  recorder_.record_frame(tick, context, commands);
-  if (!recorder_.status().ok()) failed_ = true;
 }
 
 }  // namespace omni::server

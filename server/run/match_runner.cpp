@@ -5,165 +5,160 @@
 #include <memory>
 
 #include "core/hex.hpp"
-#include "server/runtime/clock_driver.hpp"
 #include "server/link/link_report.hpp"
 #include "server/record/match_recorder.hpp"
+#include "server/runtime/clock_driver.hpp"
 #include "server/runtime/robot_description.hpp"
 #include "server/runtime/tick_loop.hpp"
 
 namespace omni::server {
 namespace {
 
+using SteadyClock = std::chrono::steady_clock;
+
 // Realtime: answers are taken as they come, so one arriving a tick or two late is
 // normal; this many control ticks in a row without any answer is a lost-packets event.
 constexpr int kRealtimeLostRunTicks = 10;
 
-// Ticks the loop, but also shows progress and stops on request.
-class ProgressScenario final : public Scenario {
+// The progress line: score, real-time factor and the degraded robots, once per interval
+// of wall time, read at vision ticks.
+class ProgressLine final : public TickObserver {
  public:
-  ProgressScenario(Match& match, std::function<void()> tick) : match_(match), tick_(std::move(tick)) {}
-  void command(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands) override {
-    match_.command(world, context, commands);
-    tick_();
+  ProgressLine(const Match& match, double interval_s, std::function<void(const std::string&)> print)
+      : match_(match), interval_s_(interval_s), print_(std::move(print)), start_(SteadyClock::now()), last_(start_) {}
+
+  void at_vision(const TickRecord& record, const field::World& world) override {
+    (void)record;
+    if (!print_ || interval_s_ <= 0) return;
+    const auto now = SteadyClock::now();
+    if (std::chrono::duration<double>(now - last_).count() < interval_s_) return;
+    last_ = now;
+    const double wall = std::chrono::duration<double>(now - start_).count();
+    std::string degraded;
+    for (int i = 0; i < world.robot_count(); ++i) {
+      const auto state = match_.monitor().records()[static_cast<std::size_t>(i)].state;
+      if (state == strategy::RobotHealth::healthy || state == strategy::RobotHealth::slipping) continue;
+      degraded += (degraded.empty() ? "" : ", ") + std::string(to_string(match_.team_of(i))) + " " +
+                  std::to_string(match_.number_of(i)) + " " + strategy::to_string(state);
+    }
+    char line[256];
+    std::snprintf(line, sizeof line, "t %6.1f s  blue %d : %d yellow  %.1fx real time%s%s", world.time_s(),
+                  match_.referee().goals(TeamColor::blue), match_.referee().goals(TeamColor::yellow),
+                  wall > 0 ? world.time_s() / wall : 0.0, degraded.empty() ? "" : "  degraded: ", degraded.c_str());
+    print_(line);
   }
-  bool finished() const override { return match_.finished(); }
 
  private:
-  Match& match_;
-  std::function<void()> tick_;
+  const Match& match_;
+  double interval_s_;
+  std::function<void(const std::string&)> print_;
+  SteadyClock::time_point start_;
+  SteadyClock::time_point last_;
 };
 
-}  // namespace
-
-Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunHooks& hooks) {
-  const volatile bool* stop = hooks.stop;
-  const std::function<void(std::uint16_t)>& listening = hooks.listening;
-  const std::function<void(const std::string&)>& progress = hooks.progress;
-  if (options.inproc_agents && !hooks.inproc) {
-    return Error{"in-process agents: this program was built without them (no server::inproc_agents())"};
-  }
-  Result<MatchSetup> setup_result = setup_match(options);
-  if (!setup_result) return setup_result.error();
-  MatchSetup& setup = setup_result.value();
-  const field::WorldSpec& spec = setup.spec;
-  field::World& world = *setup.world;
-  Match& match = *setup.match;
-  const std::vector<ScheduledFault>& faults = setup.faults;
-  const TickLoopConfig loop_config{options.control_period_s, TickLoopConfig{}.vision_period_s};
-
-  // The log is opened before any agent connects: a path that cannot be written stops
-  // the match before it starts.
+// The match log, when one was asked for: opened before any agent connects, so a path that
+// cannot be written stops the match before it starts.
+struct Recording {
   std::unique_ptr<replay::LogWriter> log;
   std::unique_ptr<MatchRecorder> recorder;
-  if (!options.log_path.empty()) {
-    Result<std::unique_ptr<replay::LogWriter>> opened =
-        replay::LogWriter::open(options.log_path, make_log_header(options, setup, loop_config.vision_period_s));
-    if (!opened) return opened.error();
-    log = std::move(opened).value();
-    Result<std::unique_ptr<MatchRecorder>> created =
-        MatchRecorder::create(*log, world, match, faults, options.control_period_s,
-                              options.clock == Clock::lockstep ? 1 : kRealtimeLostRunTicks);
-    if (!created) return created.error();
-    recorder = std::move(created).value();
-  }
+};
 
-  std::vector<RobotSlot> slots;
-  for (int i = 0; i < world.robot_count(); ++i) {
-    slots.push_back({to_string(match.team_of(i)), match.number_of(i), make_welcome(spec.robots[static_cast<std::size_t>(i)].spec,
-                                                                                    options.control_period_s)});
-  }
+Result<Recording> open_recording(const MatchRunOptions& options, const MatchSetup& setup, double vision_period_s) {
+  Recording recording;
+  if (options.log_path.empty()) return recording;
+  Result<std::unique_ptr<replay::LogWriter>> opened =
+      replay::LogWriter::open(options.log_path, make_log_header(options, setup, vision_period_s));
+  if (!opened) return opened.error();
+  recording.log = std::move(opened).value();
+  Result<std::unique_ptr<MatchRecorder>> created =
+      MatchRecorder::create(*recording.log, *setup.world, *setup.match, setup.faults, options.control_period,
+                            options.clock == Clock::lockstep ? 1 : kRealtimeLostRunTicks);
+  if (!created) return created.error();
+  recording.recorder = std::move(created).value();
+  return recording;
+}
+
+// The agents: in process (the hooks' factory), or agent processes over the UDP hub, waited
+// for until every robot has one.
+struct Agents {
   std::unique_ptr<AgentHub> hub;
   std::unique_ptr<AgentLink> inproc;
-  AgentLink* link = nullptr;
+  AgentLink& link() { return hub ? static_cast<AgentLink&>(*hub) : *inproc; }
+};
+
+Result<Agents> connect_agents(const MatchRunOptions& options, const MatchRunHooks& hooks, const MatchSetup& setup) {
+  std::vector<RobotSlot> slots;
+  for (int i = 0; i < setup.world->robot_count(); ++i) {
+    slots.push_back({to_string(setup.match->team_of(i)), setup.match->number_of(i),
+                     make_welcome(setup.spec.robots[static_cast<std::size_t>(i)].spec, options.control_period.seconds())});
+  }
+  Agents agents;
   if (options.inproc_agents) {
     std::vector<proto::Welcome> welcomes;
     for (const RobotSlot& slot : slots) welcomes.push_back(slot.welcome);
     Result<std::unique_ptr<AgentLink>> created = hooks.inproc(welcomes);
     if (!created) return created.error();
-    inproc = std::move(created).value();
-    link = inproc.get();
-  } else {
-    HubConfig config;
-    config.port = options.port;
-    config.token = options.token;
-    config.clock = options.clock;
-    config.lockstep_deadline_s = options.lockstep_deadline_s;
-    config.slow_answer_budget_s = options.slow_answer_budget_s;
-    config.retransmit_after_s = options.retransmit_after_s;
-    config.chaos = options.link_chaos;
-    Result<AgentHub> created = AgentHub::create(config, slots);
-    if (!created) return created.error();
-    hub = std::make_unique<AgentHub>(std::move(created).value());
-    link = hub.get();
-    if (listening) listening(hub->port());
-    if (Status s = hub->wait_for_agents(options.register_timeout_s, stop); !s) {
-      hub->send_match_over("the match could not start");
-      if (recorder) (void)recorder->finish("the match could not start: " + s.error().message);
-      return s.error();
-    }
-    match.on_robot_removed([&hub](int robot) { hub->release(robot); });
+    agents.inproc = std::move(created).value();
+    return agents;
   }
+  HubConfig config;
+  config.port = options.port;
+  config.token = options.token;
+  config.clock = options.clock;
+  config.lockstep_deadline_s = options.lockstep_deadline_s;
+  config.slow_answer_budget_s = options.slow_answer_budget_s;
+  config.retransmit_after_s = options.retransmit_after_s;
+  config.chaos = options.link_chaos;
+  Result<AgentHub> created = AgentHub::create(config, slots);
+  if (!created) return created.error();
+  agents.hub = std::make_unique<AgentHub>(std::move(created).value());
+  if (hooks.listening) hooks.listening(agents.hub->port());
+  if (Status s = agents.hub->wait_for_agents(options.register_timeout_s, hooks.stop); !s) {
+    agents.hub->send_match_over("the match could not start");
+    return s.error();
+  }
+  return agents;
+}
 
-  const auto start = std::chrono::steady_clock::now();
-  auto last_progress = start;
-  ProgressScenario scenario(match, [&] {
-    if (!progress || options.progress_interval_s <= 0) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (std::chrono::duration<double>(now - last_progress).count() < options.progress_interval_s) return;
-    last_progress = now;
-    const double wall = std::chrono::duration<double>(now - start).count();
-    std::string degraded;
-    for (int i = 0; i < world.robot_count(); ++i) {
-      const auto state = match.monitor().records()[static_cast<std::size_t>(i)].state;
-      if (state == strategy::RobotHealth::healthy || state == strategy::RobotHealth::slipping) continue;
-      degraded += (degraded.empty() ? "" : ", ") + std::string(to_string(match.team_of(i))) + " " +
-                  std::to_string(match.number_of(i)) + " " + strategy::to_string(state);
+nlohmann::json robot_summary(const Match& match, const TickLoop& loop, const AgentHub* hub, int i) {
+  const auto k = static_cast<std::size_t>(i);
+  const RobotHealthRecord& record = match.monitor().records()[k];
+  // Slip episodes come and go many times a match: they are counted, not listed, and so
+  // are the returns to healthy after them.
+  nlohmann::json history = nlohmann::json::array();
+  std::string listed;
+  int slips = 0;
+  for (const auto& change : record.history) {
+    if (change.state == strategy::RobotHealth::slipping) {
+      ++slips;
+      continue;
     }
-    char line[256];
-    std::snprintf(line, sizeof line, "t %6.1f s  blue %d : %d yellow  %.1fx real time%s%s", world.time_s(),
-                  match.referee().goals(TeamColor::blue), match.referee().goals(TeamColor::yellow),
-                  wall > 0 ? world.time_s() / wall : 0.0, degraded.empty() ? "" : "  degraded: ", degraded.c_str());
-    progress(line);
-  });
-  std::unique_ptr<RecordingLink> recording_link;
-  std::unique_ptr<RecordingScenario> recording_scenario;
-  AgentLink* loop_link = link;
-  Scenario* loop_scenario = &scenario;
-  if (recorder) {
-    recording_link = std::make_unique<RecordingLink>(*link, *recorder);
-    recording_scenario = std::make_unique<RecordingScenario>(scenario, *recorder, options.control_period_s);
-    loop_link = recording_link.get();
-    loop_scenario = recording_scenario.get();
+    const std::string state = strategy::to_string(change.state);
+    if (state == listed) continue;
+    listed = state;
+    history.push_back({{"time_s", change.time_s}, {"state", state}, {"reason", change.reason}});
   }
-  Result<TickLoop> loop = TickLoop::create(world, *loop_link, *loop_scenario, loop_config);
-  if (!loop) return loop.error();
-  const double max_s = 2 * options.match.referee.half_s + 1.0;
-  const double wall_s = options.clock == Clock::lockstep
-                            ? run_lockstep(loop.value(), max_s, options.control_period_s, stop)
-                            : run_realtime(loop.value(), max_s, options.control_period_s, stop,
-                                           [&](std::chrono::steady_clock::time_point until) { hub->receive_until(until); });
-  const bool stopped = stop != nullptr && *stop;
-  if (recording_scenario && recording_scenario->failed()) {
-    if (hub) hub->send_match_over("the match log could not be written");
-    char when[64];
-    std::snprintf(when, sizeof when, "%.2f", world.time_s());
-    return Error{recorder->status().error().message + "; the match was stopped at t = " + when +
-                 " s (the log holds what was written before)"};
+  nlohmann::json robot = {{"team", to_string(match.team_of(i))},
+                          {"number", match.number_of(i)},
+                          {"state", strategy::to_string(record.state)},
+                          {"health_events", history},
+                          {"slip_episodes", slips},
+                          {"speed_scale", record.speed_scale},
+                          {"omnidirectional", record.omnidirectional},
+                          {"max_commanded_speed_mps_since_change", record.max_commanded_speed_mps_since_change},
+                          {"answered", loop.stats()[k].answered},
+                          {"missing", loop.stats()[k].missing}};
+  if (hub != nullptr) {
+    robot["packets"] = robot_link_report(hub->robot_counters()[k]);
+    robot["taken_out"] = hub->given_up()[k];
   }
-  if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
-  nlohmann::json log_summary;
-  if (recorder) {
-    if (Status s = recorder->finish(stopped ? "stopped" : match.finished() ? "final whistle" : "time limit"); !s) {
-      return s.error();
-    }
-    const replay::LogWriterStats stats = log->stats();
-    log_summary = {{"path", options.log_path}, {"bytes", stats.file_bytes}, {"payload_bytes", stats.payload_bytes},
-                   {"records", stats.records}, {"frames", recorder->frames()}, {"events", recorder->events()},
-                   {"append_waits", stats.append_waits}, {"tick_thread_s", recorder->recording_s()},
-                   {"writer_cpu_s", stats.writer_cpu_s}};
-  }
+  return robot;
+}
 
-  // The summary.
+nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& setup, const TickLoop& loop,
+                             const AgentHub* hub, double wall_s, bool stopped) {
+  const field::World& world = *setup.world;
+  const Match& match = *setup.match;
   nlohmann::json summary;
   summary["blue"] = options.match.blue;
   summary["yellow"] = options.match.yellow;
@@ -175,7 +170,6 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   summary["agents"] = options.inproc_agents ? "inproc" : "process";
   summary["finished"] = match.finished();
   summary["stopped"] = stopped;
-  if (recorder) summary["log"] = log_summary;
   summary["state_hash"] = hex16(world.state_hash());
   summary["seed"] = options.match.seed;
   nlohmann::json goals = nlohmann::json::array();
@@ -184,50 +178,80 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   }
   summary["goals"] = goals;
   nlohmann::json robots = nlohmann::json::array();
-  for (int i = 0; i < world.robot_count(); ++i) {
-    const RobotHealthRecord& record = match.monitor().records()[static_cast<std::size_t>(i)];
-    // Slip episodes come and go many times a match: they are counted, not listed, and so
-    // are the returns to healthy after them.
-    nlohmann::json history = nlohmann::json::array();
-    std::string listed;
-    for (const auto& change : record.history) {
-      if (change.state == strategy::RobotHealth::slipping) continue;
-      const std::string state = strategy::to_string(change.state);
-      if (state == listed) continue;
-      listed = state;
-      history.push_back({{"time_s", change.time_s}, {"state", state}, {"reason", change.reason}});
-    }
-    int slips = 0;
-    for (const auto& change : record.history) slips += change.state == strategy::RobotHealth::slipping;
-    nlohmann::json robot = {{"team", to_string(match.team_of(i))},
-                            {"number", match.number_of(i)},
-                            {"state", strategy::to_string(record.state)},
-                            {"health_events", history},
-                            {"slip_episodes", slips},
-                            {"speed_scale", record.speed_scale},
-                            {"omnidirectional", record.omnidirectional},
-                            {"max_commanded_speed_mps_since_change", record.max_commanded_speed_mps_since_change},
-                            {"answered", loop.value().stats()[static_cast<std::size_t>(i)].answered},
-                            {"missing", loop.value().stats()[static_cast<std::size_t>(i)].missing}};
-    if (hub) {
-      robot["packets"] = robot_link_report(hub->robot_counters()[static_cast<std::size_t>(i)]);
-      robot["taken_out"] = hub->given_up()[static_cast<std::size_t>(i)];
-    }
-    robots.push_back(robot);
-  }
+  for (int i = 0; i < world.robot_count(); ++i) robots.push_back(robot_summary(match, loop, hub, i));
   summary["robots"] = robots;
   nlohmann::json events = nlohmann::json::array();
   for (const MatchEvent& e : match.events()) {
-    if (e.kind == "health" && e.detail.rfind("slipping", 0) == 0) continue;
-    if (e.kind == "health" && e.detail.rfind("healthy", 0) == 0) continue;
-    events.push_back({{"time_s", e.time_s}, {"kind", e.kind}, {"team", e.team}, {"robot", e.robot}, {"detail", e.detail}});
+    if (e.routine()) continue;
+    events.push_back(
+        {{"time_s", e.time_s}, {"kind", to_string(e.kind)}, {"team", e.team}, {"robot", e.robot}, {"detail", e.detail}});
   }
-  for (const ScheduledFault& f : faults) {
-    events.push_back({{"time_s", f.time_s}, {"kind", "fault"}, {"team", to_string(match.team_of(f.fault.robot))},
+  for (const ScheduledFault& f : setup.faults) {
+    events.push_back({{"time_s", f.time_s}, {"kind", to_string(EventKind::fault)}, {"team", to_string(match.team_of(f.fault.robot))},
                       {"robot", match.number_of(f.fault.robot)}, {"detail", f.text}});
   }
   summary["events"] = events;
-  if (hub) summary["dropped"] = dropped_report(hub->counters());
+  if (hub != nullptr) summary["dropped"] = dropped_report(hub->counters());
+  return summary;
+}
+
+}  // namespace
+
+Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunHooks& hooks) {
+  if (options.inproc_agents && !hooks.inproc) {
+    return Error{"in-process agents: this program was built without them (no server::inproc_agents())"};
+  }
+  Result<MatchSetup> setup_result = setup_match(options);
+  if (!setup_result) return setup_result.error();
+  MatchSetup& setup = setup_result.value();
+  field::World& world = *setup.world;
+  Match& match = *setup.match;
+  const TickLoopConfig loop_config{options.control_period, TickLoopConfig{}.vision_period_s};
+
+  Result<Recording> recording_result = open_recording(options, setup, loop_config.vision_period_s);
+  if (!recording_result) return recording_result.error();
+  Recording& recording = recording_result.value();
+  Result<Agents> agents_result = connect_agents(options, hooks, setup);
+  if (!agents_result) {
+    if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + agents_result.error().message);
+    return agents_result.error();
+  }
+  Agents& agents = agents_result.value();
+  AgentHub* hub = agents.hub.get();
+
+  Result<TickLoop> created = TickLoop::create(world, agents.link(), match, loop_config);
+  if (!created) return created.error();
+  TickLoop& loop = created.value();
+  ProgressLine progress(match, options.progress_interval_s, hooks.progress);
+  loop.observe(progress);
+  if (recording.recorder) loop.observe(*recording.recorder);
+
+  const double max_s = 2 * options.match.referee.half_s + 1.0;
+  const double wall_s = options.clock == Clock::lockstep
+                            ? run_lockstep(loop, max_s, hooks.stop)
+                            : run_realtime(loop, max_s, hooks.stop,
+                                           [hub](SteadyClock::time_point until) { hub->receive_until(until); });
+  const bool stopped = hooks.stop != nullptr && *hooks.stop;
+  if (recording.recorder && recording.recorder->halted()) {
+    if (hub) hub->send_match_over("the match log could not be written");
+    char when[64];
+    std::snprintf(when, sizeof when, "%.2f", world.time_s());
+    return Error{recording.recorder->status().error().message + "; the match was stopped at t = " + when +
+                 " s (the log holds what was written before)"};
+  }
+  if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
+  nlohmann::json summary = match_summary(options, setup, loop, hub, wall_s, stopped);
+  if (recording.recorder) {
+    MatchRecorder& recorder = *recording.recorder;
+    if (Status s = recorder.finish(stopped ? "stopped" : match.finished() ? "final whistle" : "time limit"); !s) {
+      return s.error();
+    }
+    const replay::LogWriterStats stats = recording.log->stats();
+    summary["log"] = {{"path", options.log_path}, {"bytes", stats.file_bytes}, {"payload_bytes", stats.payload_bytes},
+                      {"records", stats.records}, {"frames", recorder.frames()}, {"events", recorder.events()},
+                      {"append_waits", stats.append_waits}, {"tick_thread_s", recorder.recording_s()},
+                      {"writer_cpu_s", stats.writer_cpu_s}};
+  }
   return summary;
 }
 

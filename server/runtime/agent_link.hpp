@@ -3,6 +3,7 @@
 // back per robot per control period. Implemented by the UDP hub (agent processes) and
 // by the in-process link (agents as objects, same code, no sockets).
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <span>
@@ -22,8 +23,19 @@ class AgentLink {
   virtual void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
                         std::span<bool> received) = 0;
   /// Per robot, why the link stopped waiting for its agent ("" while it waits; an empty
-  /// span if the link never gives up on an agent). Read at vision rate, outside exchange().
-  virtual std::span<const std::string> given_up() const { return {}; }
+  /// span if the link never gives up on an agent). Read at each vision tick (`tick`),
+  /// before its exchange.
+  virtual std::span<const std::string> given_up_at(std::uint64_t tick) {
+    (void)tick;
+    return {};
+  }
+  /// Per robot, answers of the last exchange that arrived but must not drive the motors:
+  /// a replayed link marks the answers the live run refused. Live links: an empty span
+  /// (the loop refuses what the world does not accept).
+  virtual std::span<const bool> refused_upstream() const { return {}; }
+  /// The match took the robot out of play: stop expecting its agent (a fresh agent may
+  /// register for it later). Links without registration ignore it.
+  virtual void release(int robot) { (void)robot; }
 };
 
 /// Makes a link whose agents run inside this process, one per Welcome. The server's own

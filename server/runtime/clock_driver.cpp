@@ -17,19 +17,20 @@ double seconds_since(SteadyClock::time_point start) {
 
 const char* to_string(Clock clock) { return clock == Clock::lockstep ? "lockstep" : "realtime"; }
 
-double run_lockstep(TickLoop& loop, double max_sim_s, double control_period_s, const volatile bool* stop) {
+double run_lockstep(TickLoop& loop, double max_sim_s, const volatile bool* stop) {
   const auto start = SteadyClock::now();
-  const auto ticks = static_cast<std::uint64_t>(std::llround(max_sim_s / control_period_s));
+  const std::uint64_t ticks = loop.config().control_period.ticks_in(max_sim_s);
   while (loop.control_tick() < ticks && !loop.finished() && !(stop != nullptr && *stop)) loop.tick();
   return seconds_since(start);
 }
 
-double run_realtime(TickLoop& loop, double max_sim_s, double control_period_s, const volatile bool* stop,
+double run_realtime(TickLoop& loop, double max_sim_s, const volatile bool* stop,
                     const std::function<void(std::chrono::steady_clock::time_point)>& idle) {
   const auto start = SteadyClock::now();
-  const auto period = std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(control_period_s));
+  const auto period = std::chrono::duration_cast<SteadyClock::duration>(
+      std::chrono::duration<double>(loop.config().control_period.seconds()));
   auto deadline = start;
-  const auto ticks = static_cast<std::uint64_t>(std::llround(max_sim_s / control_period_s));
+  const std::uint64_t ticks = loop.config().control_period.ticks_in(max_sim_s);
   while (loop.control_tick() < ticks && !loop.finished() && !(stop != nullptr && *stop)) {
     loop.tick();
     deadline += period;

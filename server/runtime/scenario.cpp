@@ -21,9 +21,11 @@ double wrap(double angle) { return std::remainder(angle, 2.0 * kPi); }
 
 class IdleScenario final : public Scenario {
  public:
-  void command(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands) override {
+  void command(const field::World& world, const ScenarioContext& context, Requests& requests,
+               std::span<HighLevelCommand> commands) override {
+    (void)world;
     for (HighLevelCommand& c : commands) c = {};
-    take_out_given_up(world, context, commands);
+    take_out_given_up(context, requests, commands);
   }
   bool finished() const override { return false; }
 };
@@ -43,11 +45,11 @@ HighLevelCommand go_to(const field::RobotState& robot, const field::Pose& target
 
 }  // namespace
 
-void take_out_given_up(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands) {
+void take_out_given_up(const ScenarioContext& context, Requests& requests, std::span<HighLevelCommand> commands) {
   for (std::size_t i = 0; i < context.link_given_up.size() && i < commands.size(); ++i) {
     if (context.link_given_up[i].empty()) continue;
     commands[i] = {};
-    (void)world.set_robot_present(static_cast<int>(i), false);
+    requests.take_out(static_cast<int>(i), /*release_agent=*/false);  // the link has let it go already
   }
 }
 
@@ -75,7 +77,8 @@ std::unique_ptr<WaypointScenario> WaypointScenario::square(const field::World& w
   return std::make_unique<WaypointScenario>(std::move(legs));
 }
 
-void WaypointScenario::command(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands) {
+void WaypointScenario::command(const field::World& world, const ScenarioContext& context, Requests& requests,
+                               std::span<HighLevelCommand> commands) {
   const auto robots = static_cast<std::size_t>(world.robot_count());
   const double now = world.time_s();
   if (!initialised_) {
@@ -122,7 +125,7 @@ void WaypointScenario::command(field::World& world, const ScenarioContext& conte
       }
     }
   }
-  take_out_given_up(world, context, commands);
+  take_out_given_up(context, requests, commands);
 }
 
 bool WaypointScenario::finished() const {

@@ -9,20 +9,12 @@
 #include <string>
 #include <vector>
 
+#include "core/result.hpp"
 #include "field/world.hpp"
 #include "proto/agent_link.pb.h"
-#include "core/result.hpp"
+#include "server/runtime/tick_record.hpp"
 
 namespace omni::server {
-
-/// One robot's high-level command, in its frame R.
-struct HighLevelCommand {
-  double vx_mps = 0.0;
-  double vy_mps = 0.0;
-  double omega_radps = 0.0;
-  double kick_speed_mps = 0.0;
-  bool dribbler_on = false;
-};
 
 /// What the tick loop knows besides the world: the agents' last answers and when they came.
 struct ScenarioContext {
@@ -33,19 +25,21 @@ struct ScenarioContext {
   double vision_period_s = 1.0 / 60;
 };
 
+/// The tick loop's command source.
 class Scenario {
  public:
   virtual ~Scenario() = default;
-  /// Called at vision rate; fills commands[i] for robot i. A scenario may act on the world
-  /// as a referee does (place ball and robots, take a robot out).
-  virtual void command(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands) = 0;
+  /// Called at vision rate; fills commands[i] for robot i. A scenario acts on the world
+  /// only through `requests`, as a referee does (place ball and robots, take a robot out).
+  virtual void command(const field::World& world, const ScenarioContext& context, Requests& requests,
+                       std::span<HighLevelCommand> commands) = 0;
   /// True once the scenario has nothing more to do.
   virtual bool finished() const = 0;
 };
 
 /// The rule a match applies too: a robot whose agent the link gave up on (missed
 /// deadlines, persistently slow) is stopped and taken out of play. Scenarios call it first.
-void take_out_given_up(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands);
+void take_out_given_up(const ScenarioContext& context, Requests& requests, std::span<HighLevelCommand> commands);
 
 /// Field-frame velocity to frame R for a robot with orientation ψ (docs/frames.md).
 HighLevelCommand to_robot_frame(double vx_field_mps, double vy_field_mps, double omega_radps, double orientation_rad);
@@ -75,7 +69,8 @@ class WaypointScenario final : public Scenario {
   static std::unique_ptr<WaypointScenario> square(const field::World& world, double side_m = 1.0,
                                                   double speed_mps = 1.0);
 
-  void command(field::World& world, const ScenarioContext& context, std::span<HighLevelCommand> commands) override;
+  void command(const field::World& world, const ScenarioContext& context, Requests& requests,
+               std::span<HighLevelCommand> commands) override;
   bool finished() const override;
   const std::vector<Arrival>& arrivals() const { return arrivals_; }
 

@@ -478,15 +478,25 @@ TEST(MatchLog, RunsOfMissedAnswersBecomeLostPacketEvents) {
   const std::string path = temp_path("lost.omlog");
   auto writer = LogWriter::open(path, server::make_log_header(options, setup.value(), 1.0 / 60));
   ASSERT_TRUE(writer.ok());
-  auto recorder = server::MatchRecorder::create(*writer.value(), *setup.value().world, *setup.value().match, {}, 0.001);
+  auto recorder = server::MatchRecorder::create(*writer.value(), *setup.value().world, *setup.value().match, {},
+                                                options.control_period);
   ASSERT_TRUE(recorder.ok());
   std::vector<proto::WheelOutput> outputs(2);
+  // The loop's record of tick t: blue answered, yellow as given.
+  auto tick_record = [&](int t, bool yellow, server::OutputFate (&fates)[2]) {
+    fates[0] = server::OutputFate::answered;
+    fates[1] = yellow ? server::OutputFate::answered : server::OutputFate::missed;
+    server::TickRecord record;
+    record.tick = static_cast<std::uint64_t>(t);
+    record.outputs = outputs;
+    record.fates = fates;
+    return record;
+  };
   for (int t = 0; t < 10; ++t) {
     // Yellow 0 misses ticks 3, 4, 5 and everything from 8 on.
-    const bool yellow = !(t >= 3 && t <= 5) && t < 8;
-    bool received[2] = {true, yellow};
+    server::OutputFate fates[2];
     for (auto& out : outputs) out.set_tick(static_cast<std::uint64_t>(t));
-    recorder.value()->record_outputs(static_cast<std::uint64_t>(t), outputs, received);
+    recorder.value()->after_tick(tick_record(t, !(t >= 3 && t <= 5) && t < 8, fates), *setup.value().world);
   }
   ASSERT_TRUE(recorder.value()->finish("test").ok());
   Result<Recording> recording = read_recording(path, {}, KeepFrames::yes);
@@ -505,12 +515,13 @@ TEST(MatchLog, RunsOfMissedAnswersBecomeLostPacketEvents) {
   // In realtime a run shorter than the limit is normal jitter, not an event.
   auto writer2 = LogWriter::open(path, server::make_log_header(options, setup.value(), 1.0 / 60));
   ASSERT_TRUE(writer2.ok());
-  auto realtime = server::MatchRecorder::create(*writer2.value(), *setup.value().world, *setup.value().match, {}, 0.001, 3);
+  auto realtime = server::MatchRecorder::create(*writer2.value(), *setup.value().world, *setup.value().match, {},
+                                                options.control_period, 3);
   ASSERT_TRUE(realtime.ok());
   for (int t = 0; t < 10; ++t) {
+    server::OutputFate fates[2];
     const bool yellow = t != 2 && !(t >= 5 && t <= 7);  // 1 missed, then 3 missed
-    bool received[2] = {true, yellow};
-    realtime.value()->record_outputs(static_cast<std::uint64_t>(t), outputs, received);
+    realtime.value()->after_tick(tick_record(t, yellow, fates), *setup.value().world);
   }
   ASSERT_TRUE(realtime.value()->finish("test").ok());
   Result<Recording> second = read_recording(path, {}, KeepFrames::yes);
@@ -578,7 +589,7 @@ class GivingUpLink final : public server::AgentLink {
       given_up_[static_cast<std::size_t>(robot_)] = "its agent's 40 answers over the last 1.0 s each took over 50 ms";
     }
   }
-  std::span<const std::string> given_up() const override { return given_up_; }
+  std::span<const std::string> given_up_at(std::uint64_t) override { return given_up_; }
 
  private:
   server::AgentLink& inner_;
@@ -600,21 +611,21 @@ TEST(MatchLog, ARobotTheLinkGaveUpOnWhileItStillAnsweredReSimulatesFromTheLog) {
   ASSERT_TRUE(setup.ok()) << setup.error().message;
   field::World& world = *setup.value().world;
   server::Match& match = *setup.value().match;
-  const server::TickLoopConfig config{options.control_period_s, server::TickLoopConfig{}.vision_period_s};
+  const server::TickLoopConfig config{options.control_period, server::TickLoopConfig{}.vision_period_s};
   auto log = LogWriter::open(path, server::make_log_header(options, setup.value(), config.vision_period_s));
   ASSERT_TRUE(log.ok()) << log.error().message;
-  auto recorder = server::MatchRecorder::create(*log.value(), world, match, setup.value().faults, options.control_period_s);
+  auto recorder = server::MatchRecorder::create(*log.value(), world, match, setup.value().faults, options.control_period);
   ASSERT_TRUE(recorder.ok());
   std::vector<proto::Welcome> welcomes;
   for (int i = 0; i < world.robot_count(); ++i) {
-    welcomes.push_back(server::make_welcome(setup.value().spec.robots[static_cast<std::size_t>(i)].spec, options.control_period_s));
+    welcomes.push_back(
+        server::make_welcome(setup.value().spec.robots[static_cast<std::size_t>(i)].spec, options.control_period.seconds()));
   }
   server::InprocLink agents = server::InprocLink::create(welcomes).value();
   constexpr int kGivenUp = 3;  // yellow 1
   GivingUpLink link(agents, static_cast<std::size_t>(world.robot_count()), kGivenUp, 1500);
-  server::RecordingLink recording_link(link, *recorder.value());
-  server::RecordingScenario recording_scenario(match, *recorder.value(), options.control_period_s);
-  server::TickLoop loop = server::TickLoop::create(world, recording_link, recording_scenario, config).value();
+  server::TickLoop loop = server::TickLoop::create(world, link, match, config).value();
+  loop.observe(*recorder.value());
   loop.run(2 * options.match.referee.half_s + 1.0);
   ASSERT_TRUE(recorder.value()->finish("final whistle").ok());
   ASSERT_TRUE(match.monitor().records()[kGivenUp].removed) << "the monitor took the robot out";

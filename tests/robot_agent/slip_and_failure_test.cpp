@@ -42,7 +42,8 @@ Rig make_rig(const field::RobotSpec& robot = {}, proto::Welcome welcome = {}, co
 class ConstantScenario final : public server::Scenario {
  public:
   explicit ConstantScenario(server::HighLevelCommand command) : command_(command) {}
-  void command(field::World&, const server::ScenarioContext&, std::span<server::HighLevelCommand> commands) override {
+  void command(const field::World&, const server::ScenarioContext&, server::Requests&,
+               std::span<server::HighLevelCommand> commands) override {
     for (auto& c : commands) c = command_;
   }
   bool finished() const override { return false; }

@@ -250,7 +250,8 @@ TEST(AgentHub, AnswersThatDoNotFitTheRobotAreCountedAndDroppedBeforeTheMonitorSe
       const std::vector<double> last = {0.0};
       const std::vector<std::uint64_t> missed = {0};
       const std::vector<HighLevelCommand> commanded(1);
-      monitor.observe(world, outputs, last, missed, commanded, nullptr);
+      Requests requests(world, hub);
+      monitor.observe(world, requests, outputs, last, missed, commanded);
       EXPECT_EQ(monitor.records()[0].achievable.cols(), numbers / 3);
     } else {
       EXPECT_FALSE(received[0]) << numbers << " numbers must not reach the monitor";

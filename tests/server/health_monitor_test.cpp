@@ -7,6 +7,7 @@
 #include "kinematics/degraded_allocation.hpp"
 #include "server/match/health_monitor.hpp"
 #include "server/match/match.hpp"
+#include "server/runtime/agent_link.hpp"
 
 namespace omni::server {
 namespace {
@@ -30,14 +31,33 @@ proto::WheelOutput status_with_failed(const std::vector<int>& failed) {
   return out;
 }
 
+// A link that only remembers which agents the monitor released.
+class ReleaseLog final : public AgentLink {
+ public:
+  void exchange(std::span<const proto::ControlTick>, std::span<proto::WheelOutput>, std::span<bool>) override {}
+  void release(int robot) override { released.push_back(robot); }
+  std::vector<int> released;
+};
+
+// The robots taken out by the requests made so far.
+std::vector<int> taken_out(const Requests& requests) {
+  std::vector<int> robots;
+  for (const Placement& p : requests.placements()) {
+    if (p.kind == Placement::Kind::take_out) robots.push_back(p.robot);
+  }
+  return robots;
+}
+
 struct Rig {
   field::World world = field::World::create(match_world(1, false, 1)).value();
+  ReleaseLog link;
+  Requests requests{world, link};
   HealthMonitor monitor{{}, {TeamColor::blue, TeamColor::yellow}, {0, 0}};
   std::vector<proto::WheelOutput> outputs = {status_with_failed({}), status_with_failed({})};
   std::vector<double> answered = {0.0, 0.0};
   std::vector<std::uint64_t> missed = {0, 0};
   std::vector<HighLevelCommand> commanded = std::vector<HighLevelCommand>(2);
-  void observe() { monitor.observe(world, outputs, answered, missed, commanded, nullptr); }
+  void observe() { monitor.observe(world, requests, outputs, answered, missed, commanded); }
 };
 
 TEST(HealthMonitor, ClassifiesFromTheAgentsReports) {
@@ -90,9 +110,9 @@ TEST(HealthMonitor, SilentAgentMakesTheRobotUnresponsiveAndTakesItOut) {
   Rig rig;
   for (int i = 0; i < 400; ++i) rig.world.step();  // 0.4 s without an answer from anyone
   rig.answered[1] = rig.world.time_s();
-  std::vector<int> removed;
-  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, &removed);
-  EXPECT_EQ(removed, std::vector<int>{0});
+  rig.monitor.observe(rig.world, rig.requests, rig.outputs, rig.answered, rig.missed, rig.commanded);
+  EXPECT_EQ(taken_out(rig.requests), std::vector<int>{0});
+  EXPECT_EQ(rig.link.released, std::vector<int>{0}) << "the link stops expecting its agent";
   EXPECT_EQ(rig.monitor.records()[0].state, strategy::RobotHealth::unresponsive);
   EXPECT_FALSE(rig.world.robot(0).present);
   EXPECT_TRUE(rig.world.robot(1).present);
@@ -117,13 +137,12 @@ TEST(HealthMonitor, ARobotThatDoesNotMoveAsCommandedIsMarkedDegradedByObservatio
 TEST(HealthMonitor, ARobotTheLinkGaveUpOnIsTakenOutWithTheLinksReason) {
   Rig rig;
   const std::vector<std::string> given_up = {"", "its agent answered in 480 ms on average over the last 1.0 s"};
-  std::vector<int> removed;
-  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, &removed, given_up);
+  rig.monitor.observe(rig.world, rig.requests, rig.outputs, rig.answered, rig.missed, rig.commanded, given_up);
   EXPECT_EQ(rig.monitor.records()[0].state, strategy::RobotHealth::healthy);
   EXPECT_EQ(rig.monitor.records()[1].state, strategy::RobotHealth::unresponsive);
   EXPECT_EQ(rig.monitor.records()[1].reason, given_up[1]);
   EXPECT_TRUE(rig.monitor.records()[1].removed);
-  EXPECT_EQ(removed, std::vector<int>{1});
+  EXPECT_EQ(taken_out(rig.requests), std::vector<int>{1});
   EXPECT_FALSE(rig.world.robot(1).present);
 }
 
@@ -137,30 +156,31 @@ TEST(HealthMonitor, ARobotTakenOutComesBackAtTheNextStoppageOnceItsAgentAnswersA
   Rig rig;
   for (int i = 0; i < 400; ++i) rig.world.step();  // 0.4 s without a word from robot 0's agent
   rig.answered[1] = rig.world.time_s();
-  std::vector<int> removed;
-  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, &removed);
-  ASSERT_EQ(removed, std::vector<int>{0});
+  rig.monitor.observe(rig.world, rig.requests, rig.outputs, rig.answered, rig.missed, rig.commanded);
+  ASSERT_EQ(taken_out(rig.requests), std::vector<int>{0});
   ASSERT_FALSE(rig.world.robot(0).present);
   (void)rig.monitor.take_events();
 
   // A fresh agent answers for it. During play it stays out …
   for (int i = 0; i < 20; ++i) rig.world.step();
   rig.answered = {rig.world.time_s(), rig.world.time_s()};
-  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, nullptr, {}, /*stoppage=*/false);
+  rig.monitor.observe(rig.world, rig.requests, rig.outputs, rig.answered, rig.missed, rig.commanded, {}, /*stoppage=*/false);
   EXPECT_TRUE(rig.monitor.records()[0].removed);
   EXPECT_FALSE(rig.world.robot(0).present);
   // … and not while the link still gives up on it, or it misses answers.
   const std::vector<std::string> given_up = {"its agent missed 3 lockstep deadlines of 500 ms in a row", ""};
-  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, nullptr, given_up, true);
+  rig.monitor.observe(rig.world, rig.requests, rig.outputs, rig.answered, rig.missed, rig.commanded, given_up, true);
   EXPECT_TRUE(rig.monitor.records()[0].removed);
   rig.missed[0] = 1;
-  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, nullptr, {}, true);
+  rig.monitor.observe(rig.world, rig.requests, rig.outputs, rig.answered, rig.missed, rig.commanded, {}, true);
   EXPECT_TRUE(rig.monitor.records()[0].removed);
   rig.missed[0] = 0;
 
   // At a stoppage it comes on at the touch line of its own half, healthy.
-  rig.monitor.observe(rig.world, rig.outputs, rig.answered, rig.missed, rig.commanded, nullptr, {}, true);
+  rig.monitor.observe(rig.world, rig.requests, rig.outputs, rig.answered, rig.missed, rig.commanded, {}, true);
   const RobotHealthRecord& record = rig.monitor.records()[0];
+  ASSERT_FALSE(rig.requests.placements().empty());
+  EXPECT_EQ(rig.requests.placements().back().kind, Placement::Kind::put_back) << "it comes back through a request";
   EXPECT_FALSE(record.removed);
   EXPECT_EQ(record.state, strategy::RobotHealth::healthy);
   EXPECT_EQ(record.reason, "its agent rejoined");
@@ -169,7 +189,7 @@ TEST(HealthMonitor, ARobotTakenOutComesBackAtTheNextStoppageOnceItsAgentAnswersA
   EXPECT_LT(pose.x_m, 0.0) << "blue's own half";
   EXPECT_NEAR(pose.y_m, -rig.world.field().width_m / 2, 0.2) << "on the touch line";
   bool announced = false;
-  for (const MatchEvent& e : rig.monitor.take_events()) announced = announced || (e.kind == "adaptation" && e.robot == 0);
+  for (const MatchEvent& e : rig.monitor.take_events()) announced = announced || (e.kind == EventKind::adaptation && e.robot == 0);
   EXPECT_TRUE(announced);
   const HighLevelCommand c = rig.monitor.adapt(0, {1.0, 0.0, 0.0, 0.0, false}, {1.0, 0.0, 0.0, 0.0, false}, 1.0 / 60,
                                                rig.world.robot(0));

@@ -53,7 +53,7 @@ TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
   options.match.seed = 3;
   options.match.referee.half_s = 5.0;
   options.division_a = true;
-  options.control_period_s = 0.002;
+  options.control_period = ControlPeriod::from_seconds(0.002).value();
   options.faults = {"yellow:0:motor2:encoder_dead@2s"};
   const nlohmann::json summary = play(options);
   EXPECT_EQ(summary.value("state_hash", ""), "c67c74498a9a7f1f");

@@ -1,0 +1,49 @@
+#pragma once
+// What happened in a run, as typed events: the referee's decisions, the health monitor's
+// classifications and adaptations, strategy errors, injected faults, the link's give-ups
+// and lost answers. The log and the summaries show the kind by its name (to_string).
+
+#include <cstdint>
+#include <string>
+
+#include "strategy/strategy.hpp"
+
+namespace omni::server {
+
+enum class EventKind : std::uint8_t {
+  kickoff,
+  goal,
+  ball_out,
+  free_kick,
+  no_progress,
+  half_time,
+  final_whistle,
+  robot_placed,    ///< a robot that left the field put back at its edge
+  health,          ///< a robot's health changed (MatchEvent::health says to what)
+  adaptation,      ///< the monitor changed what a robot is asked to do (taken out, back in play)
+  strategy_error,  ///< a team's strategy failed (threw, timed out, crashed)
+  fault,           ///< an injected fault took effect
+  link_given_up,   ///< the link stopped waiting for an agent (detail: why)
+  link_restored,   ///< a fresh agent registered for a robot the link had given up on
+  lost_packets,    ///< a run of control ticks without an answer
+};
+
+/// The kind's name as the log and the summaries write it ("kickoff", "ball_out", …).
+const char* to_string(EventKind kind);
+
+struct MatchEvent {
+  double time_s = 0.0;
+  EventKind kind = EventKind::kickoff;
+  std::string team;  ///< "blue" / "yellow" / ""
+  int robot = -1;    ///< robot number in its team, or −1
+  std::string detail;
+  strategy::RobotHealth health = strategy::RobotHealth::healthy;  ///< for EventKind::health: the new state
+
+  /// A slip episode or the return to healthy after one: counted, not listed, in summaries.
+  bool routine() const {
+    return kind == EventKind::health &&
+           (health == strategy::RobotHealth::slipping || health == strategy::RobotHealth::healthy);
+  }
+};
+
+}  // namespace omni::server

@@ -1,0 +1,118 @@
+#pragma once
+// One control tick as a typed record (DESIGN.md "One tick, as a pipeline"). TickLoop fills
+// it; the recorder, the progress line, verify and the summaries read it as observers —
+// none of them wraps the command source or re-derives what the loop did. The referee, the
+// health monitor and scripted scenarios change the world only through Requests, which the
+// loop applies and lists here.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "field/world.hpp"
+#include "proto/agent_link.pb.h"
+#include "server/runtime/event.hpp"
+#include "strategy/strategy.hpp"
+
+namespace omni::server {
+
+/// One robot's high-level command, in its frame R (the strategy host's RobotOrder).
+using HighLevelCommand = strategy::RobotOrder;
+
+/// What a control tick did with a robot's answer.
+enum class OutputFate : std::uint8_t {
+  missed,    ///< no answer arrived: the last voltages stay, as a real motor driver would keep them
+  answered,  ///< the answer to this tick, applied
+  late,      ///< an answer to an earlier tick (realtime), applied
+  refused,   ///< an answer arrived but was not applied (a value not finite); the last command stays
+};
+
+/// "missed", "answered", "late", "refused".
+const char* to_string(OutputFate fate);
+
+/// A change to the world someone asked for at a vision tick, as the loop applied it.
+struct Placement {
+  enum class Kind : std::uint8_t {
+    robot,     ///< a robot moved to `pose` (at rest)
+    ball,      ///< the ball moved to `ball` (at rest)
+    take_out,  ///< a robot stopped and taken off the field
+    put_back,  ///< a robot taken out brought back at `pose`
+  };
+  Kind kind = Kind::robot;
+  int robot = -1;
+  field::Pose pose{};
+  field::Vec2 ball{};
+  bool applied = true;  ///< false: the world refused it (a pose not finite, no such robot)
+};
+
+class AgentLink;
+
+/// The request path: the only way a command source changes the world. Each request is
+/// applied at once, in the order made, so an official sees what it asked for (the
+/// referee the robots it placed; the monitor, which runs after it, the placed robots),
+/// and listed in the tick's record. Outside inputs (simulation control, steering) are to
+/// enter here too, so they are recorded and re-simulated like the rest.
+class Requests {
+ public:
+  Requests(field::World& world, AgentLink& link) : world_(world), link_(link) { placements_.reserve(64); }
+
+  void place_robot(int robot, const field::Pose& pose);
+  void place_ball(field::Vec2 position);
+  /// Stops the robot and takes it off the field; with release_agent the link stops
+  /// expecting its agent too (a fresh agent may register for it).
+  void take_out(int robot, bool release_agent = true);
+  /// Brings a robot that was taken out back onto the field at `pose`.
+  void put_back(int robot, const field::Pose& pose);
+  /// An event of this tick (kept in the record; the match keeps its own history).
+  void report(MatchEvent event) { events_.push_back(std::move(event)); }
+
+  std::span<const Placement> placements() const { return placements_; }
+  std::span<const MatchEvent> events() const { return events_; }
+  /// Forgets the previous vision tick's requests (storage is kept).
+  void clear() {
+    placements_.clear();
+    events_.clear();
+  }
+
+ private:
+  field::World& world_;
+  AgentLink& link_;
+  std::vector<Placement> placements_;
+  std::vector<MatchEvent> events_;
+};
+
+/// What the loop did at one control tick. Spans point into the loop's own storage and are
+/// valid until the next tick.
+struct TickRecord {
+  std::uint64_t tick = 0;
+  double time_s = 0.0;                        ///< sim time at the tick's start
+  bool vision = false;                        ///< commands were decided at this tick
+  std::uint64_t commands_issued_tick = 0;     ///< when the commands in force were decided
+  std::span<const HighLevelCommand> commands;  ///< per robot, the command in force
+  std::span<const proto::WheelOutput> outputs;  ///< per robot, its last answer
+  std::span<const OutputFate> fates;          ///< per robot, what this tick did with its answer (after the exchange)
+  std::span<const std::string> link_given_up;  ///< per robot, why the link gave up on it ("": it did not), as read at the last vision tick; may be empty
+  std::span<const Placement> placements;      ///< requested at this tick (vision ticks)
+  std::span<const MatchEvent> events;         ///< reported at this tick (vision ticks)
+};
+
+/// Reads the record; registered with TickLoop::observe. Observers must not change the world.
+class TickObserver {
+ public:
+  virtual ~TickObserver() = default;
+  /// At a vision tick, right after the commands were decided, before sensing: the world as
+  /// the commands saw it (where a log frame is captured and verify compares).
+  virtual void at_vision(const TickRecord& record, const field::World& world) {
+    (void)record;
+    (void)world;
+  }
+  /// At the end of every tick, after the step: record.fates says what was applied.
+  virtual void after_tick(const TickRecord& record, const field::World& world) {
+    (void)record;
+    (void)world;
+  }
+  /// True to end the run (a log that cannot be written, a divergence found).
+  virtual bool halted() const { return false; }
+};
+
+}  // namespace omni::server
