@@ -9,6 +9,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <random>
@@ -19,6 +20,7 @@
 
 #include "match_processes.hpp"
 #include "proto/agent_link.pb.h"
+#include "server/match/referee.hpp"
 
 namespace omni {
 namespace {
@@ -252,16 +254,19 @@ TEST(Chaos, AFreshAgentForARobotTakenOutRejoinsAndPlaysAgainFromTheNextStoppage)
   }
   ASSERT_GE(out_at, 0.0);
   ASSERT_GT(back_at, out_at);
-  // It came back at a stoppage: a restart (kick-off, free kick, …) lies between the two.
-  bool restart_between = false;
+  // It came back at a stoppage: within the pause that follows a restart (kick-off, free
+  // kick, …). It may have been taken out in that same stoppage, so the restart need not lie
+  // after out_at.
+  const double pause_s = server::RefereeConfig{}.restart_pause_s;
+  double last_restart = -1;
   for (const auto& e : summary["events"]) {
     const std::string kind = e["kind"];
     const double t = e["time_s"].get<double>();
-    const bool restart = kind == "kickoff" || kind == "free_kick" || kind == "ball_out" || kind == "goal" ||
-                         kind == "half_time" || kind == "no_progress";
-    restart_between = restart_between || (restart && t >= out_at && t <= back_at);
+    const bool restart = kind == "kickoff" || kind == "free_kick";
+    if (restart && t <= back_at) last_restart = std::max(last_restart, t);
   }
-  EXPECT_TRUE(restart_between);
+  ASSERT_GE(last_restart, 0.0) << "a restart before it came back";
+  EXPECT_LE(back_at - last_restart, pause_s + 1.0 / 60) << "back during the stoppage after the restart at " << last_restart;
   std::printf("yellow 1 out at %.2f s, back at %.2f s of play\n", out_at, back_at);
 }
 
