@@ -30,7 +30,7 @@ omni_include_root(omni_server_record server/record)
 target_compile_definitions(omni_server_record PRIVATE OMNITEAM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(omni_server_record PUBLIC omni::server_match omni::replay_format PRIVATE omni::warnings)
 
-add_library(omni_server run/match_runner.cpp run/scenario_setup.cpp)
+add_library(omni_server run/match_runner.cpp run/scenario_runner.cpp run/scenario_setup.cpp)
 add_library(omni::server ALIAS omni_server)
 omni_include_root(omni_server server/run)
 target_link_libraries(omni_server PUBLIC omni::server_record omni::server_match omni::server_link omni::server_runtime
