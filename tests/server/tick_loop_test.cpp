@@ -1,0 +1,235 @@
+// The tick loop as a pipeline, with a scripted link (a stand-in for the agents; the real
+// links are tested end to end in tests/integration and tests/replay): each answer's fate
+// is decided once, requests are applied and listed, observers see the record at the
+// vision point and after every step, and an observer can end the run.
+
+#include <cmath>
+#include <limits>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "server/match/match.hpp"
+#include "server/runtime/clock_driver.hpp"
+#include "server/runtime/tick_loop.hpp"
+
+namespace omni::server {
+namespace {
+
+constexpr int kRobots = 4;
+
+// Robot 0 answers this tick with 1 V per wheel; robot 1 answers with a voltage that is not
+// finite; robot 2 never answers; robot 3 answers, but to the tick before (as a realtime
+// agent a tick behind does). refuse_upstream marks robot 0's answers refused by the link.
+class ScriptedLink final : public AgentLink {
+ public:
+  void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
+                std::span<bool> received) override {
+    const std::uint64_t tick = ticks[0].tick();
+    for (int r = 0; r < kRobots; ++r) {
+      const auto i = static_cast<std::size_t>(r);
+      if (r == 2) continue;
+      proto::WheelOutput& out = outputs[i];
+      out.clear_voltage_v();
+      for (int w = 0; w < ticks[i].encoder_counts_size(); ++w) {
+        out.add_voltage_v(r == 1 && w == 1 ? std::numeric_limits<double>::quiet_NaN() : 1.0);
+      }
+      out.set_tick(r == 3 && tick > 0 ? tick - 1 : tick);
+      received[i] = true;
+    }
+    ++exchanges;
+  }
+  std::span<const bool> refused_upstream() const override {
+    return refuse_upstream ? std::span<const bool>(refused_, kRobots) : std::span<const bool>();
+  }
+  void release(int robot) override { released.push_back(robot); }
+
+  bool refuse_upstream = false;
+  int exchanges = 0;
+  std::vector<int> released;
+
+ private:
+  bool refused_[kRobots] = {true, false, false, false};
+};
+
+// Commands every robot forward; at its first call places the ball and robot 1, and takes
+// robot 3 out.
+class PlacingScenario final : public Scenario {
+ public:
+  void command(const field::World& world, const ScenarioContext& context, Requests& requests,
+               std::span<HighLevelCommand> commands) override {
+    (void)world;
+    vision_period_s = context.vision_period_s;
+    for (HighLevelCommand& c : commands) c = {0.0, 0.5, 0.0, 0.0, false};
+    if (calls++ == 0) {
+      requests.place_ball(ball);
+      requests.place_robot(1, pose);
+      requests.place_robot(7, pose);  // no such robot: listed, not applied
+      requests.take_out(3);
+    }
+  }
+  bool finished() const override { return false; }
+
+  int calls = 0;
+  double vision_period_s = 0.0;
+  field::Vec2 ball{1.0, -0.5};
+  field::Pose pose{-2.0, 1.0, 0.5};
+};
+
+// Remembers what it was shown.
+class Watcher final : public TickObserver {
+ public:
+  void at_vision(const TickRecord& record, const field::World& world) override {
+    vision_ticks.push_back(record.tick);
+    if (record.tick == 0) {
+      placements.assign(record.placements.begin(), record.placements.end());
+      ball_at_vision = world.ball().position_field;
+      robot1_at_vision = world.robot(1).pose_field;
+    }
+  }
+  void after_tick(const TickRecord& record, const field::World& world) override {
+    after_ticks.push_back(record.tick);
+    last_fates.assign(record.fates.begin(), record.fates.end());
+    sim_time_after = world.time_s();
+    if (halt_at >= 0 && record.tick == static_cast<std::uint64_t>(halt_at)) halt = true;
+  }
+  bool halted() const override { return halt; }
+
+  std::vector<std::uint64_t> vision_ticks;
+  std::vector<std::uint64_t> after_ticks;
+  std::vector<Placement> placements;
+  std::vector<OutputFate> last_fates;
+  field::Vec2 ball_at_vision{};
+  field::Pose robot1_at_vision{};
+  double sim_time_after = 0.0;
+  int halt_at = -1;
+  bool halt = false;
+};
+
+struct Rig {
+  field::World world = field::World::create(match_world(kRobots / 2, false, 1)).value();
+  ScriptedLink link;
+  PlacingScenario scenario;
+  Watcher watcher;
+};
+
+TEST(TickLoop, DecidesEachAnswersFateOnceAndAppliesOnlyWhatItAccepts) {
+  Rig rig;
+  TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
+  loop.observe(rig.watcher);
+  loop.tick();
+  loop.tick();
+  ASSERT_EQ(rig.watcher.last_fates.size(), static_cast<std::size_t>(kRobots));
+  EXPECT_EQ(rig.watcher.last_fates[0], OutputFate::answered);
+  EXPECT_EQ(rig.watcher.last_fates[1], OutputFate::refused) << "a voltage that is not finite";
+  EXPECT_EQ(rig.watcher.last_fates[2], OutputFate::missed);
+  EXPECT_EQ(rig.watcher.last_fates[3], OutputFate::late) << "an answer to the tick before";
+  EXPECT_NEAR(rig.world.robot(0).wheels[0].voltage_v, 1.0, 0.1) << "the accepted answer drives its motors";
+  EXPECT_EQ(rig.world.robot(1).wheels[0].voltage_v, 0.0) << "a refused answer does not, not even its finite part";
+  EXPECT_EQ(rig.world.robot(2).wheels[0].voltage_v, 0.0) << "nothing arrived";
+  EXPECT_EQ(loop.stats()[0].answered, 2u);
+  EXPECT_EQ(loop.stats()[2].missing, 2u);
+  EXPECT_EQ(loop.stats()[1].answered, 2u) << "a refused answer still arrived";
+}
+
+TEST(TickLoop, AnAnswerTheLinkMarksRefusedNeverDrivesTheMotors) {
+  Rig rig;
+  rig.link.refuse_upstream = true;
+  TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
+  loop.observe(rig.watcher);
+  for (int t = 0; t < 20; ++t) loop.tick();
+  EXPECT_EQ(rig.watcher.last_fates[0], OutputFate::refused);
+  for (int w = 0; w < rig.world.robot(0).wheel_count; ++w) {
+    EXPECT_EQ(rig.world.robot(0).wheels[static_cast<std::size_t>(w)].voltage_v, 0.0) << "wheel " << w + 1;
+  }
+  // (The same answer, not marked, drives them: DecidesEachAnswersFateOnceAndAppliesOnlyWhatItAccepts.)
+}
+
+TEST(TickLoop, RequestsAreAppliedAtTheVisionPointAndListedInTheRecord) {
+  Rig rig;
+  TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
+  loop.observe(rig.watcher);
+  loop.tick();
+  const std::vector<Placement>& placements = rig.watcher.placements;
+  ASSERT_EQ(placements.size(), 4u);
+  EXPECT_EQ(placements[0].kind, Placement::Kind::ball);
+  EXPECT_EQ(placements[1].kind, Placement::Kind::robot);
+  EXPECT_TRUE(placements[1].applied);
+  EXPECT_FALSE(placements[2].applied) << "robot 7 does not exist";
+  EXPECT_EQ(placements[3].kind, Placement::Kind::take_out);
+  // The observers see the world as the commands saw it: the placements done.
+  EXPECT_NEAR(rig.watcher.ball_at_vision.x, rig.scenario.ball.x, 1e-6);
+  EXPECT_NEAR(rig.watcher.robot1_at_vision.x_m, rig.scenario.pose.x_m, 1e-6);
+  EXPECT_FALSE(rig.world.robot(3).present);
+  EXPECT_EQ(rig.link.released, std::vector<int>{3}) << "a take-out releases the agent";
+}
+
+TEST(TickLoop, ObserversSeeEveryTickAfterTheStepAndTheVisionTicksAtTheirRate) {
+  Rig rig;
+  TickLoopConfig config;
+  config.control_period = ControlPeriod::from_seconds(2 * rig.world.step_s()).value();
+  config.vision_period_s = 10 * config.control_period.seconds();
+  TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, config).value();
+  loop.observe(rig.watcher);
+  for (int t = 0; t < 35; ++t) loop.tick();
+  EXPECT_EQ(rig.watcher.vision_ticks, (std::vector<std::uint64_t>{0, 10, 20, 30}));
+  EXPECT_EQ(rig.watcher.after_ticks.size(), 35u);
+  EXPECT_NEAR(rig.watcher.sim_time_after, 35 * config.control_period.seconds(), 1e-9) << "after the step";
+  EXPECT_NEAR(rig.scenario.vision_period_s, config.vision_period_s, 1e-12);
+  EXPECT_EQ(rig.scenario.calls, 4);
+}
+
+TEST(TickLoop, AnObserverThatHaltsEndsTheRunAndBothClocksStop) {
+  for (const Clock clock : {Clock::lockstep, Clock::realtime}) {
+    Rig rig;
+    rig.watcher.halt_at = 7;
+    TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
+    loop.observe(rig.watcher);
+    if (clock == Clock::lockstep) {
+      (void)run_lockstep(loop, 10.0, nullptr);
+    } else {
+      (void)run_realtime(loop, 10.0, nullptr, {});
+    }
+    EXPECT_TRUE(loop.halted()) << to_string(clock);
+    EXPECT_TRUE(loop.finished());
+    EXPECT_EQ(loop.control_tick(), 8u) << to_string(clock) << ": ticks 0 … 7, then the halt is seen";
+  }
+}
+
+TEST(ClockDrivers, RunToTheTimeLimitInWholeTicksOrUntilStopped) {
+  Rig rig;
+  TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
+  const double limit_s = 0.0505;  // 50.5 periods: the nearest whole number of ticks
+  (void)run_lockstep(loop, limit_s, nullptr);
+  EXPECT_EQ(loop.control_tick(), loop.config().control_period.ticks_in(limit_s));
+  Rig second;
+  TickLoop realtime = TickLoop::create(second.world, second.link, second.scenario, {}).value();
+  int idles = 0;
+  const double wall_s = run_realtime(realtime, 0.02, nullptr, [&](std::chrono::steady_clock::time_point until) {
+    ++idles;
+    std::this_thread::sleep_until(until);
+  });
+  EXPECT_EQ(realtime.control_tick(), 20u);
+  EXPECT_EQ(idles, 20) << "it waits in `idle` between ticks";
+  EXPECT_GE(wall_s, 0.019) << "paced by the wall clock: 20 ticks take at least 20 periods";
+  Rig third;
+  TickLoop stopped = TickLoop::create(third.world, third.link, third.scenario, {}).value();
+  volatile bool stop = true;
+  (void)run_lockstep(stopped, 1.0, &stop);
+  EXPECT_EQ(stopped.control_tick(), 0u);
+}
+
+TEST(TickLoop, RefusesAPeriodThatIsNotAWholeNumberOfPhysicsSteps) {
+  Rig rig;
+  TickLoopConfig config;
+  config.control_period = ControlPeriod::from_seconds(1.5 * rig.world.step_s()).value();
+  const Result<TickLoop> loop = TickLoop::create(rig.world, rig.link, rig.scenario, config);
+  ASSERT_FALSE(loop.ok());
+  EXPECT_NE(loop.error().message.find("whole number of physics steps"), std::string::npos);
+  config.control_period = ControlPeriod::one_millisecond();
+  config.vision_period_s = 0.0;
+  EXPECT_FALSE(TickLoop::create(rig.world, rig.link, rig.scenario, config).ok());
+}
+
+}  // namespace
+}  // namespace omni::server
