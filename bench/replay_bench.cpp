@@ -149,7 +149,7 @@ int main(int argc, char** argv) {
     options.progress_interval_s = 0;
     options.log_path = g_log;
     std::fprintf(stderr, "recording a 10-minute 11 v 11 match (in-process agents) ...\n");
-    auto summary = omni::server::run_match(options, {.inproc = omni::server::inproc_agents()});
+    auto summary = omni::server::run_match(options, omni::server::MatchRunHooks::in_process(omni::server::inproc_agents()));
     if (!summary.ok()) {
       std::fprintf(stderr, "%s\n", summary.error().message.c_str());
       return 1;

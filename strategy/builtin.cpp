@@ -59,8 +59,9 @@ class Basic final : public Strategy {
     const BallView& b = s.ball;
     if (s.state == GameState::stopped) return;  // everybody stands still
 
-    // Roles.
-    std::vector<int> usable;
+    // Roles (usable_ keeps its storage: a tick allocates nothing).
+    std::vector<int>& usable = usable_;
+    usable.clear();
     for (std::size_t i = 0; i < s.ours.size(); ++i) {
       const OwnRobotView& r = s.ours[i];
       if (r.present && r.health != RobotHealth::unresponsive) usable.push_back(static_cast<int>(i));
@@ -90,7 +91,6 @@ class Basic final : public Strategy {
     }
     attacker_ = attacker;
 
-    std::vector<std::pair<double, double>> targets(s.ours.size(), {0.0, 0.0});
     int defender_rank = 0;
     int supporter_rank = 0;
     for (int i : usable) {
@@ -151,7 +151,6 @@ class Basic final : public Strategy {
     }
     keep_clear(s, commands, attacker);
     (void)our_restart;
-    (void)targets;
   }
 
  private:
@@ -277,6 +276,7 @@ class Basic final : public Strategy {
   }
 
   std::vector<int> aim_;
+  std::vector<int> usable_;
   int attacker_ = -1;
 };
 

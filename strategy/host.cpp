@@ -60,16 +60,16 @@ StrategyHost::StrategyHost(std::unique_ptr<Strategy> strategy, TeamInfo info, bo
   }
 }
 
-WorldSnapshot StrategyHost::to_team_frame(const WorldSnapshot& field) const {
-  WorldSnapshot team = field;
-  if (positive_) return team;
+void StrategyHost::to_team_frame(const WorldSnapshot& field) {
+  WorldSnapshot& team = team_snapshot_;
+  team = field;  // copy-assignment keeps the vectors' storage
+  if (positive_) return;
   team.ball.x_m = -team.ball.x_m;
   team.ball.y_m = -team.ball.y_m;
   team.ball.vx_mps = -team.ball.vx_mps;
   team.ball.vy_mps = -team.ball.vy_mps;
   for (OwnRobotView& r : team.ours) mirror(r);
   for (RobotView& r : team.theirs) mirror(r);
-  return team;
 }
 
 void StrategyHost::fail(double time_s, const std::string& message) {
@@ -151,7 +151,8 @@ RobotOrder StrategyHost::order_for(const Command& c, const OwnRobotView& r, std:
 }
 
 const std::vector<RobotOrder>& StrategyHost::tick(const WorldSnapshot& field_snapshot, double vision_period_s) {
-  const WorldSnapshot snapshot = to_team_frame(field_snapshot);
+  to_team_frame(field_snapshot);
+  const WorldSnapshot& snapshot = team_snapshot_;
   if (snapshot.ours.size() != commands_.size()) {
     fail(snapshot.time_s, "the snapshot has " + std::to_string(snapshot.ours.size()) + " robots, the team " +
                               std::to_string(commands_.size()));

@@ -46,7 +46,8 @@ class StrategyHost {
   double last_tick_wall_s() const { return last_tick_wall_s_; }
 
  private:
-  WorldSnapshot to_team_frame(const WorldSnapshot& field) const;
+  // The snapshot in the team frame, into team_snapshot_ (its storage is kept).
+  void to_team_frame(const WorldSnapshot& field);
   bool validate(const Command& command, std::string* problem) const;
   RobotOrder order_for(const Command& command, const OwnRobotView& robot_team, std::size_t index, double dt_s);
   void fail(double time_s, const std::string& message);
@@ -55,6 +56,7 @@ class StrategyHost {
   TeamInfo info_;
   bool positive_;
   HostLimits limits_;
+  WorldSnapshot team_snapshot_;
   std::vector<Command> commands_;
   std::vector<RobotOrder> orders_;
   std::vector<std::pair<double, double>> last_target_velocity_team_;  // per robot, for acceleration limits

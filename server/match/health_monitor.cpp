@@ -22,15 +22,15 @@ std::vector<MatchEvent> HealthMonitor::take_events() {
   return out;
 }
 
-void HealthMonitor::change(int robot, strategy::RobotHealth state, const std::string& reason, double time_s) {
+void HealthMonitor::change(int robot, strategy::RobotHealth state, std::string_view reason, double time_s) {
   RobotHealthRecord& r = records_[static_cast<std::size_t>(robot)];
   if (r.state == state && r.reason == reason) return;
   r.state = state;
-  r.reason = reason;
+  r.reason.assign(reason);
   r.max_commanded_speed_mps_since_change = 0.0;
-  r.history.push_back({time_s, state, reason});
+  r.history.push_back({time_s, state, r.reason});
   events_.push_back({time_s, EventKind::health, to_string(team_[static_cast<std::size_t>(robot)]),
-                     number_[static_cast<std::size_t>(robot)], std::string(strategy::to_string(state)) + ": " + reason,
+                     number_[static_cast<std::size_t>(robot)], std::string(strategy::to_string(state)) + ": " + r.reason,
                      state});
 }
 
@@ -81,16 +81,26 @@ void HealthMonitor::observe(const field::World& world, Requests& requests, std::
       continue;
     }
     const proto::AgentStatus& status = outputs[k].status();
+    // "motor 1, 3 failed (agent report)", written into a fixed buffer: this runs at every
+    // vision tick for a degraded robot, and must not allocate.
     int failed = 0;
-    std::string failed_list;
+    char failed_reason[160];
+    int length = 0;
     bool slipping = false;
     for (int w = 0; w < status.wheel_health_size(); ++w) {
       if (status.wheel_health(w) == proto::WHEEL_HEALTH_FAILED) {
         ++failed;
-        failed_list += (failed_list.empty() ? "motor " : ", ") + std::to_string(w + 1);
+        const int room = static_cast<int>(sizeof failed_reason) - length;
+        if (room > 0) length += std::snprintf(failed_reason + length, static_cast<std::size_t>(room), failed == 1 ? "motor %d" : ", %d", w + 1);
       }
       if (status.wheel_health(w) == proto::WHEEL_HEALTH_SLIPPING) slipping = true;
     }
+    if (failed > 0 && length < static_cast<int>(sizeof failed_reason)) {
+      length += std::snprintf(failed_reason + length, sizeof failed_reason - static_cast<std::size_t>(length),
+                              " failed (agent report)");
+    }
+    const std::string_view failed_text(failed_reason, static_cast<std::size_t>(
+                                                          std::clamp(length, 0, static_cast<int>(sizeof failed_reason) - 1)));
     const proto::Capability& capability = status.capability();
     if (status.has_capability()) {
       record.omnidirectional = capability.omnidirectional();
@@ -115,9 +125,9 @@ void HealthMonitor::observe(const field::World& world, Requests& requests, std::
     }
     const bool stuck = not_moving_since_s_[k] >= 0 && now - not_moving_since_s_[k] >= config_.stuck_s;
     if (failed > 0 && !record.omnidirectional) {
-      change(i, strategy::RobotHealth::non_omnidirectional, failed_list + " failed (agent report)", now);
+      change(i, strategy::RobotHealth::non_omnidirectional, failed_text, now);
     } else if (failed > 0) {
-      change(i, strategy::RobotHealth::degraded, failed_list + " failed (agent report)", now);
+      change(i, strategy::RobotHealth::degraded, failed_text, now);
     } else if (stuck) {
       char reason[160];
       std::snprintf(reason, sizeof reason, "commanded %.1f m/s for %.1f s but moving at %.2f m/s (server observation)",

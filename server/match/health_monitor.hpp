@@ -7,6 +7,7 @@
 // stopped and taken out of play. Every change is an event with its time and reason.
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "field/world.hpp"
@@ -74,7 +75,9 @@ class HealthMonitor {
   std::vector<MatchEvent> take_events();
 
  private:
-  void change(int robot, strategy::RobotHealth state, const std::string& reason, double time_s);
+  // Records a change of state or reason (nothing happens, and nothing is allocated, when
+  // both are as before).
+  void change(int robot, strategy::RobotHealth state, std::string_view reason, double time_s);
 
   HealthMonitorConfig config_;
   std::vector<TeamColor> team_;

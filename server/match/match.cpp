@@ -91,8 +91,10 @@ void Match::record(std::vector<MatchEvent> events, Requests& requests) {
   }
 }
 
-strategy::WorldSnapshot Match::snapshot(const field::World& world, TeamColor team) const {
-  strategy::WorldSnapshot s;
+const strategy::WorldSnapshot& Match::snapshot(const field::World& world, TeamColor team) {
+  strategy::WorldSnapshot& s = snapshots_[team == TeamColor::blue ? 0 : 1];
+  s.ours.clear();
+  s.theirs.clear();
   s.time_s = world.time_s();
   s.state = referee_.state();
   s.we_kick = referee_.kicking_team() == team;

@@ -55,7 +55,8 @@ class Match final : public Scenario {
  private:
   Match(const MatchConfig& config, std::vector<TeamColor> team, std::vector<int> number,
         std::unique_ptr<strategy::StrategyHost> blue, std::unique_ptr<strategy::StrategyHost> yellow);
-  strategy::WorldSnapshot snapshot(const field::World& world, TeamColor team) const;
+  // The team's view of the world, built in storage kept from one vision tick to the next.
+  const strategy::WorldSnapshot& snapshot(const field::World& world, TeamColor team);
   void record(std::vector<MatchEvent> events, Requests& requests);
 
   MatchConfig config_;
@@ -78,6 +79,7 @@ class Match final : public Scenario {
   std::size_t captured_ = 0;
   std::mt19937_64 vision_rng_;
   std::vector<MatchEvent> events_;
+  strategy::WorldSnapshot snapshots_[2];  // blue's, yellow's
 };
 
 }  // namespace omni::server

@@ -20,6 +20,13 @@ struct MatchRunHooks {
   std::function<void(std::uint16_t)> listening;            ///< the port, once agents can connect (process agents)
   std::function<void(const std::string&)> progress;        ///< one line per progress interval
   InprocLinkFactory inproc;                                ///< needed for options.inproc_agents: server::inproc_agents()
+
+  /// No stop, no listening or progress: in-process agents from `factory`.
+  static MatchRunHooks in_process(InprocLinkFactory factory) {
+    MatchRunHooks hooks;
+    hooks.inproc = std::move(factory);
+    return hooks;
+  }
 };
 
 /// Runs the match; `listening` is called with the port once agents can connect (process

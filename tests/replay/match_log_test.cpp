@@ -58,7 +58,7 @@ class RecordedMatch : public ::testing::Test {
     options.faults = {"blue:1:motor2:open@8s"};
     options.log_path = *path_;
     options.progress_interval_s = 0;
-    Result<nlohmann::json> result = server::run_match(options, {.inproc = server::inproc_agents()});
+    Result<nlohmann::json> result = server::run_match(options, server::MatchRunHooks::in_process(server::inproc_agents()));
     ASSERT_TRUE(result.ok()) << result.error().message;
     summary_ = new nlohmann::json(result.value());
   }
@@ -544,7 +544,7 @@ TEST(MatchLog, ALogThatCannotBeCreatedStopsTheMatchBeforeItStarts) {
   options.inproc_agents = true;
   options.progress_interval_s = 0;
   options.log_path = temp_path("no_such_directory") + "/match.omlog";
-  Result<nlohmann::json> result = server::run_match(options, {.inproc = server::inproc_agents()});
+  Result<nlohmann::json> result = server::run_match(options, server::MatchRunHooks::in_process(server::inproc_agents()));
   ASSERT_FALSE(result.ok());
   EXPECT_THAT(result.error().message, HasSubstr("match log"));
   EXPECT_THAT(result.error().message, HasSubstr("No such file or directory"));

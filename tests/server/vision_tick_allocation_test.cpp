@@ -1,0 +1,151 @@
+// STYLE.md §12 for the server: after start-up, a match's tick allocates nothing — the
+// control ticks (sense, exchange with the in-process agents, actuate, step) and the vision
+// tick's command phase (referee, monitor, vision capture, both teams' snapshots, both
+// strategies, adaptation) — except when something happens that is kept (an event, a
+// health change: the match's history grows). This executable interposes the C library's
+// malloc family, so it counts every heap allocation: operator new's and Eigen's alike.
+
+#include <cstddef>
+#include <cstdlib>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "server/harness/inproc_link.hpp"
+#include "server/match/match_setup.hpp"
+#include "server/runtime/robot_description.hpp"
+#include "server/runtime/tick_loop.hpp"
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define OMNI_COUNTS_ALLOCATIONS 0  // the sanitizers own malloc: nothing to interpose
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define OMNI_COUNTS_ALLOCATIONS 0
+#else
+#define OMNI_COUNTS_ALLOCATIONS 1
+#endif
+#else
+#define OMNI_COUNTS_ALLOCATIONS 1
+#endif
+
+namespace {
+long g_allocations = 0;  // one thread allocates while counting: the tick loop's
+}  // namespace
+
+#if OMNI_COUNTS_ALLOCATIONS
+extern "C" {
+void* __libc_malloc(std::size_t size);
+void* __libc_calloc(std::size_t count, std::size_t size);
+void* __libc_realloc(void* p, std::size_t size);
+void* __libc_memalign(std::size_t alignment, std::size_t size);
+
+void* malloc(std::size_t size) {
+  ++g_allocations;
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t count, std::size_t size) {
+  ++g_allocations;
+  return __libc_calloc(count, size);
+}
+void* realloc(void* p, std::size_t size) {
+  ++g_allocations;
+  return __libc_realloc(p, size);
+}
+void* memalign(std::size_t alignment, std::size_t size) {
+  ++g_allocations;
+  return __libc_memalign(alignment, size);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t size) {
+  ++g_allocations;
+  return __libc_memalign(alignment, size);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
+  ++g_allocations;
+  *out = __libc_memalign(alignment, size);
+  return *out == nullptr ? 12 /* ENOMEM */ : 0;
+}
+}
+#endif
+
+namespace omni::server {
+namespace {
+
+// Sorts the allocations of each tick (from the end of one tick to the end of the next)
+// into control ticks, quiet vision ticks and vision ticks at which something was kept.
+class TickAllocations final : public TickObserver {
+ public:
+  void at_vision(const TickRecord& record, const field::World& world) override {
+    (void)world;
+    vision_ = true;
+    eventful_ = !record.events.empty() || !record.placements.empty();
+  }
+  void after_tick(const TickRecord& record, const field::World& world) override {
+    (void)record;
+    (void)world;
+    const long now = g_allocations;
+    if (counting) {
+      const long spent = now - at_tick_end_;
+      if (!vision_) {
+        control += spent;
+      } else if (eventful_) {
+        eventful += spent;
+        ++eventful_ticks;
+      } else {
+        quiet += spent;
+        ++quiet_ticks;
+      }
+    }
+    vision_ = false;
+    at_tick_end_ = g_allocations;  // after the bookkeeping above
+  }
+  bool counting = false;
+  long control = 0;
+  long quiet = 0;
+  long eventful = 0;
+  long quiet_ticks = 0;
+  long eventful_ticks = 0;
+
+ private:
+  bool vision_ = false;
+  bool eventful_ = false;
+  long at_tick_end_ = 0;
+};
+
+TEST(TickAllocations, AMatchsTicksAllocateNothingAfterStartUpUnlessSomethingIsKept) {
+  if (!OMNI_COUNTS_ALLOCATIONS) GTEST_SKIP() << "a sanitizer build: malloc belongs to the sanitizer";
+  MatchRunOptions options;
+  options.match.robots_per_team = 6;
+  options.match.referee.half_s = 30.0;
+  options.match.vision_noise_m = 0.002;
+  options.match.vision_latency_frames = 2;
+  options.faults = {"blue:2:motor1:open@3s"};
+  MatchSetup setup = setup_match(options).value();
+  std::vector<proto::Welcome> welcomes;
+  for (const auto& robot : setup.spec.robots) welcomes.push_back(make_welcome(robot.spec, options.control_period.seconds()));
+  InprocLink link = InprocLink::create(welcomes).value();
+  TickLoop loop = TickLoop::create(*setup.world, link, *setup.match, {}).value();
+  TickAllocations counter;
+  loop.observe(counter);
+  loop.run(5.0);  // start-up: kick-off, the fault, the first adaptations
+  counter.counting = true;
+  loop.run(25.0);
+  ASSERT_GT(counter.quiet_ticks, 1000) << "most vision ticks keep nothing";
+  EXPECT_EQ(counter.control, 0) << "control ticks";
+  EXPECT_EQ(counter.quiet, 0) << counter.quiet << " allocations in " << counter.quiet_ticks << " quiet vision ticks";
+  std::printf("allocations: control ticks %ld; quiet vision ticks %ld in %ld; vision ticks with events %ld in %ld\n",
+              counter.control, counter.quiet, counter.quiet_ticks, counter.eventful, counter.eventful_ticks);
+}
+
+TEST(TickAllocations, TheCounterSeesOperatorNewAndMalloc) {
+  if (!OMNI_COUNTS_ALLOCATIONS) GTEST_SKIP() << "a sanitizer build: malloc belongs to the sanitizer";
+  const long before = g_allocations;
+  std::string text(200, 'x');  // too long for the small-string buffer
+  asm volatile("" : : "r"(text.data()) : "memory");
+  void* raw = std::malloc(64);
+  asm volatile("" : : "r"(raw) : "memory");
+  std::free(raw);
+  EXPECT_EQ(g_allocations - before, 2);
+}
+
+}  // namespace
+}  // namespace omni::server
