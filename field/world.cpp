@@ -741,6 +741,8 @@ BallState World::ball() const {
   return state;
 }
 
+const BallSpec& World::ball_spec() const { return impl_->spec.ball; }
+
 std::uint64_t World::state_hash() const {
   Fnv1a hash;
   hash.add(impl_->tick);

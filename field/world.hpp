@@ -132,6 +132,7 @@ class World {
   const RobotSensors& sensors(int index) const;
   const RobotSpec& robot_spec(int index) const;
   BallState ball() const;
+  const BallSpec& ball_spec() const;
   const FieldSpec& field() const;
   /// Events of the last step() (cleared at the start of each step).
   std::span<const FieldEvent> events() const;

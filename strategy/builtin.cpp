@@ -54,6 +54,7 @@ class Basic final : public Strategy {
   void tick(const WorldSnapshot& s, std::span<Command> commands) override {
     if (aim_.size() != s.ours.size()) aim_.assign(s.ours.size(), 0);
     const FieldView& f = s.field;
+    contact_m_ = f.robot_radius_m + f.ball_radius_m;  // centre to centre, robot touching the ball
     const double hl = f.length_m / 2;
     const double hw = f.width_m / 2;
     const BallView& b = s.ball;
@@ -183,7 +184,7 @@ class Basic final : public Strategy {
     const double along = rx * ux + ry * uy;
     const double across = -rx * uy + ry * ux;
     const double heading_error = std::abs(wrap(a - r.orientation_rad));
-    const double contact = 0.09 + 0.0215;
+    const double contact = contact_m_;
     if (along < -0.05 && std::abs(across) < 0.04 && heading_error < 0.15) {
       // Lined up: drive through the ball, dribbler on, kicker armed.
       Command c = Command::go_to(b.x_m + ux * 0.1, b.y_m + uy * 0.1, a, 1.2);
@@ -277,6 +278,7 @@ class Basic final : public Strategy {
 
   std::vector<int> aim_;
   std::vector<int> usable_;
+  double contact_m_ = 0.0;
   int attacker_ = -1;
 };
 

@@ -190,7 +190,10 @@ std::string describe_difference(const WorldFrame& recorded, const WorldFrame& no
   for (std::size_t r = 0; r < recorded.robots.size() && r < now.robots.size(); ++r) {
     const RobotFrame& a = recorded.robots[r];
     const RobotFrame& b = now.robots[r];
-    const double d = std::hypot(a.x_m - b.x_m, a.y_m - b.y_m) + std::abs(std::remainder(a.orientation_rad - b.orientation_rad, 6.283185307179586)) * 0.09 +
+    // A heading error counts as the distance the chassis edge moves.
+    const double radius = static_cast<int>(r) < header.robots_size() ? header.robots(static_cast<int>(r)).chassis_radius_m() : 0.0;
+    const double d = std::hypot(a.x_m - b.x_m, a.y_m - b.y_m) +
+                     std::abs(std::remainder(a.orientation_rad - b.orientation_rad, 6.283185307179586)) * radius +
                      1e-3 * std::hypot(a.vx_mps - b.vx_mps, a.vy_mps - b.vy_mps) + (a.present != b.present ? 1.0 : 0.0);
     if (d > worst) {
       worst = d;

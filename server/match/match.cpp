@@ -42,8 +42,12 @@ Result<std::unique_ptr<Match>> Match::create(const MatchConfig& config, const fi
       std::move(blue).value(), strategy::TeamInfo{"blue", config.robots_per_team, config.seed * 2 + 1}, true);
   auto yellow_host = std::make_unique<strategy::StrategyHost>(
       std::move(yellow).value(), strategy::TeamInfo{"yellow", config.robots_per_team, config.seed * 2 + 2}, false);
-  return std::unique_ptr<Match>(new Match(config, std::move(team), std::move(number), std::move(blue_host),
-                                          std::move(yellow_host)));
+  std::unique_ptr<Match> match(new Match(config, std::move(team), std::move(number), std::move(blue_host),
+                                         std::move(yellow_host)));
+  for (int i = 0; i < world.robot_count(); ++i) {
+    match->robot_radius_m_ = std::max(match->robot_radius_m_, world.robot_spec(i).chassis_radius_m);
+  }
+  return match;
 }
 
 Match::Match(const MatchConfig& config, std::vector<TeamColor> team, std::vector<int> number,
@@ -101,7 +105,8 @@ const strategy::WorldSnapshot& Match::snapshot(const field::World& world, TeamCo
   s.our_goals = referee_.goals(team);
   s.their_goals = referee_.goals(team == TeamColor::blue ? TeamColor::yellow : TeamColor::blue);
   const field::FieldSpec& f = world.field();
-  s.field = {f.length_m, f.width_m, f.goal_width_m, f.defense_area_depth_m, f.defense_area_width_m, 0.09, 0.0215};
+  s.field = {f.length_m, f.width_m, f.goal_width_m, f.defense_area_depth_m, f.defense_area_width_m, robot_radius_m_,
+             world.ball_spec().radius_m};
   // The frame vision delivered `latency` frames ago (the oldest one kept, early on).
   const std::size_t delay = std::min<std::size_t>(frames_.size() - 1, captured_ - 1);
   const Frame& frame = frames_[(newest_ + frames_.size() - delay) % frames_.size()];

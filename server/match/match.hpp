@@ -80,6 +80,7 @@ class Match final : public Scenario {
   std::mt19937_64 vision_rng_;
   std::vector<MatchEvent> events_;
   strategy::WorldSnapshot snapshots_[2];  // blue's, yellow's
+  double robot_radius_m_ = 0.0;           // the widest chassis on the field, as the strategies see robots
 };
 
 }  // namespace omni::server

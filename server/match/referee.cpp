@@ -6,7 +6,7 @@
 namespace omni::server {
 namespace {
 
-constexpr double kTouchDistance_m = 0.09 + 0.0215 + 0.02;
+constexpr double kTouchMargin_m = 0.02;  // a robot this close to the ball (edge to edge) touches it
 constexpr double kMovedDistance_m = 0.05;
 
 double distance(field::Vec2 a, field::Vec2 b) { return std::hypot(a.x - b.x, a.y - b.y); }
@@ -46,7 +46,8 @@ void Referee::place_robots_for_kickoff(const field::World& world, Requests& requ
     if (k > 0) {
       const int field_index = k - 1;
       if (team == kicking_ && field_index == 0) {
-        x = side * (0.09 + 0.0215 + 0.05);  // the kick-off taker, just behind the ball
+        // The kick-off taker, just behind the ball.
+        x = side * (world.robot_spec(r).chassis_radius_m + world.ball_spec().radius_m + 0.05);
       } else {
         const int j = team == kicking_ ? field_index - 1 : field_index;
         x = side * (0.9 + 0.9 * (j / 3));
@@ -128,7 +129,8 @@ void Referee::update(const field::World& world, Requests& requests) {
   // Who touched the ball last (for ball out).
   for (int r = 0; r < world.robot_count(); ++r) {
     const field::RobotState& robot = world.robot(r);
-    if (robot.present && distance({robot.pose_field.x_m, robot.pose_field.y_m}, ball.position_field) < kTouchDistance_m) {
+    const double touch_m = world.robot_spec(r).chassis_radius_m + world.ball_spec().radius_m + kTouchMargin_m;
+    if (robot.present && distance({robot.pose_field.x_m, robot.pose_field.y_m}, ball.position_field) < touch_m) {
       last_touch_ = r;
     }
   }
@@ -141,7 +143,7 @@ void Referee::update(const field::World& world, Requests& requests) {
     }
   }
   // Goals.
-  const int goal = f.goal_scored(ball.position_field, 0.0215);
+  const int goal = f.goal_scored(ball.position_field, world.ball_spec().radius_m);
   if (goal != 0) {
     // The ball in the +x goal is a goal for blue (blue attacks +x).
     const TeamColor scorer = goal > 0 ? TeamColor::blue : TeamColor::yellow;
