@@ -14,7 +14,7 @@ namespace {
 
 class PluginStrategy final : public Strategy {
  public:
-  PluginStrategy(void* library, const omniteam_strategy_v1* table) : library_(library), table_(table) {}
+  PluginStrategy(void* library, const omniteam_strategy* table) : library_(library), table_(table) {}
   ~PluginStrategy() override {
     if (state_ != nullptr) table_->destroy(state_);
     dlclose(library_);
@@ -35,8 +35,8 @@ class PluginStrategy final : public Strategy {
       out->x_m = r.x_m;
       out->y_m = r.y_m;
       out->orientation_rad = r.orientation_rad;
-      out->vx_mps = r.vx_mps;
-      out->vy_mps = r.vy_mps;
+      out->vx_team_mps = r.vx_mps;
+      out->vy_team_mps = r.vy_mps;
       out->omega_radps = r.omega_radps;
     };
     ours_.resize(s.ours.size());
@@ -77,8 +77,8 @@ class PluginStrategy final : public Strategy {
       const omniteam_command& c = out_[i];
       Command& d = commands[i];
       d.mode = c.mode == OMNITEAM_TARGET_POSE ? Command::Mode::target_pose : Command::Mode::velocity;
-      d.vx_mps = c.vx_mps;
-      d.vy_mps = c.vy_mps;
+      d.vx_mps = c.vx_robot_mps;
+      d.vy_mps = c.vy_robot_mps;
       d.omega_radps = c.omega_radps;
       d.target_x_m = c.target_x_m;
       d.target_y_m = c.target_y_m;
@@ -91,7 +91,7 @@ class PluginStrategy final : public Strategy {
 
  private:
   void* library_;
-  const omniteam_strategy_v1* table_;
+  const omniteam_strategy* table_;
   void* state_ = nullptr;
   std::vector<omniteam_robot> ours_;
   std::vector<omniteam_robot> theirs_;
@@ -106,23 +106,24 @@ Result<std::unique_ptr<Strategy>> load_plugin(const std::string& path) {
     const char* reason = dlerror();
     return Error{"strategy library '" + path + "' cannot be loaded: " + (reason ? reason : "unknown reason")};
   }
-  using Entry = const omniteam_strategy_v1* (*)();
+  using Entry = const omniteam_strategy* (*)();
   auto entry = reinterpret_cast<Entry>(dlsym(library, "omniteam_strategy_entry"));
   if (entry == nullptr) {
     dlclose(library);
     return Error{"strategy library '" + path + "' has no entry point omniteam_strategy_entry()"};
   }
-  const omniteam_strategy_v1* table = entry();
+  const omniteam_strategy* table = entry();
   if (table == nullptr) {
     dlclose(library);
     return Error{"strategy library '" + path + "': omniteam_strategy_entry() returned NULL"};
   }
-  if (table->abi_version != OMNITEAM_STRATEGY_ABI_VERSION) {
+  // Versions 1 and 2 share one layout (2 only renamed the velocities by frame).
+  if (table->abi_version < OMNITEAM_STRATEGY_ABI_OLDEST || table->abi_version > OMNITEAM_STRATEGY_ABI_VERSION) {
     const int version = table->abi_version;
     dlclose(library);
     return Error{"strategy library '" + path + "' was built for ABI version " + std::to_string(version) +
-                 "; this omniteam loads version " + std::to_string(OMNITEAM_STRATEGY_ABI_VERSION) +
-                 " (rebuild it against this omniteam's strategy_plugin.h)"};
+                 "; this omniteam loads versions " + std::to_string(OMNITEAM_STRATEGY_ABI_OLDEST) + " to " +
+                 std::to_string(OMNITEAM_STRATEGY_ABI_VERSION) + " (rebuild it against this omniteam's strategy_plugin.h)"};
   }
   if (table->create == nullptr || table->destroy == nullptr || table->tick == nullptr || table->name == nullptr) {
     dlclose(library);

@@ -38,10 +38,10 @@ int tick(void*, const omniteam_snapshot*, omniteam_command*, int, char*, int) {
   return 0;
 }
 
-const omniteam_strategy_v1 kTable = {OMNITEAM_STRATEGY_ABI_VERSION, "misbehaving", create, destroy, tick};
+const omniteam_strategy kTable = {OMNITEAM_STRATEGY_ABI_VERSION, "misbehaving", create, destroy, tick};
 
 }  // namespace
 
-extern "C" __attribute__((visibility("default"))) const omniteam_strategy_v1* omniteam_strategy_entry(void) {
+extern "C" __attribute__((visibility("default"))) const omniteam_strategy* omniteam_strategy_entry(void) {
   return &kTable;
 }

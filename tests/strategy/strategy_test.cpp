@@ -187,11 +187,25 @@ TEST(Plugins, TheExamplePluginLoadsAndCommandsRobots) {
   EXPECT_GT(std::hypot(orders[1].vx_mps, orders[1].vy_mps), 0.0) << "robot 1 runs for the ball";
 }
 
+TEST(Plugins, APluginBuiltForVersionOneStillLoadsAndItsFieldsAreReadWhereVersionOnePutThem) {
+  auto plugin = load_plugin(V1_PLUGIN);
+  ASSERT_TRUE(plugin.ok()) << plugin.error().message;
+  StrategyHost host(std::move(plugin).value(), {"blue", 1, 1}, true);
+  WorldSnapshot s;
+  s.state = GameState::running;
+  s.ours.resize(1);
+  s.ours[0].vx_mps = 0.7;  // team frame: what version 1 called vx_mps and version 2 vx_team_mps
+  const auto& orders = host.tick(s, 1.0 / 60);
+  EXPECT_TRUE(host.errors().empty());
+  EXPECT_DOUBLE_EQ(orders[0].vx_mps, 0.25);
+  EXPECT_DOUBLE_EQ(orders[0].vy_mps, 0.7) << "the robot's team-frame vx, echoed into the command's robot-frame vy";
+}
+
 TEST(Plugins, WrongAbiMissingEntryPointAndMissingFileAreClearErrors) {
   auto wrong = make_strategy(WRONG_ABI_PLUGIN);
   ASSERT_FALSE(wrong.ok());
   EXPECT_THAT(wrong.error().message, HasSubstr("built for ABI version 999"));
-  EXPECT_THAT(wrong.error().message, HasSubstr("loads version 1"));
+  EXPECT_THAT(wrong.error().message, HasSubstr("loads versions 1 to 2"));
   auto none = make_strategy(NO_ENTRY_PLUGIN);
   ASSERT_FALSE(none.ok());
   EXPECT_THAT(none.error().message, HasSubstr("has no entry point omniteam_strategy_entry()"));
