@@ -5,6 +5,8 @@ add_library(omni_field
   robot_spec.cpp
   world.cpp
   detail/wheel_model.cpp
+  detail/ball_model.cpp
+  detail/sensor_model.cpp
 )
 add_library(omni::field ALIAS omni_field)
 omni_include_root(omni_field field)

@@ -8,6 +8,8 @@
 
 #include <box2d/box2d.h>
 
+#include "field/detail/ball_model.hpp"
+#include "field/detail/sensor_model.hpp"
 #include "field/detail/wheel_model.hpp"
 
 namespace omni::field {
@@ -39,36 +41,6 @@ std::uint64_t splitmix64(std::uint64_t x) {
   x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
   return x ^ (x >> 31);
 }
-
-// Zero-mean sensor noise from a seeded stream with a fixed algorithm, so it is the
-// same on every standard library. Each deviate is the Irwin–Hall sum of four uniforms
-// (one 64-bit draw split into four 16-bit parts), scaled to the requested standard
-// deviation: bell-shaped, bounded at ±3.46 σ, and a tenth of the cost of Box–Muller —
-// it runs ≈ 200 times per step on a full field.
-class NoiseStream {
- public:
-  explicit NoiseStream(std::uint64_t seed) : state_(seed) {}
-  double gaussian(double sigma) {
-    if (sigma == 0.0) return 0.0;
-    const std::uint64_t bits = next();
-    const double sum = static_cast<double>((bits & 0xffff) + ((bits >> 16) & 0xffff) + ((bits >> 32) & 0xffff) +
-                                           (bits >> 48)) /
-                       65536.0;
-    // Four U(0, 1): mean 2, variance 4/12.
-    return sigma * (sum - 2.0) * std::sqrt(3.0);
-  }
-
- private:
-  // SplitMix64 as a stream: passes BigCrush, one add and a few multiplies per draw.
-  std::uint64_t next() {
-    state_ += 0x9e3779b97f4a7c15ull;
-    std::uint64_t z = state_;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  }
-  std::uint64_t state_;
-};
 
 class Fnv1a {
  public:
@@ -125,7 +97,7 @@ struct World::Impl {
     RobotCommand command;
     RobotState state;
     RobotSensors sensors;
-    NoiseStream noise{0};
+    detail::NoiseStream noise{0};
     Vec2 filtered_acceleration_robot{};
     detail::ChassisVelocity previous_velocity_robot{};
     std::int64_t kicker_ready_tick = 0;
@@ -261,7 +233,7 @@ void World::Impl::build_robot(const RobotSetup& setup, int index) {
   Robot robot;
   robot.spec = setup.spec;
   robot.drive = detail::make_drive_model(setup.spec);
-  robot.noise = NoiseStream(splitmix64(spec.seed ^ splitmix64(static_cast<std::uint64_t>(index) + 1)));
+  robot.noise = detail::NoiseStream(splitmix64(spec.seed ^ splitmix64(static_cast<std::uint64_t>(index) + 1)));
   robot.state.wheel_count = robot.drive.wheel_count;
   robot.state.present = setup.present;
   robot.front_half_width_m = std::sqrt(setup.spec.chassis_radius_m * setup.spec.chassis_radius_m -
@@ -544,36 +516,11 @@ void World::Impl::drive_robot(Robot& robot, double h) {
 }
 
 void World::Impl::ball_floor_friction(double h) {
-  // Two-phase ball model. The contact slips while the ball's velocity differs from its
-  // rolling speed (ω × r): kinetic friction μ m g decelerates the ball and, for a solid
-  // sphere (I = 2/5 m r²), spins it up 5/2 times as fast — so rolling starts at 5/7 of the
-  // kick speed. Once rolling, a small rolling resistance decelerates both together.
+  // The two-phase ball model (field/detail/ball_model.hpp).
   const b2Vec2 v = ball->GetLinearVelocity();
-  Vec2 velocity{v.x, v.y};
-  Vec2& roll = ball_roll_velocity_field;
-  const Vec2 slip{velocity.x - roll.x, velocity.y - roll.y};
-  const double slip_speed = std::hypot(slip.x, slip.y);
-  const double sliding = spec.ball.sliding_deceleration_mps2 * h;
-  if (slip_speed > 3.5 * sliding) {
-    velocity.x -= sliding * slip.x / slip_speed;
-    velocity.y -= sliding * slip.y / slip_speed;
-    roll.x += 2.5 * sliding * slip.x / slip_speed;
-    roll.y += 2.5 * sliding * slip.y / slip_speed;
-  } else {
-    // Slip would reverse within this step: the ball rolls from here (speeds meet at the
-    // momentum-weighted point, as friction would make them).
-    velocity = {(5.0 * velocity.x + 2.0 * roll.x) / 7.0, (5.0 * velocity.y + 2.0 * roll.y) / 7.0};
-    const double speed = std::hypot(velocity.x, velocity.y);
-    const double rolling = spec.ball.rolling_deceleration_mps2 * h;
-    if (speed <= rolling) {
-      velocity = {};
-    } else {
-      velocity.x -= rolling * velocity.x / speed;
-      velocity.y -= rolling * velocity.y / speed;
-    }
-    roll = velocity;
-  }
-  ball->SetLinearVelocity(b2Vec2(static_cast<float>(velocity.x), static_cast<float>(velocity.y)));
+  const detail::BallMotion next = detail::ball_floor_step({{v.x, v.y}, ball_roll_velocity_field}, spec.ball, h);
+  ball_roll_velocity_field = next.roll_field;
+  ball->SetLinearVelocity(b2Vec2(static_cast<float>(next.velocity_field.x), static_cast<float>(next.velocity_field.y)));
 }
 
 bool World::Impl::ball_at_front(const Robot& robot, Vec2* offset_robot) const {
@@ -678,18 +625,13 @@ void World::Impl::observe(Robot& robot, double h) {
     ws.slip_mps = detail::drive_slip_mps(robot.drive, i, w, now);
     ws.faults = w.faults;
 
-    const std::int64_t previous = sensors.encoder_counts[k];
-    std::int64_t count = previous;
-    if (w.faults.encoder_dead) {
-      count = 0;
-    } else if (!w.faults.encoder_stuck) {
-      count = static_cast<std::int64_t>(
-          std::llround(w.angle_rad * counts_per_wheel_rad + robot.noise.gaussian(robot.spec.encoder.noise_counts)));
-    }
-    sensors.encoder_counts[k] = count;
-    sensors.wheel_speed_radps[k] = static_cast<double>(count - previous) / counts_per_wheel_rad / h;
-    sensors.motor_current_a[k] =
-        w.faults.motor_open ? 0.0 : w.current_a + robot.noise.gaussian(robot.spec.current_noise_a);
+    // The sensor models (field/detail/sensor_model.hpp), in a fixed order per wheel.
+    const detail::EncoderSample encoder =
+        detail::read_encoder(sensors.encoder_counts[k], w.angle_rad, counts_per_wheel_rad, w.faults,
+                             robot.spec.encoder.noise_counts, robot.noise, h);
+    sensors.encoder_counts[k] = encoder.count;
+    sensors.wheel_speed_radps[k] = encoder.wheel_speed_radps;
+    sensors.motor_current_a[k] = detail::read_current(w.current_a, w.faults, robot.spec.current_noise_a, robot.noise);
   }
   sensors.gyro_radps = state.omega_radps + robot.noise.gaussian(robot.spec.gyro_noise_radps);
   state.ball_in_dribbler = state.present && ball_at_front(robot, nullptr);

@@ -2,6 +2,7 @@ add_executable(field_tests
   wheel_physics_test.cpp
   ball_test.cpp
   world_test.cpp
+  ball_and_sensor_model_test.cpp
 )
 omni_include_root(field_tests tests/field/field_test_support.hpp)
 target_link_libraries(field_tests PRIVATE omni::field GTest::gtest_main GTest::gmock omni::warnings)
