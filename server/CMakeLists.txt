@@ -36,7 +36,7 @@ omni_include_root(omni_server server/run)
 target_link_libraries(omni_server PUBLIC omni::server_record omni::server_match omni::server_link omni::server_runtime
                                          nlohmann_json::nlohmann_json PRIVATE omni::warnings)
 
-add_library(omni_harness harness/inproc_link.cpp)
+add_library(omni_harness harness/inproc_link.cpp harness/rig.cpp)
 add_library(omni::harness ALIAS omni_harness)
 omni_include_root(omni_harness server/harness)
 target_link_libraries(omni_harness PUBLIC omni::server_runtime omni::robot_agent PRIVATE omni::warnings)

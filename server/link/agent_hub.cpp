@@ -288,11 +288,8 @@ void AgentHub::handle(const sockaddr_in& from, const char* data, std::size_t siz
     return;
   }
   // A datagram of a live session? Its trailer names the session; its tag must prove it.
-  int robot = -1;
   const std::uint32_t session_id = proto::link_auth::trailer_session_id(data, size);
-  for (std::size_t i = 0; session_id != 0 && i < robots_.size(); ++i) {
-    if (bound_[i] && sessions_[i].id == session_id) robot = static_cast<int>(i);
-  }
+  const int robot = robot_of_session(session_id);
   if (robot < 0) {
     // Outside a session only a Hello may come.
     if (!packet_.ParseFromArray(data, static_cast<int>(size)) || packet_.body_case() == proto::AgentPacket::BODY_NOT_SET) {
@@ -420,16 +417,21 @@ void AgentHub::pump(int timeout_us, std::uint64_t lockstep_tick, bool precise) {
   release_delayed(lockstep_tick);
 }
 
+int AgentHub::robot_of_session(std::uint32_t session_id) const {
+  if (session_id == 0) return -1;  // 0 is never a session
+  int robot = -1;
+  for (std::size_t i = 0; i < robots_.size(); ++i) {
+    if (bound_[i] && sessions_[i].id == session_id) robot = static_cast<int>(i);
+  }
+  return robot;
+}
+
 int AgentHub::chaos_copies(const sockaddr_in& from, const char* data, std::size_t size) {
   const LinkChaos& chaos = config_.chaos;
   if (!chaos.enabled()) return 1;
-  const std::uint32_t id = proto::link_auth::trailer_session_id(data, size);
-  std::size_t robot = robots_.size();
-  for (std::size_t i = 0; id != 0 && i < robots_.size(); ++i) {
-    if (bound_[i] && sessions_[i].id == id) robot = i;
-  }
-  if (robot == robots_.size()) return 1;  // not session traffic: chaos is for the tick link only
-  RobotLinkCounters& counters = robot_counters_[robot];
+  const int robot = robot_of_session(proto::link_auth::trailer_session_id(data, size));
+  if (robot < 0) return 1;  // not session traffic: chaos is for the tick link only
+  RobotLinkCounters& counters = robot_counters_[static_cast<std::size_t>(robot)];
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   if (uniform(chaos_rng_) < chaos.loss) {
     ++counters.chaos_dropped_in;

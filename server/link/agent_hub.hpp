@@ -172,6 +172,8 @@ class AgentHub final : public AgentLink {
   // LinkChaos on arrival: how many copies to handle now (0: dropped, or held back in delayed_).
   int chaos_copies(const sockaddr_in& from, const char* data, std::size_t size);
   void release_delayed(std::uint64_t lockstep_tick);
+  // The robot whose live session has this id, or −1 (one lookup for the handler and chaos).
+  int robot_of_session(std::uint32_t session_id) const;
 
   HubConfig config_;
   std::vector<RobotSlot> robots_;

@@ -10,7 +10,7 @@
 
 #include "field/world.hpp"
 #include "robot_agent/agent_session.hpp"
-#include "server/harness/inproc_link.hpp"
+#include "server/harness/rig.hpp"
 #include "server/runtime/robot_description.hpp"
 #include "server/runtime/scenario.hpp"
 #include "server/runtime/tick_loop.hpp"
@@ -20,24 +20,12 @@ namespace {
 
 constexpr double kDegree = std::numbers::pi / 180.0;
 
-struct Rig {
-  field::World world;
-  server::InprocLink link;
-};
+using Rig = server::AgentRig;
 
-Rig make_rig(const std::vector<field::RobotSpec>& robots, double control_period_s = 0.001) {
-  field::WorldSpec spec;
-  std::vector<proto::Welcome> welcomes;
-  for (std::size_t i = 0; i < robots.size(); ++i) {
-    spec.robots.push_back({robots[i], {-1.0 + 2.0 * static_cast<double>(i), -0.5, 0.3}, true});
-    welcomes.push_back(server::make_welcome(robots[i], control_period_s));
-  }
-  spec.ball_position_field = {3.0, 2.5};
-  Result<field::World> world = field::World::create(spec);
-  EXPECT_TRUE(world.ok());
-  Result<server::InprocLink> link = server::InprocLink::create(welcomes);
-  EXPECT_TRUE(link.ok()) << (link.ok() ? "" : link.error().message);
-  return Rig{std::move(world).value(), std::move(link).value()};
+Rig make_rig(const std::vector<field::RobotSpec>& robots) {
+  Result<Rig> rig = server::make_agent_rig(server::robots_in_a_row(robots));
+  EXPECT_TRUE(rig.ok()) << (rig.ok() ? "" : rig.error().message);
+  return std::move(rig).value();
 }
 
 field::RobotSpec three_wheels() {

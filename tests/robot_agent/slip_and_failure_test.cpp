@@ -13,7 +13,7 @@
 #include "field/world.hpp"
 #include "kinematics/degraded_allocation.hpp"
 #include "robot_agent/agent_session.hpp"
-#include "server/harness/inproc_link.hpp"
+#include "server/harness/rig.hpp"
 #include "server/runtime/robot_description.hpp"
 #include "server/runtime/scenario.hpp"
 #include "server/runtime/tick_loop.hpp"
@@ -23,34 +23,16 @@ namespace {
 
 constexpr double kDegree = std::numbers::pi / 180.0;
 
-struct Rig {
-  field::World world;
-  server::InprocLink link;
-};
+using Rig = server::AgentRig;
+using server::ConstantScenario;
 
 Rig make_rig(const field::RobotSpec& robot = {}, proto::Welcome welcome = {}, const ControllerTuning& tuning = {},
              field::Pose start = {-1.0, -0.5, 0.3}) {
-  field::WorldSpec spec;
-  spec.robots.push_back({robot, start, true});
-  spec.ball_position_field = {3.0, 2.5};
-  if (!welcome.accepted()) welcome = server::make_welcome(robot, 0.001);
-  const proto::Welcome welcomes[] = {welcome};
-  return Rig{field::World::create(spec).value(), server::InprocLink::create(welcomes, tuning).value()};
+  server::RigOptions options;
+  options.tuning = tuning;
+  const server::RigRobot robots[] = {{robot, start, std::move(welcome)}};
+  return server::make_agent_rig(robots, options).value();
 }
-
-// A constant command, in frame R.
-class ConstantScenario final : public server::Scenario {
- public:
-  explicit ConstantScenario(server::HighLevelCommand command) : command_(command) {}
-  void command(const field::World&, const server::ScenarioContext&, server::Requests&,
-               std::span<server::HighLevelCommand> commands) override {
-    for (auto& c : commands) c = command_;
-  }
-  bool finished() const override { return false; }
-
- private:
-  server::HighLevelCommand command_;
-};
 
 // Forwards to another link but freezes each tick's command (and its issue time) after a
 // given control tick: the radio went quiet.

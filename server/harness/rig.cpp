@@ -1,0 +1,43 @@
+#include "server/harness/rig.hpp"
+
+#include "server/runtime/robot_description.hpp"
+
+namespace omni::server {
+
+Result<AgentRig> make_agent_rig(std::span<const RigRobot> robots, const RigOptions& options) {
+  field::WorldSpec spec;
+  spec.seed = options.seed;
+  spec.ball_position_field = options.ball;
+  std::vector<proto::Welcome> welcomes;
+  for (const RigRobot& robot : robots) {
+    spec.robots.push_back({robot.spec, robot.start, true});
+    welcomes.push_back(robot.welcome.accepted() ? robot.welcome
+                                                : make_welcome(robot.spec, options.control_period.seconds()));
+  }
+  Result<field::World> world = field::World::create(spec);
+  if (!world) return world.error();
+  Result<InprocLink> link = InprocLink::create(welcomes, options.tuning);
+  if (!link) return link.error();
+  return AgentRig{std::move(world).value(), std::move(link).value()};
+}
+
+std::vector<RigRobot> robots_in_a_row(std::span<const field::RobotSpec> specs) {
+  std::vector<RigRobot> robots;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    RigRobot robot;
+    robot.spec = specs[i];
+    robot.start = {-1.0 + 2.0 * static_cast<double>(i), -0.5, 0.3};
+    robots.push_back(robot);
+  }
+  return robots;
+}
+
+void ConstantScenario::command(const field::World& world, const ScenarioContext& context, Requests& requests,
+                               std::span<HighLevelCommand> commands) {
+  (void)world;
+  (void)context;
+  (void)requests;
+  for (HighLevelCommand& c : commands) c = command_;
+}
+
+}  // namespace omni::server

@@ -1,0 +1,58 @@
+#pragma once
+// The scenario library: a world with its robots and their in-process agents, ready for a
+// TickLoop, and the command sources tests and benchmarks drive it with. Every firmware
+// test, the state-hash pins and the in-process references of the process tests build
+// their runs from here instead of each writing its own rig.
+
+#include <span>
+#include <vector>
+
+#include "core/result.hpp"
+#include "core/sim_time.hpp"
+#include "field/world.hpp"
+#include "robot_agent/controller.hpp"
+#include "server/harness/inproc_link.hpp"
+#include "server/runtime/scenario.hpp"
+
+namespace omni::server {
+
+/// One robot of a rig: its spec, where it starts, and (optionally) the Welcome its agent
+/// gets — by default the one the server would send for the spec.
+struct RigRobot {
+  field::RobotSpec spec{};
+  field::Pose start{-1.0, -0.5, 0.3};
+  proto::Welcome welcome{};  ///< not accepted(): make_welcome(spec, control period)
+};
+
+struct RigOptions {
+  ControlPeriod control_period = ControlPeriod::one_millisecond();
+  field::Vec2 ball{3.0, 2.5};      ///< out of the robots' way
+  std::uint64_t seed = 1;          ///< the world's sensor-noise seed
+  agent::ControllerTuning tuning{};
+};
+
+/// A world and one in-process agent per robot.
+struct AgentRig {
+  field::World world;
+  InprocLink link;
+};
+
+/// Errors: a robot spec the world refuses, a Welcome an agent refuses.
+Result<AgentRig> make_agent_rig(std::span<const RigRobot> robots, const RigOptions& options = {});
+
+/// Robots side by side along y = −0.5 (2 m apart, from x = −1), each with the given spec.
+std::vector<RigRobot> robots_in_a_row(std::span<const field::RobotSpec> specs);
+
+/// Every robot gets the same command, in its frame R, for ever.
+class ConstantScenario final : public Scenario {
+ public:
+  explicit ConstantScenario(HighLevelCommand command) : command_(command) {}
+  void command(const field::World& world, const ScenarioContext& context, Requests& requests,
+               std::span<HighLevelCommand> commands) override;
+  bool finished() const override { return false; }
+
+ private:
+  HighLevelCommand command_;
+};
+
+}  // namespace omni::server
