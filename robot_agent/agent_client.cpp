@@ -83,8 +83,13 @@ class Client {
       }
       const ssize_t size = ::recv(socket_.native_handle(), receive_buffer_.data(), receive_buffer_.size(), 0);
       if (size < 0 && errno == ECONNREFUSED && ticking_) {
-        exit_ = ClientExit{ClientExit::Reason::server_silent,
-                           "the server's port refuses datagrams (the server is gone): motors off, exiting"};
+        // The kernel reports the refusal before datagrams already queued: the server's last
+        // words (the match is over) may be waiting behind it. Read what is there, then go.
+        drain_queued();
+        if (!exit_) {
+          exit_ = ClientExit{ClientExit::Reason::server_silent,
+                             "the server's port refuses datagrams (the server is gone): motors off, exiting"};
+        }
         break;
       }
       if (size >= 0) {
@@ -107,6 +112,18 @@ class Client {
  private:
   using Clock = std::chrono::steady_clock;
   static constexpr std::chrono::microseconds kPollInterval{50000};
+
+  // Handles the datagrams already received, without waiting (bounded: a socket buffer's worth).
+  void drain_queued() {
+    for (int i = 0; i < 4096 && !exit_; ++i) {
+      const ssize_t size = ::recv(socket_.native_handle(), receive_buffer_.data(), receive_buffer_.size(), MSG_DONTWAIT);
+      if (size < 0) {
+        if (errno == ECONNREFUSED) continue;  // another refused probe: look again
+        return;                               // nothing more queued
+      }
+      handle(static_cast<std::size_t>(size));
+    }
+  }
 
   void handle(std::size_t size) {
     if (size > kMaxDatagramBytes) {
