@@ -5,7 +5,6 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "field/robot_spec.hpp"
 #include "proto/agent_link_checks.hpp"
 #include "proto/link_auth.hpp"
 #include "robot_agent/agent_session.hpp"
