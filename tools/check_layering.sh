@@ -13,51 +13,54 @@ doc="$root/docs/architecture.md"
 table=$(awk '/^```layering/{on=1; next} /^```/{on=0} on' "$doc")
 [ -n "$table" ] || { echo "check_layering: $doc has no \`\`\`layering block" >&2; exit 2; }
 
-declare -A allowed
-parts=()
-while IFS= read -r line; do
-  line=${line%%#*}
-  [[ "$line" =~ ^[[:space:]]*$ ]] && continue
-  part=${line%%:*}
-  part=${part//[[:space:]]/}
-  allowed[$part]=" $part ${line#*:} "
-  parts+=("$part")
-done <<<"$table"
+# Every quoted include of the sources, as "path:line:text" relative to the root.
+includes=$(cd "$root" && grep -rnE '^[[:space:]]*#[[:space:]]*include[[:space:]]+"' \
+             --include='*.cpp' --include='*.hpp' --include='*.cc' --include='*.h' \
+             --exclude-dir=build --exclude-dir=.git . | sed 's#^\./##' || true)
 
-# The part a path belongs to: the longest part name that is a prefix of it — a folder
-# ("server/match") or a file stem ("tools/child_process"). Headers of the plug-in ABI
-# ("omniteam/…") are the part strategy/include.
-part_of() {
-  local path=$1 best=""
-  [[ "$path" == omniteam/* ]] && path="strategy/include/$path"
-  for p in "${parts[@]}"; do
-    if [[ ( "$path" == "$p"/* || "$path" == "$p".* ) && ${#p} -gt ${#best} ]]; then best=$p; fi
-  done
-  echo "$best"
-}
-
-violations=0
-checked=0
-while IFS= read -r file; do
-  rel=${file#"$root"/}
-  from=$(part_of "$rel")
-  [ -n "$from" ] || continue
-  while IFS= read -r hit; do
-    number=${hit%%:*}
-    header=$(sed -E 's/^[^"]*"([^"]+)".*$/\1/' <<<"${hit#*:}")
-    to=$(part_of "$header")
-    [ -n "$to" ] || continue
-    checked=$((checked + 1))
-    if [[ "${allowed[$from]}" != *" $to "* ]]; then
-      echo "$rel:$number: includes \"$header\": $from may not use $to (docs/architecture.md)" >&2
-      violations=$((violations + 1))
-    fi
-  done < <(grep -nE '^[[:space:]]*#[[:space:]]*include[[:space:]]+"' "$file" || true)
-done < <(find "$root" -path "$root/build" -prune -o -path "$root/.git" -prune -o -type f \
-           \( -name '*.cpp' -o -name '*.hpp' -o -name '*.cc' -o -name '*.h' \) -print | sort)
-
-if [ "$violations" -gt 0 ]; then
-  echo "check_layering: $violations include(s) against the layering" >&2
-  exit 1
-fi
-echo "check_layering: $checked includes across ${#parts[@]} parts follow docs/architecture.md"
+# One pass: the part a path belongs to is the longest part name that is a prefix of it — a
+# folder ("server/match") or a file stem ("tools/child_process"); headers of the plug-in
+# ABI ("omniteam/…") are the part strategy/include.
+awk -v table="$table" '
+  function part_of(path,    best, p) {
+    if (path ~ /^omniteam\//) path = "strategy/include/" path
+    best = ""
+    for (p in allowed) {
+      if ((index(path, p "/") == 1 || index(path, p ".") == 1) && length(p) > length(best)) best = p
+    }
+    return best
+  }
+  BEGIN {
+    n = split(table, lines, "\n")
+    for (i = 1; i <= n; ++i) {
+      line = lines[i]
+      sub(/#.*/, "", line)
+      if (line ~ /^[[:space:]]*$/) continue
+      part = line; sub(/:.*/, "", part); gsub(/[[:space:]]/, "", part)
+      uses = line; sub(/^[^:]*:/, "", uses)
+      allowed[part] = " " part " " uses " "
+      ++parts
+    }
+  }
+  {
+    file = $0; sub(/:.*/, "", file)
+    rest = $0; sub(/^[^:]*:/, "", rest)
+    number = rest; sub(/:.*/, "", number)
+    header = rest; sub(/^[^"]*"/, "", header); sub(/".*/, "", header)
+    from = part_of(file)
+    if (from == "") next
+    to = part_of(header)
+    if (to == "") next
+    ++checked
+    if (index(allowed[from], " " to " ") == 0) {
+      printf "%s:%s: includes \"%s\": %s may not use %s (docs/architecture.md)\n", file, number, header, from, to > "/dev/stderr"
+      ++violations
+    }
+  }
+  END {
+    if (violations > 0) {
+      printf "check_layering: %d include(s) against the layering\n", violations > "/dev/stderr"
+      exit 1
+    }
+    printf "check_layering: %d includes across %d parts follow docs/architecture.md\n", checked, parts
+  }' <<<"$includes"
