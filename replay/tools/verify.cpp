@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
-#include <limits>
+#include <memory>
 
 #include "replay/format/control_codec.hpp"
 #include "replay/format/log_reader.hpp"
@@ -107,7 +107,11 @@ class LogStream {
 class ReplayLink final : public server::AgentLink {
  public:
   ReplayLink(LogStream& stream, const field::World& world, const server::Match& match)
-      : stream_(stream), world_(world), match_(match), refused_(static_cast<std::size_t>(world.robot_count()), false) {}
+      : stream_(stream),
+        world_(world),
+        match_(match),
+        robots_(static_cast<std::size_t>(world.robot_count())),
+        refused_(std::make_unique<bool[]>(robots_)) {}
 
   std::span<const std::string> given_up_at(std::uint64_t tick) override {
     // Everything the live run recorded at this vision tick has to be read first.
@@ -127,7 +131,7 @@ class ReplayLink final : public server::AgentLink {
     return given_up_;
   }
   std::span<const bool> refused_upstream() const override {
-    return {reinterpret_cast<const bool*>(refused_.data()), refused_.size()};
+    return {refused_.get(), robots_};
   }
 
   void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
@@ -176,7 +180,8 @@ class ReplayLink final : public server::AgentLink {
   LogStream& stream_;
   const field::World& world_;
   const server::Match& match_;
-  std::vector<unsigned char> refused_;  // per robot, for the last exchange (not vector<bool>: a span)
+  std::size_t robots_;
+  std::unique_ptr<bool[]> refused_;  // per robot, for the last exchange (std::vector<bool> cannot be a span)
   std::vector<std::string> given_up_;   // per robot, from the log's link events (empty: none yet)
   bool exhausted_ = false;
   std::uint64_t exhausted_at_ = 0;
