@@ -133,22 +133,31 @@ void define_options(CLI::App& app, CommandLine& c) {
   app.add_option("--log", c.match_options.log_path, "Match: write the match log (.omlog) here, for omniteam replay");
 }
 
+// The clock and its lockstep waiting rules, from the command line (checked where the run
+// is set up: ClockPolicy::check).
+omni::server::ClockPolicy clock_policy(const CommandLine& c) {
+  omni::server::ClockPolicy clock;
+  clock.clock = c.clock == "lockstep" ? omni::server::Clock::lockstep : omni::server::Clock::realtime;
+  clock.deadline_s = c.deadline_ms / 1000.0;
+  clock.slow_answer_budget_s = c.slow_answer_ms / 1000.0;
+  clock.retransmit_after_s = c.retransmit_ms / 1000.0;
+  clock.spin_us = c.spin_us;
+  return clock;
+}
+
 // The options of a match run, from the command line.
 omni::server::MatchRunOptions match_run_options(const CommandLine& c, omni::ControlPeriod period,
-                                                const omni::server::LinkChaos& link_chaos, omni::server::Clock clock_kind) {
+                                                const omni::server::LinkChaos& link_chaos, const omni::server::ClockPolicy& clock) {
   omni::server::MatchRunOptions o = c.match_options;
   o.match.seed = c.seed;
   o.match.vision_latency_frames = static_cast<int>(std::lround(c.vision_latency_ms * 60.0 / 1000.0));
   o.division_a = c.division == "a";
-  o.clock = clock_kind;
+  o.clock = clock;
   o.inproc_agents = c.agents == "inproc";
   o.port = static_cast<std::uint16_t>(c.port);
   o.token = c.token;
   o.control_period = period;
   o.register_timeout_s = c.register_timeout_s;
-  o.lockstep_deadline_s = c.deadline_ms / 1000.0;
-  o.slow_answer_budget_s = c.slow_answer_ms / 1000.0;
-  o.retransmit_after_s = c.retransmit_ms / 1000.0;
   o.link_chaos = link_chaos;
   return o;
 }
@@ -156,7 +165,7 @@ omni::server::MatchRunOptions match_run_options(const CommandLine& c, omni::Cont
 // The options of a scenario run, from the command line.
 omni::server::ScenarioRunOptions scenario_run_options(const CommandLine& c, omni::ControlPeriod period,
                                                       const omni::server::LinkChaos& link_chaos,
-                                                      omni::server::Clock clock_kind) {
+                                                      const omni::server::ClockPolicy& clock) {
   omni::server::ScenarioRunOptions o;
   o.scenario = c.scenario_name;
   o.robots = c.robots;
@@ -166,13 +175,9 @@ omni::server::ScenarioRunOptions scenario_run_options(const CommandLine& c, omni
   o.register_timeout_s = c.register_timeout_s;
   o.hub.port = static_cast<std::uint16_t>(c.port);
   o.hub.token = c.token;
-  o.hub.clock = clock_kind;
-  o.hub.lockstep_deadline_s = c.deadline_ms / 1000.0;
-  o.hub.slow_answer_budget_s = c.slow_answer_ms / 1000.0;
-  o.hub.retransmit_after_s = c.retransmit_ms / 1000.0;
+  o.hub.clock = clock;
   o.hub.chaos = link_chaos;
   o.hub.record_latency = c.latency;
-  o.hub.spin_us = c.spin_us;
   return o;
 }
 
@@ -215,9 +220,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "omniteam-server: --control-period-ms: %s\n", period.error().message.c_str());
     return 1;
   }
-  const omni::server::Clock clock_kind = c.clock == "lockstep" ? omni::server::Clock::lockstep : omni::server::Clock::realtime;
+  const omni::server::ClockPolicy clock = clock_policy(c);
   if (c.match_mode) {
-    const omni::server::MatchRunOptions options = match_run_options(c, period.value(), link_chaos, clock_kind);
+    const omni::server::MatchRunOptions options = match_run_options(c, period.value(), link_chaos, clock);
     omni::server::MatchRunHooks hooks;
     hooks.stop = &g_stop;
     hooks.listening = print_listening;
@@ -234,7 +239,7 @@ int main(int argc, char** argv) {
     return report(summary.value(), /*one_line=*/true, c.summary_path);
   }
   const omni::Result<nlohmann::json> summary = omni::server::run_scenario(
-      scenario_run_options(c, period.value(), link_chaos, clock_kind), &g_stop, print_listening);
+      scenario_run_options(c, period.value(), link_chaos, clock), &g_stop, print_listening);
   if (!summary) {
     std::fprintf(stderr, "omniteam-server: %s\n", summary.error().message.c_str());
     return 1;

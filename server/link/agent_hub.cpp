@@ -82,19 +82,7 @@ Result<LinkChaos> parse_link_chaos(const std::string& text) {
 Result<AgentHub> AgentHub::create(const HubConfig& config, std::vector<RobotSlot> robots) {
   if (config.token.empty()) return Error{"agent hub: a match token is required"};
   if (!proto::link_auth::initialise()) return Error{"agent hub: libsodium cannot be initialised"};
-  if (!std::isfinite(config.lockstep_deadline_s) || config.lockstep_deadline_s <= 0.0 ||
-      config.lockstep_deadline_s > kAgentSilenceLimitS / 2) {
-    return Error{"agent hub: the lockstep deadline must be > 0 and at most " + std::to_string(kAgentSilenceLimitS / 2 * 1000) +
-                 " ms (half the agents' server-silence limit), not " + std::to_string(config.lockstep_deadline_s * 1000) + " ms"};
-  }
-  if (config.max_consecutive_missed < 1) return Error{"agent hub: max_consecutive_missed must be >= 1"};
-  if (!std::isfinite(config.slow_answer_budget_s) || config.slow_answer_budget_s <= 0.0 ||
-      !std::isfinite(config.slow_window_s) || config.slow_window_s <= 0.0) {
-    return Error{"agent hub: the slow-answer budget and its window must be > 0 s"};
-  }
-  if (!std::isfinite(config.retransmit_after_s) || config.retransmit_after_s <= 0.0) {
-    return Error{"agent hub: the retransmission interval must be > 0 s"};
-  }
+  if (Status s = config.clock.check(); !s) return Error{"agent hub: " + s.error().message};
   const LinkChaos& chaos = config.chaos;
   if (!(chaos.loss >= 0.0 && chaos.loss <= 0.9 && chaos.duplicate >= 0.0 && chaos.duplicate <= 0.9 &&
         chaos.delay_max_s >= 0.0 && chaos.delay_max_s <= 0.1)) {
@@ -336,7 +324,7 @@ void AgentHub::handle(const sockaddr_in& from, const char* data, std::size_t siz
     if (!config_.record_latency || latencies_s_.size() == latencies_s_.capacity()) return;
     latencies_s_.push_back(std::chrono::duration<float>(std::chrono::steady_clock::now() - sent_at_[tick % sent_at_.size()]).count());
   };
-  if (config_.clock == Clock::lockstep) {
+  if (config_.clock.waits_for_answers()) {
     if (outputs_.empty() || !given_up_[r].empty()) {
       ++counters.late;  // between exchanges (while waiting for agents), or no longer waited for
       return;
@@ -561,19 +549,19 @@ void AgentHub::exchange(std::span<const proto::ControlTick> ticks, std::span<pro
   send_ticks(waiting_for_);
   const std::size_t expected = waiting_for_.size();
 
-  if (config_.clock == Clock::lockstep) {
+  if (config_.clock.waits_for_answers()) {
     const std::chrono::steady_clock::time_point deadline =
         std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                               std::chrono::duration<double>(config_.lockstep_deadline_s));
+                                               std::chrono::duration<double>(config_.clock.deadline_s));
     // Spin briefly first: on a machine where agents answer within microseconds, a core
     // that sleeps costs a wake-up (an interrupt, a VM exit) per answer.
-    const auto spin_until = std::chrono::steady_clock::now() + std::chrono::microseconds(config_.spin_us);
+    const auto spin_until = std::chrono::steady_clock::now() + std::chrono::microseconds(config_.clock.spin_us);
     while (answered_this_tick_ < expected && std::chrono::steady_clock::now() < spin_until) pump(0, tick);
     // A tick not answered in time is sent again (a new sequence number, the same tick),
     // at doubling intervals up to 8 times the first, until the deadline: a few dozen tries
     // in a 0.5 s deadline, so even a link that loses 30 % misses no deadline.
     auto interval = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-        std::chrono::duration<double>(config_.retransmit_after_s));
+        std::chrono::duration<double>(config_.clock.retransmit_after_s));
     const auto max_interval = interval * 8;
     auto next_retransmit = sent_at_[tick % sent_at_.size()] + interval;
     while (answered_this_tick_ < expected) {
@@ -626,22 +614,22 @@ void AgentHub::apply_lockstep_rules(std::span<const bool> received) {
       consecutive_missed_[r] = 0;
       fastest_answer_s_[r] = std::min(fastest_answer_s_[r], answer_time_s_[r]);
       ++answer_count_[r];
-    } else if (++consecutive_missed_[r] >= static_cast<std::uint64_t>(config_.max_consecutive_missed)) {
+    } else if (++consecutive_missed_[r] >= static_cast<std::uint64_t>(config_.clock.max_consecutive_missed)) {
       std::snprintf(reason, sizeof reason, "its agent missed %llu lockstep deadlines of %.0f ms in a row",
-                    static_cast<unsigned long long>(consecutive_missed_[r]), config_.lockstep_deadline_s * 1000);
+                    static_cast<unsigned long long>(consecutive_missed_[r]), config_.clock.deadline_s * 1000);
       given_up_[r].assign(reason);
     }
   }
   const auto now = std::chrono::steady_clock::now();
   if (window_start_ == std::chrono::steady_clock::time_point{}) window_start_ = now;
   const double window_s = std::chrono::duration<double>(now - window_start_).count();
-  if (window_s < config_.slow_window_s) return;
+  if (window_s < config_.clock.slow_window_s) return;
   for (std::size_t r = 0; r < robots_.size(); ++r) {
-    if (bound_[r] && given_up_[r].empty() && answer_count_[r] >= 2 && fastest_answer_s_[r] > config_.slow_answer_budget_s) {
+    if (bound_[r] && given_up_[r].empty() && answer_count_[r] >= 2 && fastest_answer_s_[r] > config_.clock.slow_answer_budget_s) {
       std::snprintf(reason, sizeof reason,
                     "its agent's %u answers over the last %.1f s each took over %.0f ms (the fastest %.0f ms): "
                     "too slow to wait for",
-                    answer_count_[r], window_s, config_.slow_answer_budget_s * 1000, fastest_answer_s_[r] * 1000);
+                    answer_count_[r], window_s, config_.clock.slow_answer_budget_s * 1000, fastest_answer_s_[r] * 1000);
       given_up_[r].assign(reason);
     }
     fastest_answer_s_[r] = 1e9;
@@ -650,7 +638,7 @@ void AgentHub::apply_lockstep_rules(std::span<const bool> received) {
   window_start_ = now;
 }
 
-void AgentHub::receive_until(std::chrono::steady_clock::time_point deadline) {
+void AgentHub::idle_until(std::chrono::steady_clock::time_point deadline) {
   for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) return;

@@ -47,27 +47,11 @@ struct HubConfig {
   std::string bind_address = "127.0.0.1";
   std::uint16_t port = 0;  ///< 0: any free port (see AgentHub::port())
   std::string token;       ///< agents must present it in their Hello
-  Clock clock = Clock::lockstep;
-  /// Lockstep: wall time to wait for all answers to one tick. At most half the agents'
-  /// 1 s server-silence limit, so that waiting for one agent never silences the others.
-  double lockstep_deadline_s = 0.5;
-  /// Lockstep: after this many missed deadlines in a row the hub stops waiting for that
-  /// agent (and stops sending to it); the match takes its robot out.
-  int max_consecutive_missed = 3;
-  /// Lockstep: an agent every one of whose answers (at least 2) in a window of
-  /// slow_window_s of wall time took longer than this is not waited for any more either
-  /// (an agent that answers every tick just under the deadline would otherwise make the
-  /// match crawl). The fastest answer decides, so one slow start-up answer does not.
-  double slow_answer_budget_s = 0.05;
-  double slow_window_s = 1.0;
-  /// Lockstep: a tick still unanswered after this long is sent again, then after twice as
-  /// long, and so on (at most 8 times as long) until the deadline; an agent answers a
-  /// repeated tick with the answer it already gave, so a lost datagram costs
-  /// milliseconds, not a deadline.
-  double retransmit_after_s = 0.005;
+  /// The clock and how a lockstep tick waits for its answers (deadline, missed-in-a-row,
+  /// slow answers, retransmission, spinning): server/runtime/clock_driver.hpp.
+  ClockPolicy clock;
   LinkChaos chaos;
-  bool record_latency = false;       ///< keep every answer's round-trip time (benchmarks)
-  int spin_us = 0;                   ///< lockstep: poll without sleeping this long before blocking
+  bool record_latency = false;  ///< keep every answer's round-trip time (benchmarks)
 };
 
 /// One robot of the match, as agents name it.
@@ -111,9 +95,6 @@ struct HubCounters {
 };
 
 inline constexpr std::size_t kMaxDatagramBytes = 1400;
-/// The agents' server-silence limit (robot_agent's ClientConfig::server_silence_s): the
-/// lockstep deadline must stay well under it.
-inline constexpr double kAgentSilenceLimitS = 1.0;
 
 class AgentHub final : public AgentLink {
  public:
@@ -139,7 +120,7 @@ class AgentHub final : public AgentLink {
   void send_match_over(const std::string& reason);
   /// Realtime: keeps receiving until `deadline` (instead of sleeping), so answers are
   /// taken in as they arrive; the next exchange() hands out the newest.
-  void receive_until(std::chrono::steady_clock::time_point deadline);
+  void idle_until(std::chrono::steady_clock::time_point deadline) override;
   /// Round-trip times [s] from sending a tick to taking in its answer, if recorded.
   const std::vector<float>& latencies_s() const { return latencies_s_; }
   /// Drops a robot's agent binding (it is out of play); its datagrams count as unregistered.

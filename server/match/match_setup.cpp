@@ -88,7 +88,8 @@ Result<ScheduledFault> parse_fault(const std::string& text, int robots_per_team)
 Result<MatchSetup> setup_match(const MatchRunOptions& options) {
   const int per_team = options.match.robots_per_team;
   if (per_team < 1 || per_team > 11) return Error{"--robots-per-team must be 1 … 11"};
-  if (options.inproc_agents && options.clock != Clock::lockstep) {
+  if (Status s = options.clock.check(); !s) return s.error();
+  if (options.inproc_agents && !options.clock.waits_for_answers()) {
     return Error{"--agents inproc runs in lockstep only"};
   }
   MatchSetup setup;
@@ -105,7 +106,11 @@ Result<MatchSetup> setup_match(const MatchRunOptions& options) {
     setup.faults.push_back(fault.value());
   }
   setup.config = options.match;
-  if (options.clock == Clock::lockstep && !options.inproc_agents) setup.config.monitor.max_consecutive_missed = 3;
+  // The monitor takes a robot whose agent missed this many deadlines in a row as
+  // unresponsive (in-process agents always answer).
+  if (options.clock.waits_for_answers() && !options.inproc_agents) {
+    setup.config.monitor.max_consecutive_missed = options.clock.max_consecutive_missed;
+  }
   Result<std::unique_ptr<Match>> match = Match::create(setup.config, *setup.world);
   if (!match) return match.error();
   setup.match = std::move(match).value();

@@ -18,19 +18,14 @@ namespace omni::server {
 struct MatchRunOptions {
   MatchConfig match{};
   bool division_a = false;
-  Clock clock = Clock::lockstep;
+  /// The clock and how a lockstep tick waits for its answers (a missed answer waits
+  /// deadline_s; max_consecutive_missed in a row: unresponsive).
+  ClockPolicy clock;
   bool inproc_agents = false;          ///< agents inside the server (no sockets), lockstep only
   std::uint16_t port = 0;
   std::string token;
   ControlPeriod control_period = ControlPeriod::one_millisecond();
   double register_timeout_s = 20.0;
-  /// A missed answer waits this long (3 in a row: unresponsive). At most half the agents'
-  /// 1 s server-silence limit, so the other agents keep hearing from the server meanwhile.
-  double lockstep_deadline_s = 0.5;
-  /// Every answer over 1 s slower than this: the agent is taken out (HubConfig).
-  double slow_answer_budget_s = 0.05;
-  /// Lockstep: resend an unanswered tick after this long (then doubling), HubConfig.
-  double retransmit_after_s = 0.005;
   LinkChaos link_chaos;                ///< faults injected on the tick link (off)
   std::vector<std::string> faults;     ///< "blue:2:motor1:open@30s", …
   double progress_interval_s = 1.0;    ///< wall time between progress lines (0: none)

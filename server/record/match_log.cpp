@@ -32,7 +32,7 @@ proto::log::LogHeader make_log_header(const MatchRunOptions& options, const Matc
   const MatchConfig& c = setup.config;
   s.set_robots_per_team(static_cast<std::uint32_t>(c.robots_per_team));
   s.set_division_a(options.division_a);
-  s.set_clock(to_string(options.clock));
+  s.set_clock(to_string(options.clock.clock));
   s.set_agents(options.inproc_agents ? "inproc" : "process");
   s.set_blue_strategy(c.blue);
   s.set_yellow_strategy(c.yellow);
@@ -53,7 +53,7 @@ proto::log::LogHeader make_log_header(const MatchRunOptions& options, const Matc
   s.set_vision_noise_rad(c.vision_noise_rad);
   s.set_vision_latency_frames(c.vision_latency_frames);
   for (const std::string& fault : options.faults) s.add_faults(fault);
-  s.set_lockstep_deadline_s(options.lockstep_deadline_s);
+  s.set_lockstep_deadline_s(options.clock.deadline_s);
   const field::World& world = *setup.world;
   for (int i = 0; i < world.robot_count(); ++i) {
     proto::log::RobotInfo& robot = *header.add_robots();
@@ -88,9 +88,9 @@ Result<MatchRunOptions> options_from_header(const proto::log::LogHeader& header)
   o.match.robots_per_team = static_cast<int>(s.robots_per_team());
   o.division_a = s.division_a();
   if (s.clock() == "lockstep") {
-    o.clock = Clock::lockstep;
+    o.clock.clock = Clock::lockstep;
   } else if (s.clock() == "realtime") {
-    o.clock = Clock::realtime;
+    o.clock.clock = Clock::realtime;
   } else {
     return Error{"header: clock '" + s.clock() + "' is not lockstep or realtime"};
   }
@@ -116,7 +116,7 @@ Result<MatchRunOptions> options_from_header(const proto::log::LogHeader& header)
   o.match.vision_noise_rad = s.vision_noise_rad();
   o.match.vision_latency_frames = s.vision_latency_frames();
   for (const std::string& fault : s.faults()) o.faults.push_back(fault);
-  o.lockstep_deadline_s = s.lockstep_deadline_s();
+  o.clock.deadline_s = s.lockstep_deadline_s();
   return o;
 }
 

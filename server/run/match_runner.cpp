@@ -16,10 +16,6 @@ namespace {
 
 using SteadyClock = std::chrono::steady_clock;
 
-// Realtime: answers are taken as they come, so one arriving a tick or two late is
-// normal; this many control ticks in a row without any answer is a lost-packets event.
-constexpr int kRealtimeLostRunTicks = 10;
-
 // The progress line: score, real-time factor and the degraded robots, once per interval
 // of wall time, read at vision ticks.
 class ProgressLine final : public TickObserver {
@@ -72,7 +68,7 @@ Result<Recording> open_recording(const MatchRunOptions& options, const MatchSetu
   recording.log = std::move(opened).value();
   Result<std::unique_ptr<MatchRecorder>> created =
       MatchRecorder::create(*recording.log, *setup.world, *setup.match, setup.faults, options.control_period,
-                            options.clock == Clock::lockstep ? 1 : kRealtimeLostRunTicks);
+                            options.clock.lost_run_ticks());
   if (!created) return created.error();
   recording.recorder = std::move(created).value();
   return recording;
@@ -105,9 +101,6 @@ Result<Agents> connect_agents(const MatchRunOptions& options, const MatchRunHook
   config.port = options.port;
   config.token = options.token;
   config.clock = options.clock;
-  config.lockstep_deadline_s = options.lockstep_deadline_s;
-  config.slow_answer_budget_s = options.slow_answer_budget_s;
-  config.retransmit_after_s = options.retransmit_after_s;
   config.chaos = options.link_chaos;
   Result<AgentHub> created = AgentHub::create(config, slots);
   if (!created) return created.error();
@@ -166,7 +159,7 @@ nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& s
   summary["sim_time_s"] = world.time_s();
   summary["wall_time_s"] = wall_s;
   summary["real_time_factor"] = wall_s > 0 ? world.time_s() / wall_s : 0.0;
-  summary["clock"] = to_string(options.clock);
+  summary["clock"] = to_string(options.clock.clock);
   summary["agents"] = options.inproc_agents ? "inproc" : "process";
   summary["finished"] = match.finished();
   summary["stopped"] = stopped;
@@ -227,10 +220,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   if (recording.recorder) loop.observe(*recording.recorder);
 
   const double max_s = 2 * options.match.referee.half_s + 1.0;
-  const double wall_s = options.clock == Clock::lockstep
-                            ? run_lockstep(loop, max_s, hooks.stop)
-                            : run_realtime(loop, max_s, hooks.stop,
-                                           [hub](SteadyClock::time_point until) { hub->receive_until(until); });
+  const double wall_s = run_clock(loop, options.clock, max_s, hooks.stop);
   const bool stopped = hooks.stop != nullptr && *hooks.stop;
   if (recording.recorder && recording.recorder->halted()) {
     if (hub) hub->send_match_over("the match log could not be written");

@@ -57,16 +57,13 @@ Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const vol
   if (!created_loop) return created_loop.error();
   TickLoop& loop = created_loop.value();
 
-  const double wall_s = options.hub.clock == Clock::lockstep
-                            ? run_lockstep(loop, options.duration_s, stop)
-                            : run_realtime(loop, options.duration_s, stop,
-                                           [&hub](std::chrono::steady_clock::time_point until) { hub.receive_until(until); });
+  const double wall_s = run_clock(loop, options.hub.clock, options.duration_s, stop);
   const bool stopped = stop != nullptr && *stop;
   hub.send_match_over(stopped ? "the server was stopped" : "scenario complete");
 
   nlohmann::json summary;
   summary["scenario"] = options.scenario;
-  summary["clock"] = to_string(options.hub.clock);
+  summary["clock"] = to_string(options.hub.clock.clock);
   summary["sim_time_s"] = world.time_s();
   summary["wall_time_s"] = wall_s;
   summary["real_time_factor"] = wall_s > 0 ? world.time_s() / wall_s : 0.0;

@@ -3,11 +3,13 @@
 // back per robot per control period. Implemented by the UDP hub (agent processes) and
 // by the in-process link (agents as objects, same code, no sockets).
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <span>
 #include <string>
+#include <thread>
 
 #include "core/result.hpp"
 #include "proto/agent_link.pb.h"
@@ -36,6 +38,9 @@ class AgentLink {
   /// The match took the robot out of play: stop expecting its agent (a fresh agent may
   /// register for it later). Links without registration ignore it.
   virtual void release(int robot) { (void)robot; }
+  /// Realtime, between ticks: waits until `deadline`. The UDP hub keeps receiving answers
+  /// meanwhile, so the next exchange hands out the newest; other links just sleep.
+  virtual void idle_until(std::chrono::steady_clock::time_point deadline) { std::this_thread::sleep_until(deadline); }
 };
 
 /// Makes a link whose agents run inside this process, one per Welcome. The server's own

@@ -2,7 +2,7 @@
 
 #include <chrono>
 #include <cmath>
-#include <thread>
+#include <string>
 
 namespace omni::server {
 namespace {
@@ -13,34 +13,54 @@ double seconds_since(SteadyClock::time_point start) {
   return std::chrono::duration<double>(SteadyClock::now() - start).count();
 }
 
-}  // namespace
+bool positive(double value) { return std::isfinite(value) && value > 0.0; }
 
-const char* to_string(Clock clock) { return clock == Clock::lockstep ? "lockstep" : "realtime"; }
+std::string ms(double seconds) { return std::to_string(seconds * 1000) + " ms"; }
 
-double run_lockstep(TickLoop& loop, double max_sim_s, const volatile bool* stop) {
-  const auto start = SteadyClock::now();
-  const std::uint64_t ticks = loop.config().control_period.ticks_in(max_sim_s);
+void run_lockstep(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop) {
   while (loop.control_tick() < ticks && !loop.finished() && !(stop != nullptr && *stop)) loop.tick();
-  return seconds_since(start);
 }
 
-double run_realtime(TickLoop& loop, double max_sim_s, const volatile bool* stop,
-                    const std::function<void(std::chrono::steady_clock::time_point)>& idle) {
-  const auto start = SteadyClock::now();
+void run_realtime(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop) {
   const auto period = std::chrono::duration_cast<SteadyClock::duration>(
       std::chrono::duration<double>(loop.config().control_period.seconds()));
-  auto deadline = start;
-  const std::uint64_t ticks = loop.config().control_period.ticks_in(max_sim_s);
+  auto deadline = SteadyClock::now();
   while (loop.control_tick() < ticks && !loop.finished() && !(stop != nullptr && *stop)) {
     loop.tick();
     deadline += period;
     // If we fell behind by more than a few ticks, skip ahead rather than burst.
     if (SteadyClock::now() - deadline > 5 * period) deadline = SteadyClock::now();
-    if (idle) {
-      idle(deadline);
-    } else {
-      std::this_thread::sleep_until(deadline);
-    }
+    loop.link().idle_until(deadline);
+  }
+}
+
+}  // namespace
+
+const char* to_string(Clock clock) { return clock == Clock::lockstep ? "lockstep" : "realtime"; }
+
+Status ClockPolicy::check() const {
+  if (!positive(deadline_s) || deadline_s > kAgentSilenceLimitS / 2) {
+    return Error{"clock: the lockstep deadline must be > 0 and at most " + ms(kAgentSilenceLimitS / 2) +
+                 " (half the agents' server-silence limit), not " + ms(deadline_s)};
+  }
+  if (max_consecutive_missed < 1) {
+    return Error{"clock: max_consecutive_missed must be >= 1, not " + std::to_string(max_consecutive_missed)};
+  }
+  if (!positive(slow_answer_budget_s) || !positive(slow_window_s)) {
+    return Error{"clock: the slow-answer budget and its window must be > 0 s"};
+  }
+  if (!positive(retransmit_after_s)) return Error{"clock: the retransmission interval must be > 0 s"};
+  if (spin_us < 0) return Error{"clock: the spin time must be >= 0 µs, not " + std::to_string(spin_us)};
+  return {};
+}
+
+double run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop) {
+  const auto start = SteadyClock::now();
+  const std::uint64_t ticks = loop.config().control_period.ticks_in(max_sim_s);
+  if (policy.clock == Clock::lockstep) {
+    run_lockstep(loop, ticks, stop);
+  } else {
+    run_realtime(loop, ticks, stop);
   }
   return seconds_since(start);
 }

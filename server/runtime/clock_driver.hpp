@@ -1,10 +1,12 @@
 #pragma once
-// The two clocks (DESIGN.md "Timing"): lockstep runs ticks back to back, as fast as the
-// agents answer; realtime paces ticks by the wall clock and never waits for an agent.
+// The clock policy (DESIGN.md "Timing"), in one place: which clock a run uses and how a
+// lockstep tick waits for its answers. Lockstep runs ticks back to back, each waiting (up
+// to a deadline) for every agent's answer; realtime paces ticks by the wall clock and
+// never waits for an agent. The links read the waiting rules from here; run_clock paces.
 
 #include <chrono>
-#include <functional>
 
+#include "core/result.hpp"
 #include "server/runtime/tick_loop.hpp"
 
 namespace omni::server {
@@ -15,15 +17,50 @@ enum class Clock { lockstep, realtime };
 /// "lockstep" / "realtime".
 const char* to_string(Clock clock);
 
-/// Runs ticks until max_sim_s, the loop finishes (its scenario, or an observer halts), or
-/// *stop becomes true.
-/// Returns the wall time it took [s].
-double run_lockstep(TickLoop& loop, double max_sim_s, const volatile bool* stop);
+/// The agents' server-silence limit (robot_agent's ClientConfig::server_silence_s): the
+/// lockstep deadline must stay well under it.
+inline constexpr double kAgentSilenceLimitS = 1.0;
 
-/// The same, one tick per control period of wall time. Deadlines advance from the
-/// previous deadline, never from "now", so a slow tick does not shift the schedule.
-/// Between ticks it waits in `idle` (the hub keeps receiving answers there).
-double run_realtime(TickLoop& loop, double max_sim_s, const volatile bool* stop,
-                    const std::function<void(std::chrono::steady_clock::time_point)>& idle);
+/// One validated value: the clock and, for lockstep, how a tick waits for its answers.
+/// The UDP hub applies the waiting rules; the health monitor's missed-in-a-row rule and
+/// the recorder's lost-answer runs follow from the same value.
+struct ClockPolicy {
+  Clock clock = Clock::lockstep;
+  /// Lockstep: wall time to wait for all answers to one tick. At most half the agents'
+  /// silence limit, so that waiting for one agent never silences the others.
+  double deadline_s = 0.5;
+  /// Lockstep: after this many missed deadlines in a row the link stops waiting for that
+  /// agent (and stops sending to it); the match takes its robot out.
+  int max_consecutive_missed = 3;
+  /// Lockstep: an agent every one of whose answers (at least 2) in a window of
+  /// slow_window_s of wall time took longer than this is not waited for any more either
+  /// (an agent that answers every tick just under the deadline would otherwise make the
+  /// match crawl). The fastest answer decides, so one slow start-up answer does not.
+  double slow_answer_budget_s = 0.05;
+  double slow_window_s = 1.0;
+  /// Lockstep: a tick still unanswered after this long is sent again, then after twice as
+  /// long, and so on (at most 8 times as long) until the deadline; an agent answers a
+  /// repeated tick with the answer it already gave, so a lost datagram costs
+  /// milliseconds, not a deadline.
+  double retransmit_after_s = 0.005;
+  /// Lockstep: poll without sleeping this long for answers before blocking [µs].
+  int spin_us = 0;
+
+  bool waits_for_answers() const { return clock == Clock::lockstep; }
+  /// Control ticks in a row without an answer from a robot that make a lost-answers run:
+  /// 1 in lockstep (every tick waits for its answer); realtime takes answers as they come,
+  /// so one arriving a tick or two late is normal, and 10 in a row is a lost run.
+  int lost_run_ticks() const { return waits_for_answers() ? 1 : 10; }
+  /// Errors name the value that is wrong and its limits.
+  Status check() const;
+};
+
+/// Runs ticks under `policy` until max_sim_s, the loop finishes (its scenario, or an
+/// observer halts), or *stop becomes true. Lockstep: back to back. Realtime: one tick per
+/// control period of wall time; deadlines advance from the previous deadline, never from
+/// "now", so a slow tick does not shift the schedule, and between ticks the loop's link
+/// waits in AgentLink::idle_until (the hub keeps receiving answers there).
+/// Returns the wall time it took [s].
+double run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop);
 
 }  // namespace omni::server

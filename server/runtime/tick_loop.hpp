@@ -45,6 +45,8 @@ class TickLoop {
 
   std::uint64_t control_tick() const { return tick_; }
   const TickLoopConfig& config() const { return config_; }
+  /// The link the loop exchanges over (the clock waits in it between realtime ticks).
+  AgentLink& link() const { return link_; }
   /// True once the scenario has nothing more to do or an observer ended the run.
   bool finished() const;
   /// True when an observer ended the run (not the scenario).

@@ -216,7 +216,7 @@ TEST(AgentHub, AnswersThatDoNotFitTheRobotAreCountedAndDroppedBeforeTheMonitorSe
   const field::WorldSpec spec = scenario_world(1, 1);
   HubConfig config;
   config.token = kToken;
-  config.clock = Clock::realtime;  // answers are taken in as they arrive, no deadline to wait for
+  config.clock.clock = Clock::realtime;  // answers are taken in as they arrive, no deadline to wait for
   AgentHub hub = AgentHub::create(config, scenario_slots(spec, 0.001)).value();
   const int wheels = hub.robots()[0].welcome.robot().axis_angles_rad_size();
   ASSERT_GT(wheels, 0);
@@ -241,7 +241,7 @@ TEST(AgentHub, AnswersThatDoNotFitTheRobotAreCountedAndDroppedBeforeTheMonitorSe
     // The datagram is on loopback already; give the kernel a moment to queue it.
     for (int attempt = 0; attempt < 200 && !received[0] && hub.robot_counters()[0].malformed == dropped_so_far; ++attempt) {
       hub.exchange(ticks, outputs, received);
-      if (!received[0]) hub.receive_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(5));
+      if (!received[0]) hub.idle_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(5));
     }
     ++tick;
     const bool fits = numbers % 3 == 0 && numbers <= 9;
@@ -269,11 +269,11 @@ TEST(AgentHub, LockstepStopsWaitingForAnAgentThatMissesOrIsPersistentlySlow) {
   const field::WorldSpec spec = scenario_world(3, 1);
   HubConfig config;
   config.token = kToken;
-  config.clock = Clock::lockstep;
-  config.lockstep_deadline_s = 0.1;
-  config.max_consecutive_missed = 3;
-  config.slow_answer_budget_s = 0.01;
-  config.slow_window_s = 0.3;
+  config.clock.clock = Clock::lockstep;
+  config.clock.deadline_s = 0.1;
+  config.clock.max_consecutive_missed = 3;
+  config.clock.slow_answer_budget_s = 0.01;
+  config.clock.slow_window_s = 0.3;
   AgentHub hub = AgentHub::create(config, scenario_slots(spec, 0.001)).value();
   const int wheels = hub.robots()[0].welcome.robot().axis_angles_rad_size();
   std::vector<std::unique_ptr<RawAgent>> agents;
@@ -326,7 +326,7 @@ TEST(AgentHub, LockstepStopsWaitingForAnAgentThatMissesOrIsPersistentlySlow) {
 TEST(AgentHub, RefusesADeadlineTheAgentsWouldTakeForSilence) {
   HubConfig config;
   config.token = kToken;
-  config.lockstep_deadline_s = kAgentSilenceLimitS;  // the agents would give up on the server while it waits
+  config.clock.deadline_s = kAgentSilenceLimitS;  // the agents would give up on the server while it waits
   const Result<AgentHub> hub = AgentHub::create(config, scenario_slots(scenario_world(1, 1), 0.001));
   ASSERT_FALSE(hub.ok());
   EXPECT_THAT(hub.error().message, ::testing::HasSubstr("at most"));
@@ -375,7 +375,7 @@ TEST(AgentHub, AProcessOnADeadAgentsPortCannotDriveItsRobot) {
   const field::WorldSpec spec = scenario_world(1, 1);
   HubConfig config;
   config.token = kToken;
-  config.clock = Clock::realtime;
+  config.clock.clock = Clock::realtime;
   AgentHub hub = AgentHub::create(config, scenario_slots(spec, 0.001)).value();
   const int wheels = hub.robots()[0].welcome.robot().axis_angles_rad_size();
   std::uint16_t port = 0;
@@ -399,7 +399,7 @@ TEST(AgentHub, AProcessOnADeadAgentsPortCannotDriveItsRobot) {
   bool received[1] = {false};
   for (int attempt = 0; attempt < 200 && !received[0]; ++attempt) {
     hub.exchange(ticks, outputs, received);
-    if (!received[0]) hub.receive_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(5));
+    if (!received[0]) hub.idle_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(5));
   }
   ASSERT_TRUE(received[0]) << "the genuine answer is used";
   const std::uint64_t answered = hub.robot_counters()[0].answered;
@@ -417,7 +417,7 @@ TEST(AgentHub, AProcessOnADeadAgentsPortCannotDriveItsRobot) {
     received[0] = false;
     hub.exchange(ticks, outputs, received);
     EXPECT_FALSE(received[0]);
-    hub.receive_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(2));
+    hub.idle_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(2));
   }
   EXPECT_EQ(hub.robot_counters()[0].answered, answered);
   EXPECT_EQ(hub.counters().unregistered, 1u);
@@ -473,7 +473,7 @@ TEST(LinkChaosSettings, AreParsedWholeAndRangeChecked) {
   config.chaos.loss = 0.95;
   EXPECT_FALSE(AgentHub::create(config, {}));
   config.chaos.loss = 0.0;
-  config.retransmit_after_s = 0.0;
+  config.clock.retransmit_after_s = 0.0;
   EXPECT_FALSE(AgentHub::create(config, {}));
 }
 

@@ -22,7 +22,7 @@ namespace {
 
 nlohmann::json play(MatchRunOptions options) {
   options.inproc_agents = true;
-  options.clock = Clock::lockstep;
+  options.clock.clock = Clock::lockstep;
   options.progress_interval_s = 0;
   Result<nlohmann::json> summary = run_match(options, server::MatchRunHooks::in_process(server::inproc_agents()));
   EXPECT_TRUE(summary.ok()) << (summary.ok() ? "" : summary.error().message);

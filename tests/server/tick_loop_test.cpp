@@ -43,9 +43,14 @@ class ScriptedLink final : public AgentLink {
     return refuse_upstream ? std::span<const bool>(refused_, kRobots) : std::span<const bool>();
   }
   void release(int robot) override { released.push_back(robot); }
+  void idle_until(std::chrono::steady_clock::time_point deadline) override {
+    ++idles;
+    std::this_thread::sleep_until(deadline);
+  }
 
   bool refuse_upstream = false;
   int exchanges = 0;
+  int idles = 0;
   std::vector<int> released;
 
  private:
@@ -185,11 +190,9 @@ TEST(TickLoop, AnObserverThatHaltsEndsTheRunAndBothClocksStop) {
     rig.watcher.halt_at = 7;
     TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
     loop.observe(rig.watcher);
-    if (clock == Clock::lockstep) {
-      (void)run_lockstep(loop, 10.0, nullptr);
-    } else {
-      (void)run_realtime(loop, 10.0, nullptr, {});
-    }
+    ClockPolicy policy;
+    policy.clock = clock;
+    (void)run_clock(loop, policy, 10.0, nullptr);
     EXPECT_TRUE(loop.halted()) << to_string(clock);
     EXPECT_TRUE(loop.finished());
     EXPECT_EQ(loop.control_tick(), 8u) << to_string(clock) << ": ticks 0 … 7, then the halt is seen";
@@ -200,23 +203,60 @@ TEST(ClockDrivers, RunToTheTimeLimitInWholeTicksOrUntilStopped) {
   Rig rig;
   TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
   const double limit_s = 0.0505;  // 50.5 periods: the nearest whole number of ticks
-  (void)run_lockstep(loop, limit_s, nullptr);
+  ClockPolicy lockstep;
+  (void)run_clock(loop, lockstep, limit_s, nullptr);
   EXPECT_EQ(loop.control_tick(), loop.config().control_period.ticks_in(limit_s));
+  EXPECT_EQ(rig.link.idles, 0) << "lockstep runs ticks back to back";
   Rig second;
   TickLoop realtime = TickLoop::create(second.world, second.link, second.scenario, {}).value();
-  int idles = 0;
-  const double wall_s = run_realtime(realtime, 0.02, nullptr, [&](std::chrono::steady_clock::time_point until) {
-    ++idles;
-    std::this_thread::sleep_until(until);
-  });
+  ClockPolicy paced;
+  paced.clock = Clock::realtime;
+  const double wall_s = run_clock(realtime, paced, 0.02, nullptr);
   EXPECT_EQ(realtime.control_tick(), 20u);
-  EXPECT_EQ(idles, 20) << "it waits in `idle` between ticks";
+  EXPECT_EQ(second.link.idles, 20) << "it waits in the link between ticks";
   EXPECT_GE(wall_s, 0.019) << "paced by the wall clock: 20 ticks take at least 20 periods";
   Rig third;
   TickLoop stopped = TickLoop::create(third.world, third.link, third.scenario, {}).value();
   volatile bool stop = true;
-  (void)run_lockstep(stopped, 1.0, &stop);
+  (void)run_clock(stopped, lockstep, 1.0, &stop);
   EXPECT_EQ(stopped.control_tick(), 0u);
+}
+
+TEST(ClockPolicy, EachWaitingRuleIsCheckedAndTheErrorSaysWhichAndItsLimit) {
+  EXPECT_TRUE(ClockPolicy{}.check());
+  struct Case {
+    void (*spoil)(ClockPolicy&);
+    const char* says;
+  };
+  const Case cases[] = {
+      {[](ClockPolicy& p) { p.deadline_s = kAgentSilenceLimitS / 2 + 1e-3; }, "at most"},
+      {[](ClockPolicy& p) { p.deadline_s = 0.0; }, "lockstep deadline"},
+      {[](ClockPolicy& p) { p.deadline_s = std::numeric_limits<double>::quiet_NaN(); }, "lockstep deadline"},
+      {[](ClockPolicy& p) { p.max_consecutive_missed = 0; }, "max_consecutive_missed"},
+      {[](ClockPolicy& p) { p.slow_answer_budget_s = -1.0; }, "slow-answer budget"},
+      {[](ClockPolicy& p) { p.slow_window_s = std::numeric_limits<double>::infinity(); }, "slow-answer budget"},
+      {[](ClockPolicy& p) { p.retransmit_after_s = 0.0; }, "retransmission"},
+      {[](ClockPolicy& p) { p.spin_us = -1; }, "spin"},
+  };
+  for (const Case& c : cases) {
+    ClockPolicy policy;
+    c.spoil(policy);
+    const Status status = policy.check();
+    ASSERT_FALSE(status) << c.says;
+    EXPECT_NE(status.error().message.find(c.says), std::string::npos) << status.error().message;
+  }
+  ClockPolicy at_limit;
+  at_limit.deadline_s = kAgentSilenceLimitS / 2;
+  EXPECT_TRUE(at_limit.check()) << "half the silence limit is allowed";
+}
+
+TEST(ClockPolicy, LostAnswerRunsAreOneTickInLockstepAndLongerInRealtime) {
+  ClockPolicy policy;
+  EXPECT_TRUE(policy.waits_for_answers());
+  EXPECT_EQ(policy.lost_run_ticks(), 1);
+  policy.clock = Clock::realtime;
+  EXPECT_FALSE(policy.waits_for_answers());
+  EXPECT_GT(policy.lost_run_ticks(), 1) << "realtime answers may come a tick or two late";
 }
 
 TEST(TickLoop, RefusesAPeriodThatIsNotAWholeNumberOfPhysicsSteps) {
