@@ -27,8 +27,8 @@ bool finite(std::initializer_list<double> values) {
 void mirror(RobotView& r) {
   r.x_m = -r.x_m;
   r.y_m = -r.y_m;
-  r.vx_mps = -r.vx_mps;
-  r.vy_mps = -r.vy_mps;
+  r.vx_team_mps = -r.vx_team_mps;
+  r.vy_team_mps = -r.vy_team_mps;
   r.orientation_rad = wrap(r.orientation_rad + kPi);
 }
 
@@ -85,14 +85,14 @@ std::vector<StrategyError> StrategyHost::take_new_errors() {
 }
 
 bool StrategyHost::validate(const Command& c, std::string* problem) const {
-  if (!finite({c.vx_mps, c.vy_mps, c.omega_radps, c.target_x_m, c.target_y_m, c.target_orientation_rad,
+  if (!finite({c.vx_robot_mps, c.vy_robot_mps, c.omega_radps, c.target_x_m, c.target_y_m, c.target_orientation_rad,
                c.max_speed_mps, c.kick_speed_mps})) {
     *problem = "a command holds a NaN or infinite number";
     return false;
   }
   if (c.mode == Command::Mode::velocity) {
-    if (std::hypot(c.vx_mps, c.vy_mps) > limits_.absurd_speed_mps) {
-      *problem = "a commanded speed of " + std::to_string(std::hypot(c.vx_mps, c.vy_mps)) + " m/s is absurd";
+    if (std::hypot(c.vx_robot_mps, c.vy_robot_mps) > limits_.absurd_speed_mps) {
+      *problem = "a commanded speed of " + std::to_string(std::hypot(c.vx_robot_mps, c.vy_robot_mps)) + " m/s is absurd";
       return false;
     }
     if (std::abs(c.omega_radps) > limits_.absurd_angular_speed_radps) {
@@ -112,8 +112,8 @@ RobotOrder StrategyHost::order_for(const Command& c, const OwnRobotView& r, std:
   order.kick_speed_mps = c.kick_speed_mps;
   order.dribbler_on = c.dribbler_on;
   if (c.mode == Command::Mode::velocity) {
-    order.vx_mps = c.vx_mps;
-    order.vy_mps = c.vy_mps;
+    order.vx_mps = c.vx_robot_mps;
+    order.vy_mps = c.vy_robot_mps;
     order.omega_radps = c.omega_radps;
     last_target_velocity_team_[index] = {0.0, 0.0};
     return order;

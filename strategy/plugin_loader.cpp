@@ -35,8 +35,8 @@ class PluginStrategy final : public Strategy {
       out->x_m = r.x_m;
       out->y_m = r.y_m;
       out->orientation_rad = r.orientation_rad;
-      out->vx_team_mps = r.vx_mps;
-      out->vy_team_mps = r.vy_mps;
+      out->vx_team_mps = r.vx_team_mps;
+      out->vy_team_mps = r.vy_team_mps;
       out->omega_radps = r.omega_radps;
     };
     ours_.resize(s.ours.size());
@@ -77,8 +77,8 @@ class PluginStrategy final : public Strategy {
       const omniteam_command& c = out_[i];
       Command& d = commands[i];
       d.mode = c.mode == OMNITEAM_TARGET_POSE ? Command::Mode::target_pose : Command::Mode::velocity;
-      d.vx_mps = c.vx_robot_mps;
-      d.vy_mps = c.vy_robot_mps;
+      d.vx_robot_mps = c.vx_robot_mps;
+      d.vy_robot_mps = c.vy_robot_mps;
       d.omega_radps = c.omega_radps;
       d.target_x_m = c.target_x_m;
       d.target_y_m = c.target_y_m;

@@ -43,8 +43,8 @@ struct RobotView {
   double x_m = 0.0;     ///< team frame
   double y_m = 0.0;
   double orientation_rad = 0.0;  ///< angle of the robot's forward axis, team frame
-  double vx_mps = 0.0;           ///< team frame
-  double vy_mps = 0.0;
+  double vx_team_mps = 0.0;      ///< team frame
+  double vy_team_mps = 0.0;
   double omega_radps = 0.0;
 };
 
@@ -89,8 +89,8 @@ struct WorldSnapshot {
 struct Command {
   enum class Mode : std::uint8_t { velocity, target_pose };
   Mode mode = Mode::velocity;
-  double vx_mps = 0.0;  ///< velocity mode: frame R (x to the robot's right, y forward)
-  double vy_mps = 0.0;
+  double vx_robot_mps = 0.0;  ///< velocity mode: frame R (x to the robot's right, y forward)
+  double vy_robot_mps = 0.0;
   double omega_radps = 0.0;
   double target_x_m = 0.0;  ///< target-pose mode: team frame
   double target_y_m = 0.0;

@@ -120,8 +120,8 @@ const strategy::WorldSnapshot& Match::snapshot(const field::World& world, TeamCo
     view.x_m = frame.poses[k].x_m;
     view.y_m = frame.poses[k].y_m;
     view.orientation_rad = frame.poses[k].orientation_rad;
-    view.vx_mps = frame.velocities[k].x;
-    view.vy_mps = frame.velocities[k].y;
+    view.vx_team_mps = frame.velocities[k].x;
+    view.vy_team_mps = frame.velocities[k].y;
     view.omega_radps = r.omega_radps;
     if (team_[static_cast<std::size_t>(i)] == team) {
       strategy::OwnRobotView own;

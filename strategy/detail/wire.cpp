@@ -39,12 +39,12 @@ class Reader {
 void put_robot(std::string* out, const RobotView& r) {
   put<std::int32_t>(out, r.number);
   put<std::uint8_t>(out, r.present ? 1 : 0);
-  for (double v : {r.x_m, r.y_m, r.orientation_rad, r.vx_mps, r.vy_mps, r.omega_radps}) put(out, v);
+  for (double v : {r.x_m, r.y_m, r.orientation_rad, r.vx_team_mps, r.vy_team_mps, r.omega_radps}) put(out, v);
 }
 
 bool get_robot(Reader& in, RobotView* r) {
   return in.get(&r->number) && in.get_bool(&r->present) && in.get(&r->x_m) && in.get(&r->y_m) &&
-         in.get(&r->orientation_rad) && in.get(&r->vx_mps) && in.get(&r->vy_mps) && in.get(&r->omega_radps);
+         in.get(&r->orientation_rad) && in.get(&r->vx_team_mps) && in.get(&r->vy_team_mps) && in.get(&r->omega_radps);
 }
 
 }  // namespace
@@ -123,7 +123,7 @@ void encode_commands(std::span<const Command> commands, std::string* out) {
   put<std::uint32_t>(out, static_cast<std::uint32_t>(commands.size()));
   for (const Command& c : commands) {
     put<std::uint8_t>(out, static_cast<std::uint8_t>(c.mode));
-    for (double v : {c.vx_mps, c.vy_mps, c.omega_radps, c.target_x_m, c.target_y_m, c.target_orientation_rad,
+    for (double v : {c.vx_robot_mps, c.vy_robot_mps, c.omega_radps, c.target_x_m, c.target_y_m, c.target_orientation_rad,
                      c.max_speed_mps, c.kick_speed_mps}) {
       put(out, v);
     }
@@ -139,7 +139,7 @@ bool decode_commands(std::string_view bytes, std::span<Command> commands) {
     std::uint8_t mode = 0;
     if (!in.get(&mode) || mode > static_cast<std::uint8_t>(Command::Mode::target_pose)) return false;
     c.mode = static_cast<Command::Mode>(mode);
-    for (double* v : {&c.vx_mps, &c.vy_mps, &c.omega_radps, &c.target_x_m, &c.target_y_m, &c.target_orientation_rad,
+    for (double* v : {&c.vx_robot_mps, &c.vy_robot_mps, &c.omega_radps, &c.target_x_m, &c.target_y_m, &c.target_orientation_rad,
                       &c.max_speed_mps, &c.kick_speed_mps}) {
       if (!in.get(v)) return false;
     }

@@ -26,8 +26,8 @@ class Scripted final : public Strategy {
     switch (*behaviour_) {
       case Behaviour::go_to: commands[0] = Command::go_to(1.0, 0.0, 0.0, 2.0); break;
       case Behaviour::throw_error: throw std::runtime_error("boom");
-      case Behaviour::nan: commands[0].vx_mps = std::numeric_limits<double>::quiet_NaN(); break;
-      case Behaviour::absurd: commands[0].vy_mps = 50.0; break;
+      case Behaviour::nan: commands[0].vx_robot_mps = std::numeric_limits<double>::quiet_NaN(); break;
+      case Behaviour::absurd: commands[0].vy_robot_mps = 50.0; break;
     }
   }
   double seen_x_ = 0.0;
@@ -194,7 +194,7 @@ TEST(Plugins, APluginBuiltForVersionOneStillLoadsAndItsFieldsAreReadWhereVersion
   WorldSnapshot s;
   s.state = GameState::running;
   s.ours.resize(1);
-  s.ours[0].vx_mps = 0.7;  // team frame: what version 1 called vx_mps and version 2 vx_team_mps
+  s.ours[0].vx_team_mps = 0.7;  // team frame: what plug-in ABI version 1 called vx_mps
   const auto& orders = host.tick(s, 1.0 / 60);
   EXPECT_TRUE(host.errors().empty());
   EXPECT_DOUBLE_EQ(orders[0].vx_mps, 0.25);
