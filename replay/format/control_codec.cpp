@@ -61,7 +61,7 @@ void ControlBlockEncoder::add_answer(int robot, std::span<const std::int32_t> du
   }
   if (!last.seen || last.kick != kick_speed_mps || last.dribbler != dribbler_on || last.lag != output_tick_lag ||
       last.refused != refused || !same_health(last.status, status)) {
-    proto::log::OutputExtra& extra = *block_.add_extras();
+    proto::log::OutputExtra& extra = next_extra();
     extra.set_tick_offset(block_.ticks());
     extra.set_robot(static_cast<std::uint32_t>(robot));
     extra.set_kick_speed_mps(kick_speed_mps);
@@ -69,7 +69,11 @@ void ControlBlockEncoder::add_answer(int robot, std::span<const std::int32_t> du
     extra.set_output_tick_lag(output_tick_lag);
     extra.set_refused(refused);
     extra.mutable_wheel_health()->CopyFrom(status.wheel_health());
-    if (status.has_capability()) *extra.mutable_capability() = status.capability();
+    if (status.has_capability()) {
+      *extra.mutable_capability() = status.capability();
+    } else if (extra.has_capability()) {
+      extra.clear_capability();
+    }
     last.seen = true;
     last.kick = kick_speed_mps;
     last.dribbler = dribbler_on;
@@ -83,6 +87,27 @@ void ControlBlockEncoder::end_tick() {
   block_.add_received(mask_);
   block_.set_ticks(block_.ticks() + 1);
   in_tick_ = false;
+}
+
+const proto::log::ControlBlock& ControlBlockEncoder::block() {
+  if (in_tick_) end_tick();
+  return block_;
+}
+
+proto::log::OutputExtra& ControlBlockEncoder::next_extra() {
+  if (spare_extras_.empty()) return *block_.add_extras();
+  proto::log::OutputExtra* extra = spare_extras_.back().release();
+  spare_extras_.pop_back();
+  block_.mutable_extras()->AddAllocated(extra);  // every field is set by the caller
+  return *extra;
+}
+
+void ControlBlockEncoder::restart() {
+  if (in_tick_) end_tick();
+  // The extras are kept for the next block: clearing them would delete their capability
+  // messages (proto3), and the next block would allocate them again.
+  while (block_.extras_size() > 0) spare_extras_.emplace_back(block_.mutable_extras()->ReleaseLast());
+  block_.Clear();  // repeated fields keep their capacity
 }
 
 proto::log::ControlBlock ControlBlockEncoder::take() {

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -41,6 +42,10 @@ class ControlBlockEncoder {
   bool empty() const { return block_.ticks() == 0; }
   /// The block so far (and a fresh one begins).
   proto::log::ControlBlock take();
+  /// The block so far, ended at the current tick; restart() then begins a fresh one in
+  /// the same storage (so that recording allocates nothing once warm).
+  const proto::log::ControlBlock& block();
+  void restart();
 
  private:
   struct Last {
@@ -58,7 +63,9 @@ class ControlBlockEncoder {
   std::uint64_t mask_ = 0;
   bool in_tick_ = false;
   std::vector<std::int32_t> pending_duties_;  // this tick's, in robot order
+  std::vector<std::unique_ptr<proto::log::OutputExtra>> spare_extras_;  // from earlier blocks, for reuse
   void end_tick();
+  proto::log::OutputExtra& next_extra();
 };
 
 class ControlBlockDecoder {

@@ -92,6 +92,13 @@ WorldFrame quantised(const WorldFrame& frame) {
 
 proto::log::Frame FrameEncoder::encode(const WorldFrame& frame) {
   proto::log::Frame record;
+  encode(frame, &record);
+  return record;
+}
+
+void FrameEncoder::encode(const WorldFrame& frame, proto::log::Frame* out) {
+  proto::log::Frame& record = *out;
+  record.Clear();
   const bool keyframe = count_ % static_cast<std::uint64_t>(keyframe_interval_) == 0;
   ++count_;
   record.set_tick(frame.tick);
@@ -100,25 +107,25 @@ proto::log::Frame FrameEncoder::encode(const WorldFrame& frame) {
   record.set_blue_goals(static_cast<std::uint32_t>(frame.blue_goals));
   record.set_yellow_goals(static_cast<std::uint32_t>(frame.yellow_goals));
   record.set_game_state(static_cast<std::uint32_t>(frame.game_state));
-  std::vector<std::int32_t> ints;
-  for (const RobotFrame& r : frame.robots) to_ints(r, &ints);
+  ints_.clear();
+  for (const RobotFrame& r : frame.robots) to_ints(r, &ints_);
   const auto ball = ball_ints(frame.ball);
-  const bool delta = !keyframe && previous_robots_.size() == ints.size();
+  const bool delta = !keyframe && previous_robots_.size() == ints_.size();
   if (!keyframe && !delta) record.set_keyframe(true);  // a layout change: start afresh
-  for (std::size_t i = 0; i < ints.size(); ++i) {
+  record.mutable_robots()->Reserve(static_cast<int>(ints_.size()));
+  for (std::size_t i = 0; i < ints_.size(); ++i) {
     // Differences wrap in 32 bits (the decoder adds them back the same way).
-    record.add_robots(delta ? static_cast<std::int32_t>(static_cast<std::uint32_t>(ints[i]) -
+    record.add_robots(delta ? static_cast<std::int32_t>(static_cast<std::uint32_t>(ints_[i]) -
                                                         static_cast<std::uint32_t>(previous_robots_[i]))
-                            : ints[i]);
+                            : ints_[i]);
   }
   for (std::size_t i = 0; i < 4; ++i) {
     record.add_ball(delta ? static_cast<std::int32_t>(static_cast<std::uint32_t>(ball[i]) -
                                                       static_cast<std::uint32_t>(previous_ball_[i]))
                           : ball[i]);
   }
-  previous_robots_ = std::move(ints);
+  previous_robots_.swap(ints_);
   previous_ball_ = ball;
-  return record;
 }
 
 FrameDecoder::FrameDecoder(std::vector<int> wheel_counts, double control_period_s)

@@ -61,10 +61,14 @@ class FrameEncoder {
   explicit FrameEncoder(int keyframe_interval) : keyframe_interval_(keyframe_interval < 1 ? 1 : keyframe_interval) {}
   /// The next record; every keyframe_interval-th (from the first) is a keyframe.
   proto::log::Frame encode(const WorldFrame& frame);
+  /// The same into *record, reusing its storage (and the encoder's): once warm, encoding
+  /// a frame of the same robots allocates nothing.
+  void encode(const WorldFrame& frame, proto::log::Frame* record);
 
  private:
   int keyframe_interval_;
   std::uint64_t count_ = 0;
+  std::vector<std::int32_t> ints_;  // this frame's, reused
   std::vector<std::int32_t> previous_robots_;
   std::array<std::int32_t, 4> previous_ball_{};
 };

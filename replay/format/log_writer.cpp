@@ -5,6 +5,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -83,43 +84,62 @@ bool LogWriter::urgent() const {
 
 Status LogWriter::append(RecordType type, const google::protobuf::MessageLite& message,
                          std::optional<std::uint64_t> keyframe_tick) {
-  return append(type, message.SerializeAsString(), keyframe_tick);
+  // Serialised straight into its ring slot, whose buffer the slot keeps from record to
+  // record: once warm, appending a message allocates nothing.
+  const std::size_t size = message.ByteSizeLong();
+  Result<Pending*> claimed = claim(type, size);
+  if (!claimed) return claimed.error();
+  Pending& slot = *claimed.value();
+  if (slot.payload.capacity() < size) slot.payload.reserve(std::max<std::size_t>(2 * size, 4096));
+  slot.payload.resize(size);
+  message.SerializeWithCachedSizesToArray(reinterpret_cast<std::uint8_t*>(slot.payload.data()));
+  publish(slot, type, keyframe_tick);
+  return Status::success();
 }
 
 Status LogWriter::append(RecordType type, std::string payload, std::optional<std::uint64_t> keyframe_tick) {
-  if (payload.size() > max_payload_bytes(type)) {
-    return Error{"match log '" + path_ + "': a " + std::string(to_string(type)) + " record of " +
-                 std::to_string(payload.size()) + " bytes is larger than the format allows"};
+  Result<Pending*> claimed = claim(type, payload.size());
+  if (!claimed) return claimed.error();
+  Pending& slot = *claimed.value();
+  slot.payload = std::move(payload);
+  publish(slot, type, keyframe_tick);
+  return Status::success();
+}
+
+Result<LogWriter::Pending*> LogWriter::claim(RecordType type, std::size_t size) {
+  if (size > max_payload_bytes(type)) {
+    return Error{"match log '" + path_ + "': a " + std::string(to_string(type)) + " record of " + std::to_string(size) +
+                 " bytes is larger than the format allows"};
   }
-  if (Status s = status(); !s) return s;
+  if (Status s = status(); !s) return s.error();
   if (closed_ || stopping_.load()) return Error{"match log '" + path_ + "': already closed"};
   if (first_play_s_ < 0) first_play_s_ = play_time_s_;
-  if (must_wait(payload.size())) {
+  if (must_wait(size)) {
     ++stats_.append_waits;
     for (;;) {
       const std::uint64_t seen = progress_.load();
-      if (failed_.load() || !must_wait(payload.size())) break;
+      if (failed_.load() || !must_wait(size)) break;
       {
         std::lock_guard lock(wake_mutex_);
       }
       wake_writer_.notify_one();
       progress_.wait(seen);  // the writer bumps progress_ after every batch (and on failure)
     }
-    if (Status s = status(); !s) return s;
+    if (Status s = status(); !s) return s.error();
   }
-  const std::uint64_t head = head_.load(std::memory_order_relaxed);
-  Pending& slot = ring_[head % kRingSlots];
+  return &ring_[head_.load(std::memory_order_relaxed) % kRingSlots];
+}
+
+void LogWriter::publish(Pending& slot, RecordType type, std::optional<std::uint64_t> keyframe_tick) {
   slot.type = type;
-  slot.payload = std::move(payload);
   slot.keyframe_tick = keyframe_tick;
   slot.play_time_s = play_time_s_;
   queued_bytes_.fetch_add(slot.payload.size());
   stats_.payload_bytes += slot.payload.size();
   ++stats_.records;
-  head_.store(head + 1, std::memory_order_release);
+  head_.store(head_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
   // The writer wakes by itself every flush interval; only a filling ring hurries it.
   if (urgent()) wake_writer_.notify_one();
-  return Status::success();
 }
 
 void LogWriter::frame(const Pending& record, std::string* out) {

@@ -88,6 +88,10 @@ class LogWriter {
   bool write_all(const std::string& bytes);  // on the writer thread (or before it starts)
   void frame(const Pending& record, std::string* out);
   bool must_wait(std::size_t bytes) const;    // tick thread: the ring is full, or holds too much
+  // Tick thread: the next ring slot, once there is room for `size` bytes (waiting for the
+  // writer if need be); publish() hands it to the writer.
+  Result<Pending*> claim(RecordType type, std::size_t size);
+  void publish(Pending& slot, RecordType type, std::optional<std::uint64_t> keyframe_tick);
   bool urgent() const;                        // the writer should not wait for its interval
 
   std::string path_;

@@ -124,6 +124,14 @@ replay::WorldFrame capture_frame(const field::World& world, const Match& match,
                                  std::span<const proto::WheelOutput> outputs, std::span<const HighLevelCommand> commands,
                                  std::uint64_t tick, ControlPeriod control_period) {
   replay::WorldFrame frame;
+  capture_frame(world, match, outputs, commands, tick, control_period, &frame);
+  return frame;
+}
+
+void capture_frame(const field::World& world, const Match& match, std::span<const proto::WheelOutput> outputs,
+                   std::span<const HighLevelCommand> commands, std::uint64_t tick, ControlPeriod control_period,
+                   replay::WorldFrame* out) {
+  replay::WorldFrame& frame = *out;
   frame.tick = tick;
   frame.time_s = control_period.time_at(tick);
   frame.state_hash = world.state_hash();
@@ -135,6 +143,7 @@ replay::WorldFrame capture_frame(const field::World& world, const Match& match,
     const auto k = static_cast<std::size_t>(i);
     const field::RobotState& state = world.robot(i);
     replay::RobotFrame& r = frame.robots[k];
+    r = replay::RobotFrame{};  // nothing left over from the frame this storage held before
     r.present = state.present;
     r.x_m = state.pose_field.x_m;
     r.y_m = state.pose_field.y_m;
@@ -164,7 +173,6 @@ replay::WorldFrame capture_frame(const field::World& world, const Match& match,
   }
   const field::BallState ball = world.ball();
   frame.ball = {ball.position_field.x, ball.position_field.y, ball.velocity_field.x, ball.velocity_field.y};
-  return frame;
 }
 
 }  // namespace omni::server

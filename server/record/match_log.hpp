@@ -27,5 +27,9 @@ Result<MatchRunOptions> options_from_header(const proto::log::LogHeader& header)
 replay::WorldFrame capture_frame(const field::World& world, const Match& match,
                                  std::span<const proto::WheelOutput> outputs, std::span<const HighLevelCommand> commands,
                                  std::uint64_t tick, ControlPeriod control_period);
+/// The same into *frame, reusing its storage (the recorder's: nothing allocated per frame).
+void capture_frame(const field::World& world, const Match& match, std::span<const proto::WheelOutput> outputs,
+                   std::span<const HighLevelCommand> commands, std::uint64_t tick, ControlPeriod control_period,
+                   replay::WorldFrame* frame);
 
 }  // namespace omni::server

@@ -106,7 +106,8 @@ void MatchRecorder::end_missed_run(int robot, const char* until) {
 
 void MatchRecorder::flush_block() {
   if (block_.empty()) return;
-  (void)writer_.append(replay::RecordType::control, block_.take());
+  (void)writer_.append(replay::RecordType::control, block_.block());
+  block_.restart();
 }
 
 void MatchRecorder::write_events(std::span<const MatchEvent> events, bool final) {
@@ -170,11 +171,10 @@ void MatchRecorder::at_vision(const TickRecord& record, const field::World& worl
   const ScopeTimer timer(&recording_s_);
   writer_.set_play_time(world_.time_s());  // bounds how much play the writer may trail by
   flush_block();
-  const replay::WorldFrame frame =
-      capture_frame(world_, match_, record.outputs, record.commands, record.tick, control_period_);
-  proto::log::Frame encoded = frames_encoder_.encode(frame);
-  const bool keyframe = encoded.keyframe();
-  (void)writer_.append(replay::RecordType::frame, encoded,
+  capture_frame(world_, match_, record.outputs, record.commands, record.tick, control_period_, &frame_);
+  frames_encoder_.encode(frame_, &encoded_);
+  const bool keyframe = encoded_.keyframe();
+  (void)writer_.append(replay::RecordType::frame, encoded_,
                        keyframe ? std::optional<std::uint64_t>(record.tick) : std::nullopt);
   ++frames_;
   write_events(record.events, false);

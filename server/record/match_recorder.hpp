@@ -63,6 +63,8 @@ class MatchRecorder final : public TickObserver {
   std::uint64_t min_missed_run_;
   replay::ControlBlockEncoder block_;
   replay::FrameEncoder frames_encoder_;
+  replay::WorldFrame frame_;      // reused at every vision tick
+  proto::log::Frame encoded_;     // reused at every vision tick
   std::vector<std::int32_t> duties_;
   std::vector<std::uint64_t> missed_since_;  // per robot: first tick of the current run of misses
   std::vector<std::uint64_t> missed_count_;

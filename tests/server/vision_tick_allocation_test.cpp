@@ -1,18 +1,26 @@
 // STYLE.md §12 for the server: after start-up, a match's tick allocates nothing — the
 // control ticks (sense, exchange with the in-process agents, actuate, step) and the vision
 // tick's command phase (referee, monitor, vision capture, both teams' snapshots, both
-// strategies, adaptation) — except when something happens that is kept (an event, a
-// health change: the match's history grows). This executable interposes the C library's
-// malloc family, so it counts every heap allocation: operator new's and Eigen's alike.
+// strategies, adaptation), and with a log the recording (the control block, the frame's
+// capture and encoding, the hand-over to the writer thread) — except when something
+// happens that is kept (an event, a health change: the match's history grows). This
+// executable interposes the C library's malloc family, so it counts every heap
+// allocation of the tick thread: operator new's and Eigen's alike (the log's writer
+// thread compresses and writes on its own, and is not counted).
 
 #include <cstddef>
+#include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
 #include "server/harness/inproc_link.hpp"
 #include "server/match/match_setup.hpp"
+#include "server/record/match_log.hpp"
+#include "server/record/match_recorder.hpp"
 #include "server/runtime/robot_description.hpp"
 #include "server/runtime/tick_loop.hpp"
 
@@ -29,7 +37,7 @@
 #endif
 
 namespace {
-long g_allocations = 0;  // one thread allocates while counting: the tick loop's
+thread_local long g_allocations = 0;  // per thread: the tick loop's is the one read
 }  // namespace
 
 #if OMNI_COUNTS_ALLOCATIONS
@@ -111,28 +119,65 @@ class TickAllocations final : public TickObserver {
   long at_tick_end_ = 0;
 };
 
-TEST(TickAllocations, AMatchsTicksAllocateNothingAfterStartUpUnlessSomethingIsKept) {
-  if (!OMNI_COUNTS_ALLOCATIONS) GTEST_SKIP() << "a sanitizer build: malloc belongs to the sanitizer";
+MatchRunOptions counted_match() {
   MatchRunOptions options;
   options.match.robots_per_team = 6;
   options.match.referee.half_s = 30.0;
   options.match.vision_noise_m = 0.002;
   options.match.vision_latency_frames = 2;
   options.faults = {"blue:2:motor1:open@3s"};
-  MatchSetup setup = setup_match(options).value();
+  return options;
+}
+
+// Plays 30 s of counted_match() (a recorder observing, if given), counting from 5 s on:
+// start-up is the kick-off, the fault and the first adaptations.
+TickAllocations count_allocations(MatchSetup& setup, const MatchRunOptions& options, TickObserver* recorder) {
   std::vector<proto::Welcome> welcomes;
   for (const auto& robot : setup.spec.robots) welcomes.push_back(make_welcome(robot.spec, options.control_period.seconds()));
   InprocLink link = InprocLink::create(welcomes).value();
   TickLoop loop = TickLoop::create(*setup.world, link, *setup.match, {}).value();
+  if (recorder != nullptr) loop.observe(*recorder);
   TickAllocations counter;
   loop.observe(counter);
-  loop.run(5.0);  // start-up: kick-off, the fault, the first adaptations
+  loop.run(5.0);
   counter.counting = true;
-  loop.run(25.0);
+  loop.run(30.0);
+  return counter;
+}
+
+TEST(TickAllocations, AMatchsTicksAllocateNothingAfterStartUpUnlessSomethingIsKept) {
+  if (!OMNI_COUNTS_ALLOCATIONS) GTEST_SKIP() << "a sanitizer build: malloc belongs to the sanitizer";
+  const MatchRunOptions options = counted_match();
+  MatchSetup setup = setup_match(options).value();
+  const TickAllocations counter = count_allocations(setup, options, nullptr);
   ASSERT_GT(counter.quiet_ticks, 1000) << "most vision ticks keep nothing";
   EXPECT_EQ(counter.control, 0) << "control ticks";
   EXPECT_EQ(counter.quiet, 0) << counter.quiet << " allocations in " << counter.quiet_ticks << " quiet vision ticks";
   std::printf("allocations: control ticks %ld; quiet vision ticks %ld in %ld; vision ticks with events %ld in %ld\n",
+              counter.control, counter.quiet, counter.quiet_ticks, counter.eventful, counter.eventful_ticks);
+}
+
+TEST(TickAllocations, RecordingTheMatchToALogAllocatesNothingOnTheTickThreadEither) {
+  if (!OMNI_COUNTS_ALLOCATIONS) GTEST_SKIP() << "a sanitizer build: malloc belongs to the sanitizer";
+  MatchRunOptions options = counted_match();
+  options.log_path = (std::filesystem::temp_directory_path() /
+                      ("omniteam_allocation_" + std::to_string(::getpid()) + ".omlog")).string();
+  MatchSetup setup = setup_match(options).value();
+  std::unique_ptr<replay::LogWriter> log =
+      replay::LogWriter::open(options.log_path, make_log_header(options, setup, TickLoopConfig{}.vision_period_s)).value();
+  std::unique_ptr<MatchRecorder> recorder =
+      MatchRecorder::create(*log, *setup.world, *setup.match, setup.faults, options.control_period,
+                            options.clock.lost_run_ticks())
+          .value();
+  const TickAllocations counter = count_allocations(setup, options, recorder.get());
+  ASSERT_TRUE(recorder->finish("time limit"));
+  EXPECT_GT(recorder->frames(), 1700u) << "30 s of frames at 60 Hz were written";
+  std::filesystem::remove(options.log_path);
+  ASSERT_GT(counter.quiet_ticks, 1000);
+  EXPECT_EQ(counter.control, 0) << "control ticks, each answer added to the control block";
+  EXPECT_EQ(counter.quiet, 0) << counter.quiet << " allocations in " << counter.quiet_ticks
+                              << " quiet vision ticks, each writing a control block and a frame";
+  std::printf("recorded: control ticks %ld; quiet vision ticks %ld in %ld; vision ticks with events %ld in %ld\n",
               counter.control, counter.quiet, counter.quiet_ticks, counter.eventful, counter.eventful_ticks);
 }
 
