@@ -3,7 +3,9 @@
 # (issue #11): every `#include "…"` in a part's sources must name a header of the part
 # itself or of a part it may use. The compiler already refuses a header of a target that
 # is not linked (per-target include roots); this check refuses a link in the wrong
-# direction too. Usage: tools/check_layering.sh [REPOSITORY_ROOT]. Exit 1 on a violation.
+# direction too. Tests and benchmarks have rows of their own. The check's own fixture
+# (tests/tools/layering_fixture, a tree that breaks its table on purpose) is skipped.
+# Usage: tools/check_layering.sh [REPOSITORY_ROOT]. Exit 1 on a violation.
 set -euo pipefail
 root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
 doc="$root/docs/architecture.md"
@@ -16,7 +18,7 @@ table=$(awk '/^```layering/{on=1; next} /^```/{on=0} on' "$doc")
 # Every quoted include of the sources, as "path:line:text" relative to the root.
 includes=$(cd "$root" && grep -rnE '^[[:space:]]*#[[:space:]]*include[[:space:]]+"' \
              --include='*.cpp' --include='*.hpp' --include='*.cc' --include='*.h' \
-             --exclude-dir=build --exclude-dir=.git . | sed 's#^\./##' || true)
+             --exclude-dir=build --exclude-dir=.git --exclude-dir=layering_fixture . | sed 's#^\./##' || true)
 
 # One pass: the part a path belongs to is the longest part name that is a prefix of it — a
 # folder ("server/match") or a file stem ("tools/child_process"); headers of the plug-in

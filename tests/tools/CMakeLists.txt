@@ -6,9 +6,14 @@ add_dependencies(tools_tests omniteam)
 gtest_discover_tests(tools_tests)
 
 # The include graph follows docs/architecture.md; and the check does fail on a tree that
-# breaks its own table (the fixture: kinematics including field).
+# breaks its own table (the fixture: kinematics including field, a firmware test
+# including the match).
 add_test(NAME Layering.IncludesFollowDocsArchitecture COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check_layering.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME Layering.AnIncludeAgainstTheTableFailsTheCheck
          COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check_layering.sh ${CMAKE_CURRENT_SOURCE_DIR}/layering_fixture)
 set_tests_properties(Layering.AnIncludeAgainstTheTableFailsTheCheck PROPERTIES
                      PASS_REGULAR_EXPRESSION "kinematics/lower.hpp:2: includes \"field/upper.hpp\": kinematics may not use field")
+add_test(NAME Layering.AFirmwareTestThatIncludesTheMatchFailsTheCheck
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check_layering.sh ${CMAKE_CURRENT_SOURCE_DIR}/layering_fixture)
+set_tests_properties(Layering.AFirmwareTestThatIncludesTheMatchFailsTheCheck PROPERTIES
+                     PASS_REGULAR_EXPRESSION "tests/robot_agent/agent_test.cpp:2: includes \"server/match/match.hpp\": tests/robot_agent may not use server/match")
