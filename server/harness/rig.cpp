@@ -21,6 +21,21 @@ Result<AgentRig> make_agent_rig(std::span<const RigRobot> robots, const RigOptio
   return AgentRig{std::move(world).value(), std::move(link).value()};
 }
 
+Result<AgentRig> make_agent_rig(const field::WorldSpec& spec, ControlPeriod control_period) {
+  Result<field::World> world = field::World::create(spec);
+  if (!world) return world.error();
+  Result<InprocLink> link = inproc_agents_for(spec, control_period);
+  if (!link) return link.error();
+  return AgentRig{std::move(world).value(), std::move(link).value()};
+}
+
+Result<InprocLink> inproc_agents_for(const field::WorldSpec& spec, ControlPeriod control_period,
+                                     const agent::ControllerTuning& tuning) {
+  std::vector<proto::Welcome> welcomes;
+  for (const field::RobotSetup& robot : spec.robots) welcomes.push_back(make_welcome(robot.spec, control_period.seconds()));
+  return InprocLink::create(welcomes, tuning);
+}
+
 std::vector<RigRobot> robots_in_a_row(std::span<const field::RobotSpec> specs) {
   std::vector<RigRobot> robots;
   for (std::size_t i = 0; i < specs.size(); ++i) {

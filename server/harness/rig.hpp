@@ -1,8 +1,9 @@
 #pragma once
 // The scenario library: a world with its robots and their in-process agents, ready for a
-// TickLoop, and the command sources tests and benchmarks drive it with. Every firmware
-// test, the state-hash pins and the in-process references of the process tests build
-// their runs from here instead of each writing its own rig.
+// TickLoop, and the command sources tests and benchmarks drive it with. The firmware
+// tests, the state-hash pins, the allocation counts, the in-process references of the
+// process tests and the log tests build their runs from here instead of each writing its
+// own rig. (Whole matches are set up by setup_match; their agents come from here.)
 
 #include <span>
 #include <vector>
@@ -39,6 +40,15 @@ struct AgentRig {
 
 /// Errors: a robot spec the world refuses, a Welcome an agent refuses.
 Result<AgentRig> make_agent_rig(std::span<const RigRobot> robots, const RigOptions& options = {});
+
+/// The world of `spec` (a match's: match_world; a scenario's: scenario_world) and one
+/// in-process agent per robot, each told what the server would tell it.
+Result<AgentRig> make_agent_rig(const field::WorldSpec& spec, ControlPeriod control_period = ControlPeriod::one_millisecond());
+
+/// One in-process agent per robot of `spec`, each told what the server would tell it
+/// (make_welcome): the agents of a world built elsewhere (setup_match's).
+Result<InprocLink> inproc_agents_for(const field::WorldSpec& spec, ControlPeriod control_period,
+                                     const agent::ControllerTuning& tuning = {});
 
 /// Robots side by side along y = −0.5 (2 m apart, from x = −1), each with the given spec.
 std::vector<RigRobot> robots_in_a_row(std::span<const field::RobotSpec> specs);

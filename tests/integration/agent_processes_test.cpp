@@ -14,7 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "proto/link_auth.hpp"
-#include "server/harness/inproc_link.hpp"
+#include "server/harness/rig.hpp"
 #include "server/runtime/robot_description.hpp"
 #include "server/runtime/scenario.hpp"
 #include "server/run/scenario_setup.hpp"
@@ -69,16 +69,12 @@ nlohmann::json summary_of(const ChildProcess& server) {
 
 // The same square, in-process, through the same tick loop: the hash the processes must reach.
 std::string inproc_square_hash(int robots, double* sim_time_s) {
-  const field::WorldSpec spec = server::scenario_world(robots, 1);
-  field::World world = field::World::create(spec).value();
-  std::vector<proto::Welcome> welcomes;
-  for (const server::RobotSlot& slot : server::scenario_slots(spec, 0.001)) welcomes.push_back(slot.welcome);
-  server::InprocLink link = server::InprocLink::create(welcomes).value();
-  auto scenario = server::WaypointScenario::square(world);
-  server::TickLoop loop = server::TickLoop::create(world, link, *scenario, {}).value();
+  server::AgentRig rig = server::make_agent_rig(server::scenario_world(robots, 1)).value();
+  auto scenario = server::WaypointScenario::square(rig.world);
+  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, *scenario, {}).value();
   loop.run(20.0);
-  *sim_time_s = world.time_s();
-  return hex(world.state_hash());
+  *sim_time_s = rig.world.time_s();
+  return hex(rig.world.state_hash());
 }
 
 TEST(AgentProcesses, LockstepSquareMatchesTheInProcessRunBitForBit) {

@@ -22,7 +22,7 @@
 #include "replay/tools/ssl_log.hpp"
 #include "replay/tools/summary.hpp"
 #include "replay/tools/verify.hpp"
-#include "server/harness/inproc_link.hpp"
+#include "server/harness/rig.hpp"
 #include "server/record/match_log.hpp"
 #include "server/record/match_recorder.hpp"
 #include "server/run/match_runner.hpp"
@@ -616,12 +616,7 @@ TEST(MatchLog, ARobotTheLinkGaveUpOnWhileItStillAnsweredReSimulatesFromTheLog) {
   ASSERT_TRUE(log.ok()) << log.error().message;
   auto recorder = server::MatchRecorder::create(*log.value(), world, match, setup.value().faults, options.control_period);
   ASSERT_TRUE(recorder.ok());
-  std::vector<proto::Welcome> welcomes;
-  for (int i = 0; i < world.robot_count(); ++i) {
-    welcomes.push_back(
-        server::make_welcome(setup.value().spec.robots[static_cast<std::size_t>(i)].spec, options.control_period.seconds()));
-  }
-  server::InprocLink agents = server::InprocLink::create(welcomes).value();
+  server::InprocLink agents = server::inproc_agents_for(setup.value().spec, options.control_period).value();
   constexpr int kGivenUp = 3;  // yellow 1
   GivingUpLink link(agents, static_cast<std::size_t>(world.robot_count()), kGivenUp, 1500);
   server::TickLoop loop = server::TickLoop::create(world, link, match, config).value();

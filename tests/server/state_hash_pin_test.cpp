@@ -12,6 +12,7 @@
 
 #include "core/hex.hpp"
 #include "server/harness/inproc_link.hpp"
+#include "server/harness/rig.hpp"
 #include "server/run/match_runner.hpp"
 #include "server/runtime/robot_description.hpp"
 #include "server/runtime/scenario.hpp"
@@ -60,19 +61,14 @@ TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
 }
 
 TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) {
-  field::WorldSpec spec = match_world(1, false, 11);
-  Result<field::World> world = field::World::create(spec);
-  ASSERT_TRUE(world.ok()) << world.error().message;
-  std::vector<proto::Welcome> welcomes;
-  for (const auto& robot : spec.robots) welcomes.push_back(make_welcome(robot.spec, 0.001));
-  Result<InprocLink> link = InprocLink::create(welcomes);
-  ASSERT_TRUE(link.ok()) << link.error().message;
-  std::unique_ptr<WaypointScenario> square = WaypointScenario::square(world.value());
-  Result<TickLoop> loop = TickLoop::create(world.value(), link.value(), *square, {});
+  Result<AgentRig> rig = make_agent_rig(match_world(1, false, 11));
+  ASSERT_TRUE(rig.ok()) << rig.error().message;
+  std::unique_ptr<WaypointScenario> square = WaypointScenario::square(rig.value().world);
+  Result<TickLoop> loop = TickLoop::create(rig.value().world, rig.value().link, *square, {});
   ASSERT_TRUE(loop.ok()) << loop.error().message;
   loop.value().run(20.0);
   EXPECT_EQ(square->arrivals().size(), 4u) << "the square has four corners";
-  EXPECT_EQ(hex16(world.value().state_hash()), "74f2f83e5ff20c13");
+  EXPECT_EQ(hex16(rig.value().world.state_hash()), "74f2f83e5ff20c13");
 }
 
 }  // namespace

@@ -17,7 +17,7 @@
 
 #include <gtest/gtest.h>
 
-#include "server/harness/inproc_link.hpp"
+#include "server/harness/rig.hpp"
 #include "server/match/match_setup.hpp"
 #include "server/record/match_log.hpp"
 #include "server/record/match_recorder.hpp"
@@ -132,9 +132,7 @@ MatchRunOptions counted_match() {
 // Plays 30 s of counted_match() (a recorder observing, if given), counting from 5 s on:
 // start-up is the kick-off, the fault and the first adaptations.
 TickAllocations count_allocations(MatchSetup& setup, const MatchRunOptions& options, TickObserver* recorder) {
-  std::vector<proto::Welcome> welcomes;
-  for (const auto& robot : setup.spec.robots) welcomes.push_back(make_welcome(robot.spec, options.control_period.seconds()));
-  InprocLink link = InprocLink::create(welcomes).value();
+  InprocLink link = inproc_agents_for(setup.spec, options.control_period).value();
   TickLoop loop = TickLoop::create(*setup.world, link, *setup.match, {}).value();
   if (recorder != nullptr) loop.observe(*recorder);
   TickAllocations counter;
