@@ -3,6 +3,7 @@
 #             what an agent is told about its robot
 #   link/     the UDP agent hub and its report
 #   match/    referee, health monitor, the match flow and how a match is set up
+#   config/   the match configuration file: read, defaults, checks, to and from options
 #   record/   the match log: header, frame capture, the recorder
 #   run/      a whole run assembled (world, link, loop, recorder, summary) for the mains
 #   harness/  the in-process link: links the runtime and the firmware on purpose, so no
@@ -24,11 +25,16 @@ add_library(omni::server_match ALIAS omni_server_match)
 omni_include_root(omni_server_match server/match)
 target_link_libraries(omni_server_match PUBLIC omni::server_runtime omni::server_link omni::strategy PRIVATE omni::warnings)
 
+add_library(omni_server_config config/match_config.cpp config/match_flags.cpp)
+add_library(omni::server_config ALIAS omni_server_config)
+omni_include_root(omni_server_config server/config)
+target_link_libraries(omni_server_config PUBLIC omni::server_match omni::cli PRIVATE omni::warnings)
+
 add_library(omni_server_record record/match_log.cpp record/match_recorder.cpp)
 add_library(omni::server_record ALIAS omni_server_record)
 omni_include_root(omni_server_record server/record)
 target_compile_definitions(omni_server_record PRIVATE OMNITEAM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(omni_server_record PUBLIC omni::server_match omni::replay_format PRIVATE omni::warnings)
+target_link_libraries(omni_server_record PUBLIC omni::server_match omni::server_config omni::replay_format PRIVATE omni::warnings)
 
 add_library(omni_server run/match_runner.cpp run/scenario_runner.cpp run/scenario_setup.cpp)
 add_library(omni::server ALIAS omni_server)
@@ -42,5 +48,5 @@ omni_include_root(omni_harness server/harness)
 target_link_libraries(omni_harness PUBLIC omni::server_runtime omni::robot_agent PRIVATE omni::warnings)
 
 add_executable(omniteam-server main.cpp)
-target_link_libraries(omniteam-server PRIVATE omni::server omni::harness omni::cli nlohmann_json::nlohmann_json omni::warnings)
+target_link_libraries(omniteam-server PRIVATE omni::server omni::server_config omni::harness omni::cli nlohmann_json::nlohmann_json omni::warnings)
 add_dependencies(omniteam-server omniteam-strategy-host)

@@ -13,14 +13,15 @@ target_link_libraries(omni_cli INTERFACE CLI11::CLI11)
 
 # The `omniteam` front end: a library of sub-commands and a thin main.cpp.
 add_library(omni_tools
+  config_command.cpp
   layout_command.cpp
   layout_report.cpp
   match_command.cpp
   replay_command.cpp
 )
 add_library(omni::tools ALIAS omni_tools)
-omni_include_root(omni_tools tools/layout_command.hpp tools/layout_report.hpp tools/match_command.hpp tools/replay_command.hpp)
-target_link_libraries(omni_tools PUBLIC omni::kinematics omni::replay omni::cli nlohmann_json::nlohmann_json PRIVATE omni::process omni::warnings)
+omni_include_root(omni_tools tools/config_command.hpp tools/layout_command.hpp tools/layout_report.hpp tools/match_command.hpp tools/replay_command.hpp)
+target_link_libraries(omni_tools PUBLIC omni::kinematics omni::replay omni::server_config omni::cli nlohmann_json::nlohmann_json PRIVATE omni::process omni::warnings)
 
 add_executable(omniteam main.cpp)
 target_link_libraries(omniteam PRIVATE omni::tools omni::warnings)

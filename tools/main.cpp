@@ -6,6 +6,7 @@
 
 #include "proto/protobuf_log.hpp"
 #include "tools/cli_checks.hpp"
+#include "tools/config_command.hpp"
 #include "tools/layout_command.hpp"
 #include "tools/match_command.hpp"
 #include "tools/replay_command.hpp"
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   CLI::App app{"omniteam: a team server for omni-wheel robot soccer"};
   app.require_subcommand(1);
   int exit_code = 0;
+  omni::tools::add_config_command(app, &exit_code);
   omni::tools::add_layout_command(app, &exit_code);
   omni::tools::add_match_command(app, &exit_code);
   omni::tools::add_replay_command(app, &exit_code);

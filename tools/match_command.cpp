@@ -17,6 +17,7 @@
 
 #include "proto/link_auth.hpp"
 #include "replay/tools/html_viewer.hpp"
+#include "server/config/match_flags.hpp"
 #include "tools/child_process.hpp"
 #include "tools/cli_checks.hpp"
 
@@ -26,24 +27,34 @@ namespace {
 volatile std::sig_atomic_t g_interrupted = 0;
 void on_interrupt(int) { g_interrupted = 1; }
 
+// What `omniteam match` takes: the match configuration (--config and the flags that
+// override it, shared with omniteam-server) and what only this front end does.
 struct MatchOptions {
-  int robots_per_team = 6;
-  double duration_s = 120.0;
-  std::string blue = "basic";
-  std::string yellow = "formation";
-  std::string clock = "lockstep";
-  double control_period_ms = 1.0;
-  std::uint64_t seed = 1;
-  std::vector<std::string> faults;
-  std::string division = "b";
-  std::string agents = "process";
+  server::MatchFlags match;
   std::string summary_json;
   bool quiet = false;
-  double vision_noise_m = 0.0;
-  double vision_latency_ms = 0.0;
-  std::string log;
   bool html = false;
   std::string agent_binary;  // empty: omniteam-agent next to omniteam
+};
+
+// A private directory for the effective configuration handed to the server; removed
+// with everything in it when the match is over.
+class PrivateDirectory {
+ public:
+  PrivateDirectory() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "omniteam-match-XXXXXX").string();
+    if (::mkdtemp(pattern.data()) != nullptr) path_ = pattern;
+  }
+  ~PrivateDirectory() {
+    std::error_code ignored;
+    if (!path_.empty()) std::filesystem::remove_all(path_, ignored);
+  }
+  PrivateDirectory(const PrivateDirectory&) = delete;
+  PrivateDirectory& operator=(const PrivateDirectory&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
 };
 
 std::filesystem::path own_directory() {
@@ -95,13 +106,6 @@ void print_summary(const nlohmann::json& s) {
   }
 }
 
-// A double as text that reads back as the same double (std::to_string rounds to 6 places).
-std::string exact(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.17g", value);
-  return text;
-}
-
 // match.omlog -> match.html, next to it.
 std::string html_path_for(const std::string& log) {
   std::filesystem::path path(log);
@@ -109,8 +113,22 @@ std::string html_path_for(const std::string& log) {
   return path.string();
 }
 
-int run_match(MatchOptions o) {
-  if (o.html && o.log.empty()) o.log = "match.omlog";
+int run_match(const MatchOptions& o) {
+  // The whole configuration is built and checked here, before anything starts.
+  Result<server::LoadedConfig> loaded = o.match.configuration();
+  if (!loaded) {
+    std::cerr << "omniteam match: " << loaded.error().message << "\n";
+    return 1;
+  }
+  if (o.html && loaded.value().config.log().empty()) loaded.value().config.set_log("match.omlog");
+  const Result<server::MatchRunOptions> options = server::match_run_options(loaded.value());
+  if (!options) {
+    std::cerr << "omniteam match: " << options.error().message << "\n";
+    return 1;
+  }
+  const int robots_per_team = options.value().match.robots_per_team;
+  const bool process_agents = !options.value().inproc_agents;
+  const std::string log = options.value().log_path;
   const std::filesystem::path bin = own_directory();
   const std::string server_binary = (bin / "omniteam-server").string();
   const std::string agent_binary = o.agent_binary.empty() ? (bin / "omniteam-agent").string() : o.agent_binary;
@@ -126,29 +144,24 @@ int run_match(MatchOptions o) {
     return 1;
   }
   const std::string token = proto::link_auth::random_token();
-  const std::string half = exact(o.duration_s / 2);
   // The token travels in the environment, never on a command line (readable by every local user).
   const std::vector<std::string> secret_environment = {"OMNITEAM_TOKEN=" + token};
-  std::vector<std::string> args = {server_binary, "--match", "--robots-per-team",
-                                   std::to_string(o.robots_per_team), "--half-s", half, "--blue", o.blue, "--yellow",
-                                   o.yellow, "--clock", o.clock, "--control-period-ms", exact(o.control_period_ms),
-                                   "--seed", std::to_string(o.seed), "--division", o.division, "--agents", o.agents};
-  if (o.vision_noise_m > 0) {
-    args.push_back("--vision-noise-m");
-    args.push_back(exact(o.vision_noise_m));
+  // The effective configuration goes to the server whole, as a file.
+  const PrivateDirectory directory;
+  if (directory.path().empty()) {
+    std::cerr << "omniteam match: cannot create a private directory in " << std::filesystem::temp_directory_path() << "\n";
+    return 1;
   }
-  if (o.vision_latency_ms > 0) {
-    args.push_back("--vision-latency-ms");
-    args.push_back(exact(o.vision_latency_ms));
+  const std::string config_path = directory.path() + "/match.txtpb";
+  {
+    std::ofstream file(config_path);
+    file << server::to_text(server::effective_match_config(loaded.value().config));
+    if (!file) {
+      std::cerr << "omniteam match: cannot write " << config_path << "\n";
+      return 1;
+    }
   }
-  for (const std::string& fault : o.faults) {
-    args.push_back("--fault");
-    args.push_back(fault);
-  }
-  if (!o.log.empty()) {
-    args.push_back("--log");
-    args.push_back(o.log);
-  }
+  std::vector<std::string> args = {server_binary, "--match", "--config", config_path};
   if (!o.summary_json.empty()) {
     args.push_back("--summary-json");
     args.push_back(o.summary_json);
@@ -163,7 +176,7 @@ int run_match(MatchOptions o) {
   }
   std::vector<std::unique_ptr<ChildProcess>> agents;
   std::vector<std::string> agent_names;
-  if (o.agents == "process") {
+  if (process_agents) {
     // Wait for the server's port, then one agent process per robot.
     while (server.output().find("listening on") == std::string::npos) {
       if (server.poll(nullptr) || g_interrupted) {
@@ -177,7 +190,7 @@ int run_match(MatchOptions o) {
     std::regex_search(first, match, std::regex("127\\.0\\.0\\.1:([0-9]+)"));
     const std::string endpoint = "127.0.0.1:" + match[1].str();
     for (const char* team : {"blue", "yellow"}) {
-      for (int n = 0; n < o.robots_per_team; ++n) {
+      for (int n = 0; n < robots_per_team; ++n) {
         agents.push_back(std::make_unique<ChildProcess>(
             std::vector<std::string>{agent_binary, "--server", endpoint, "--team", team, "--robot", std::to_string(n)},
             std::string("agent_") + team + std::to_string(n), secret_environment));
@@ -254,13 +267,13 @@ int run_match(MatchOptions o) {
   }
   print_summary(summary);
   if (!o.summary_json.empty()) std::printf("Summary written to %s\n", o.summary_json.c_str());
-  if (!o.log.empty()) {
-    std::printf("Match log: %s (%llu bytes; omniteam replay %s)\n", o.log.c_str(),
-                static_cast<unsigned long long>(summary["log"]["bytes"].get<std::uint64_t>()), o.log.c_str());
+  if (!log.empty()) {
+    std::printf("Match log: %s (%llu bytes; omniteam replay %s)\n", log.c_str(),
+                static_cast<unsigned long long>(summary["log"]["bytes"].get<std::uint64_t>()), log.c_str());
   }
   if (o.html) {
-    const std::string html = html_path_for(o.log);
-    if (omni::Status s = replay::write_html_viewer(o.log, html); !s) {
+    const std::string html = html_path_for(log);
+    if (omni::Status s = replay::write_html_viewer(log, html); !s) {
       std::cerr << "omniteam match: the viewer could not be written: " << s.error().message << "\n";
       return 1;
     }
@@ -274,29 +287,9 @@ int run_match(MatchOptions o) {
 void add_match_command(CLI::App& app, int* exit_code) {
   auto o = std::make_shared<MatchOptions>();
   CLI::App* command = app.add_subcommand("match", "Play a match: a server and one agent process per robot");
-  command->add_option("--robots-per-team", o->robots_per_team)->check(CLI::Range(1, 11))->capture_default_str();
-  command->add_option("--duration-s", o->duration_s, "Length of the match [s of sim time], two halves")
-      ->check(finite_number(0.0, 1e6, true))
-      ->capture_default_str();
-  command->add_option("--blue", o->blue, "Blue's strategy: idle, formation, basic")->capture_default_str();
-  command->add_option("--yellow", o->yellow, "Yellow's strategy")->capture_default_str();
-  command->add_option("--clock", o->clock, "lockstep (deterministic, fast) or realtime")
-      ->check(CLI::IsMember({"lockstep", "realtime"}))
-      ->capture_default_str();
-  command->add_option("--control-period-ms", o->control_period_ms)->check(finite_number(1.0, 100.0))->capture_default_str();
-  command->add_option("--seed", o->seed)->check(whole_u64())->capture_default_str();
-  command->add_option("--fault", o->faults, "team:robot:motorN:kind@Ts, e.g. blue:2:motor1:open@30s (repeatable)");
-  command->add_option("--division", o->division)->check(CLI::IsMember({"a", "b"}))->capture_default_str();
-  command->add_option("--agents", o->agents, "process (one omniteam-agent each) or inproc (same code, no sockets)")
-      ->check(CLI::IsMember({"process", "inproc"}))
-      ->capture_default_str();
+  o->match.define(*command, server::MatchFlags::Program::omniteam_match);
   command->add_option("--summary-json", o->summary_json, "Write the summary as JSON to this file");
   command->add_flag("--quiet", o->quiet, "No progress line");
-  command->add_option("--vision-noise-m", o->vision_noise_m, "Seeded noise on what strategies see, std dev [m]")
-      ->check(finite_number(0.0, 1.0));
-  command->add_option("--vision-latency-ms", o->vision_latency_ms, "Delay of what strategies see [ms]")
-      ->check(finite_number(0.0, 1000.0));
-  command->add_option("--log", o->log, "Write the match log here (.omlog), for omniteam replay");
   command->add_option("--agent-binary", o->agent_binary,
                       "Run this firmware for every robot instead of the omniteam-agent next to omniteam");
   command->add_flag("--html", o->html, "Also write the match viewer next to the log (the log defaults to match.omlog)");

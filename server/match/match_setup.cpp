@@ -85,6 +85,30 @@ Result<ScheduledFault> parse_fault(const std::string& text, int robots_per_team)
   return result;
 }
 
+field::FieldSpec match_field(const MatchRunOptions& options) {
+  if (options.custom_field) return *options.custom_field;
+  return options.division_a ? field::FieldSpec::division_a() : field::FieldSpec::division_b();
+}
+
+field::RobotSpec match_robot(const MatchRunOptions& options, TeamColor team, int number) {
+  const std::vector<field::RobotSpec>& robots = team == TeamColor::blue ? options.blue_robots : options.yellow_robots;
+  if (number >= 0 && static_cast<std::size_t>(number) < robots.size()) return robots[static_cast<std::size_t>(number)];
+  return field::RobotSpec{};
+}
+
+field::WorldSpec match_world(const MatchRunOptions& options) {
+  const int per_team = options.match.robots_per_team;
+  field::WorldSpec spec = match_world(per_team, options.division_a, options.match.seed);
+  spec.field = match_field(options);
+  spec.ball = options.ball;
+  for (int i = 0; i < 2 * per_team; ++i) {
+    field::RobotSetup& robot = spec.robots[static_cast<std::size_t>(i)];
+    robot.spec = match_robot(options, i < per_team ? TeamColor::blue : TeamColor::yellow, i % per_team);
+    robot.pose_field.y_m = -spec.field.width_m / 2 + 0.2;  // along the touch line (match_world)
+  }
+  return spec;
+}
+
 Result<MatchSetup> setup_match(const MatchRunOptions& options) {
   const int per_team = options.match.robots_per_team;
   if (per_team < 1 || per_team > 11) return Error{"--robots-per-team must be 1 … 11"};
@@ -93,10 +117,21 @@ Result<MatchSetup> setup_match(const MatchRunOptions& options) {
     return Error{"--agents inproc runs in lockstep only"};
   }
   MatchSetup setup;
-  setup.spec = match_world(per_team, options.division_a, options.match.seed);
+  for (const auto* robots : {&options.blue_robots, &options.yellow_robots}) {
+    if (!robots->empty() && robots->size() != static_cast<std::size_t>(per_team)) {
+      return Error{"a team's robot list holds " + std::to_string(robots->size()) + " robots, not robots_per_team = " +
+                   std::to_string(per_team)};
+    }
+  }
+  setup.spec = match_world(options);
   Result<field::World> world = field::World::create(setup.spec);
   if (!world) return world.error();
   setup.world = std::make_unique<field::World>(std::move(world).value());
+  for (std::size_t k = 0; k < options.floor_patches.size(); ++k) {
+    if (Status s = setup.world->add_floor_patch(options.floor_patches[k]); !s) {
+      return Error{"floor patch " + std::to_string(k + 1) + ": " + s.error().message};
+    }
+  }
   for (const std::string& text : options.faults) {
     Result<ScheduledFault> fault = parse_fault(text, per_team);
     if (!fault) return fault.error();

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,14 @@ namespace omni::server {
 struct MatchRunOptions {
   MatchConfig match{};
   bool division_a = false;
+  /// The field instead of a division (every length given); empty: division_a decides.
+  std::optional<field::FieldSpec> custom_field;
+  field::BallSpec ball{};
+  /// Each team's robots by number (robots_per_team specs, or empty: every robot is the
+  /// default robot). A team may mix robot types.
+  std::vector<field::RobotSpec> blue_robots;
+  std::vector<field::RobotSpec> yellow_robots;
+  std::vector<field::FloorPatch> floor_patches;  ///< field frame; grip friction_scale × the carpet's
   /// The clock and how a lockstep tick waits for its answers (a missed answer waits
   /// deadline_s; max_consecutive_missed in a row: unresponsive).
   ClockPolicy clock;
@@ -50,6 +59,13 @@ struct MatchSetup {
   MatchConfig config;  ///< as the match runs it (the monitor's lockstep rule applied)
   std::unique_ptr<Match> match;
 };
+
+/// The field the options describe (custom, or their division).
+field::FieldSpec match_field(const MatchRunOptions& options);
+/// The spec of robot `number` of `team` (the team's list, or the default robot).
+field::RobotSpec match_robot(const MatchRunOptions& options, TeamColor team, int number);
+/// The world for a match: both teams' robots (blue first) on the options' field.
+field::WorldSpec match_world(const MatchRunOptions& options);
 
 /// Builds world, faults and match. Errors: team size, clock/agents combination, faults,
 /// strategies.

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <ctime>
 
+#include "server/config/match_config.hpp"
 #include "server/runtime/robot_description.hpp"
 
 #ifndef OMNITEAM_VERSION
@@ -76,12 +77,19 @@ proto::log::LogHeader make_log_header(const MatchRunOptions& options, const Matc
   header.set_physics_step_s(world.step_s());
   header.set_vision_period_s(vision_period_s);
   header.set_keyframe_interval(kKeyframeInterval);
+  *header.mutable_config() = match_config_of(options);
   return header;
 }
 
 Result<MatchRunOptions> options_from_header(const proto::log::LogHeader& header) {
   if (header.source() != "omniteam") {
     return Error{"the log comes from '" + header.source() + "', not from an omniteam match: it cannot be re-simulated"};
+  }
+  if (header.has_config()) {
+    Result<MatchRunOptions> from_config = match_run_options(header.config());
+    if (!from_config) return Error{"header: " + from_config.error().message};
+    from_config.value().log_path.clear();  // the log being read, not one to write
+    return from_config;
   }
   const proto::log::MatchSettings& s = header.settings();
   MatchRunOptions o;
