@@ -99,6 +99,9 @@ function robotAt(i, r) {
 function drawField() {
   ctx.fillStyle = "#0b6b2a";
   ctx.fillRect(0, 0, canvas.width, canvas.height);
+  // Floor patches (less grip): pale blue over the carpet.
+  ctx.fillStyle = "rgba(140,200,255,0.35)";
+  for (const [x0, y0, x1, y1] of (D.patches || [])) ctx.fillRect(px(x0), py(y1), (x1 - x0) * PPM, (y1 - y0) * PPM);
   ctx.strokeStyle = "#ffffff"; ctx.lineWidth = 2;
   ctx.strokeRect(px(-F.length / 2), py(F.width / 2), F.length * PPM, F.width * PPM);
   ctx.beginPath(); ctx.moveTo(px(0), py(F.width / 2)); ctx.lineTo(px(0), py(-F.width / 2)); ctx.stroke();
@@ -111,7 +114,7 @@ function drawField() {
     ctx.strokeStyle = "#ffffff"; ctx.lineWidth = 2;
   }
 }
-const probe = { frame: 0, t: 0, robots: [], ball: null, errors };
+const probe = { frame: 0, t: 0, robots: [], ball: null, errors, patches: (D.patches || []).length };
 function writeProbe() {
   probe.errors = errors;
   probe.plots = {};
@@ -136,11 +139,21 @@ function draw(i) {
   ctx.stroke();
   for (let r = 0; r < N; r++) {
     const s = robotAt(i, r), info = D.robots[r];
-    probe.robots.push({ name: info.team + ":" + info.number, present: s.present, x_px: px(s.x), y_px: py(s.y), x_m: s.x, y_m: s.y });
+    const drawn = { name: info.team + ":" + info.number, present: s.present, x_px: px(s.x), y_px: py(s.y), x_m: s.x, y_m: s.y, wheels: 0 };
+    probe.robots.push(drawn);
     if (!s.present) continue;
     const X = px(s.x), Y = py(s.y), R = Math.max(4, info.radius * PPM);
     ctx.fillStyle = TEAM[info.team] || "#cccccc";
     ctx.beginPath(); ctx.arc(X, Y, R, 0, 2 * Math.PI); ctx.fill();
+    // Its own wheels: a dark bar along each wheel's drive direction, at its motor axis
+    // (frame R: x right, y forward; the heading is R's y axis in F).
+    ctx.strokeStyle = "#202020"; ctx.lineWidth = 2;
+    for (const theta of (info.angles || [])) {
+      const a = s.heading - Math.PI / 2 + theta, cx = X + 0.8 * R * Math.cos(a), cy = Y - 0.8 * R * Math.sin(a);
+      const dx = 0.3 * R * Math.cos(a + Math.PI / 2), dy = -0.3 * R * Math.sin(a + Math.PI / 2);
+      ctx.beginPath(); ctx.moveTo(cx - dx, cy - dy); ctx.lineTo(cx + dx, cy + dy); ctx.stroke();
+      drawn.wheels++;
+    }
     ctx.strokeStyle = HEALTH[s.health] || "#ffffff"; ctx.lineWidth = 3;
     ctx.beginPath(); ctx.arc(X, Y, R + 2, 0, 2 * Math.PI); ctx.stroke();
     // Heading: the robot's forward axis, from half-way out to the rim.
@@ -330,6 +343,21 @@ void write_numbers(std::ostream& out, const std::vector<Number>& numbers) {
 
 }  // namespace
 
+namespace {
+
+// A robot's motor-axis angles as the header gives them (at most kMaxFrameWheels, all
+// finite: a crafted header cannot make the page draw more).
+std::vector<double> wheel_angles(const proto::log::RobotInfo& info) {
+  std::vector<double> angles;
+  for (double a : info.description().axis_angles_rad()) {
+    if (angles.size() == static_cast<std::size_t>(kMaxFrameWheels)) break;
+    if (std::isfinite(a)) angles.push_back(a);
+  }
+  return angles;
+}
+
+}  // namespace
+
 void ViewerBuilder::write_page(const Recording& rec, std::ostream& out) const {
   nlohmann::json data;
   const proto::log::FieldInfo& f = rec.header.field();
@@ -353,9 +381,15 @@ void ViewerBuilder::write_page(const Recording& rec, std::ostream& out) const {
     const proto::log::RobotInfo& info = rec.header.robots(i);
     robots.push_back({{"team", info.team()}, {"number", info.number()},
                       {"radius", info.chassis_radius_m() > 0 ? info.chassis_radius_m() : 0.09},
-                      {"wheels", wheels[static_cast<std::size_t>(i)]}});
+                      {"wheels", wheels[static_cast<std::size_t>(i)]},
+                      {"angles", wheel_angles(info)}});
   }
   data["robots"] = robots;
+  nlohmann::json patches = nlohmann::json::array();
+  for (const proto::FloorPatch& p : rec.header.config().physics().floor_patches()) {
+    patches.push_back({p.min_x_m(), p.min_y_m(), p.max_x_m(), p.max_y_m(), p.friction_scale()});
+  }
+  data["patches"] = patches;
   nlohmann::json events = nlohmann::json::array();
   for (const proto::log::Event& e : rec.events) events.push_back({e.time_s(), e.kind(), e.team(), e.robot(), e.detail()});
   data["events"] = events;

@@ -297,6 +297,62 @@ TEST(Viewer, HeadlessChromiumDrawsRobotsAndBallWhereTheLogSaysAndTheSliderMovesT
   std::remove(html.c_str());
 }
 
+// Issue #12: each robot drawn with its own wheels, and the floor patches of the
+// configuration drawn on the carpet.
+TEST(Viewer, EachRobotIsDrawnWithItsOwnWheelsAndTheFloorPatchesAreDrawn) {
+  ASSERT_EQ(::access("/usr/bin/chromium", X_OK), 0) << "chromium is missing: ./setup.sh installs it";
+  const std::string config = temp_path("viewer_mixed.txtpb");
+  {
+    std::ofstream file(config);
+    // The patch in a corner behind blue's goal line, where nobody goes in 4 s of play.
+    file << "robots_per_team: 3\n"
+            "blue { robots { wheel_angles_deg: [30, 150, 270] } robots { wheel_angles_deg: [18, 90, 162, 234, 306] } }\n"
+            "physics { floor_patches { min_x_m: -4.7 max_x_m: -4.55 min_y_m: 2.4 max_y_m: 3.2 friction_scale: 0.3 } }\n";
+  }
+  const std::string log = temp_path("viewer_mixed.omlog");
+  const std::string html = temp_path("viewer_mixed.html");
+  ChildProcess server({OMNITEAM_SERVER, "--match", "--agents", "inproc", "--config", config, "--half-s", "2", "--log", log},
+                      "viewer_mixed_server");
+  ASSERT_EQ(server.wait(120.0), 0) << server.errors();
+  ASSERT_TRUE(replay::write_html_viewer(log, html).ok());
+  Result<replay::Recording> recording = replay::read_recording(log);
+  ASSERT_TRUE(recording.ok());
+  const proto::log::LogHeader& header = recording.value().header;
+  const std::string url = "file://" + html + "#t=1";
+  const Browser dom = chromium({"--dump-dom"}, url, "dom_mixed");
+  ASSERT_EQ(dom.exit_code, 0) << dom.err;
+  const nlohmann::json probe = probe_of(dom.out);
+  ASSERT_TRUE(probe.is_object());
+  EXPECT_TRUE(probe["errors"].empty()) << probe["errors"].dump();
+  EXPECT_EQ(probe["patches"], 1);
+  ASSERT_EQ(probe["robots"].size(), static_cast<std::size_t>(header.robots_size()));
+  for (int r = 0; r < header.robots_size(); ++r) {
+    const auto& drawn = probe["robots"][static_cast<std::size_t>(r)];
+    if (!drawn["present"].get<bool>()) continue;
+    EXPECT_EQ(drawn["wheels"].get<int>(), header.robots(r).description().axis_angles_rad_size())
+        << drawn["name"] << ": as many wheels drawn as the log's robot has";
+  }
+  EXPECT_EQ(probe["robots"][0]["wheels"], 3);
+  EXPECT_EQ(probe["robots"][1]["wheels"], 5);
+  EXPECT_EQ(probe["robots"][2]["wheels"], 4);
+  // The patch's pixels: the carpet's green under the patch's pale blue.
+  const std::string png = temp_path("viewer_mixed.png");
+  const Browser shot = chromium({"--screenshot=" + png}, url, "shot_mixed");
+  ASSERT_EQ(shot.exit_code, 0) << shot.err;
+  testing::Image image;
+  ASSERT_EQ(testing::read_png(png, &image), "");
+  const double length = header.field().length_m(), width = header.field().width_m(), boundary = header.field().boundary_m();
+  const int x = static_cast<int>(std::lround(replay::kViewerMarginPx + (-4.625 + length / 2 + boundary) * replay::kViewerPixelsPerMetre));
+  const int y = static_cast<int>(std::lround(replay::kViewerMarginPx + (width / 2 + boundary - 2.8) * replay::kViewerPixelsPerMetre));
+  const testing::Image::Pixel p = image.at(x, y);
+  // 0.35 of (140, 200, 255) over the carpet's (0x0b, 0x6b, 0x2a).
+  EXPECT_TRUE(near_colour(p, 56, 140, 117, 20)) << p.r << "," << p.g << "," << p.b;
+  std::remove(png.c_str());
+  std::remove(log.c_str());
+  std::remove(html.c_str());
+  std::remove(config.c_str());
+}
+
 TEST(MatchLogProcess, AVerifyLoadsAPlugInOnlyWhenTheUserNamesIt) {
   // A log is data (issue #10, defect 5): the plug-in path in its header is shown, never
   // loaded. The match is played with a copy of the example plug-in, which is then removed
