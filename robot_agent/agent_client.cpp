@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cerrno>
+#include <cstdio>
 #include <chrono>
 #include <csignal>
 #include <optional>
@@ -59,8 +60,19 @@ class Client {
     const auto retry = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.hello_retry_s));
     const auto silence = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.server_silence_s));
     auto next_hello = Clock::now();
+    const auto started = next_hello;
+    const auto notice_every = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.waiting_notice_s));
+    auto next_notice = started + notice_every;
     while (!exit_) {
       const auto now = Clock::now();
+      if (!session_ && config_.notice && now >= next_notice) {
+        char text[160];
+        std::snprintf(text, sizeof text, "waiting for the server at %s:%u (%.0f s so far; is it running, on this port?)",
+                      config_.server_host.c_str(), static_cast<unsigned>(config_.server_port),
+                      std::chrono::duration<double>(now - started).count());
+        config_.notice(text);
+        next_notice += notice_every;
+      }
       if (!session_ && now >= next_hello) {
         ::send(socket_.native_handle(), hello_bytes_.data(), hello_bytes_.size(), 0);  // refused before the server is up: retry
         next_hello += retry;  // fixed rate, from the previous deadline
@@ -290,6 +302,7 @@ Status parse_endpoint(const std::string& text, std::string* host, std::uint16_t*
   const long value = std::strtol(port_text.c_str(), &end, 10);
   if (*end != '\0' || value < 1 || value > 65535) return Error{"'" + port_text + "' is not a port (1-65535)"};
   *host = text.substr(0, colon);
+  if (*host == "localhost") *host = "127.0.0.1";
   *port = static_cast<std::uint16_t>(value);
   return Status::success();
 }

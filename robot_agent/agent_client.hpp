@@ -5,6 +5,7 @@
 // silent for a second.
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "robot_agent/agent_session.hpp"
@@ -19,6 +20,10 @@ struct ClientConfig {
   std::string token;
   double hello_retry_s = 0.2;     ///< resend Hello this often until the server answers
   double server_silence_s = 1.0;  ///< once ticks flow: silence this long ⇒ motors off, exit
+  /// Until the server answers, told once per waiting_notice_s what the agent waits for
+  /// (omniteam-agent prints it to stderr); empty: silent.
+  std::function<void(const std::string&)> notice;
+  double waiting_notice_s = 1.0;
   ControllerTuning tuning{};
 };
 
@@ -33,7 +38,7 @@ struct ClientExit {
 /// Runs the agent until it ends. Never throws; start-up errors come back as Reason::error.
 ClientExit run_agent(const ClientConfig& config);
 
-/// "host:port" → host, port. Errors name the text.
+/// "host:port" → host, port; "localhost" is 127.0.0.1 (no name lookup). Errors name the text.
 Status parse_endpoint(const std::string& text, std::string* host, std::uint16_t* port);
 
 }  // namespace omni::agent

@@ -42,6 +42,9 @@ int main(int argc, char** argv) {
     std::cerr << "omniteam-agent: --server: " << s.error().message << "\n";
     return 1;
   }
+  config.notice = [&config](const std::string& text) {
+    std::cerr << "omniteam-agent " << config.team << " " << config.robot_number << ": " << text << "\n";
+  };
   const omni::agent::ClientExit exit = omni::agent::run_agent(config);
   std::cerr << "omniteam-agent " << config.team << " " << config.robot_number << ": " << exit.message << "\n";
   return exit.exit_code();

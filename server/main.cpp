@@ -159,6 +159,12 @@ int main(int argc, char** argv) {
   std::signal(SIGPIPE, SIG_IGN);
   // A file-size limit makes a log write fail with EFBIG (a clear error) instead of killing us.
   std::signal(SIGXFSZ, SIG_IGN);
+  if (!c.summary_path.empty()) {
+    if (const std::string problem = omni::tools::unwritable_file_problem(c.summary_path); !problem.empty()) {
+      std::fprintf(stderr, "omniteam-server: --summary-json: %s\n", problem.c_str());
+      return 1;
+    }
+  }
   if (c.match_mode) {
     const omni::Result<omni::server::MatchRunOptions> options = match_run_options(c, link_chaos);
     if (!options) {
@@ -182,7 +188,10 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "omniteam-server: %s\n", summary.error().message.c_str());
       return 1;
     }
-    return report(summary.value(), /*one_line=*/true, c.summary_path);
+    const int written = report(summary.value(), /*one_line=*/true, c.summary_path);
+    // Stopped by SIGINT/SIGTERM: the summary says so and when; the exit status is a shell's
+    // for an interrupted program.
+    return written != 0 ? written : summary.value().value("stopped", false) ? 130 : 0;
   }
   if (c.token.empty()) {
     std::fprintf(stderr, "omniteam-server: a match token is required in the environment variable OMNITEAM_TOKEN\n");

@@ -9,8 +9,11 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <iostream>
 #include <string>
+
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 
@@ -45,6 +48,19 @@ inline CLI::Validator whole_u64() {
         return {};
       },
       "a whole number 0 … 2^64 - 1");
+}
+
+/// Why a result could not be written to `path` later ("" if it can): its folder must
+/// exist and be writable, and the file, if there, writable. Checked before a match starts,
+/// so that a match is never played for a summary that cannot be kept.
+inline std::string unwritable_file_problem(const std::string& path) {
+  const std::string::size_type slash = path.rfind('/');
+  const std::string folder = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  if (::access(folder.c_str(), W_OK) != 0) return "cannot write " + path + ": " + folder + ": " + std::strerror(errno);
+  if (::access(path.c_str(), F_OK) == 0 && ::access(path.c_str(), W_OK) != 0) {
+    return "cannot write " + path + ": " + std::strerror(errno);
+  }
+  return {};
 }
 
 /// Parses argv; on a parse error prints one line "<program>: <what>" and returns 1 in

@@ -64,7 +64,8 @@ std::filesystem::path own_directory() {
 }
 
 void print_summary(const nlohmann::json& s) {
-  std::printf("\nFinal score: blue (%s) %d : %d yellow (%s)\n", s["blue"].get<std::string>().c_str(),
+  if (s.value("stopped", false)) std::printf("\nThe match was stopped at %.1f s of play.", s.value("stopped_at_s", 0.0));
+  std::printf("\n%s score: blue (%s) %d : %d yellow (%s)\n", s.value("stopped", false) ? "The" : "Final", s["blue"].get<std::string>().c_str(),
               s["score"]["blue"].get<int>(), s["score"]["yellow"].get<int>(), s["yellow"].get<std::string>().c_str());
   std::printf("%.1f s of play in %.1f s wall: %.1fx real time (%s clock, %s agents)\n", s["sim_time_s"].get<double>(),
               s["wall_time_s"].get<double>(), s["real_time_factor"].get<double>(), s["clock"].get<std::string>().c_str(),
@@ -125,6 +126,12 @@ int run_match(const MatchOptions& o) {
   if (!options) {
     std::cerr << "omniteam match: " << options.error().message << "\n";
     return 1;
+  }
+  if (!o.summary_json.empty()) {
+    if (const std::string problem = unwritable_file_problem(o.summary_json); !problem.empty()) {
+      std::cerr << "omniteam match: --summary-json: " << problem << "\n";
+      return 1;
+    }
   }
   const int robots_per_team = options.value().match.robots_per_team;
   const bool process_agents = !options.value().inproc_agents;
@@ -248,7 +255,10 @@ int run_match(const MatchOptions& o) {
     if (refused.back() != '\n') std::cerr << "\n";
     return 1;
   }
-  if (exit_code != 0) {
+  // 130: the server stopped on our Ctrl-C (or a signal of its own) and still wrote its
+  // summary, which says when: shown, and the exit status passed on.
+  const bool stopped = exit_code == 130 && server.output().find("summary: ") != std::string::npos;
+  if (exit_code != 0 && !stopped) {
     std::string errors = server.errors();
     if (errors.empty() && exit_code > 128) errors = "the server was ended by signal " + std::to_string(exit_code - 128) + "\n";
     std::cerr << "omniteam match: " << (errors.empty() ? "the server failed with exit status " + std::to_string(exit_code) + "\n" : errors);
@@ -266,6 +276,9 @@ int run_match(const MatchOptions& o) {
     return 1;
   }
   print_summary(summary);
+  for (const auto& warning : summary.value("warnings", nlohmann::json::array())) {
+    std::printf("Warning: %s\n", warning.get<std::string>().c_str());
+  }
   if (!o.summary_json.empty()) std::printf("Summary written to %s\n", o.summary_json.c_str());
   if (!log.empty()) {
     std::printf("Match log: %s (%llu bytes; omniteam replay %s)\n", log.c_str(),
@@ -279,7 +292,7 @@ int run_match(const MatchOptions& o) {
     }
     std::printf("Match viewer: %s (open it in a browser)\n", html.c_str());
   }
-  return 0;
+  return stopped ? 130 : 0;
 }
 
 }  // namespace

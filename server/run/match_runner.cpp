@@ -1,5 +1,6 @@
 #include "server/run/match_runner.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -163,6 +164,7 @@ nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& s
   summary["agents"] = options.inproc_agents ? "inproc" : "process";
   summary["finished"] = match.finished();
   summary["stopped"] = stopped;
+  if (stopped) summary["stopped_at_s"] = world.time_s();
   summary["state_hash"] = hex16(world.state_hash());
   summary["seed"] = options.match.seed;
   nlohmann::json goals = nlohmann::json::array();
@@ -180,10 +182,30 @@ nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& s
         {{"time_s", e.time_s}, {"kind", to_string(e.kind)}, {"team", e.team}, {"robot", e.robot}, {"detail", e.detail}});
   }
   for (const ScheduledFault& f : setup.faults) {
+    if (f.time_s > world.time_s() + 1e-9) continue;  // never came due: the match ended first
     events.push_back({{"time_s", f.time_s}, {"kind", to_string(EventKind::fault)}, {"team", to_string(match.team_of(f.fault.robot))},
                       {"robot", match.number_of(f.fault.robot)}, {"detail", f.text}});
   }
+  std::stable_sort(events.begin(), events.end(),
+                   [](const nlohmann::json& a, const nlohmann::json& b) { return a["time_s"].get<double>() < b["time_s"].get<double>(); });
   summary["events"] = events;
+  // Realtime never waits: an agent that misses ticks drives on old voltages. More than 1 %
+  // missed is said out loud (a loaded machine, or an agent too slow for the period).
+  nlohmann::json warnings = nlohmann::json::array();
+  if (!options.clock.waits_for_answers()) {
+    for (int i = 0; i < world.robot_count(); ++i) {
+      const LinkStats& st = loop.stats()[static_cast<std::size_t>(i)];
+      const std::uint64_t ticks = st.answered + st.missing;
+      if (ticks == 0 || 100 * st.missing <= ticks) continue;
+      char text[200];
+      std::snprintf(text, sizeof text,
+                    "%s %d missed %.1f %% of its control ticks (%llu of %llu): the machine may be too loaded for realtime",
+                    to_string(match.team_of(i)), match.number_of(i), 100.0 * static_cast<double>(st.missing) / static_cast<double>(ticks),
+                    static_cast<unsigned long long>(st.missing), static_cast<unsigned long long>(ticks));
+      warnings.push_back(text);
+    }
+  }
+  summary["warnings"] = warnings;
   if (hub != nullptr) summary["dropped"] = dropped_report(hub->counters());
   return summary;
 }

@@ -7,7 +7,10 @@
 
 #include <cstdio>
 #include <memory>
+#include <chrono>
+#include <csignal>
 #include <regex>
+#include <thread>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -268,6 +271,45 @@ TEST(AgentProcesses, AgentStopsCleanlyOnSigterm) {
   server.process->signal(SIGINT);
   EXPECT_EQ(server.process->wait(10.0), 0) << server.process->errors();
   EXPECT_TRUE(summary_of(*server.process)["stopped_by_signal"].get<bool>());
+}
+
+}  // namespace
+}  // namespace omni
+
+namespace omni {
+namespace {
+
+// Issue #12: started before its server (as a user typing in two terminals would), an agent
+// says once a second what it waits for; `localhost` names the loopback address.
+TEST(AgentProcesses, AnAgentWaitingForItsServerSaysSoOnceASecondAndLocalhostWorks) {
+  // A port nobody serves: bind one, note it, let it go.
+  int free_port = 0;
+  {
+    ChildProcess probe({OMNITEAM_SERVER, "--robots", "1"}, "waiting_probe", {std::string("OMNITEAM_TOKEN=") + kToken});
+    ASSERT_TRUE(probe.wait_for_output("listening on", 10.0)) << probe.errors();
+    std::smatch match;
+    const std::string out = probe.output();
+    ASSERT_TRUE(std::regex_search(out, match, std::regex("127\\.0\\.0\\.1:([0-9]+)")));
+    free_port = std::stoi(match[1]);
+    probe.signal(SIGTERM);
+    probe.wait(10.0);
+  }
+  ChildProcess waiting({OMNITEAM_AGENT, "--server", "localhost:" + std::to_string(free_port), "--team", "blue", "--robot", "0"},
+                       "waiting_agent", {std::string("OMNITEAM_TOKEN=") + kToken});
+  std::this_thread::sleep_for(std::chrono::milliseconds(2600));
+  // Now the server comes, on that very port: the agent registers and plays the scenario.
+  ChildProcess server({OMNITEAM_SERVER, "--robots", "1", "--port", std::to_string(free_port), "--scenario", "idle",
+                       "--duration-s", "0.5"},
+                      "waiting_server", {std::string("OMNITEAM_TOKEN=") + kToken});
+  ASSERT_EQ(server.wait(30.0), 0) << server.errors();
+  EXPECT_EQ(waiting.wait(10.0), 0) << waiting.errors();
+  const std::string said = waiting.errors();
+  const std::string notice = "waiting for the server at 127.0.0.1:" + std::to_string(free_port);
+  int notices = 0;
+  for (auto at = said.find(notice); at != std::string::npos; at = said.find(notice, at + 1)) ++notices;
+  EXPECT_GE(notices, 2) << said;
+  EXPECT_LE(notices, 3) << "once a second, not once a retry: " << said;
+  EXPECT_THAT(said, HasSubstr("match over"));
 }
 
 }  // namespace

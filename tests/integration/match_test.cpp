@@ -3,6 +3,7 @@
 
 #include <signal.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -186,13 +187,54 @@ TEST(Match, CtrlCStopsTheMatchCleanly) {
                      "match_interrupted");
   std::this_thread::sleep_for(std::chrono::seconds(3));
   match.signal(SIGINT);
-  EXPECT_EQ(match.wait(20.0), 0) << match.errors();
+  // Issue #12: the summary is kept and says when; the exit status is an interrupted program's.
+  EXPECT_EQ(match.wait(20.0), 130) << match.errors();
+  EXPECT_THAT(match.output(), HasSubstr("The match was stopped at"));
   const nlohmann::json summary = read_json(summary_path);
   ASSERT_TRUE(summary.is_object());
   EXPECT_TRUE(summary["stopped"].get<bool>());
+  EXPECT_FALSE(summary["finished"].get<bool>());
   EXPECT_LT(summary["sim_time_s"].get<double>(), 300.0);
+  EXPECT_GT(summary["stopped_at_s"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(summary["stopped_at_s"].get<double>(), summary["sim_time_s"].get<double>());
   EXPECT_EQ(match.errors().find("ended with"), std::string::npos) << match.errors();
   std::filesystem::remove(summary_path);
+}
+
+// Issue #12: nothing is played for a result that cannot be kept.
+TEST(Match, ASummaryThatCannotBeWrittenIsRefusedBeforeTheMatchStarts) {
+  ChildProcess match({OMNITEAM, "match", "--agents", "inproc", "--duration-s", "600", "--summary-json",
+                      "/nonexistent-folder/summary.json", "--quiet"},
+                     "match_bad_summary");
+  EXPECT_EQ(match.wait(10.0), 1) << "refused at once, not after ten minutes of play";
+  EXPECT_THAT(match.errors(), HasSubstr("--summary-json: cannot write /nonexistent-folder/summary.json"));
+  EXPECT_EQ(match.output(), "");
+  ChildProcess server({OMNITEAM_SERVER, "--match", "--agents", "inproc", "--half-s", "300", "--summary-json",
+                       "/nonexistent-folder/summary.json"},
+                      "server_bad_summary");
+  EXPECT_EQ(server.wait(10.0), 1);
+  EXPECT_THAT(server.errors(), HasSubstr("cannot write /nonexistent-folder/summary.json"));
+}
+
+TEST(Match, EventsAreInTimeOrderAndAFaultThatNeverCameDueIsNotListed) {
+  ChildProcess server({OMNITEAM_SERVER, "--match", "--agents", "inproc", "--robots-per-team", "2", "--half-s", "3",
+                       "--fault", "blue:1:motor1:open@5s", "--fault", "blue:0:motor2:open@2s", "--fault",
+                       "yellow:0:motor1:open@100s"},
+                      "match_event_order");
+  ASSERT_EQ(server.wait(60.0), 0) << server.errors();
+  const nlohmann::json summary = server_summary(server);
+  ASSERT_TRUE(summary.is_object());
+  double previous = -1.0;
+  int faults = 0;
+  for (const auto& e : summary["events"]) {
+    EXPECT_GE(e["time_s"].get<double>(), previous) << e.dump();
+    previous = e["time_s"].get<double>();
+    if (e["kind"] == "fault") {
+      ++faults;
+      EXPECT_NE(e["detail"], "yellow:0:motor1:open@100s") << "the match ended at 6 s";
+    }
+  }
+  EXPECT_EQ(faults, 2);
 }
 
 TEST(Match, UnknownStrategyAndBadFaultAreClearErrors) {
@@ -275,7 +317,7 @@ TEST(PluginIsolation, CtrlCEndsAMatchWhosePluginHangs) {
   }
   ASSERT_THAT(match.errors(), HasSubstr("real time"));
   match.signal(SIGINT);
-  EXPECT_EQ(match.wait(10.0), 0) << match.errors();
+  EXPECT_EQ(match.wait(10.0), 130) << "stopped, as a shell reports an interrupted program: " << match.errors();
 }
 
 }  // namespace
