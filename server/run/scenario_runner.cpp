@@ -80,6 +80,9 @@ Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const vol
     entry["pose"] = {pose.x_m, pose.y_m, pose.orientation_rad};
     entry["wheel_health"] = wheel_health(loop.outputs()[i].status());
     entry["taken_out"] = hub.given_up()[i];
+    // Realtime never waits, so the hub counts no deadline misses: the loop's ticks without
+    // a fresh answer are the misses.
+    if (!options.hub.clock.waits_for_answers()) entry["missing"] = loop.stats()[i].missing;
     robot_list.push_back(entry);
   }
   summary["robots"] = robot_list;

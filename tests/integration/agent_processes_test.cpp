@@ -314,3 +314,43 @@ TEST(AgentProcesses, AnAgentWaitingForItsServerSaysSoOnceASecondAndLocalhostWork
 
 }  // namespace
 }  // namespace omni
+
+namespace omni {
+namespace {
+
+// Issue #12: realtime never waits, so misses went unnoticed on a loaded machine. A lossy
+// link (the hub's seeded chaos) makes a third of the answers miss: the scenario counts
+// them, and a match warns.
+TEST(AgentProcesses, RealtimeMissesAreCountedInScenariosAndAMatchWarnsAboveOnePercent) {
+  Server scenario = start_server({"--robots", "1", "--scenario", "idle", "--clock", "realtime", "--duration-s", "1",
+                                  "--link-chaos", "loss=0.3,seed=3"},
+                                 "realtime_scenario_server");
+  ASSERT_GT(scenario.port, 0);
+  auto agent = start_agent(scenario.port, "blue", 0, kToken, "realtime_scenario_agent");
+  ASSERT_EQ(scenario.process->wait(60.0), 0) << scenario.process->errors();
+  agent->wait(5.0);
+  const nlohmann::json summary = summary_of(*scenario.process);
+  ASSERT_TRUE(summary.is_object()) << scenario.process->output();
+  EXPECT_GT(summary["robots"][0]["missing"].get<int>(), 100) << "about a third of 1000 ticks: " << summary["robots"][0].dump();
+
+  Server match = start_server({"--match", "--clock", "realtime", "--robots-per-team", "1", "--half-s", "1", "--link-chaos",
+                               "loss=0.3,seed=3"},
+                              "realtime_match_server");
+  ASSERT_GT(match.port, 0);
+  auto blue = start_agent(match.port, "blue", 0, kToken, "realtime_match_blue");
+  auto yellow = start_agent(match.port, "yellow", 0, kToken, "realtime_match_yellow");
+  ASSERT_EQ(match.process->wait(60.0), 0) << match.process->errors();
+  blue->wait(5.0);
+  yellow->wait(5.0);
+  const std::string out = match.process->output();
+  const auto at = out.rfind("summary: ");
+  ASSERT_NE(at, std::string::npos) << out;
+  const nlohmann::json match_summary = nlohmann::json::parse(out.substr(at + 9), nullptr, false);
+  ASSERT_TRUE(match_summary.is_object());
+  ASSERT_EQ(match_summary["warnings"].size(), 2u) << match_summary["warnings"].dump();
+  EXPECT_THAT(match_summary["warnings"][0].get<std::string>(), HasSubstr("blue 0 missed"));
+  EXPECT_THAT(match_summary["warnings"][1].get<std::string>(), HasSubstr("yellow 0 missed"));
+}
+
+}  // namespace
+}  // namespace omni
