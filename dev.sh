@@ -12,21 +12,27 @@ cd "$(dirname "$0")"
 usage() { echo "usage: ./dev.sh demo | test" >&2; exit 2; }
 [ $# -ge 1 ] || usage
 
-./setup.sh
+./setup.sh "$1"
 
 jobs=$(nproc 2>/dev/null || echo 2)
+# configure_and_build PRESET [cmake -D… settings] [-- build targets]
 configure_and_build() {
   local preset=$1
-  local extra=()
+  shift
+  local extra=() targets=()
+  while [ $# -gt 0 ] && [ "$1" != "--" ]; do extra+=("$1"); shift; done
+  if [ $# -gt 0 ]; then shift; targets=(--target "$@"); fi
   # CI=true makes warnings errors (STYLE.md §20).
   if [ -n "${CI:-}" ]; then extra+=(-DOMNI_WARNINGS_AS_ERRORS=ON); fi
   cmake --preset "$preset" "${extra[@]}" >/dev/null
-  cmake --build --preset "$preset" -j "$jobs"
+  cmake --build --preset "$preset" -j "$jobs" "${targets[@]}"
 }
 
 case "$1" in
   demo)
-    configure_and_build release
+    # Only what the demo runs: no tests, no benchmarks (half the first build).
+    configure_and_build release -DBUILD_TESTING=OFF -DOMNI_BUILD_BENCHMARKS=OFF \
+      -- omniteam omniteam-server omniteam-agent omniteam-strategy-host
     # The demo: a 6 v 6 match, basic against formation, one agent process per robot, a
     # motor of blue 2 failing at 40 s — three minutes of play in well under a minute —
     # recorded to build/release/demo.omlog with its viewer build/release/demo.html.
@@ -38,7 +44,7 @@ case "$1" in
     echo "Watch it:  open build/release/demo.html in a browser"
     ;;
   test)
-    configure_and_build release
+    configure_and_build release -DBUILD_TESTING=ON -DOMNI_BUILD_BENCHMARKS=ON
     ctest --preset release -j "$jobs"
     # Fuzzing (issue #10): each libFuzzer target for a bounded time on its seed corpus, with
     # ASan and UBSan; any crash fails the run and leaves the input in build/fuzz/.

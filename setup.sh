@@ -1,8 +1,15 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages omniteam builds and tests with.
+#   ./setup.sh demo   what building and running omniteam needs
+#   ./setup.sh test   that, and what the tests need (GoogleTest, Benchmark, Chromium, clang)
 # As root: installs whatever is missing with apt-get (non-interactive).
 # Otherwise: prints the exact apt-get line for what is missing and exits 1.
 set -euo pipefail
+purpose=${1:-test}
+case "$purpose" in
+  demo|test) ;;
+  *) echo "usage: ./setup.sh demo | test" >&2; exit 2 ;;
+esac
 
 packages=(
   build-essential      # g++ 12, make
@@ -14,17 +21,21 @@ packages=(
   libasio-dev          # standalone Asio 1.22 (agent link)
   libprotobuf-dev      # messages
   protobuf-compiler    # protoc
-  libgtest-dev         # GoogleTest
-  libgmock-dev         # GoogleMock
-  libbenchmark-dev     # Google Benchmark (bench/)
   libcli11-dev         # command-line parsing
   nlohmann-json3-dev   # JSON output (--json, summaries)
   zlib1g-dev           # match logs: compressed records; PNG reading in the viewer test
   libsodium-dev        # agent link authentication (session keys, MACs)
-  chromium             # the match viewer's test runs it headless
-  clang                # the fuzz targets (libFuzzer) build with clang 14
-  libclang-rt-14-dev   # libFuzzer and the sanitizer runtimes for clang
 )
+if [ "$purpose" = test ]; then
+  packages+=(
+    libgtest-dev         # GoogleTest
+    libgmock-dev         # GoogleMock
+    libbenchmark-dev     # Google Benchmark (bench/)
+    chromium             # the match viewer's test runs it headless
+    clang                # the fuzz targets (libFuzzer) build with clang 14
+    libclang-rt-14-dev   # libFuzzer and the sanitizer runtimes for clang
+  )
+fi
 
 missing=()
 for p in "${packages[@]}"; do
