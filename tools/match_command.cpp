@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <csignal>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -105,6 +106,15 @@ void print_summary(const nlohmann::json& s) {
                 static_cast<unsigned long long>(s["dropped"]["oversized"].get<std::uint64_t>()),
                 static_cast<unsigned long long>(s["dropped"]["refused_hellos"].get<std::uint64_t>()));
   }
+}
+
+// "exited with status 3", or "was killed by signal 9 (Killed)" (ChildProcess reports a
+// signal as 128 + its number, as a shell does).
+std::string how_it_ended(int code) {
+  if (code > 128 && code < 128 + NSIG) {
+    return "was killed by signal " + std::to_string(code - 128) + " (" + strsignal(code - 128) + ")";
+  }
+  return "exited with status " + std::to_string(code);
 }
 
 // match.omlog -> match.html, next to it.
@@ -247,7 +257,9 @@ int run_match(const MatchOptions& o) {
   for (std::size_t a = 0; a < agents.size(); ++a) {
     const int code = agents[a]->wait(3.0);
     if (code != 0 && refused.empty()) {
-      std::cerr << "omniteam match: the agent of " << agent_names[a] << " ended with " << code << ": " << agents[a]->errors();
+      const std::string said = agents[a]->errors();
+      std::cerr << "omniteam match: the agent of " << agent_names[a] << " " << how_it_ended(code)
+                << (said.empty() ? "\n" : ": " + said + (said.back() == '\n' ? "" : "\n"));
     }
   }
   if (!refused.empty()) {
@@ -259,9 +271,11 @@ int run_match(const MatchOptions& o) {
   // summary, which says when: shown, and the exit status passed on.
   const bool stopped = exit_code == 130 && server.output().find("summary: ") != std::string::npos;
   if (exit_code != 0 && !stopped) {
-    std::string errors = server.errors();
-    if (errors.empty() && exit_code > 128) errors = "the server was ended by signal " + std::to_string(exit_code - 128) + "\n";
-    std::cerr << "omniteam match: " << (errors.empty() ? "the server failed with exit status " + std::to_string(exit_code) + "\n" : errors);
+    const std::string errors = server.errors();
+    const bool killed = exit_code > 128;
+    // What the server said, and, when a signal ended it (it says nothing then), that too.
+    if (!errors.empty()) std::cerr << "omniteam match: " << errors << (errors.back() == '\n' ? "" : "\n");
+    if (errors.empty() || killed) std::cerr << "omniteam match: the server " << how_it_ended(exit_code) << "\n";
     return exit_code;
   }
   const std::string out = server.output();

@@ -474,6 +474,10 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
       check.fail({{"faults", k}}, fault.error().message);
       return failed();
     }
+    if (Status s = check_fault_fits(fault.value(), o); !s) {
+      check.fail({{"faults", k}}, s.error().message);
+      return failed();
+    }
     o.faults.push_back(e.faults(k));
   }
 

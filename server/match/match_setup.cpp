@@ -85,6 +85,18 @@ Result<ScheduledFault> parse_fault(const std::string& text, int robots_per_team)
   return result;
 }
 
+Status check_fault_fits(const ScheduledFault& fault, const MatchRunOptions& options) {
+  const int per_team = options.match.robots_per_team;
+  const TeamColor team = fault.fault.robot < per_team ? TeamColor::blue : TeamColor::yellow;
+  const int number = fault.fault.robot % std::max(1, per_team);
+  const int motors = match_robot(options, team, number).layout.wheel_count();
+  if (fault.fault.wheel < 0 || fault.fault.wheel >= motors) {
+    return Error{"fault '" + fault.text + "': " + to_string(team) + " " + std::to_string(number) + " has " +
+                 std::to_string(motors) + " motors (motor1 … motor" + std::to_string(motors) + ")"};
+  }
+  return Status::success();
+}
+
 field::FieldSpec match_field(const MatchRunOptions& options) {
   if (options.custom_field) return *options.custom_field;
   return options.division_a ? field::FieldSpec::division_a() : field::FieldSpec::division_b();
@@ -135,6 +147,7 @@ Result<MatchSetup> setup_match(const MatchRunOptions& options) {
   for (const std::string& text : options.faults) {
     Result<ScheduledFault> fault = parse_fault(text, per_team);
     if (!fault) return fault.error();
+    if (Status s = check_fault_fits(fault.value(), options); !s) return s.error();
     if (Status s = setup.world->schedule_fault(fault.value().time_s, fault.value().fault); !s) {
       return Error{"fault '" + text + "': " + s.error().message};
     }

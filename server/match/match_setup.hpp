@@ -52,6 +52,10 @@ struct ScheduledFault {
 /// 0.5), locked, encoder_dead, encoder_stuck, lifted. Errors name the part that is wrong.
 Result<ScheduledFault> parse_fault(const std::string& text, int robots_per_team);
 
+/// Errors: the fault's motor is not one the robot has ("yellow 3 has 4 motors, motor1 …
+/// motor4"), naming the robot by team and number.
+Status check_fault_fits(const ScheduledFault& fault, const MatchRunOptions& options);
+
 struct MatchSetup {
   field::WorldSpec spec;
   std::unique_ptr<field::World> world;

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 namespace omni::server {
@@ -15,7 +16,11 @@ double seconds_since(SteadyClock::time_point start) {
 
 bool positive(double value) { return std::isfinite(value) && value > 0.0; }
 
-std::string ms(double seconds) { return std::to_string(seconds * 1000) + " ms"; }
+std::string ms(double seconds) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g ms", seconds * 1000);
+  return text;
+}
 
 void run_lockstep(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop) {
   while (loop.control_tick() < ticks && !loop.finished() && !(stop != nullptr && *stop)) loop.tick();

@@ -136,3 +136,47 @@ TEST(LauncherSafety, AnAgentRefusedAtRegistrationMakesTheMatchFailWithTheReason)
 
 }  // namespace
 }  // namespace omni
+
+namespace omni {
+namespace {
+
+// Issue #12: a crashed agent and a killed server are explained, not "ended with 137: ".
+TEST(LauncherSafety, ACrashedAgentAndAKilledServerAreExplained) {
+  const std::filesystem::path directory = std::filesystem::temp_directory_path() / ("omniteam_crash_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(directory);
+  const std::filesystem::path wrapper = directory / "agent.sh";
+  {
+    std::ofstream script(wrapper);
+    // Blue 1's firmware dies of a SIGKILL a second into the match; the others run on.
+    script << "#!/bin/sh\n" << OMNITEAM_AGENT << " \"$@\" &\nagent=$!\n"
+           << "case \"$*\" in *\"--team blue --robot 1\"*) sleep 1; kill -9 $agent; kill -9 $$ ;; esac\n"
+           << "wait $agent\n";
+  }
+  std::filesystem::permissions(wrapper, std::filesystem::perms::owner_all);
+  ChildProcess match({OMNITEAM, "match", "--robots-per-team", "2", "--duration-s", "40", "--quiet", "--agent-binary",
+                      wrapper.string()},
+                     "crashed_agent_match");
+  EXPECT_EQ(match.wait(60.0), 0) << "the match plays on without blue 1: " << match.errors();
+  EXPECT_THAT(match.errors(), HasSubstr("omniteam match: the agent of blue 1 was killed by signal 9 (Killed)"));
+  EXPECT_THAT(match.output(), HasSubstr("unresponsive"));
+
+  ChildProcess doomed({OMNITEAM, "match", "--robots-per-team", "1", "--duration-s", "100000", "--quiet", "--agents", "inproc"},
+                      "killed_server_match");
+  ASSERT_TRUE(doomed.started());
+  // The server is omniteam match's first child; once it plays, it is killed.
+  pid_t server = 0;
+  for (int i = 0; i < 200 && server == 0; ++i) {
+    std::ifstream children("/proc/" + std::to_string(doomed.pid()) + "/task/" + std::to_string(doomed.pid()) + "/children");
+    children >> server;
+    if (server == 0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_GT(server, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ::kill(server, SIGKILL);
+  EXPECT_EQ(doomed.wait(30.0), 128 + SIGKILL);
+  EXPECT_THAT(doomed.errors(), HasSubstr("omniteam match: the server was killed by signal 9 (Killed)"));
+  std::filesystem::remove_all(directory);
+}
+
+}  // namespace
+}  // namespace omni

@@ -197,7 +197,7 @@ TEST(Match, CtrlCStopsTheMatchCleanly) {
   EXPECT_LT(summary["sim_time_s"].get<double>(), 300.0);
   EXPECT_GT(summary["stopped_at_s"].get<double>(), 0.0);
   EXPECT_DOUBLE_EQ(summary["stopped_at_s"].get<double>(), summary["sim_time_s"].get<double>());
-  EXPECT_EQ(match.errors().find("ended with"), std::string::npos) << match.errors();
+  EXPECT_EQ(match.errors().find("the agent of"), std::string::npos) << "every agent ended cleanly: " << match.errors();
   std::filesystem::remove(summary_path);
 }
 
