@@ -20,7 +20,8 @@ add_library(omni::server_link ALIAS omni_server_link)
 omni_include_root(omni_server_link server/link)
 target_link_libraries(omni_server_link PUBLIC omni::server_runtime nlohmann_json::nlohmann_json PRIVATE omni::warnings)
 
-add_library(omni_server_match match/referee.cpp match/health_monitor.cpp match/match.cpp match/match_setup.cpp)
+add_library(omni_server_match match/referee.cpp match/health_monitor.cpp match/match.cpp match/match_setup.cpp
+                              match/summary_schema.cpp)
 add_library(omni::server_match ALIAS omni_server_match)
 omni_include_root(omni_server_match server/match)
 target_link_libraries(omni_server_match PUBLIC omni::server_runtime omni::server_link omni::strategy PRIVATE omni::warnings)

@@ -65,16 +65,27 @@ void print_world(const replay::SeekResult& s, bool csv) {
   std::printf("  %-10s %8.3f %8.3f %8s %7.3f %7.3f\n", "ball", f.ball.x_m, f.ball.y_m, "", f.ball.vx_mps, f.ball.vy_mps);
 }
 
+// One robot over time. An omniteam log holds the whole state: position, velocity (field
+// frame F), the command sent (robot frame R), health, slip and every wheel; an imported
+// SSL log holds what vision saw, the position only, and only that is shown.
 void print_series(const replay::RobotSeries& s, bool csv) {
-  const int wheels = s.samples.empty() ? 0 : s.samples.front().robot.wheel_count;
+  const bool ssl = s.header.source() != "omniteam";
+  const int wheels = ssl || s.samples.empty() ? 0 : s.samples.front().robot.wheel_count;
   if (csv) {
-    std::printf("time_s,present,x_m,y_m,orientation_rad,health,slip_residual_mps,watchdog");
+    std::printf("time_s,present,x_m,y_m,orientation_rad");
+    if (!ssl) {
+      std::printf(",vx_mps,vy_mps,omega_radps,cmd_vx_mps,cmd_vy_mps,cmd_omega_radps,health,slip_residual_mps,watchdog");
+    }
     for (int w = 1; w <= wheels; ++w) std::printf(",wheel%d_radps,wheel%d_v,wheel%d_a,wheel%d_health", w, w, w, w);
     std::printf("\n");
     for (const replay::RobotSample& sample : s.samples) {
       const replay::RobotFrame& r = sample.robot;
-      std::printf("%.3f,%d,%.3f,%.3f,%.3f,%s,%.3f,%d", sample.time_s, r.present ? 1 : 0, r.x_m, r.y_m, r.orientation_rad,
-                  replay::health_name(r.health), r.slip_residual_mps, r.watchdog_braking ? 1 : 0);
+      std::printf("%.3f,%d,%.3f,%.3f,%.3f", sample.time_s, r.present ? 1 : 0, r.x_m, r.y_m, r.orientation_rad);
+      if (!ssl) {
+        std::printf(",%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s,%.3f,%d", r.vx_mps, r.vy_mps, r.omega_radps, r.cmd_vx_mps,
+                    r.cmd_vy_mps, r.cmd_omega_radps, replay::health_name(r.health), r.slip_residual_mps,
+                    r.watchdog_braking ? 1 : 0);
+      }
       for (int w = 0; w < wheels; ++w) {
         const auto k = static_cast<std::size_t>(w);
         std::printf(",%.2f,%.3f,%.3f,%d", r.wheel_speed_radps[k], r.voltage_v[k], r.current_a[k], r.wheel_health[k]);
@@ -85,13 +96,20 @@ void print_series(const replay::RobotSeries& s, bool csv) {
   }
   std::printf("%s, %zu frames%s%s\n", replay::robot_name(s.header, s.robot).c_str(), s.samples.size(),
               s.note.empty() ? "" : "; ", s.note.c_str());
-  std::printf("  %8s  %-20s %10s", "t [s]", "health", "slip [m/s]");
+  std::printf("  %8s  %7s %7s %7s", "t [s]", "x [m]", "y [m]", "θ [rad]");
+  if (!ssl) {
+    std::printf("  | v (F): x,y [m/s] ω [rad/s]  | cmd (R): x,y [m/s] ω [rad/s]  | %-20s %10s", "health", "slip [m/s]");
+  }
   for (int w = 1; w <= wheels; ++w) std::printf("  | wheel %d: rad/s      V      A", w);
   std::printf("\n");
   static const char* wheel_health[] = {"", " slip", " FAIL"};
   for (const replay::RobotSample& sample : s.samples) {
     const replay::RobotFrame& r = sample.robot;
-    std::printf("  %8.3f  %-20s %10.3f", sample.time_s, replay::health_name(r.health), r.slip_residual_mps);
+    std::printf("  %8.3f  %7.3f %7.3f %7.3f", sample.time_s, r.x_m, r.y_m, r.orientation_rad);
+    if (!ssl) {
+      std::printf("  | %7.3f %7.3f %8.3f  | %7.3f %7.3f %8.3f  | %-20s %10.3f", r.vx_mps, r.vy_mps, r.omega_radps,
+                  r.cmd_vx_mps, r.cmd_vy_mps, r.cmd_omega_radps, replay::health_name(r.health), r.slip_residual_mps);
+    }
     for (int w = 0; w < wheels; ++w) {
       const auto k = static_cast<std::size_t>(w);
       const int h = r.wheel_health[k];

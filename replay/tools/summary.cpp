@@ -3,6 +3,9 @@
 #include <cstdio>
 #include <map>
 
+#include "core/hex.hpp"
+#include "server/match/summary_schema.hpp"
+
 namespace omni::replay {
 
 const char* game_state_name(int state) {
@@ -29,6 +32,7 @@ const char* health_name(int health) {
 nlohmann::json summary_json(const Recording& r) {
   nlohmann::json j;
   const proto::log::MatchSettings& s = r.header.settings();
+  j["schema"] = server::kSummarySchema;
   j["source"] = r.header.source();
   j["software"] = r.header.software();
   j["created_utc"] = r.header.created_utc();
@@ -51,16 +55,31 @@ nlohmann::json summary_json(const Recording& r) {
     if (r.kind == LogKind::omlog) duration = r.end->duration_s();
   }
   j["score"] = {{"blue", blue}, {"yellow", yellow}};
-  j["duration_s"] = duration;
+  j["sim_time_s"] = duration;
   j["frames"] = r.frame_count;
   nlohmann::json events = nlohmann::json::array();
   nlohmann::json goals = nlohmann::json::array();
-  std::map<std::string, nlohmann::json> health;
+  std::map<std::string, std::vector<server::RobotHealthRecord::Change>> health;
   for (const proto::log::Event& e : r.events) {
     nlohmann::json event = {{"time_s", e.time_s()}, {"kind", e.kind()}, {"team", e.team()}, {"robot", e.robot()},
                             {"detail", e.detail()}};
     if (e.kind() == "goal") goals.push_back(event);
-    if (e.kind() == "health") health[e.team() + ":" + std::to_string(e.robot())].push_back({{"time_s", e.time_s()}, {"change", e.detail()}});
+    if (e.kind() == "health") {
+      // The detail is "state: reason" (the monitor's event).
+      const std::string& detail = e.detail();
+      const auto colon = detail.find(": ");
+      const std::string state = detail.substr(0, colon);
+      server::RobotHealthRecord::Change change{e.time_s(), strategy::RobotHealth::healthy,
+                                               colon == std::string::npos ? std::string() : detail.substr(colon + 2)};
+      bool known = false;
+      for (int h = 0; h <= 4; ++h) {
+        if (state == strategy::to_string(static_cast<strategy::RobotHealth>(h))) {
+          change.state = static_cast<strategy::RobotHealth>(h);
+          known = true;
+        }
+      }
+      if (known) health[e.team() + ":" + std::to_string(e.robot())].push_back(std::move(change));
+    }
     events.push_back(event);
   }
   j["events"] = events;
@@ -71,9 +90,19 @@ nlohmann::json summary_json(const Recording& r) {
     const proto::log::RobotInfo& info = r.header.robots(i);
     const std::string key = info.team() + ":" + std::to_string(info.number());
     nlohmann::json robot = {{"team", info.team()}, {"number", info.number()}};
-    robot["health_history"] = health.count(key) ? health[key] : nlohmann::json::array();
-    if (r.last_frame && static_cast<std::size_t>(i) < r.last_frame->robots.size()) {
-      robot["final_health"] = health_name(r.last_frame->robots[static_cast<std::size_t>(i)].health);
+    if (r.kind == LogKind::omlog) {
+      // The same health record as the match summary's (an SSL log holds no health).
+      int slips = 0;
+      nlohmann::json listed = nlohmann::json::array();
+      for (const auto& change : server::listed_health_changes(health[key], &slips)) {
+        listed.push_back({{"time_s", change.time_s}, {"state", strategy::to_string(change.state)}, {"reason", change.reason}});
+      }
+      robot["health_events"] = listed;
+      robot["slip_episodes"] = slips;
+      if (r.last_frame && static_cast<std::size_t>(i) < r.last_frame->robots.size()) {
+        robot["state"] = health_name(r.last_frame->robots[static_cast<std::size_t>(i)].health);
+      }
+      robot["wheels"] = info.description().axis_angles_rad_size();
     }
     robots.push_back(robot);
   }
@@ -81,7 +110,7 @@ nlohmann::json summary_json(const Recording& r) {
   j["log"] = {{"bytes", r.file_bytes}, {"records", r.records}, {"complete", r.stop.clean},
               {"stopped_at_offset", r.stop.offset}, {"stop_reason", r.stop.reason},
               {"ended", r.end ? r.end->ended() : std::string("not closed")}};
-  if (r.end) j["state_hash"] = r.end->state_hash();
+  if (r.end) j["state_hash"] = hex16(r.end->state_hash());  // hex, as everywhere: a 64-bit integer does not survive JSON readers
   return j;
 }
 
@@ -105,7 +134,7 @@ std::string summary_text(const Recording& r) {
     add("Teams: blue (%s) v yellow (%s)\n", s.blue_strategy().c_str(), s.yellow_strategy().c_str());
   }
   add("Score: blue %d : %d yellow\n", j["score"]["blue"].get<int>(), j["score"]["yellow"].get<int>());
-  add("Duration: %.2f s, %llu frames, %zu events%s\n", j["duration_s"].get<double>(),
+  add("Duration: %.2f s, %llu frames, %zu events%s\n", j["sim_time_s"].get<double>(),
       static_cast<unsigned long long>(r.frame_count), r.events.size(),
       r.events_not_kept > 0 ? (" (and " + std::to_string(r.events_not_kept) + " more, not kept)").c_str() : "");
   if (!j["goals"].empty()) out += "Goals:\n";
@@ -126,21 +155,20 @@ std::string summary_text(const Recording& r) {
   if (slips > 0) add("  (%d slip episodes, listed per robot below)\n", slips);
   out += "Robots (health history):\n";
   for (const auto& robot : j["robots"]) {
+    if (!robot.contains("health_events")) {  // an SSL log: no health
+      add("  %-6s %2d\n", robot["team"].get<std::string>().c_str(), robot["number"].get<int>());
+      continue;
+    }
     std::string history;
-    int robot_slips = 0;
-    for (const auto& h : robot["health_history"]) {
-      const std::string change = h["change"];
-      if (change.rfind("slipping", 0) == 0) {
-        ++robot_slips;
-        continue;
-      }
-      if (change.rfind("healthy", 0) == 0) continue;  // recoveries: the next change shows them
+    for (const auto& h : robot["health_events"]) {
+      if (h["time_s"].get<double>() == 0.0 && h["state"] == "healthy") continue;  // how every robot starts
       char part[300];
-      std::snprintf(part, sizeof part, "%s%.2f s %s", history.empty() ? "" : "; ", h["time_s"].get<double>(), change.c_str());
+      std::snprintf(part, sizeof part, "%s%.2f s %s: %s", history.empty() ? "" : "; ", h["time_s"].get<double>(),
+                    h["state"].get<std::string>().c_str(), h["reason"].get<std::string>().c_str());
       history += part;
     }
     add("  %-6s %2d  %-20s %3d slips%s%s\n", robot["team"].get<std::string>().c_str(), robot["number"].get<int>(),
-        robot.contains("final_health") ? robot["final_health"].get<std::string>().c_str() : "-", robot_slips,
+        robot.contains("state") ? robot["state"].get<std::string>().c_str() : "-", robot["slip_episodes"].get<int>(),
         history.empty() ? "" : "  — ", history.c_str());
   }
   if (r.stop.clean) {

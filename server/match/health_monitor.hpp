@@ -6,6 +6,7 @@
 // non-omnidirectional robot cannot make turned into ones it can, an unresponsive robot
 // stopped and taken out of play. Every change is an event with its time and reason.
 
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>

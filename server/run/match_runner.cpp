@@ -7,6 +7,7 @@
 
 #include "core/hex.hpp"
 #include "server/link/link_report.hpp"
+#include "server/match/summary_schema.hpp"
 #include "server/record/match_recorder.hpp"
 #include "server/runtime/clock_driver.hpp"
 #include "server/runtime/robot_description.hpp"
@@ -117,20 +118,10 @@ Result<Agents> connect_agents(const MatchRunOptions& options, const MatchRunHook
 nlohmann::json robot_summary(const Match& match, const TickLoop& loop, const AgentHub* hub, int i) {
   const auto k = static_cast<std::size_t>(i);
   const RobotHealthRecord& record = match.monitor().records()[k];
-  // Slip episodes come and go many times a match: they are counted, not listed, and so
-  // are the returns to healthy after them.
-  nlohmann::json history = nlohmann::json::array();
-  std::string listed;
   int slips = 0;
-  for (const auto& change : record.history) {
-    if (change.state == strategy::RobotHealth::slipping) {
-      ++slips;
-      continue;
-    }
-    const std::string state = strategy::to_string(change.state);
-    if (state == listed) continue;
-    listed = state;
-    history.push_back({{"time_s", change.time_s}, {"state", state}, {"reason", change.reason}});
+  nlohmann::json history = nlohmann::json::array();
+  for (const auto& change : listed_health_changes(record.history, &slips)) {
+    history.push_back({{"time_s", change.time_s}, {"state", strategy::to_string(change.state)}, {"reason", change.reason}});
   }
   nlohmann::json robot = {{"team", to_string(match.team_of(i))},
                           {"number", match.number_of(i)},
@@ -154,6 +145,7 @@ nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& s
   const field::World& world = *setup.world;
   const Match& match = *setup.match;
   nlohmann::json summary;
+  summary["schema"] = kSummarySchema;
   summary["blue"] = options.match.blue;
   summary["yellow"] = options.match.yellow;
   summary["score"] = {{"blue", match.referee().goals(TeamColor::blue)}, {"yellow", match.referee().goals(TeamColor::yellow)}};

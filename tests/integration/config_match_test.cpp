@@ -88,6 +88,22 @@ TEST_P(ConfigMatch, PlaysWithAgentProcessesAdaptsToAFailedMotorAndReplaysBitForB
       EXPECT_EQ(wheels, 4) << "yellow " << robot.number() << ": the default robot";
     }
   }
+  // One summary schema: what the match said and what its log says agree, key for key.
+  ChildProcess replayed({OMNITEAM, "replay", log, "--summary-json", "-"}, "config_summary_" + stem);
+  ASSERT_EQ(replayed.wait(60.0), 0) << replayed.errors();
+  const nlohmann::json from_log = nlohmann::json::parse(replayed.output(), nullptr, false);
+  ASSERT_TRUE(from_log.is_object()) << replayed.output();
+  for (const char* key : {"schema", "blue", "yellow", "score", "seed", "clock", "state_hash"}) {
+    EXPECT_EQ(from_log[key], summary[key]) << key;
+  }
+  EXPECT_EQ(summary["schema"], 1);
+  EXPECT_NEAR(from_log["sim_time_s"].get<double>(), summary["sim_time_s"].get<double>(), 0.02);
+  ASSERT_EQ(from_log["robots"].size(), summary["robots"].size());
+  for (std::size_t r = 0; r < summary["robots"].size(); ++r) {
+    for (const char* key : {"team", "number", "state", "health_events", "slip_episodes"}) {
+      EXPECT_EQ(from_log["robots"][r][key], summary["robots"][r][key]) << "robot " << r << ": " << key;
+    }
+  }
   ChildProcess verify({OMNITEAM, "replay", log, "--verify"}, "config_verify_" + stem);
   EXPECT_EQ(verify.wait(120.0), 0) << verify.output() << verify.errors();
   EXPECT_THAT(verify.output(), HasSubstr("verify: OK"));

@@ -113,8 +113,10 @@ TEST(MatchLogProcess, AProcessAgentMatchIsRecordedReSimulatedAndReadByOmniteamRe
   ASSERT_EQ(summary.wait(60.0), 0) << summary.errors();
   const nlohmann::json j = nlohmann::json::parse(summary.output(), nullptr, false);
   ASSERT_TRUE(j.is_object()) << summary.output();
-  for (const char* key : {"score", "duration_s", "frames", "events"}) EXPECT_TRUE(j.contains(key)) << key;
-  EXPECT_NEAR(j["duration_s"].get<double>(), 10.0, 0.05);
+  for (const char* key : {"schema", "score", "sim_time_s", "frames", "events", "state_hash"}) EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["schema"], 1);
+  EXPECT_TRUE(j["state_hash"].is_string()) << "hex, as in the match summary";
+  EXPECT_NEAR(j["sim_time_s"].get<double>(), 10.0, 0.05);
   EXPECT_EQ(j["robots"].size(), 4u);
 
   ChildProcess at({OMNITEAM, "replay", log, "--at", "5s", "--csv"}, "process_at");
@@ -129,6 +131,49 @@ TEST(MatchLogProcess, AProcessAgentMatchIsRecordedReSimulatedAndReadByOmniteamRe
   ChildProcess series({OMNITEAM, "replay", log, "--robot", "yellow:1", "--from", "3.9s", "--to", "4.3s"}, "process_series");
   ASSERT_EQ(series.wait(60.0), 0) << series.errors();
   EXPECT_THAT(series.output(), HasSubstr("FAIL"));  // the agent reports motor 3 failed
+  EXPECT_THAT(series.output(), HasSubstr("cmd (R)"));
+
+  // Issue #12: the series has position, velocity and the command, as the log holds them.
+  ChildProcess csv({OMNITEAM, "replay", log, "--robot", "yellow:1", "--from", "4s", "--to", "4.05s", "--csv"}, "process_series_csv");
+  ASSERT_EQ(csv.wait(60.0), 0) << csv.errors();
+  std::istringstream csv_lines(csv.output());
+  std::string head, row;
+  ASSERT_TRUE(std::getline(csv_lines, head) && std::getline(csv_lines, row)) << csv.output();
+  std::vector<std::string> names, values;
+  for (std::istringstream in(head); std::getline(in, line, ',');) names.push_back(line);
+  for (std::istringstream in(row); std::getline(in, line, ',');) values.push_back(line);
+  ASSERT_EQ(names.size(), values.size());
+  auto column = [&](const std::string& name) {
+    for (std::size_t k = 0; k < names.size(); ++k) {
+      if (names[k] == name) return std::stod(values[k]);
+    }
+    ADD_FAILURE() << "no column " << name << " in " << head;
+    return 0.0;
+  };
+  Result<replay::Recording> kept = replay::read_recording(log, {}, replay::KeepFrames::yes);
+  ASSERT_TRUE(kept.ok());
+  const replay::WorldFrame* at4 = nullptr;
+  for (const replay::WorldFrame& f : kept.value().frames) {
+    if (at4 == nullptr && f.time_s >= 4.0 - 1e-9) at4 = &f;
+  }
+  ASSERT_NE(at4, nullptr);
+  const replay::RobotFrame& yellow1 = at4->robots[3];  // blue 0, blue 1, yellow 0, yellow 1
+  EXPECT_NEAR(column("time_s"), at4->time_s, 1e-3);
+  EXPECT_NEAR(column("x_m"), yellow1.x_m, 1e-3);
+  EXPECT_NEAR(column("vx_mps"), yellow1.vx_mps, 1e-3);
+  EXPECT_NEAR(column("cmd_vy_mps"), yellow1.cmd_vy_mps, 1e-3);
+  EXPECT_NEAR(column("cmd_omega_radps"), yellow1.cmd_omega_radps, 1e-3);
+
+  // An SSL log holds what vision saw: the series shows the position, and no health,
+  // commands or wheels it does not have.
+  const std::string ssl = temp_path("exported.log");
+  ChildProcess exported({OMNITEAM, "replay", log, "--export-ssl", ssl}, "process_export_ssl");
+  ASSERT_EQ(exported.wait(60.0), 0) << exported.errors();
+  ChildProcess ssl_series({OMNITEAM, "replay", ssl, "--robot", "yellow:1", "--from", "4s", "--to", "4.1s", "--csv"},
+                          "process_ssl_series");
+  ASSERT_EQ(ssl_series.wait(60.0), 0) << ssl_series.errors();
+  EXPECT_EQ(ssl_series.output().substr(0, ssl_series.output().find('\n')), "time_s,present,x_m,y_m,orientation_rad");
+  std::remove(ssl.c_str());
 
   // Not a log: a clear error naming the offset, exit 2.
   ChildProcess bad({OMNITEAM, "replay", html}, "process_bad");

@@ -262,10 +262,10 @@ TEST_F(RecordedMatch, SummaryNamesTeamsScoreEventsAndHealthHistory) {
   Result<Recording> recording = read_recording(*path_, {}, KeepFrames::yes);
   ASSERT_TRUE(recording.ok());
   const nlohmann::json j = summary_json(recording.value());
-  for (const char* key : {"score", "duration_s", "frames", "events", "robots", "goals", "blue", "yellow"}) {
+  for (const char* key : {"schema", "score", "sim_time_s", "frames", "events", "robots", "goals", "blue", "yellow"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
-  EXPECT_NEAR(j["duration_s"].get<double>(), 20.0, 0.05);
+  EXPECT_NEAR(j["sim_time_s"].get<double>(), 20.0, 0.05);
   EXPECT_EQ(j["frames"].get<std::size_t>(), recording.value().frames.size());
   EXPECT_EQ(j["score"], (*summary_)["score"]);
   const std::string text = summary_text(recording.value());
