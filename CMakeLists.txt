@@ -110,6 +110,7 @@ function(omni_include_root target)
   endif()
 endfunction()
 
+include(GNUInstallDirs)
 add_subdirectory(core)
 add_subdirectory(kinematics)
 add_subdirectory(proto)
@@ -119,6 +120,20 @@ add_subdirectory(strategy)
 add_subdirectory(replay)
 add_subdirectory(server)
 add_subdirectory(tools)
+
+# `cmake --install`: the programs (omniteam finds its server and agent next to itself), the
+# plug-in header and the CMake package (find_package(omniteam) → omniteam::strategy_plugin).
+# The libraries inside the programs are static and not installed: the plug-in ABI is the
+# one interface meant for code outside this tree.
+install(TARGETS omniteam omniteam-server omniteam-agent omniteam-strategy-host RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/omniteamConfig.cmake.in ${PROJECT_BINARY_DIR}/omniteamConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/omniteam)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/omniteamConfigVersion.cmake VERSION ${PROJECT_VERSION}
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/omniteamConfig.cmake ${PROJECT_BINARY_DIR}/omniteamConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/omniteam)
+install(EXPORT omniteamTargets NAMESPACE omniteam:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/omniteam)
 
 include(CTest)
 if(BUILD_TESTING)

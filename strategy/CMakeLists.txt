@@ -16,8 +16,16 @@ target_link_libraries(omni_strategy PUBLIC omni::core omni::kinematics PRIVATE o
 add_executable(omniteam-strategy-host plugin_host_main.cpp)
 target_link_libraries(omniteam-strategy-host PRIVATE omni::strategy omni::warnings)
 
-# The plug-in interface is the one public header a strategy author needs.
-install(FILES include/omniteam/strategy_plugin.h DESTINATION include/omniteam)
+# The plug-in interface is the one public header a strategy author needs; installed with
+# a package target, so a plug-in project links omniteam::strategy_plugin after
+# find_package(omniteam).
+install(FILES include/omniteam/strategy_plugin.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/omniteam)
+add_library(omni_strategy_plugin INTERFACE)
+add_library(omniteam::strategy_plugin ALIAS omni_strategy_plugin)
+set_target_properties(omni_strategy_plugin PROPERTIES EXPORT_NAME strategy_plugin)
+target_include_directories(omni_strategy_plugin INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+install(TARGETS omni_strategy_plugin EXPORT omniteamTargets)
 
 # The example plug-in is its own small CMake project that sees only that header, built
 # here from the source tree (nothing is downloaded).

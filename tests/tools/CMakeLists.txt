@@ -17,3 +17,11 @@ add_test(NAME Layering.AFirmwareTestThatIncludesTheMatchFailsTheCheck
          COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check_layering.sh ${CMAKE_CURRENT_SOURCE_DIR}/layering_fixture)
 set_tests_properties(Layering.AFirmwareTestThatIncludesTheMatchFailsTheCheck PROPERTIES
                      PASS_REGULAR_EXPRESSION "tests/robot_agent/agent_test.cpp:2: includes \"server/match/match.hpp\": tests/robot_agent may not use server/match")
+# cmake --install, a plug-in built against the installed package, the installed omniteam
+# playing it (not under the sanitizers: their programs need their runtimes' settings).
+if(NOT OMNI_SANITIZE AND NOT OMNI_TSAN)
+  add_test(NAME Install.APluginBuildsAgainstTheInstalledPackageAndTheInstalledOmniteamPlaysIt
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Install.APluginBuildsAgainstTheInstalledPackageAndTheInstalledOmniteamPlaysIt PROPERTIES
+                       PASS_REGULAR_EXPRESSION "install: OK" TIMEOUT 300)
+endif()
