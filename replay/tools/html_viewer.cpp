@@ -30,6 +30,9 @@ constexpr const char* kPageHead = R"HTML(<!DOCTYPE html>
   #events { list-style: none; padding: 0; margin: 6px 0; max-height: 260px; overflow-y: auto; border: 1px solid #333; }
   #events li { padding: 1px 4px; cursor: pointer; white-space: nowrap; overflow: hidden; text-overflow: ellipsis; }
   #events li:hover { background: #333; }
+  #events li.now { background: #2a3b55; }
+  .legend span { margin-right: 10px; font-size: 12px; }
+  .axis { font-size: 11px; color: #888; display: flex; justify-content: space-between; width: 400px; margin-top: -6px; }
   #events li.goal { color: #ffd400; }
   #events li.health, #events li.adaptation { color: #ff9a6a; }
   #events li.fault, #events li.strategy_error { color: #ff5a5a; }
@@ -51,9 +54,11 @@ constexpr const char* kPageHead = R"HTML(<!DOCTYPE html>
   <h3>Events (click to jump) <label><input type="checkbox" id="routine"> slips and recoveries</label></h3>
   <ol id="events"></ol>
   <h3>Robot <select id="robot"></select> <span id="robotstate"></span></h3>
-  <h3>wheel speeds [rad/s]</h3><canvas class="plot" id="plot_wheels" width="400" height="110"></canvas>
-  <h3>slip residual [m/s]</h3><canvas class="plot" id="plot_slip" width="400" height="70"></canvas>
+  <h3>wheel speeds [rad/s] <span id="range_wheels"></span></h3><canvas class="plot" id="plot_wheels" width="400" height="110"></canvas>
+  <div class="legend" id="legend_wheels"></div>
+  <h3>slip residual [m/s] <span id="range_slip"></span></h3><canvas class="plot" id="plot_slip" width="400" height="70"></canvas>
   <h3>health</h3><canvas class="plot" id="plot_health" width="400" height="24"></canvas>
+  <div class="axis"><span id="axis_t0"></span><span>time [s]</span><span id="axis_t1"></span></div>
 </div>
 <pre id="probe"></pre>
 <script id="data" type="application/json">)HTML";
@@ -174,10 +179,28 @@ function draw(i) {
   const s = robotAt(i, selected);
   document.getElementById("robotstate").textContent = N ? `${HEALTH_NAMES[s.health] || ""}, slip ${s.slip.toFixed(3)} m/s` : "";
   drawPlots();
+  followEvents();
   writeProbe();
 }
 // Plots of the selected robot over the whole match, rendered once per robot.
 const plotCache = {};
+const WHEEL_COLOURS = ["#ff6b6b", "#6bff8e", "#6bb5ff", "#ffd36b", "#d36bff", "#6bfff2", "#ff9f6b", "#ffffff"];
+// The axes and the wheel legend of the selected robot's plots.
+function labelPlots(cache) {
+  const legend = document.getElementById("legend_wheels");
+  legend.textContent = "";
+  for (let w = 0; w < cache.wheel_count; w++) {
+    const item = document.createElement("span");
+    item.style.color = WHEEL_COLOURS[w % WHEEL_COLOURS.length];
+    item.textContent = `— wheel ${w + 1}`;
+    legend.appendChild(item);
+  }
+  document.getElementById("range_wheels").textContent = `${cache.lo.toFixed(0)} … ${cache.hi.toFixed(0)}`;
+  document.getElementById("range_slip").textContent = `0 … ${cache.smax.toFixed(2)}`;
+  document.getElementById("axis_t0").textContent = NF ? FR.t[0].toFixed(0) : "";
+  document.getElementById("axis_t1").textContent = NF ? FR.t[NF - 1].toFixed(0) : "";
+  probe.legend = cache.wheel_count;
+}
 function series(canvasId, values, colours, lo, hi) {
   const c = document.createElement("canvas"), p = document.getElementById(canvasId);
   c.width = p.width; c.height = p.height;
@@ -209,13 +232,14 @@ function buildPlots(r) {
     const x0 = (FR.t[k] - t0) / (t1 - t0) * h.width, x1 = k + 1 < NF ? (FR.t[k + 1] - t0) / (t1 - t0) * h.width : h.width;
     g.fillRect(x0, 0, Math.max(1, x1 - x0), h.height);
   }
-  return { wheels: series("plot_wheels", W, ["#ff6b6b", "#6bff8e", "#6bb5ff", "#ffd36b", "#d36bff", "#6bfff2", "#ff9f6b", "#ffffff"], lo, hi),
+  return { wheels: series("plot_wheels", W, WHEEL_COLOURS, lo, hi), wheel_count: wheels, lo, hi, smax,
            slip: series("plot_slip", [slip], ["#ff851b"], 0, smax), health: h };
 }
 function drawPlots() {
   if (NF === 0 || N === 0) return;
   if (!plotCache[selected]) plotCache[selected] = buildPlots(selected);
   const cache = plotCache[selected], t0 = FR.t[0], t1 = Math.max(FR.t[NF - 1], t0 + 1e-3);
+  labelPlots(cache);
   for (const [id, image] of [["plot_wheels", cache.wheels], ["plot_slip", cache.slip], ["plot_health", cache.health]]) {
     const p = document.getElementById(id), g = p.getContext("2d");
     g.clearRect(0, 0, p.width, p.height); g.drawImage(image, 0, 0);
@@ -272,8 +296,28 @@ function listEvents() {
   li.textContent = `${t.toFixed(2)} s  ${kind}  ${team}${robot >= 0 ? " " + robot : ""}  ${detail}`;
   li.title = li.textContent;
   li.addEventListener("click", () => { slider.value = frameAt(t); slider.dispatchEvent(new Event("input")); });
+  li.dataset.t = t;
   list.appendChild(li);
   });
+  followEvents();
+}
+// The event list follows the playhead: the latest event at or before it is marked and
+// scrolled into view.
+let shownEvent = null;
+function followEvents() {
+  if (typeof list === "undefined" || !list) return;
+  const t = NF ? FR.t[current] : 0;
+  let last = null, next = null;
+  for (const li of list.children) {
+    if (+li.dataset.t <= t + 1e-9) last = li; else { next = li; break; }
+  }
+  if (last !== shownEvent) {
+    if (shownEvent) shownEvent.classList.remove("now");
+    if (last) { last.classList.add("now"); last.scrollIntoView({ block: "nearest" }); }
+    shownEvent = last;
+  }
+  probe.event_now_s = last ? +last.dataset.t : null;
+  probe.event_next_s = next ? +next.dataset.t : null;
 }
 document.getElementById("routine").addEventListener("change", listEvents);
 listEvents();

@@ -363,7 +363,7 @@ TEST(Viewer, EachRobotIsDrawnWithItsOwnWheelsAndTheFloorPatchesAreDrawn) {
   Result<replay::Recording> recording = replay::read_recording(log);
   ASSERT_TRUE(recording.ok());
   const proto::log::LogHeader& header = recording.value().header;
-  const std::string url = "file://" + html + "#t=1";
+  const std::string url = "file://" + html + "#t=1&robot=blue:1";
   const Browser dom = chromium({"--dump-dom"}, url, "dom_mixed");
   ASSERT_EQ(dom.exit_code, 0) << dom.err;
   const nlohmann::json probe = probe_of(dom.out);
@@ -380,6 +380,14 @@ TEST(Viewer, EachRobotIsDrawnWithItsOwnWheelsAndTheFloorPatchesAreDrawn) {
   EXPECT_EQ(probe["robots"][0]["wheels"], 3);
   EXPECT_EQ(probe["robots"][1]["wheels"], 5);
   EXPECT_EQ(probe["robots"][2]["wheels"], 4);
+  EXPECT_EQ(probe["selected"], "blue:1");
+  EXPECT_EQ(probe["legend"], 5) << "the wheel plot's legend names the selected robot's five wheels";
+  // The event list follows the playhead: the latest event at or before it is marked.
+  ASSERT_TRUE(probe["event_now_s"].is_number()) << probe.dump();
+  EXPECT_LE(probe["event_now_s"].get<double>(), probe["t"].get<double>() + 1e-9);
+  if (probe["event_next_s"].is_number()) {
+    EXPECT_GT(probe["event_next_s"].get<double>(), probe["t"].get<double>());
+  }
   // The patch's pixels: the carpet's green under the patch's pale blue.
   const std::string png = temp_path("viewer_mixed.png");
   const Browser shot = chromium({"--screenshot=" + png}, url, "shot_mixed");
