@@ -72,7 +72,10 @@ const consoleError = console.error.bind(console);
 console.error = (...args) => { errors.push(args.join(" ")); consoleError(...args); };
 
 const D = JSON.parse(document.getElementById("data").textContent);
-const F = D.field, PPM = D.pixels_per_metre, MARGIN = D.margin_px;
+const F = D.field, MARGIN = D.margin_px;
+// The scale fits the window (never above the file's pixels per metre), with room for the
+// side panel and the controls; it is worked out again when the window changes size.
+let PPM = D.pixels_per_metre;
 const N = D.robots.length, FR = D.frames, NF = FR.t.length, RS = 6;
 const TEAM = { blue: "#1f5fff", yellow: "#ffd400" };
 const HEALTH = ["#2ecc40", "#ff851b", "#ff4136", "#b10dc9", "#888888"];
@@ -80,10 +83,18 @@ const HEALTH_NAMES = ["healthy", "slipping", "degraded", "non-omnidirectional", 
 const STATES = ["stopped", "kick-off", "running", "free kick"];
 const canvas = document.getElementById("field");
 const ctx = canvas.getContext("2d");
-canvas.width = Math.round(2 * MARGIN + (F.length + 2 * F.boundary) * PPM);
-canvas.height = Math.round(2 * MARGIN + (F.width + 2 * F.boundary) * PPM);
-document.getElementById("controls").style.top = canvas.height + "px";
-document.getElementById("side").style.left = canvas.width + "px";
+const SIDE_PX = 420, CONTROLS_PX = 40;
+function fitToWindow() {
+  const across = (window.innerWidth - SIDE_PX - 2 * MARGIN) / (F.length + 2 * F.boundary);
+  const down = (window.innerHeight - CONTROLS_PX - 2 * MARGIN) / (F.width + 2 * F.boundary);
+  PPM = Math.max(20, Math.min(D.pixels_per_metre, across, down));
+  canvas.width = Math.round(2 * MARGIN + (F.length + 2 * F.boundary) * PPM);
+  canvas.height = Math.round(2 * MARGIN + (F.width + 2 * F.boundary) * PPM);
+  document.getElementById("controls").style.top = canvas.height + "px";
+  document.getElementById("side").style.left = canvas.width + "px";
+  document.getElementById("slider").style.width = Math.max(200, canvas.width - 400) + "px";
+}
+fitToWindow();
 const px = (x) => MARGIN + (x + F.length / 2 + F.boundary) * PPM;
 const py = (y) => MARGIN + (F.width / 2 + F.boundary - y) * PPM;
 const slider = document.getElementById("slider");
@@ -122,6 +133,9 @@ function drawField() {
 const probe = { frame: 0, t: 0, robots: [], ball: null, errors, patches: (D.patches || []).length };
 function writeProbe() {
   probe.errors = errors;
+  probe.pixels_per_metre = PPM;
+  probe.canvas = { width: canvas.width, height: canvas.height };
+  probe.window = { width: window.innerWidth, height: window.innerHeight };
   probe.plots = {};
   for (const id of ["plot_wheels", "plot_slip", "plot_health"]) {
     const r = document.getElementById(id).getBoundingClientRect();
@@ -330,6 +344,7 @@ if (params.has("robot")) {
 }
 slider.value = frameAt(parseFloat(params.get("t") || "0"));
 slider.dispatchEvent(new Event("input"));
+window.addEventListener("resize", () => { fitToWindow(); draw(current); });
 </script>
 </body>
 </html>

@@ -388,6 +388,31 @@ TEST(Viewer, EachRobotIsDrawnWithItsOwnWheelsAndTheFloorPatchesAreDrawn) {
   if (probe["event_next_s"].is_number()) {
     EXPECT_GT(probe["event_next_s"].get<double>(), probe["t"].get<double>());
   }
+  // The page fits the window it is opened in (issue #12: 1280 × 720 cut Division B off).
+  for (const auto& [window, division] : {std::pair<std::string, std::string>{"1280,720", "b"}, {"1400,900", "a"}}) {
+    std::string page = html;
+    if (division == "a") {
+      const std::string log_a = temp_path("viewer_division_a.omlog");
+      page = temp_path("viewer_division_a.html");
+      ChildProcess server_a({OMNITEAM_SERVER, "--match", "--agents", "inproc", "--division", "a", "--robots-per-team", "2",
+                             "--half-s", "1", "--log", log_a},
+                            "viewer_division_a_server");
+      ASSERT_EQ(server_a.wait(120.0), 0) << server_a.errors();
+      ASSERT_TRUE(replay::write_html_viewer(log_a, page).ok());
+      std::remove(log_a.c_str());
+    }
+    const Browser fitted = chromium({"--dump-dom", "--window-size=" + window}, "file://" + page + "#t=1", "dom_fit_" + division);
+    ASSERT_EQ(fitted.exit_code, 0) << fitted.err;
+    const nlohmann::json fit = probe_of(fitted.out);
+    ASSERT_TRUE(fit.is_object());
+    const int width = fit["window"]["width"].get<int>(), height = fit["window"]["height"].get<int>();
+    EXPECT_EQ(std::to_string(width), window.substr(0, window.find(','))) << "the window the page was opened in";
+    EXPECT_LE(height, std::stoi(window.substr(window.find(',') + 1))) << "its inner height, within the window";
+    EXPECT_LT(fit["pixels_per_metre"].get<double>(), replay::kViewerPixelsPerMetre) << "scaled down to fit";
+    EXPECT_LE(fit["canvas"]["width"].get<int>() + 420, width) << "the field and the side panel fit across";
+    EXPECT_LE(fit["canvas"]["height"].get<int>() + 40, height) << "the field and the controls fit down";
+    if (division == "a") std::remove(page.c_str());
+  }
   // The patch's pixels: the carpet's green under the patch's pale blue.
   const std::string png = temp_path("viewer_mixed.png");
   const Browser shot = chromium({"--screenshot=" + png}, url, "shot_mixed");
