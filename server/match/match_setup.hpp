@@ -34,7 +34,7 @@ struct MatchRunOptions {
   std::uint16_t port = 0;
   std::string token;
   ControlPeriod control_period = ControlPeriod::one_millisecond();
-  double register_timeout_s = 20.0;
+  double register_timeout_s = 60.0;  ///< long enough to start the agents by hand in another terminal
   LinkChaos link_chaos;                ///< faults injected on the tick link (off)
   std::vector<std::string> faults;     ///< "blue:2:motor1:open@30s", …
   double progress_interval_s = 1.0;    ///< wall time between progress lines (0: none)
