@@ -4,6 +4,13 @@
 #include <cstdio>
 
 namespace omni {
+
+std::string number_text(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", value);
+  return text;
+}
+
 namespace {
 
 Error complaint(const char* owner, const char* name, double value, const char* requirement) {

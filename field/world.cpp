@@ -1,5 +1,7 @@
 #include "field/world.hpp"
 
+#include "core/checks.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -153,7 +155,7 @@ Status WorldSpec::validate() const {
   if (Status s = field.validate(); !s) return s;
   if (Status s = ball.validate(); !s) return s;
   if (!std::isfinite(step_s) || step_s <= 0.0 || step_s > 0.01) {
-    return Error{"world spec: step_s = " + std::to_string(step_s) + ", must be in (0, 0.01] s"};
+    return Error{"world spec: step_s = " + number_text(step_s) + ", must be in (0, 0.01] s"};
   }
   if (velocity_iterations < 1 || position_iterations < 1 || traction_iterations < 1) {
     return Error{"world spec: iteration counts must be >= 1"};
@@ -364,7 +366,7 @@ Status World::schedule_fault(double time_s, const Fault& fault) {
   if (!std::isfinite(time_s)) return Error{"fault time is not finite"};
   const auto tick = static_cast<std::int64_t>(std::llround(time_s / impl_->spec.step_s));
   if (tick < impl_->tick) {
-    return Error{"fault at " + std::to_string(time_s) + " s is in the past (now " + std::to_string(this->time_s()) +
+    return Error{"fault at " + number_text(time_s) + " s is in the past (now " + number_text(this->time_s()) +
                  " s)"};
   }
   // Validate now (robot, wheel, scale) so a bad fault fails at scheduling, not later.

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "core/checks.hpp"
 #include "proto/agent_link_checks.hpp"
 
 namespace omni::server {
@@ -474,7 +475,7 @@ Status AgentHub::wait_for_agents(double timeout_s, const volatile bool* stop) {
     if (bound_[i]) continue;
     missing += (missing.empty() ? "" : ", ") + robots_[i].team + " " + std::to_string(robots_[i].number);
   }
-  return Error{"no agent registered for robot(s) " + missing + " within " + std::to_string(timeout_s) + " s"};
+  return Error{"no agent registered for robot(s) " + missing + " within " + number_text(timeout_s) + " s"};
 }
 
 void AgentHub::send_ticks(std::span<const std::size_t> robots) {
