@@ -33,10 +33,10 @@ case "$1" in
     # Only what the demo runs: no tests, no benchmarks (half the first build).
     configure_and_build release -DBUILD_TESTING=OFF -DOMNI_BUILD_BENCHMARKS=OFF \
       -- omniteam omniteam-server omniteam-agent omniteam-strategy-host
-    # The demo: a 6 v 6 match, basic against formation, one agent process per robot, a
-    # motor of blue 2 failing at 40 s — three minutes of play in well under a minute —
-    # recorded to build/release/demo.omlog with its viewer build/release/demo.html.
-    build/release/bin/omniteam match --robots-per-team 6 --duration-s 180 --blue basic --yellow formation \
+    # The demo: configs/default_robot.txtpb (6 v 6, basic against formation), one agent
+    # process per robot, a motor of blue 2 failing at 40 s — three minutes of play in well
+    # under a minute — recorded to build/release/demo.omlog with its viewer demo.html.
+    build/release/bin/omniteam match --config configs/default_robot.txtpb --duration-s 180 \
       --fault blue:2:motor1:open@40s --summary-json build/release/demo-summary.json \
       --log build/release/demo.omlog --html
     echo
