@@ -12,7 +12,9 @@
 #include <utility>
 #include <vector>
 
+#include "core/checks.hpp"
 #include "kinematics/wheel_layout.hpp"
+#include "strategy/plugin_loader.hpp"
 #include "strategy/registry.hpp"
 
 namespace omni::server {
@@ -90,11 +92,6 @@ Error to_error(const Problem& problem, const std::string& name, const LoadedConf
   return Error{where + path_text(problem.path) + ": " + problem.message};
 }
 
-std::string number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.6g", value);
-  return text;
-}
 
 // Collects the parser's first error with its place.
 class FirstError final : public google::protobuf::io::ErrorCollector {
@@ -237,10 +234,10 @@ class Checker {
     if (!problem) problem = Problem{std::move(path), std::move(message)};
   }
   void positive(const Path& path, double value) {
-    if (!finite_above(value, 0.0)) fail(path, number(value) + " must be a finite number > 0");
+    if (!finite_above(value, 0.0)) fail(path, number_text(value) + " must be a finite number > 0");
   }
   void non_negative(const Path& path, double value) {
-    if (!finite_at_least(value, 0.0)) fail(path, number(value) + " must be a finite number >= 0");
+    if (!finite_at_least(value, 0.0)) fail(path, number_text(value) + " must be a finite number >= 0");
   }
 };
 
@@ -253,9 +250,9 @@ void check_robot(Checker& check, const Path& at, const proto::RobotConfig& c, co
     return;
   }
   if (!(spec.chassis_radius_m <= kMaxChassisRadiusM + 1e-12)) {
-    check.fail(at + Step{"chassis_radius_m"}, number(spec.chassis_radius_m) +
+    check.fail(at + Step{"chassis_radius_m"}, number_text(spec.chassis_radius_m) +
                                                   " m is wider than the SSL rules allow (0.18 m diameter: at most " +
-                                                  number(kMaxChassisRadiusM) + " m)");
+                                                  number_text(kMaxChassisRadiusM) + " m)");
     return;
   }
   if (Status s = spec.validate(); !s) {
@@ -400,14 +397,14 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
                                       {"max_x_m", p.max_x_m()}, {"max_y_m", p.max_y_m()}}) {
       const double limit = name[4] == 'x' ? wall_x : wall_y;
       if (!std::isfinite(value) || std::abs(value) > limit) {
-        check.fail(at + Step{name}, number(value) + " m is off the field (its walls are at ±" + number(limit) + " m)");
+        check.fail(at + Step{name}, number_text(value) + " m is off the field (its walls are at ±" + number_text(limit) + " m)");
         return failed();
       }
     }
     if (!(patch.min_field.x < patch.max_field.x && patch.min_field.y < patch.max_field.y)) {
-      check.fail(at, "the min corner (" + number(patch.min_field.x) + ", " + number(patch.min_field.y) +
-                         ") must be below the max corner (" + number(patch.max_field.x) + ", " +
-                         number(patch.max_field.y) + ") in x and y");
+      check.fail(at, "the min corner (" + number_text(patch.min_field.x) + ", " + number_text(patch.min_field.y) +
+                         ") must be below the max corner (" + number_text(patch.max_field.x) + ", " +
+                         number_text(patch.max_field.y) + ") in x and y");
       return failed();
     }
     check.non_negative(at + Step{"friction_scale"}, patch.friction_scale);
@@ -426,8 +423,7 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
       check.fail(at + Step{"strategy"}, "empty: a built-in name or a plug-in's path");
       return failed();
     }
-    const bool path_like = strategy->find('/') != std::string::npos || strategy->find(".so") != std::string::npos;
-    if (!path_like) {
+    if (!strategy::is_plugin_path(*strategy)) {
       const std::vector<std::string> names = strategy::builtin_names();
       if (std::find(names.begin(), names.end(), *strategy) == names.end()) {
         std::string list;
@@ -460,7 +456,7 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
   check.non_negative({{"realism"}, {"vision_noise_rad"}}, realism.vision_noise_rad());
   if (!(std::isfinite(realism.vision_latency_ms()) && realism.vision_latency_ms() >= 0 &&
         realism.vision_latency_ms() <= 1000)) {
-    check.fail({{"realism"}, {"vision_latency_ms"}}, number(realism.vision_latency_ms()) + " ms is not 0 … 1000");
+    check.fail({{"realism"}, {"vision_latency_ms"}}, number_text(realism.vision_latency_ms()) + " ms is not 0 … 1000");
   }
   if (!check.ok()) return failed();
   o.match.vision_noise_m = realism.vision_noise_m();
@@ -490,11 +486,11 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
   o.clock.clock = clock.clock() == "lockstep" ? Clock::lockstep : Clock::realtime;
   Result<ControlPeriod> period = ControlPeriod::from_seconds(clock.control_period_ms() / 1000.0);
   if (!period) {
-    check.fail({{"clock"}, {"control_period_ms"}}, number(clock.control_period_ms()) + " ms: " + period.error().message);
+    check.fail({{"clock"}, {"control_period_ms"}}, number_text(clock.control_period_ms()) + " ms: " + period.error().message);
     return failed();
   }
   if (Result<int> steps = period.value().steps_of(field::WorldSpec{}.step_s); !steps) {
-    check.fail({{"clock"}, {"control_period_ms"}}, number(clock.control_period_ms()) + " ms: " + steps.error().message);
+    check.fail({{"clock"}, {"control_period_ms"}}, number_text(clock.control_period_ms()) + " ms: " + steps.error().message);
     return failed();
   }
   o.control_period = period.value();

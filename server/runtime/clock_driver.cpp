@@ -1,8 +1,9 @@
 #include "server/runtime/clock_driver.hpp"
 
+#include "core/checks.hpp"
+
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <string>
 
 namespace omni::server {
@@ -16,11 +17,7 @@ double seconds_since(SteadyClock::time_point start) {
 
 bool positive(double value) { return std::isfinite(value) && value > 0.0; }
 
-std::string ms(double seconds) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g ms", seconds * 1000);
-  return text;
-}
+std::string ms(double seconds) { return number_text(seconds * 1000) + " ms"; }
 
 void run_lockstep(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop) {
   while (loop.control_tick() < ticks && !loop.finished() && !(stop != nullptr && *stop)) loop.tick();
