@@ -20,3 +20,6 @@ add_dependencies(match_bench omniteam)
 
 add_executable(replay_bench replay_bench.cpp)
 target_link_libraries(replay_bench PRIVATE omni::replay omni::server omni::harness benchmark::benchmark omni::warnings)
+
+add_executable(fault_campaign fault_campaign.cpp)
+target_link_libraries(fault_campaign PRIVATE omni::harness CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
