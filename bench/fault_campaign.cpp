@@ -16,6 +16,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <numbers>
@@ -94,6 +95,10 @@ class TimedScenario final : public server::Scenario {
 };
 
 server::HighLevelCommand stand(double, const std::array<double, 4>&) { return {}; }
+// Stands until p[3], then pulls away along (p[0], p[1]).
+server::HighLevelCommand stand_then_go(double t, const std::array<double, 4>& p) {
+  return t < p[3] ? server::HighLevelCommand{} : server::HighLevelCommand{p[0], p[1], 0.0, 0.0, false};
+}
 server::HighLevelCommand cruise(double t, const std::array<double, 4>& p) {
   return {t > 0.1 ? p[0] : 0.0, t > 0.1 ? p[1] : 0.0, 0.0, 0.0, false};
 }
@@ -158,6 +163,10 @@ proto::WheelHealth expected_health(Kind k) {
   }
 }
 
+bool shows_only_in_motion(Kind k) {
+  return k == Kind::locked || k == Kind::encoder_dead || k == Kind::encoder_stuck;
+}
+
 struct RunSpec {
   field::RobotSpec robot;
   field::Pose start{0.0, 0.0, 0.0};
@@ -167,6 +176,7 @@ struct RunSpec {
   Kind kind = Kind::none;
   int wheel = 0;
   double fault_s = 0.0;
+  double observable_s = 0.0;  ///< detection time counts from here (≥ fault_s)
   double end_s = 1.5;
   std::uint64_t seed = 1;
 };
@@ -202,6 +212,11 @@ RunResult run(RunSpec spec) {
       const bool bad = h == proto::WHEEL_HEALTH_FAILED || h == proto::WHEEL_HEALTH_ENCODER_FAILED;
       if (!bad) continue;
       if (wanted == proto::WHEEL_HEALTH_OK) {
+        if (std::getenv("FAULT_CAMPAIGN_DEBUG") && !result.false_failure && !result.wrong_wheel) {
+          std::fprintf(stderr, "false report: %s wheel %d at %.3f s (%d wheels, fault %s on %d)\n",
+                       h == proto::WHEEL_HEALTH_FAILED ? "failed" : "encoder", w + 1, world.time_s(),
+                       status.wheel_health_size(), name(spec.kind), spec.wheel + 1);
+        }
         if (h == proto::WHEEL_HEALTH_FAILED) result.false_failure = true;
         if (w != spec.wheel || !faulted) result.wrong_wheel = result.wrong_wheel || h == proto::WHEEL_HEALTH_ENCODER_FAILED;
         continue;
@@ -211,7 +226,7 @@ RunResult run(RunSpec spec) {
       } else if (h != wanted) {
         result.wrong_part = true;
       } else if (result.detected_after_s < 0) {
-        result.detected_after_s = world.time_s() - spec.fault_s;
+        result.detected_after_s = std::max(0.0, world.time_s() - spec.observable_s);
       }
     }
   }
@@ -273,7 +288,17 @@ int main(int argc, char** argv) {
     spec.fault_s = 0.5 + 0.5 * unit(random);
     spec.start = {-1.5, 0.0, 2 * std::numbers::pi * unit(random)};
     switch (motion) {
-      case Motion::standing: spec.scenario = std::make_unique<TimedScenario>(stand, p); break;
+      case Motion::standing:
+        if (shows_only_in_motion(kind)) {
+          // A locked motor or a stuck encoder on a robot that stands is not wrong yet:
+          // the robot pulls away 0.2 s after the fault, and detection counts from then.
+          p[3] = spec.fault_s + 0.2;
+          spec.observable_s = p[3];
+          spec.scenario = std::make_unique<TimedScenario>(stand_then_go, p);
+        } else {
+          spec.scenario = std::make_unique<TimedScenario>(stand, p);
+        }
+        break;
       case Motion::cruising: spec.scenario = std::make_unique<TimedScenario>(cruise, p); break;
       case Motion::turning: spec.scenario = std::make_unique<TimedScenario>(turn, p); break;
       case Motion::braking:
@@ -281,9 +306,10 @@ int main(int argc, char** argv) {
         spec.fault_s = p[3] + 0.15 * unit(random);
         spec.scenario = std::make_unique<TimedScenario>(brake, p);
         break;
-      case Motion::square: spec.fault_s = 1.0 + 2.0 * unit(random); break;
+      case Motion::square: spec.fault_s = 0.3 + 0.6 * unit(random); break;  // on the first leg
     }
-    spec.end_s = spec.fault_s + kDetectionWindowS;
+    if (spec.observable_s < spec.fault_s) spec.observable_s = spec.fault_s;
+    spec.end_s = spec.observable_s + kDetectionWindowS;
     if (motion == Motion::square) {
       // The square needs the world for its start pose: a throwaway world of the same spec.
       field::WorldSpec world_spec;

@@ -15,9 +15,17 @@ namespace omni::agent {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-// A motor current this large is expected only if the motor really drives; below it the
-// current sensor's noise and the driver's dead band say nothing about the motor.
-constexpr double kMeaningfulCurrent_a = 0.3;
+// Above this share of the driver's current limit the current is clamped and no longer
+// follows the voltage: such ticks say nothing about the motor.
+constexpr double kNearCurrentLimit = 0.85;
+// Locked-motor evidence: the firmware asks the motor for at least this current, its wheel
+// turns slower than the first figure and the robot moves faster than the others.
+constexpr double kLockedCurrent_a = 0.15;
+constexpr double kLockedWheelSpeed_radps = 0.5;
+constexpr double kMovingSpeed_mps = 0.15;
+// A wheel the other wheels say should turn this fast while it does not is dragged.
+constexpr double kDraggedSpeed_radps = 4.0;
+constexpr double kMovingYawRate_radps = 0.5;
 // The gyro is trusted this much in the fused yaw rate: it does not slip.
 constexpr double kGyroWeight = 0.8;
 
@@ -78,6 +86,25 @@ Result<Controller> Controller::create(const RobotModel& model, double control_pe
   }
   if (tuning.speed_window_ticks < 1 || tuning.speed_window_ticks > 15) {
     return Error{"tuning: speed_window_ticks must be 1 … 15"};
+  }
+  for (const auto& [name, value] : {std::pair{"failure_evidence_ticks", tuning.failure_evidence_ticks},
+                                    std::pair{"recovery_evidence_ticks", tuning.recovery_evidence_ticks},
+                                    std::pair{"locked_evidence_ticks", tuning.locked_evidence_ticks},
+                                    std::pair{"locked_test_ticks", tuning.locked_test_ticks},
+                                    std::pair{"locked_retest_ticks", tuning.locked_retest_ticks},
+                                    std::pair{"encoder_evidence_ticks", tuning.encoder_evidence_ticks},
+                                    std::pair{"encoder_recovery_ticks", tuning.encoder_recovery_ticks}}) {
+    if (value < 1 || value > 100000) return Error{std::string("tuning: ") + name + " must be 1 … 100000"};
+  }
+  if (!std::isfinite(tuning.excitation_v) || tuning.excitation_v < 0.0 || tuning.excitation_v > 2.0) {
+    return Error{"tuning: excitation_v must be 0 … 2 V"};
+  }
+  if (!std::isfinite(tuning.locked_test_grip_factor) || tuning.locked_test_grip_factor < 1.0 ||
+      tuning.locked_test_grip_factor > 5.0) {
+    return Error{"tuning: locked_test_grip_factor must be 1 … 5"};
+  }
+  if (!std::isfinite(tuning.encoder_disagreement_radps) || tuning.encoder_disagreement_radps <= 0.0) {
+    return Error{"tuning: encoder_disagreement_radps must be a finite number > 0"};
   }
   Result<kinematics::Kinematics> k = kinematics::Kinematics::create(model.layout);
   if (!k) return k.error();
@@ -140,18 +167,37 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
 
   load_distribution_ = kinematics::static_load_distribution(model_.layout);
 
+  // The excitation's current step 2V/R must stand 8 current-noise deviations of a
+  // difference (√2 σ) clear of zero; raise the tuned amplitude if the sensor needs it.
+  const double noise_step_a = std::sqrt(2.0) * model_.current_noise_a;
+  excitation_gate_a_ = std::max(6.0 * noise_step_a, 0.02);
+  excitation_v_ = std::max(tuning_.excitation_v, 0.5 * 8.0 * noise_step_a * model_.winding_resistance_ohm);
+  excitation_v_ = std::min(excitation_v_, 0.1 * model_.supply_voltage_v);
+  // No motor turns its wheel faster than twice its no-load speed at full supply.
+  max_counts_per_s_ = 2.0 * model_.supply_voltage_v / wheel_back_emf_ * counts_per_wheel_rad_;
+
+  // The current whose torque equals a wheel's grip on the floor at its static load.
+  const kinematics::WheelVector static_loads =
+      load_distribution_ * Eigen::Vector3d(model_.layout.mass_kg * 9.81, 0.0, 0.0);
+  static_grip_current_a_ = kinematics::WheelVector::Zero(n_);
+  for (int i = 0; i < n_; ++i) {
+    const double grip = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(static_loads(i), 0.0)
+                                                    : model_.critical_force_n;
+    static_grip_current_a_(i) = grip * model_.layout.wheel_radius_m / wheel_torque_constant_;
+  }
+
   wheel_speed_radps_ = kinematics::WheelVector::Zero(n_);
+  encoder_speed_radps_ = kinematics::WheelVector::Zero(n_);
   rim_speed_mps_ = kinematics::WheelVector::Zero(n_);
   grip_scale_.fill(1.0);
+  motor_speed_radps_.fill(std::nan(""));
+  for (auto& row : motor_speed_history_) row.fill(std::nan(""));
 }
 
 const ControllerOutput& Controller::tick(const ControllerInput& input) {
-  if (!started_) {
-    started_ = true;
-    first_tick_ = input.tick;
-  }
   measure(input);
   detect_failures(input);
+  check_encoders(input);
   detect_slip(input);
   estimate(input);
   control(input);
@@ -159,63 +205,208 @@ const ControllerOutput& Controller::tick(const ControllerInput& input) {
 }
 
 void Controller::measure(const ControllerInput& input) {
+  // Time since the last tick this firmware saw, from the tick numbers: a lost tick must
+  // not make the wheels look faster.
+  const std::uint64_t gap = started_ && input.tick > last_tick_ ? input.tick - last_tick_ : 1;
+  consecutive_ = started_ && gap == 1;
+  dt_s_ = static_cast<double>(std::min<std::uint64_t>(gap, 1000)) * period_s_;
+
+  // The voltage that drove each motor during the last step, and the motor equation's
+  // wheel speed from it: (V − R I) / k_e — known while the motor drives and its current
+  // is not clamped by the driver.
+  const std::uint64_t applied = input.applied_output_tick_plus_one;
+  const std::size_t slot = applied > 0 ? static_cast<std::size_t>((applied - 1) % sent_ticks_.size()) : 0;
+  const bool known = applied > 0 && sent_ticks_[slot] == applied;  // stored as tick + 1
+
   const int capacity = static_cast<int>(count_history_.size());
   history_head_ = (history_head_ + 1) % capacity;
-  count_history_[static_cast<std::size_t>(history_head_)] = input.encoder_counts;
+  const auto head = static_cast<std::size_t>(history_head_);
+  for (int i = 0; i < n_; ++i) {
+    const auto w = static_cast<std::size_t>(i);
+    const double voltage = known ? sent_voltages_v_[slot][w] : 0.0;
+    const double current = input.motor_current_a[w];
+    const bool clamped = std::abs(current) > kNearCurrentLimit * model_.current_limit_a;
+    motor_speed_history_[head][w] = known && !failed_.test(w) && !clamped
+                                        ? (voltage - model_.winding_resistance_ohm * current) / wheel_back_emf_
+                                        : std::nan("");
+    // Encoder plausibility: a step no motor could make is not motion. The trusted count
+    // then advances by what the motor says instead, as it does for a failed encoder.
+    const std::int64_t raw = input.encoder_counts[w];
+    const std::int64_t step = started_ ? raw - last_raw_count_[w] : 0;
+    implausible_[w] = std::abs(static_cast<double>(step)) > max_counts_per_s_ * dt_s_ + 4.0;
+    last_raw_count_[w] = raw;
+    if (!started_) {
+      trusted_count_[w] = raw;
+    } else if (implausible_[w] || encoder_failed_.test(w)) {
+      const double speed = std::isnan(motor_speed_radps_[w]) ? wheel_speed_radps_(i) : motor_speed_radps_[w];
+      trusted_count_[w] += static_cast<std::int64_t>(std::llround(speed * dt_s_ * counts_per_wheel_rad_));
+    } else {
+      trusted_count_[w] += step;
+    }
+  }
+  count_history_[head] = trusted_count_;
+  tick_history_[head] = input.tick;
   history_size_ = std::min(history_size_ + 1, capacity);
+  started_ = true;
+  last_tick_ = input.tick;
+
   const int window = std::min(tuning_.speed_window_ticks, history_size_ - 1);
   if (window <= 0) {
     wheel_speed_radps_.setZero();
+    encoder_speed_radps_.setZero();
     rim_speed_mps_.setZero();
     return;
   }
-  const auto& now = count_history_[static_cast<std::size_t>(history_head_)];
-  const auto& then = count_history_[static_cast<std::size_t>((history_head_ - window + capacity) % capacity)];
+  const auto then_index = static_cast<std::size_t>((history_head_ - window + capacity) % capacity);
+  const auto& now = count_history_[head];
+  const auto& then = count_history_[then_index];
+  const double span_s = static_cast<double>(tick_history_[head] - tick_history_[then_index]) * period_s_;
   for (int i = 0; i < n_; ++i) {
     const auto w = static_cast<std::size_t>(i);
-    wheel_speed_radps_(i) = static_cast<double>(now[w] - then[w]) / counts_per_wheel_rad_ / (window * period_s_);
-    rim_speed_mps_(i) = wheel_speed_radps_(i) * model_.layout.wheel_radius_m;
+    wheel_speed_radps_(i) = static_cast<double>(now[w] - then[w]) / counts_per_wheel_rad_ / span_s;
+    encoder_speed_radps_(i) = wheel_speed_radps_(i);
+    // The motor equation's speed over the same ticks (NaN if any tick did not give one).
+    double sum = 0.0;
+    for (int k = 0; k < window; ++k) {
+      sum += motor_speed_history_[static_cast<std::size_t>((history_head_ - k + capacity) % capacity)][w];
+    }
+    motor_speed_radps_[w] = sum / window;
   }
 }
 
 void Controller::detect_failures(const ControllerInput& input) {
   // §11: a dead motor rolls consistently, so the residual cannot see it; its current can.
-  // The current to expect from the last voltage is (V − k_e ω)/R; an open motor gives none.
-  // A locked motor does not turn while the rest of the robot says its wheel should.
-  const kinematics::WheelVector consistent = kinematics_.wheel_speeds(velocity_estimate_);
+  // Every voltage carries an excitation that alternates each tick, so from one tick to
+  // the next the current of a motor that drives changes by ΔV / R (its speed hardly
+  // changes in a millisecond); an open motor's does not change at all. Each tick's gain
+  // g = ΔI / (ΔV / R) is evidence, clipped to ±1 so no single tick decides, summed with a
+  // floor at zero (a CUSUM): `failure_evidence_ticks` of net evidence ⇒ failed.
   const std::uint64_t applied = input.applied_output_tick_plus_one;
   const std::size_t slot = applied > 0 ? static_cast<std::size_t>((applied - 1) % sent_ticks_.size()) : 0;
-  const bool known = applied > 0 && sent_ticks_[slot] == applied;  // stored as tick + 1
+  const bool known = applied > 0 && sent_ticks_[slot] == applied;
   for (int i = 0; i < n_; ++i) {
     const auto w = static_cast<std::size_t>(i);
-    const double applied_voltage = known ? sent_voltages_v_[slot][w] : 0.0;
-    const double expected = std::clamp((applied_voltage - wheel_back_emf_ * wheel_speed_radps_(i)) /
-                                           model_.winding_resistance_ohm,
-                                       -model_.current_limit_a, model_.current_limit_a);
-    const double measured = input.motor_current_a[w];
-    const bool stuck = std::abs(wheel_speed_radps_(i)) < 0.5 &&
-                       std::abs(consistent(i)) / model_.layout.wheel_radius_m > 8.0 && history_size_ > 8;
-    bool failing = stuck;
-    bool healthy = false;
-    if (known && std::abs(expected) > kMeaningfulCurrent_a) {
-      failing = failing || std::abs(measured) < 0.25 * std::abs(expected);
-      healthy = !stuck && std::abs(measured - expected) < 0.35 * std::abs(expected) + 0.1;
+    const double voltage = known ? sent_voltages_v_[slot][w] : 0.0;
+    const double current = input.motor_current_a[w];
+    bool followed = false;
+    if (known && last_applied_known_ && consecutive_) {
+      const double step_a = (voltage - last_applied_v_[w]) / model_.winding_resistance_ohm;
+      const double limit = kNearCurrentLimit * model_.current_limit_a;
+      const double expected = (voltage - wheel_back_emf_ * wheel_speed_radps_(i)) / model_.winding_resistance_ohm;
+      const bool clamped = std::abs(current) > limit || std::abs(last_current_a_[w]) > limit || std::abs(expected) > limit;
+      if (std::abs(step_a) >= excitation_gate_a_ && !clamped) {
+        const double gain = (current - last_current_a_[w]) / step_a;
+        const double evidence = std::clamp((0.5 - gain) / 0.25, -1.0, 1.0);
+        failure_evidence_[w] = std::max(0.0, failure_evidence_[w] + evidence);
+        recovery_evidence_[w] = failed_.test(w) ? std::max(0.0, recovery_evidence_[w] - evidence) : 0.0;
+        followed = gain > 0.75;
+      }
     }
-    if (failing) {
-      failure_evidence_[w] = std::min(failure_evidence_[w] + 1, tuning_.failure_evidence_ticks);
-      recovery_evidence_[w] = 0;
-    } else if (healthy) {
-      failure_evidence_[w] = std::max(failure_evidence_[w] - 2, 0);
-      recovery_evidence_[w] = std::min(recovery_evidence_[w] + 1, tuning_.recovery_evidence_ticks);
+    alive_ticks_[w] = followed ? 0 : std::min(alive_ticks_[w] + 1, 1 << 20);
+    last_applied_v_[w] = voltage;
+    last_current_a_[w] = current;
+
+    // A locked motor draws the current it is asked for, but its wheel does not turn
+    // while the rest of the robot moves — nor when pulsed above its grip (see tuning).
+    const bool moving = std::hypot(velocity_estimate_.x(), velocity_estimate_.y()) > kMovingSpeed_mps ||
+                        std::abs(input.gyro_radps) > kMovingYawRate_radps;
+    const bool still = std::abs(encoder_speed_radps_(i)) < kLockedWheelSpeed_radps &&
+                       (std::isnan(motor_speed_radps_[w]) || std::abs(motor_speed_radps_[w]) < 2.0 * kLockedWheelSpeed_radps);
+    bool locked = false;
+    if (locked_retest_wait_[w] > 0) --locked_retest_wait_[w];
+    if (locked_test_left_[w] > 0) {
+      locked_test_turned_[w] = locked_test_turned_[w] || std::abs(encoder_speed_radps_(i)) > 2.0 * kLockedWheelSpeed_radps;
+      if (--locked_test_left_[w] == 0) {
+        locked = !locked_test_turned_[w];
+        locked_retest_wait_[w] = tuning_.locked_retest_ticks;
+        locked_evidence_[w] = 0;
+      }
+    } else if (!failed_.test(w) && !encoder_failed_.test(w) && still && moving &&
+               (std::abs(last_commanded_current_a_[w]) > kLockedCurrent_a || std::abs(dragged_speed(i)) > kDraggedSpeed_radps)) {
+      // Driven and not turning, or (4 wheels or more) dragged over the floor by the others.
+      if (++locked_evidence_[w] >= tuning_.locked_evidence_ticks && locked_retest_wait_[w] == 0) {
+        locked_test_left_[w] = tuning_.locked_test_ticks;
+        locked_test_turned_[w] = false;
+        locked_test_sign_[w] = std::abs(last_commanded_current_a_[w]) > kLockedCurrent_a
+                                   ? std::copysign(1.0, last_commanded_current_a_[w])
+                                   : std::copysign(1.0, dragged_speed(i));
+      }
+    } else {
+      locked_evidence_[w] = std::max(locked_evidence_[w] - 2, 0);
     }
-    // Hysteresis: a short burst of evidence cannot flip the state either way.
-    if (!failed_.test(w) && failure_evidence_[w] >= tuning_.failure_evidence_ticks) {
+
+    if (!failed_.test(w) && (failure_evidence_[w] >= tuning_.failure_evidence_ticks || locked)) {
       failed_.set(w);
-      recovery_evidence_[w] = 0;
+      locked_.set(w, locked && failure_evidence_[w] < tuning_.failure_evidence_ticks);
+      recovery_evidence_[w] = 0.0;
+    } else if (failed_.test(w) && locked_.test(w)) {
+      // Its current always follows: it is back when its wheel turns again.
+      recovery_evidence_[w] = std::abs(encoder_speed_radps_(i)) > 2.0 * kLockedWheelSpeed_radps ? recovery_evidence_[w] + 1 : 0.0;
+      if (recovery_evidence_[w] >= tuning_.locked_test_ticks) {
+        failed_.reset(w);
+        locked_.reset(w);
+        failure_evidence_[w] = 0.0;
+        locked_evidence_[w] = 0;
+      }
     } else if (failed_.test(w) && recovery_evidence_[w] >= tuning_.recovery_evidence_ticks) {
       failed_.reset(w);
-      failure_evidence_[w] = 0;
+      failure_evidence_[w] = 0.0;
+      locked_evidence_[w] = 0;
     }
+  }
+  last_applied_known_ = known;
+}
+
+double Controller::dragged_speed(int wheel) const {
+  // The wheel speed the other wheels' motion implies (4 wheels or more: they determine it).
+  if (n_ < 4) return 0.0;
+  const auto w = static_cast<std::size_t>(wheel);
+  const kinematics::BodyVector others = estimate_without_[w] * rim_speed_mps_;
+  return kinematics_.velocity_coupling().row(wheel).dot(others) / model_.layout.wheel_radius_m;
+}
+
+void Controller::check_encoders(const ControllerInput& input) {
+  (void)input;
+  // An encoder is judged against the motor equation, and only while the motor's current
+  // proves it drives (it followed the excitation within the last few ticks).
+  const double window_s = std::max(1, std::min(tuning_.speed_window_ticks, history_size_ - 1)) * period_s_;
+  const double encoder_sigma = std::sqrt(2.0 * (1.0 / 12.0 + model_.encoder_noise_counts * model_.encoder_noise_counts)) /
+                               counts_per_wheel_rad_ / window_s;
+  const double motor_sigma = model_.winding_resistance_ohm * model_.current_noise_a / wheel_back_emf_ /
+                             std::sqrt(static_cast<double>(std::max(1, tuning_.speed_window_ticks)));
+  const double threshold =
+      std::max(tuning_.encoder_disagreement_radps, 8.0 * std::hypot(encoder_sigma, motor_sigma));
+  const kinematics::WheelVector consistent = kinematics_.wheel_speeds(velocity_estimate_) / model_.layout.wheel_radius_m;
+  for (int i = 0; i < n_; ++i) {
+    const auto w = static_cast<std::size_t>(i);
+    const double motor_speed = motor_speed_radps_[w];
+    if (implausible_[w]) {
+      encoder_evidence_[w] = tuning_.encoder_evidence_ticks;
+      encoder_recovery_[w] = 0;
+    } else if (!failed_.test(w) && alive_ticks_[w] <= 3 && !std::isnan(motor_speed)) {
+      if (std::abs(encoder_speed_radps_(i) - motor_speed) > threshold) {
+        encoder_evidence_[w] = std::min(encoder_evidence_[w] + 1, tuning_.encoder_evidence_ticks);
+        encoder_recovery_[w] = 0;
+      } else {
+        encoder_evidence_[w] = std::max(encoder_evidence_[w] - 1, 0);
+        // Agreement proves a suspect encoder only while the wheel turns: a dead one agrees
+        // with a wheel that stands.
+        if (std::abs(motor_speed) > threshold) {
+          encoder_recovery_[w] = std::min(encoder_recovery_[w] + 1, tuning_.encoder_recovery_ticks);
+        }
+      }
+    }
+    if (!encoder_failed_.test(w) && encoder_evidence_[w] >= tuning_.encoder_evidence_ticks) {
+      encoder_failed_.set(w);
+      encoder_recovery_[w] = 0;
+    } else if (encoder_failed_.test(w) && encoder_recovery_[w] >= tuning_.encoder_recovery_ticks) {
+      encoder_failed_.reset(w);
+      encoder_evidence_[w] = 0;
+    }
+    // A failed encoder's wheel is measured by its motor (or, with the motor failed too,
+    // by the motion the other wheels and the gyro see).
+    if (encoder_failed_.test(w)) wheel_speed_radps_(i) = std::isnan(motor_speed) ? consistent(i) : motor_speed;
+    rim_speed_mps_(i) = wheel_speed_radps_(i) * model_.layout.wheel_radius_m;
   }
 }
 
@@ -278,16 +469,23 @@ void Controller::detect_slip(const ControllerInput& input) {
 
 void Controller::estimate(const ControllerInput& input) {
   // v = D⁺ m, which already discards the inconsistent part of m (§10); with a slipping
-  // wheel isolated, leave it out altogether. Rotation is fused with the gyro.
-  kinematics::BodyVector v = (slip_detected_ && slipping_wheel_ >= 0)
-                                 ? kinematics::BodyVector(estimate_without_[static_cast<std::size_t>(slipping_wheel_)] * rim_speed_mps_)
+  // wheel isolated, or (4 wheels or more) a failed encoder, leave that wheel out
+  // altogether. Rotation is fused with the gyro.
+  int excluded = slip_detected_ && slipping_wheel_ >= 0 ? slipping_wheel_ : -1;
+  if (excluded < 0 && n_ >= 4 && encoder_failed_.any()) {
+    for (int i = 0; i < n_ && excluded < 0; ++i) {
+      if (encoder_failed_.test(static_cast<std::size_t>(i))) excluded = i;
+    }
+  }
+  kinematics::BodyVector v = excluded >= 0
+                                 ? kinematics::BodyVector(estimate_without_[static_cast<std::size_t>(excluded)] * rim_speed_mps_)
                                  : kinematics_.body_velocity(rim_speed_mps_);
   v.z() = kGyroWeight * model_.layout.contact_radius_m * input.gyro_radps + (1.0 - kGyroWeight) * v.z();
   velocity_estimate_ = v;
 }
 
 void Controller::control(const ControllerInput& input) {
-  const double h = period_s_;
+  const double h = dt_s_;  // the time that really passed since the last tick
   const double radius = model_.layout.contact_radius_m;
   const auto mask = static_cast<std::size_t>(failed_.to_ulong());
   const Capability& capability = capabilities_[mask];
@@ -302,7 +500,7 @@ void Controller::control(const ControllerInput& input) {
 
   // Watchdog: a command older than the limit is no command; brake to a stop.
   const double age_s = input.tick >= input.command_issued_tick
-                           ? static_cast<double>(input.tick - input.command_issued_tick) * h
+                           ? static_cast<double>(input.tick - input.command_issued_tick) * period_s_
                            : 0.0;
   const bool braking = age_s > tuning_.watchdog_s;
   kinematics::BodyVector target =
@@ -329,19 +527,6 @@ void Controller::control(const ControllerInput& input) {
   const kinematics::BodyVector a_rotation(
       0.0, 0.0, feed_forward.z() + tuning_.rotation_kp_per_s * error.z() + tuning_.rotation_ki_per_s2 * integral_.z());
   kinematics::WheelVector forces = allocation.forces(a_translation) + allocation.forces(a_rotation);
-
-  // Probing (§10): now and then, add forces along the kernel of C_α — they cancel through
-  // the chassis, so the robot does not move, but every motor must draw current, so one
-  // that cannot (open) is found even while the robot stands still. With a motor already
-  // failed (or 3 wheels) there is no such null force; then only motion gives evidence.
-  const bool probing =
-      std::fmod(static_cast<double>(input.tick - first_tick_) * h, tuning_.probe_period_s) < tuning_.probe_duration_s;
-  // Only while the motors are nearly idle: a motor that drives gives evidence anyway.
-  if (probing && failed_.none() && kinematics_.force_kernel().cols() > 0 &&
-      forces.cwiseAbs().maxCoeff() < tuning_.probe_force_n) {
-    const kinematics::WheelVector null_force = kinematics_.force_kernel().col(0);
-    forces += tuning_.probe_force_n / null_force.cwiseAbs().maxCoeff() * null_force;
-  }
 
   // Traction limit (§7): no wheel is asked for more than its critical force μ·Nᵢ, less on
   // a wheel that slips; the whole force vector is scaled so the motion keeps its
@@ -387,21 +572,33 @@ void Controller::control(const ControllerInput& input) {
   for (int i = 0; i < n_; ++i) {
     const auto w = static_cast<std::size_t>(i);
     const bool slipping = slip_detected_ && i == slipping_wheel_;
-    const double speed = slipping ? consistent(i) : wheel_speed_radps_(i);
-    double voltage = wheel_back_emf_ * speed;
-    if (failed_.test(w)) {
-      // No torque asked of a dead motor (its force is exactly zero); probe it now and then
-      // so a motor that comes back is noticed.
-      if (probing) voltage += tuning_.probe_voltage_v;
-    } else {
+    // The excitation the failure detector reads: ± alternating every tick, opposite on
+    // neighbouring wheels, zero on average — invisible in the motion.
+    const double excitation = ((input.tick + static_cast<std::uint64_t>(i)) & 1u) != 0 ? excitation_v_ : -excitation_v_;
+    double voltage = excitation;
+    double current = 0.0;
+    if (!failed_.test(w)) {
+      // A slipping wheel is driven towards the speed that matches the robot's motion.
+      const double speed = slipping ? consistent(i) : wheel_speed_radps_(i);
       const double torque = model_.layout.wheel_radius_m * forces(i) + model_.wheel_inertia_kg_m2 * wheel_acceleration(i);
-      const double current = std::clamp(torque / wheel_torque_constant_, -model_.current_limit_a, model_.current_limit_a);
-      voltage += model_.winding_resistance_ohm * current;
+      current = torque / wheel_torque_constant_;
+      if (locked_test_left_[w] > 0) {
+        // The locked-motor test: above the grip, in the direction the wheel is driven.
+        current += locked_test_sign_[w] * tuning_.locked_test_grip_factor * static_grip_current_a_(i);
+      }
+      current = std::clamp(current, -model_.current_limit_a, model_.current_limit_a);
+      voltage += wheel_back_emf_ * speed + model_.winding_resistance_ohm * current;
     }
+    // A failed motor gets 0 V (and the excitation, so a motor that comes back is seen):
+    // never a voltage from its own measured speed, which would drive it on.
     voltage = std::clamp(voltage, -model_.supply_voltage_v, model_.supply_voltage_v);
+    last_commanded_current_a_[w] = current;
     sent_voltages_v_[input.tick % sent_ticks_.size()][w] = voltage;
     output_.voltages_v[w] = voltage;
-    output_.wheel_health[w] = failed_.test(w) ? WheelHealth::failed : slipping ? WheelHealth::slipping : WheelHealth::ok;
+    output_.wheel_health[w] = failed_.test(w)           ? WheelHealth::failed
+                              : encoder_failed_.test(w) ? WheelHealth::encoder_failed
+                              : slipping                ? WheelHealth::slipping
+                                                        : WheelHealth::ok;
   }
   sent_ticks_[input.tick % sent_ticks_.size()] = input.tick + 1;
   output_.kick_speed_mps = braking ? 0.0 : std::max(0.0, input.kick_speed_mps);

@@ -56,12 +56,28 @@ struct ControllerTuning {
   double slip_threshold_floor_mps = 0.012;  ///< and at least this (model error)
   int slip_persistence_ticks = 5;       ///< ticks above threshold before a slip is declared
   int slip_clear_ticks = 30;            ///< ticks below threshold before it is cleared
-  int failure_evidence_ticks = 25;      ///< ticks of current not following voltage ⇒ failed
-  int recovery_evidence_ticks = 80;     ///< ticks of current following voltage ⇒ recovered (≈ 3 probes)
-  double probe_period_s = 0.25;         ///< motors are probed this often …
-  double probe_duration_s = 0.03;       ///< … for this long: a failed one with probe_voltage_v …
-  double probe_voltage_v = 0.6;         ///< … above its back-EMF, healthy ones with …
-  double probe_force_n = 2.5;           ///< … forces along ker C_α (§10), which do not move the robot
+  // Motor faults (§11) from the motor equation at every tick: each motor's voltage carries
+  // a small zero-mean excitation, alternating every tick, and the change in its current
+  // from one tick to the next must follow the change in voltage (ΔI = ΔV / R). An open
+  // motor's current does not; a locked one's wheel does not turn while it is driven and
+  // the robot moves. The excitation is raised if the current sensor is too noisy for it.
+  double excitation_v = 0.2;            ///< ± per tick [V]: 0.2 V ≈ ±0.2 A, ≈ 1 µm of motion
+  int failure_evidence_ticks = 8;       ///< ticks of clear evidence (net) ⇒ motor failed
+  int recovery_evidence_ticks = 40;     ///< ticks of the current following again ⇒ recovered
+  // A locked motor draws its current like a stalled healthy one (the floor holds a wheel
+  // against the firmware's traction-limited torque): a wheel driven but not turning
+  // while the robot moves gets a short torque pulse above its grip. A healthy wheel then
+  // turns (it slips for a few milliseconds); a locked one does not ⇒ failed.
+  int locked_evidence_ticks = 20;       ///< driven, not turning, robot moving ⇒ pulse test
+  int locked_test_ticks = 10;           ///< length of the pulse
+  double locked_test_grip_factor = 2.5; ///< pulse torque over the wheel's static grip μ·Nᵢ (more load on it: a lifted neighbour)
+  int locked_retest_ticks = 200;        ///< after a wheel passed, the next test waits this long
+  // Encoder faults: a count step no motor could make, or an encoder speed that disagrees
+  // with the speed the motor equation gives ((V − R I) / k_e) while the current proves
+  // the motor alive. The wheel is then measured by its motor instead.
+  int encoder_evidence_ticks = 15;      ///< ticks of disagreement ⇒ encoder failed
+  int encoder_recovery_ticks = 100;     ///< ticks of agreement ⇒ encoder trusted again
+  double encoder_disagreement_radps = 1.5;  ///< wheel speed difference that counts (and ≥ 8 σ)
 };
 
 /// One control tick's inputs: the command (frame R) and the sensors.
@@ -80,7 +96,8 @@ struct ControllerInput {
   std::uint64_t applied_output_tick_plus_one = 0;
 };
 
-enum class WheelHealth : std::uint8_t { ok, slipping, failed };
+/// The proto's WheelHealth values, in the same order: an encoder fault is not a motor fault.
+enum class WheelHealth : std::uint8_t { ok, slipping, failed, encoder_failed };
 
 /// What the robot can still do (§11).
 struct Capability {
@@ -115,8 +132,12 @@ class Controller {
 
   const RobotModel& model() const { return model_; }
   const kinematics::Kinematics& kinematics() const { return kinematics_; }
-  /// Wheels currently believed failed (bit i ⇔ wheel i + 1).
+  /// Wheels whose motor is believed failed (bit i ⇔ wheel i + 1).
   kinematics::WheelMask failed() const { return failed_; }
+  /// Wheels whose encoder is believed failed: measured by their motor instead.
+  kinematics::WheelMask encoder_failed() const { return encoder_failed_; }
+  /// The excitation amplitude [V] in use (tuning, raised for a noisy current sensor).
+  double excitation_v() const { return excitation_v_; }
   /// The wheel isolated as slipping, or −1.
   int slipping_wheel() const { return slipping_wheel_; }
   /// Residual threshold [m/s] derived from the encoder noise.
@@ -126,6 +147,8 @@ class Controller {
   Controller(const RobotModel& model, double period_s, const ControllerTuning& tuning, kinematics::Kinematics kinematics);
 
   void measure(const ControllerInput& input);
+  void check_encoders(const ControllerInput& input);
+  double dragged_speed(int wheel) const;
   void detect_failures(const ControllerInput& input);
   void detect_slip(const ControllerInput& input);
   void estimate(const ControllerInput& input);
@@ -150,14 +173,30 @@ class Controller {
   // Wheel loads [N] from (M g, −M h a_x, −M h a_y): the minimum-norm statics, as the field has them.
   kinematics::WheelFromBody load_distribution_;
 
+  double excitation_v_;
+  double excitation_gate_a_;       // |ΔV| / R below this says nothing (current-sensor noise)
+  double max_counts_per_s_;        // encoder plausibility: faster than any motor can turn a wheel
+
   // State.
   bool started_ = false;
-  std::uint64_t first_tick_ = 0;
-  std::array<std::array<std::int64_t, kMaxWheels>, 16> count_history_{};  // ring, ≥ speed window
+  std::uint64_t last_tick_ = 0;
+  double dt_s_ = 0.0;              // sim time since the last tick this firmware saw
+  bool consecutive_ = false;       // the last tick was the one before this one
+  // Encoder counts as the firmware trusts them (an implausible step replaced by the
+  // motor's estimate), and the tick of each, in a ring ≥ the speed window.
+  std::array<std::array<std::int64_t, kMaxWheels>, 16> count_history_{};
+  std::array<std::uint64_t, 16> tick_history_{};
   int history_size_ = 0;
   int history_head_ = 0;
-  kinematics::WheelVector wheel_speed_radps_;  // measured
+  std::array<std::int64_t, kMaxWheels> last_raw_count_{};
+  std::array<std::int64_t, kMaxWheels> trusted_count_{};
+  std::array<bool, kMaxWheels> implausible_{};  // this tick's count step was impossible
+  kinematics::WheelVector wheel_speed_radps_;  // measured (the motor's estimate for a failed encoder)
+  kinematics::WheelVector encoder_speed_radps_;  // the encoders' own, over the window
   kinematics::WheelVector rim_speed_mps_;
+  // The motor equation's wheel speed (V − R I) / k_e per tick (NaN: not known), in a ring.
+  std::array<std::array<double, kMaxWheels>, 16> motor_speed_history_{};
+  std::array<double, kMaxWheels> motor_speed_radps_{};  // its mean over the window (NaN: not known)
   kinematics::BodyVector velocity_estimate_ = kinematics::BodyVector::Zero();  // (vx, vy, Rω)
   kinematics::BodyVector reference_ = kinematics::BodyVector::Zero();           // ramped command
   kinematics::BodyVector integral_ = kinematics::BodyVector::Zero();
@@ -165,11 +204,26 @@ class Controller {
   // that really drove it (in realtime that can be a few ticks old).
   std::array<std::array<double, kMaxWheels>, 64> sent_voltages_v_{};
   std::array<std::uint64_t, 64> sent_ticks_{};
-  std::array<int, kMaxWheels> failure_evidence_{};
-  std::array<int, kMaxWheels> recovery_evidence_{};
+  std::array<double, kMaxWheels> last_applied_v_{};
+  std::array<double, kMaxWheels> last_current_a_{};
+  std::array<double, kMaxWheels> last_commanded_current_a_{};
+  bool last_applied_known_ = false;
+  std::array<double, kMaxWheels> failure_evidence_{};   // CUSUM of "the current does not follow"
+  std::array<double, kMaxWheels> recovery_evidence_{};  // CUSUM of "it follows" (while failed)
+  std::array<int, kMaxWheels> alive_ticks_{};           // ticks since the current last followed (0: this one)
+  std::array<int, kMaxWheels> locked_evidence_{};
+  std::array<int, kMaxWheels> locked_test_left_{};   // ticks of pulse still to give
+  std::array<bool, kMaxWheels> locked_test_turned_{};
+  std::array<double, kMaxWheels> locked_test_sign_{};
+  std::array<int, kMaxWheels> locked_retest_wait_{};
+  kinematics::WheelVector static_grip_current_a_;     // current for μ·Nᵢ (static loads)
+  std::array<int, kMaxWheels> encoder_evidence_{};
+  std::array<int, kMaxWheels> encoder_recovery_{};
   std::array<double, kMaxWheels> grip_scale_{};  // torque reduction on a slipping wheel
   std::array<double, kMaxWheels> isolation_score_{};  // smoothed, so one noisy tick cannot move the blame
   kinematics::WheelMask failed_;
+  kinematics::WheelMask encoder_failed_;
+  kinematics::WheelMask locked_;  // failed because locked: recovered only by turning again
   int slip_ticks_ = 0;
   int clear_ticks_ = 0;
   bool slip_detected_ = false;

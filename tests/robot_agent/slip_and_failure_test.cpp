@@ -137,7 +137,7 @@ TEST(MotorFailure, OpenMotorMidPathIsDetectedAndTheSquareIsFinished) {
   }
   std::printf("motor 2 opened at 4.000 s, reported failed at %.3f s\n", detected_s);
   ASSERT_GE(detected_s, 4.0);
-  EXPECT_LE(detected_s - 4.0, 0.200);
+  EXPECT_LE(detected_s - 4.0, 0.050);
   ASSERT_TRUE(scenario->finished());
   for (const auto& arrival : scenario->arrivals()) {
     std::printf("corner %d: %.1f mm, %.2f deg\n", arrival.leg + 1, arrival.position_error_m * 1000,
@@ -286,7 +286,7 @@ TEST(MotorFailure, RecoveringMotorIsFailedOnceAndRecoveredOnceWithoutFlapping) {
   EXPECT_EQ(history.to_failed, 1);
   EXPECT_EQ(history.to_ok_from_failed, 1);
   EXPECT_GT(recovered_s, 5.0);
-  EXPECT_LT(recovered_s, 8.0);
+  EXPECT_LT(recovered_s, 5.2);
   EXPECT_TRUE(scenario->finished());
 }
 

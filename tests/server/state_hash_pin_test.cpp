@@ -42,7 +42,7 @@ TEST(StateHashPin, SixAgainstSixWithAnOpenMotorAndNoisyLateVision) {
   options.match.vision_latency_frames = 2;
   options.faults = {"blue:2:motor1:open@3s", "yellow:1:motor3:weak=0.4@5s"};
   const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "8c1749c24e23e3b3");
+  EXPECT_EQ(summary.value("state_hash", ""), "718eb354c6f37e04");
   EXPECT_EQ(summary["score"].dump(), R"({"blue":2,"yellow":0})");
 }
 
@@ -57,7 +57,7 @@ TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
   options.control_period = ControlPeriod::from_seconds(0.002).value();
   options.faults = {"yellow:0:motor2:encoder_dead@2s"};
   const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "c67c74498a9a7f1f");
+  EXPECT_EQ(summary.value("state_hash", ""), "63e85a98939df839");
 }
 
 TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) {
@@ -68,7 +68,7 @@ TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) {
   ASSERT_TRUE(loop.ok()) << loop.error().message;
   loop.value().run(20.0);
   EXPECT_EQ(square->arrivals().size(), 4u) << "the square has four corners";
-  EXPECT_EQ(hex16(rig.value().world.state_hash()), "74f2f83e5ff20c13");
+  EXPECT_EQ(hex16(rig.value().world.state_hash()), "4bfb8c4adaed61ba");
 }
 
 }  // namespace

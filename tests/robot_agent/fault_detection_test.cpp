@@ -1,0 +1,258 @@
+// Fault detection as a robot team relies on it (issue #13): an open motor found within
+// 50 ms on 3, 4 and 5 wheels in any motion, a second failure on a standing robot, a
+// locked motor mid-drive, an encoder fault reported as such with its motor still driving,
+// a failed motor held at 0 V, and speeds measured over the ticks that really passed.
+// The firmware drives the Box2D world in-process through the server's tick loop.
+// bench/fault_campaign runs the same faults seeded at random, 360 of them, with 1080
+// healthy runs for false alarms.
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "field/world.hpp"
+#include "server/harness/rig.hpp"
+#include "server/runtime/scenario.hpp"
+#include "server/runtime/tick_loop.hpp"
+
+namespace omni::agent {
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180.0;
+// The issue's figures for an open motor: p99 ≤ 50 ms, max ≤ 100 ms. Each case here must
+// meet the p99 figure.
+constexpr double kOpenMotorBudgetS = 0.050;
+
+field::RobotSpec robot_with(int wheels) {
+  field::RobotSpec spec;
+  if (wheels == 3) {
+    spec.layout = kinematics::regular_layout(3, 30 * kDegree);
+    spec.layout.contact_radius_m = 0.075;
+  } else if (wheels == 5) {
+    spec.layout = kinematics::regular_layout(5, 18 * kDegree);
+  }
+  return spec;
+}
+
+server::AgentRig rig_for(const field::RobotSpec& robot, std::uint64_t seed = 1) {
+  server::RigOptions options;
+  options.seed = seed;
+  const server::RigRobot robots[] = {{robot, {0.0, 0.0, 0.4}, {}}};
+  Result<server::AgentRig> rig = server::make_agent_rig(robots, options);
+  EXPECT_TRUE(rig.ok()) << (rig.ok() ? "" : rig.error().message);
+  return std::move(rig).value();
+}
+
+proto::WheelHealth health(const server::TickLoop& loop, int wheel) {
+  const proto::AgentStatus& status = loop.outputs()[0].status();
+  return wheel < status.wheel_health_size() ? status.wheel_health(wheel) : proto::WHEEL_HEALTH_OK;
+}
+
+// Runs until `wheel` reports `wanted` or `limit_s` passes; returns the sim time it did (−1:
+// never). Fails the test if any other wheel reports failed or encoder-failed on the way.
+double run_until(server::TickLoop& loop, const field::World& world, int wheel, proto::WheelHealth wanted,
+                 double limit_s, int exempt = -1) {
+  while (world.time_s() < limit_s) {
+    loop.tick();
+    for (int w = 0; w < world.robot(0).wheel_count; ++w) {
+      const proto::WheelHealth h = health(loop, w);
+      if (w != wheel && w != exempt) {
+        EXPECT_TRUE(h == proto::WHEEL_HEALTH_OK || h == proto::WHEEL_HEALTH_SLIPPING)
+            << "wheel " << w + 1 << " reported " << proto::WheelHealth_Name(h) << " at " << world.time_s() << " s";
+      }
+    }
+    if (health(loop, wheel) == wanted) return world.time_s();
+  }
+  return -1.0;
+}
+
+struct Motion {
+  const char* name;
+  server::HighLevelCommand command;
+};
+const Motion kMotions[] = {
+    {"standing", {0.0, 0.0, 0.0, 0.0, false}},
+    {"cruising", {0.3, 1.2, 0.0, 0.0, false}},
+    {"turning", {0.0, 0.0, 4.0, 0.0, false}},
+    {"curving", {0.8, 0.0, -2.0, 0.0, false}},
+};
+
+class OpenMotor : public ::testing::TestWithParam<int> {};
+
+TEST_P(OpenMotor, EveryMotorOfTheLayoutIsFoundWithinFiftyMillisecondsInEveryMotion) {
+  const int wheels = GetParam();
+  double worst = 0.0;
+  for (const Motion& motion : kMotions) {
+    for (int wheel = 0; wheel < wheels; ++wheel) {
+      SCOPED_TRACE(std::string(motion.name) + ", motor " + std::to_string(wheel + 1));
+      server::AgentRig rig = rig_for(robot_with(wheels), 10 + static_cast<std::uint64_t>(wheel));
+      const double fault_s = 0.7;
+      ASSERT_TRUE(rig.world.schedule_fault(fault_s, {field::FaultKind::motor_open, 0, wheel}).ok());
+      server::ConstantScenario scenario(motion.command);
+      server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+      const double found_s = run_until(loop, rig.world, wheel, proto::WHEEL_HEALTH_FAILED, fault_s + 0.5);
+      ASSERT_GE(found_s, fault_s) << "never found, or reported before it happened";
+      EXPECT_LE(found_s - fault_s, kOpenMotorBudgetS);
+      worst = std::max(worst, found_s - fault_s);
+    }
+  }
+  std::printf("%d wheels: slowest open-motor detection %.0f ms\n", wheels, worst * 1000);
+}
+
+INSTANTIATE_TEST_SUITE_P(Layouts, OpenMotor, ::testing::Values(3, 4, 5),
+                         [](const ::testing::TestParamInfo<int>& p) { return std::to_string(p.param) + "wheels"; });
+
+TEST(OpenMotor, ASecondFailureOnAStandingRobotIsFoundToo) {
+  for (int wheels : {4, 5}) {
+    SCOPED_TRACE(std::to_string(wheels) + " wheels");
+    server::AgentRig rig = rig_for(robot_with(wheels));
+    ASSERT_TRUE(rig.world.schedule_fault(0.5, {field::FaultKind::motor_open, 0, 0}).ok());
+    ASSERT_TRUE(rig.world.schedule_fault(1.0, {field::FaultKind::motor_open, 0, 2}).ok());
+    server::ConstantScenario scenario({});
+    server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+    const double first = run_until(loop, rig.world, 0, proto::WHEEL_HEALTH_FAILED, 0.9, 2);
+    ASSERT_GE(first, 0.5);
+    EXPECT_LE(first - 0.5, kOpenMotorBudgetS);
+    const double second = run_until(loop, rig.world, 2, proto::WHEEL_HEALTH_FAILED, 1.5, 0);
+    ASSERT_GE(second, 1.0);
+    EXPECT_LE(second - 1.0, kOpenMotorBudgetS);
+    EXPECT_EQ(health(loop, 0), proto::WHEEL_HEALTH_FAILED) << "the first stays failed";
+  }
+}
+
+TEST(OpenMotor, AFailedMotorIsDrivenAtZeroVoltsOnAverageWhileTheRobotDrives) {
+  server::AgentRig rig = rig_for(field::RobotSpec{});
+  ASSERT_TRUE(rig.world.schedule_fault(0.5, {field::FaultKind::motor_open, 0, 1}).ok());
+  server::ConstantScenario scenario({0.0, 1.0, 0.0, 0.0, false});
+  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+  ASSERT_GE(run_until(loop, rig.world, 1, proto::WHEEL_HEALTH_FAILED, 1.0), 0.5);
+  // Over the next 0.3 s the wheel rolls at ≈ 1 m/s (its back-EMF would be volts), but its
+  // motor gets only the excitation: ± a fraction of a volt, averaging 0.
+  double sum = 0.0, largest = 0.0;
+  int ticks = 0;
+  while (rig.world.time_s() < 1.3) {
+    loop.tick();
+    const double v = loop.outputs()[0].voltage_v(1);
+    sum += v;
+    largest = std::max(largest, std::abs(v));
+    ++ticks;
+  }
+  const double rolling = std::abs(rig.world.robot(0).wheels[1].speed_radps) *
+                         rig.world.robot_spec(0).motor.back_emf_constant_v_s_per_rad * rig.world.robot_spec(0).motor.gear_ratio;
+  std::printf("failed motor: mean %.4f V, largest %.3f V; its back-EMF would be %.2f V\n", sum / ticks, largest, rolling);
+  EXPECT_GT(rolling, 1.0) << "the wheel should be rolling";
+  EXPECT_LT(std::abs(sum / ticks), 0.01);
+  EXPECT_LT(largest, 0.1 * rolling);
+}
+
+TEST(LockedMotor, AMotorThatLocksMidDriveIsFoundAndTheOthersStayHealthy) {
+  for (int wheels : {3, 4, 5}) {
+    SCOPED_TRACE(std::to_string(wheels) + " wheels");
+    server::AgentRig rig = rig_for(robot_with(wheels));
+    ASSERT_TRUE(rig.world.schedule_fault(0.8, {field::FaultKind::motor_locked, 0, 1}).ok());
+    server::ConstantScenario scenario({0.5, 1.0, 0.0, 0.0, false});
+    server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+    const double found_s = run_until(loop, rig.world, 1, proto::WHEEL_HEALTH_FAILED, 1.8);
+    ASSERT_GE(found_s, 0.8) << "a wheel that locks while the robot drives must be found";
+    std::printf("%d wheels: locked motor found after %.0f ms\n", wheels, (found_s - 0.8) * 1000);
+    EXPECT_LE(found_s - 0.8, 0.2);
+  }
+}
+
+TEST(EncoderFault, ADeadEncoderIsAnEncoderFaultItsMotorKeepsDrivingAndTheSquareIsFinished) {
+  server::AgentRig rig = rig_for(field::RobotSpec{});
+  ASSERT_TRUE(rig.world.schedule_fault(2.0, {field::FaultKind::encoder_dead, 0, 2}).ok());
+  auto square = server::WaypointScenario::square(rig.world);
+  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, *square, {}).value();
+  double reported_s = -1.0;
+  double fastest_estimate = 0.0;
+  double weakest_late_current = 1e9;
+  while (!square->finished() && rig.world.time_s() < 30.0) {
+    loop.tick();
+    const proto::AgentStatus& status = loop.outputs()[0].status();
+    EXPECT_NE(health(loop, 2), proto::WHEEL_HEALTH_FAILED) << "the motor is fine; only its encoder died";
+    if (reported_s < 0 && health(loop, 2) == proto::WHEEL_HEALTH_ENCODER_FAILED) reported_s = rig.world.time_s();
+    fastest_estimate = std::max(fastest_estimate, std::hypot(status.estimated_vx_mps(), status.estimated_vy_mps()));
+    if (rig.world.time_s() > 3.0 && std::hypot(rig.world.robot(0).velocity_field.x, rig.world.robot(0).velocity_field.y) > 0.8) {
+      weakest_late_current = std::min(weakest_late_current, std::abs(rig.world.robot(0).wheels[2].current_a));
+    }
+  }
+  std::printf("dead encoder at 2.000 s reported at %.3f s; fastest speed estimate %.2f m/s\n", reported_s, fastest_estimate);
+  ASSERT_GE(reported_s, 2.0);
+  EXPECT_LE(reported_s - 2.0, 0.1);
+  EXPECT_EQ(health(loop, 2), proto::WHEEL_HEALTH_ENCODER_FAILED) << "a dead encoder stays dead";
+  EXPECT_LT(fastest_estimate, 1.5) << "the count jump must not become a speed spike (the square is driven at 1 m/s)";
+  ASSERT_TRUE(square->finished());
+  for (const auto& arrival : square->arrivals()) {
+    std::printf("corner %d: %.1f mm\n", arrival.leg + 1, arrival.position_error_m * 1000);
+    EXPECT_LT(arrival.position_error_m, 0.05) << "corner " << arrival.leg + 1;
+  }
+}
+
+TEST(EncoderFault, AStuckEncoderOnAThreeWheelRobotIsAnEncoderFault) {
+  server::AgentRig rig = rig_for(robot_with(3));
+  ASSERT_TRUE(rig.world.schedule_fault(0.6, {field::FaultKind::encoder_stuck, 0, 0}).ok());
+  server::ConstantScenario scenario({0.0, 1.0, 1.0, 0.0, false});
+  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+  const double found_s = run_until(loop, rig.world, 0, proto::WHEEL_HEALTH_ENCODER_FAILED, 1.2);
+  ASSERT_GE(found_s, 0.6);
+  EXPECT_LE(found_s - 0.6, 0.05);
+}
+
+// Forwards to another link, but loses a share of the control ticks at random: the tick
+// never reaches the agent and no answer comes back (the world keeps the last voltages).
+class LossyLink final : public server::AgentLink {
+ public:
+  LossyLink(server::AgentLink& inner, double loss, std::uint64_t seed) : inner_(inner), loss_(loss), random_(seed) {}
+  void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
+                std::span<bool> received) override {
+    if (std::uniform_real_distribution<double>(0.0, 1.0)(random_) < loss_) {
+      for (bool& r : received) r = false;
+      ++lost_;
+      return;
+    }
+    inner_.exchange(ticks, outputs, received);
+  }
+  int lost() const { return lost_; }
+
+ private:
+  server::AgentLink& inner_;
+  double loss_;
+  std::mt19937_64 random_;
+  int lost_ = 0;
+};
+
+TEST(LostTicks, WithOneTickInFiveLostNoMotorFailsAndTheSpeedEstimateStaysWithinFivePercent) {
+  server::AgentRig rig = rig_for(field::RobotSpec{});
+  LossyLink lossy(rig.link, 0.2, 99);
+  server::ConstantScenario scenario({0.0, 1.0, 0.0, 0.0, false});
+  server::TickLoop loop = server::TickLoop::create(rig.world, lossy, scenario, {}).value();
+  double worst_error = 0.0;
+  int samples = 0;
+  while (rig.world.time_s() < 2.5) {
+    loop.tick();
+    for (int w = 0; w < 4; ++w) EXPECT_NE(health(loop, w), proto::WHEEL_HEALTH_FAILED) << "wheel " << w + 1;
+    const field::RobotState& truth = rig.world.robot(0);
+    const double speed = std::hypot(truth.velocity_robot.x, truth.velocity_robot.y);
+    if (rig.world.time_s() > 1.0 && speed > 0.5) {
+      const proto::AgentStatus& status = loop.outputs()[0].status();
+      const double estimate = std::hypot(status.estimated_vx_mps(), status.estimated_vy_mps());
+      worst_error = std::max(worst_error, std::abs(estimate - speed) / speed);
+      ++samples;
+    }
+  }
+  std::printf("%d of %llu ticks lost; worst speed-estimate error %.1f %% over %d ticks\n", lossy.lost(),
+              static_cast<unsigned long long>(loop.control_tick()), worst_error * 100, samples);
+  EXPECT_GT(lossy.lost(), 400);
+  ASSERT_GT(samples, 500);
+  EXPECT_LE(worst_error, 0.05);
+  const double speed = std::hypot(rig.world.robot(0).velocity_robot.x, rig.world.robot(0).velocity_robot.y);
+  EXPECT_NEAR(speed, 1.0, 0.05) << "the robot drives as commanded";
+}
+
+}  // namespace
+}  // namespace omni::agent
