@@ -104,6 +104,7 @@ struct World::Impl {
     detail::ChassisVelocity previous_velocity_robot{};
     std::int64_t kicker_ready_tick = 0;
     double front_half_width_m = 0.0;
+    std::int64_t last_command_tick = -1;  // −1: never commanded
   };
   struct ScheduledFault {
     std::int64_t tick;
@@ -138,6 +139,7 @@ struct World::Impl {
   void build_ball();
   void build_robot(const RobotSetup& setup, int index);
   void apply_due_faults();
+  void time_out_silent_drivers();
   void apply_fault_now(const Fault& fault);
   Status check(const Fault& fault) const;
   void drive_robot(Robot& robot, double h);
@@ -159,6 +161,9 @@ Status WorldSpec::validate() const {
   }
   if (velocity_iterations < 1 || position_iterations < 1 || traction_iterations < 1) {
     return Error{"world spec: iteration counts must be >= 1"};
+  }
+  if (!std::isfinite(motor_timeout_s) || motor_timeout_s < step_s || motor_timeout_s > 10.0) {
+    return Error{"world spec: motor_timeout_s = " + number_text(motor_timeout_s) + ", must be in [step_s, 10] s"};
   }
   for (std::size_t i = 0; i < robots.size(); ++i) {
     if (Status s = robots[i].spec.validate(); !s) {
@@ -332,6 +337,8 @@ Status World::set_command(int robot, const RobotCommand& command) {
     return Error{"command for robot " + std::to_string(robot) + ": kick speed must be finite and >= 0"};
   }
   r.command = command;
+  r.last_command_tick = impl_->tick;
+  r.state.motors_timed_out = false;
   // The driver's PWM: ±supply at most, in whole duty steps.
   for (int i = 0; i < r.drive.wheel_count; ++i) {
     double& v = r.command.voltages_v[static_cast<std::size_t>(i)];
@@ -459,6 +466,22 @@ void World::place_ball(Vec2 position, Vec2 velocity, bool rolling) {
 }
 
 // ---- the step ----------------------------------------------------------------------
+
+void World::Impl::time_out_silent_drivers() {
+  // Whole steps, so the cut comes at the same step on every machine.
+  const auto timeout_steps = static_cast<std::int64_t>(std::llround(spec.motor_timeout_s / spec.step_s));
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    Robot& r = robots[i];
+    if (r.last_command_tick < 0 || r.state.motors_timed_out || tick - r.last_command_tick < timeout_steps) continue;
+    r.state.motors_timed_out = true;
+    r.command = RobotCommand{};
+    FieldEvent event;
+    event.kind = FieldEvent::Kind::motor_timeout;
+    event.tick = tick;
+    event.robot = static_cast<int>(i);
+    events.push_back(event);
+  }
+}
 
 void World::Impl::apply_due_faults() {
   std::size_t done = 0;
@@ -645,6 +668,7 @@ void World::step() {
   const double h = w.spec.step_s;
   w.events.clear();
   w.apply_due_faults();
+  w.time_out_silent_drivers();
   for (Impl::Robot& robot : w.robots) {
     if (robot.state.present) w.drive_robot(robot, h);
   }

@@ -44,6 +44,10 @@ struct WorldSpec {
   int velocity_iterations = 8;    ///< Box2D's contact solver, Step(h, 8, 3)
   int position_iterations = 3;
   int traction_iterations = 2;    ///< rounds of the wheel traction solve (rollers, then drives)
+  /// The motor drivers' command timeout [s of sim time]: a robot whose last command is
+  /// older than this has its motors cut to 0 V (and its kicker and dribbler off), as a
+  /// real driver does when its firmware falls silent. Reported as a motor_timeout event.
+  double motor_timeout_s = 0.05;
   std::uint64_t seed = 1;         ///< sensor noise; one stream per robot derived from it
   Status validate() const;
 };
@@ -77,6 +81,7 @@ struct RobotState {
   int wheel_count = 0;
   std::array<WheelState, kMaxWheels> wheels{};
   bool ball_in_dribbler = false;
+  bool motors_timed_out = false;  ///< no command for motor_timeout_s: the drivers hold 0 V
 };
 
 /// What a real robot can measure of itself, from the model with seeded noise.
@@ -98,7 +103,8 @@ struct BallState {
 
 /// Things that happened during one step, in order.
 struct FieldEvent {
-  enum class Kind : std::uint8_t { kick, fault_applied };
+  /// motor_timeout: a robot's drivers cut its motors (no command for motor_timeout_s).
+  enum class Kind : std::uint8_t { kick, fault_applied, motor_timeout };
   Kind kind = Kind::kick;
   std::int64_t tick = 0;
   int robot = -1;
@@ -116,8 +122,8 @@ class World {
   World& operator=(World&&) noexcept;
   ~World();
 
-  /// Sets robot's command for the following steps. Errors (command ignored): robot index
-  /// out of range, or a non-finite value. Tick-safe.
+  /// Sets robot's command for the following steps (and restarts its drivers' timeout).
+  /// Errors (command ignored): robot index out of range, or a non-finite value. Tick-safe.
   Status set_command(int robot, const RobotCommand& command);
 
   /// Advances by one fixed step: due faults → wheel model → ball → Box2D → kicks → sensors.

@@ -102,7 +102,7 @@ void print_series(const replay::RobotSeries& s, bool csv) {
   }
   for (int w = 1; w <= wheels; ++w) std::printf("  | wheel %d: rad/s      V      A", w);
   std::printf("\n");
-  static const char* wheel_health[] = {"", " slip", " FAIL"};
+  static const char* wheel_health[] = {"", " slip", " FAIL", " ENC"};
   for (const replay::RobotSample& sample : s.samples) {
     const replay::RobotFrame& r = sample.robot;
     std::printf("  %8.3f  %7.3f %7.3f %7.3f", sample.time_s, r.x_m, r.y_m, r.orientation_rad);
@@ -114,7 +114,7 @@ void print_series(const replay::RobotSeries& s, bool csv) {
       const auto k = static_cast<std::size_t>(w);
       const int h = r.wheel_health[k];
       std::printf("  | %14.2f %6.2f %6.2f%s", r.wheel_speed_radps[k], r.voltage_v[k], r.current_a[k],
-                  h >= 0 && h <= 2 ? wheel_health[h] : " ?");
+                  h >= 0 && h <= 3 ? wheel_health[h] : " ?");
     }
     std::printf("\n");
   }

@@ -368,7 +368,11 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
   const proto::PhysicsConfig& physics = e.physics();
   check.non_negative({{"physics"}, {"floor_friction"}}, physics.floor_friction());
   check.non_negative({{"physics"}, {"roller_friction"}}, physics.roller_friction());
+  if (!std::isfinite(physics.motor_timeout_ms()) || physics.motor_timeout_ms() < 1.0 || physics.motor_timeout_ms() > 10000.0) {
+    check.fail({{"physics"}, {"motor_timeout_ms"}}, number_text(physics.motor_timeout_ms()) + " must be 1 … 10000 ms");
+  }
   if (!check.ok()) return failed();
+  o.motor_timeout_s = physics.motor_timeout_ms() / 1000.0;
   const proto::BallConfig& b = physics.ball();
   o.ball.radius_m = b.radius_m();
   o.ball.mass_kg = b.mass_kg();
@@ -568,6 +572,7 @@ proto::MatchConfig match_config_of(const MatchRunOptions& o) {
   const field::RobotSpec first = match_robot(o, TeamColor::blue, 0);
   physics.set_floor_friction(first.drive_friction);
   physics.set_roller_friction(first.roller_friction);
+  physics.set_motor_timeout_ms(o.motor_timeout_s * 1000.0);
   proto::BallConfig& ball = *physics.mutable_ball();
   ball.set_radius_m(o.ball.radius_m);
   ball.set_mass_kg(o.ball.mass_kg);

@@ -113,6 +113,7 @@ field::WorldSpec match_world(const MatchRunOptions& options) {
   field::WorldSpec spec = match_world(per_team, options.division_a, options.match.seed);
   spec.field = match_field(options);
   spec.ball = options.ball;
+  spec.motor_timeout_s = options.motor_timeout_s;
   for (int i = 0; i < 2 * per_team; ++i) {
     field::RobotSetup& robot = spec.robots[static_cast<std::size_t>(i)];
     robot.spec = match_robot(options, i < per_team ? TeamColor::blue : TeamColor::yellow, i % per_team);

@@ -27,6 +27,7 @@ struct MatchRunOptions {
   std::vector<field::RobotSpec> blue_robots;
   std::vector<field::RobotSpec> yellow_robots;
   std::vector<field::FloorPatch> floor_patches;  ///< field frame; grip friction_scale × the carpet's
+  double motor_timeout_s = 0.05;  ///< the world's motor drivers cut a silent robot's motors after this (sim time)
   /// The clock and how a lockstep tick waits for its answers (a missed answer waits
   /// deadline_s; max_consecutive_missed in a row: unresponsive).
   ClockPolicy clock;

@@ -85,6 +85,17 @@ void MatchRecorder::after_tick(const TickRecord& record, const field::World& wor
     block_.add_answer(r, duties_, out.kick_speed_mps(), out.dribbler_on(), lag, out.status(),
                       record.fates[i] == OutputFate::refused);
   }
+  for (const field::FieldEvent& f : record.field_events) {
+    if (f.kind != field::FieldEvent::Kind::motor_timeout) continue;
+    proto::log::Event e;  // rare: a silent agent, not every tick
+    e.set_tick(tick);
+    e.set_time_s(control_period_.time_at(tick + 1));
+    e.set_kind(to_string(EventKind::motor_timeout));
+    e.set_team(to_string(match_.team_of(f.robot)));
+    e.set_robot(match_.number_of(f.robot));
+    e.set_detail("no fresh command within the motor drivers' timeout: motors cut to 0 V");
+    pending_events_.push_back(std::move(e));
+  }
 }
 
 void MatchRecorder::end_missed_run(int robot, const char* until) {

@@ -132,7 +132,8 @@ nlohmann::json robot_summary(const Match& match, const TickLoop& loop, const Age
                           {"omnidirectional", record.omnidirectional},
                           {"max_commanded_speed_mps_since_change", record.max_commanded_speed_mps_since_change},
                           {"answered", loop.stats()[k].answered},
-                          {"missing", loop.stats()[k].missing}};
+                          {"missing", loop.stats()[k].missing},
+                          {"motor_timeouts", loop.stats()[k].motor_timeouts}};
   if (hub != nullptr) {
     robot["packets"] = robot_link_report(hub->robot_counters()[k]);
     robot["taken_out"] = hub->given_up()[k];

@@ -18,7 +18,10 @@ nlohmann::json wheel_health(const proto::AgentStatus& status) {
   nlohmann::json list = nlohmann::json::array();
   for (int w = 0; w < status.wheel_health_size(); ++w) {
     const auto h = status.wheel_health(w);
-    list.push_back(h == proto::WHEEL_HEALTH_OK ? "ok" : h == proto::WHEEL_HEALTH_SLIPPING ? "slipping" : "failed");
+    list.push_back(h == proto::WHEEL_HEALTH_OK         ? "ok"
+                   : h == proto::WHEEL_HEALTH_SLIPPING ? "slipping"
+                   : h == proto::WHEEL_HEALTH_ENCODER_FAILED ? "encoder_failed"
+                                                             : "failed");
   }
   return list;
 }
@@ -83,6 +86,7 @@ Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const vol
     // Realtime never waits, so the hub counts no deadline misses: the loop's ticks without
     // a fresh answer are the misses.
     if (!options.hub.clock.waits_for_answers()) entry["missing"] = loop.stats()[i].missing;
+    entry["motor_timeouts"] = loop.stats()[i].motor_timeouts;
     robot_list.push_back(entry);
   }
   summary["robots"] = robot_list;

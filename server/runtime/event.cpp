@@ -19,6 +19,7 @@ const char* to_string(EventKind kind) {
     case EventKind::link_given_up: return "link_given_up";
     case EventKind::link_restored: return "link_restored";
     case EventKind::lost_packets: return "lost_packets";
+    case EventKind::motor_timeout: return "motor_timeout";
   }
   return "unknown";
 }

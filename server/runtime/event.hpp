@@ -26,6 +26,7 @@ enum class EventKind : std::uint8_t {
   link_given_up,   ///< the link stopped waiting for an agent (detail: why)
   link_restored,   ///< a fresh agent registered for a robot the link had given up on
   lost_packets,    ///< a run of control ticks without an answer
+  motor_timeout,   ///< the robot's motor drivers cut its motors: no fresh command within their timeout
 };
 
 /// The kind's name as the log and the summaries write it ("kickoff", "ball_out", …).

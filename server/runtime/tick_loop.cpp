@@ -37,6 +37,7 @@ TickLoop::TickLoop(field::World& world, AgentLink& link, Scenario& scenario, con
   last_answer_time_s_.assign(robots, 0.0);
   consecutive_missed_.assign(robots, 0);
   requests_ = std::make_unique<Requests>(world, link);
+  field_events_.reserve(64 + 4 * robots * static_cast<std::size_t>(steps_per_tick));
 }
 
 bool TickLoop::halted() const {
@@ -131,8 +132,18 @@ void TickLoop::tick() {
       fates_[i] = OutputFate::refused;
     }
   }
-  // Step.
-  for (int s = 0; s < steps_per_tick_; ++s) world_.step();
+  // Step, keeping what happened in every step.
+  field_events_.clear();
+  for (int s = 0; s < steps_per_tick_; ++s) {
+    world_.step();
+    for (const field::FieldEvent& e : world_.events()) {
+      field_events_.push_back(e);
+      if (e.kind == field::FieldEvent::Kind::motor_timeout && e.robot >= 0 && e.robot < robots) {
+        ++stats_[static_cast<std::size_t>(e.robot)].motor_timeouts;
+      }
+    }
+  }
+  record.field_events = field_events_;
   for (TickObserver* observer : observers_) observer->after_tick(record, world_);
   ++tick_;
 }

@@ -28,6 +28,7 @@ struct TickLoopConfig {
 struct LinkStats {
   std::uint64_t answered = 0;  ///< ticks answered in time
   std::uint64_t missing = 0;   ///< ticks with no answer in time (the last voltages stay)
+  std::uint64_t motor_timeouts = 0;  ///< times the world's drivers cut the motors (no command for their timeout)
 };
 
 class TickLoop {
@@ -78,6 +79,7 @@ class TickLoop {
   std::span<const std::string> given_up_;  // the link's, as read at the last vision tick
   std::unique_ptr<Requests> requests_;  // points at world_ and link_: stable across moves
   std::vector<TickObserver*> observers_;
+  std::vector<field::FieldEvent> field_events_;  // of this tick's steps (storage reused)
 };
 
 }  // namespace omni::server

@@ -94,6 +94,7 @@ struct TickRecord {
   std::span<const std::string> link_given_up;  ///< per robot, why the link gave up on it ("": it did not), as read at the last vision tick; may be empty
   std::span<const Placement> placements;      ///< requested at this tick (vision ticks)
   std::span<const MatchEvent> events;         ///< reported at this tick (vision ticks)
+  std::span<const field::FieldEvent> field_events;  ///< of this tick's physics steps (after_tick only): kicks, faults, motor timeouts
 };
 
 /// Reads the record; registered with TickLoop::observe. Observers must not change the world.

@@ -176,7 +176,7 @@ TEST(Kicker, KickWithoutBallContactDoesNothing) {
   ASSERT_TRUE(world.set_command(0, command).ok());
   for (int step = 0; step < 100; ++step) {
     world.step();
-    EXPECT_TRUE(world.events().empty());
+    for (const FieldEvent& e : world.events()) EXPECT_NE(e.kind, FieldEvent::Kind::kick) << "at step " << step;
   }
   EXPECT_LT(norm(world.ball().velocity_field), 1e-6);
   // Ball behind the robot, touching its back: no kick either.

@@ -307,8 +307,10 @@ TEST(NormalLoads, AccelerationShiftsLoadToTheRear) {
   const kinematics::Kinematics k = kinematics::Kinematics::create(spec.layout).value();
   World world = make_world(single_robot(spec, {-3.0, 0.0, 0.0}));
   const double front_static = [&] { world.step(); return world.robot(0).wheels[0].normal_load_n; }();
-  ASSERT_TRUE(world.set_command(0, forward_voltages(k, 2.0)).ok());
-  for (int step = 0; step < 60; ++step) world.step();
+  for (int step = 0; step < 60; ++step) {
+    ASSERT_TRUE(world.set_command(0, forward_voltages(k, 2.0)).ok());  // fresh, as firmware sends it
+    world.step();
+  }
   // Accelerating forward (+y in R): front wheels 1, 2 lose load, rear wheels 3, 4 gain it.
   EXPECT_LT(world.robot(0).wheels[0].normal_load_n, front_static - 0.2);
 }

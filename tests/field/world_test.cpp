@@ -92,6 +92,52 @@ TEST(Faults, ScheduledFaultTakesEffectAtItsTimeAndIsReported) {
   EXPECT_FALSE(world.robot(0).wheels[2].faults.any());
 }
 
+// A real motor driver stops when its firmware falls silent: after motor_timeout_s without a
+// command the world cuts the robot's motors to 0 V, once, and says so; a command revives them.
+TEST(MotorTimeout, ASilentRobotsMotorsAreCutAfterTheTimeoutAndACommandRevivesThem) {
+  WorldSpec spec = testing::single_robot();
+  spec.motor_timeout_s = 0.05;
+  World world = make_world(spec);
+  RobotCommand drive;
+  for (int i = 0; i < world.robot(0).wheel_count; ++i) drive.voltages_v[static_cast<std::size_t>(i)] = i % 2 ? 8.0 : -8.0;
+  ASSERT_TRUE(world.set_command(0, drive).ok());
+  const auto timeout_steps = static_cast<int>(std::lround(spec.motor_timeout_s / spec.step_s));
+  int events = 0;
+  int cut_at = -1;
+  for (int step = 0; step < 3 * timeout_steps; ++step) {
+    world.step();
+    for (const FieldEvent& e : world.events()) {
+      if (e.kind != FieldEvent::Kind::motor_timeout) continue;
+      ++events;
+      EXPECT_EQ(e.robot, 0);
+      if (cut_at < 0) cut_at = step;
+    }
+  }
+  EXPECT_EQ(events, 1) << "reported once per silence";
+  EXPECT_EQ(cut_at, timeout_steps);
+  EXPECT_TRUE(world.robot(0).motors_timed_out);
+  for (int i = 0; i < world.robot(0).wheel_count; ++i) {
+    EXPECT_EQ(world.robot(0).wheels[static_cast<std::size_t>(i)].voltage_v, 0.0) << "wheel " << i + 1;
+  }
+  ASSERT_TRUE(world.set_command(0, drive).ok());
+  EXPECT_FALSE(world.robot(0).motors_timed_out);
+  world.step();
+  EXPECT_NE(world.robot(0).wheels[0].voltage_v, 0.0);
+}
+
+TEST(MotorTimeout, AStoppedDriverStopsTheRobotInsteadOfLettingItDriveOn) {
+  World world = make_world(testing::single_robot());
+  RobotCommand drive;
+  // The same voltage on every wheel turns the robot on the spot: it keeps spinning while
+  // the voltages hold, and stops once they are cut.
+  for (int i = 0; i < world.robot(0).wheel_count; ++i) drive.voltages_v[static_cast<std::size_t>(i)] = 6.0;
+  ASSERT_TRUE(world.set_command(0, drive).ok());
+  for (int step = 0; step < 40; ++step) world.step();
+  EXPECT_GT(std::abs(world.robot(0).omega_radps), 1.0) << "spinning while the command is fresh";
+  for (int step = 0; step < 1000; ++step) world.step();
+  EXPECT_LT(std::abs(world.robot(0).omega_radps), 0.05) << "a second after the last command";
+}
+
 TEST(Faults, BadFaultsAreRejectedWithReasons) {
   World world = make_world(testing::single_robot());
   EXPECT_THAT(world.apply_fault({FaultKind::motor_open, 3, 0}).error().message, HasSubstr("no robot 3"));
@@ -214,6 +260,11 @@ TEST(Specs, InvalidSpecsAreRejectedWithClearErrors) {
   spec = {};
   spec.ball.wall_restitution = 1.5;
   EXPECT_THAT(error_of(spec), HasSubstr("at most 1"));
+  spec = {};
+  spec.motor_timeout_s = 0.0;
+  EXPECT_THAT(error_of(spec), HasSubstr("motor_timeout_s = 0, must be in [step_s, 10] s"));
+  spec.motor_timeout_s = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THAT(error_of(spec), HasSubstr("motor_timeout_s = nan"));
   spec = testing::single_robot();
   spec.robots[0].pose_field.x_m = std::numeric_limits<double>::infinity();
   EXPECT_THAT(error_of(spec), HasSubstr("robot 0: starting pose"));

@@ -537,6 +537,47 @@ TEST(MatchLog, RunsOfMissedAnswersBecomeLostPacketEvents) {
   std::remove(path.c_str());
 }
 
+TEST(MatchLog, AMotorTimeoutInTheWorldBecomesAnEventNamingTheRobot) {
+  server::MatchRunOptions options;
+  options.match.robots_per_team = 1;
+  options.inproc_agents = true;
+  Result<server::MatchSetup> setup = server::setup_match(options);
+  ASSERT_TRUE(setup.ok());
+  const std::string path = temp_path("timeout.omlog");
+  auto writer = LogWriter::open(path, server::make_log_header(options, setup.value(), 1.0 / 60));
+  ASSERT_TRUE(writer.ok());
+  auto recorder = server::MatchRecorder::create(*writer.value(), *setup.value().world, *setup.value().match, {},
+                                                options.control_period);
+  ASSERT_TRUE(recorder.ok());
+  std::vector<proto::WheelOutput> outputs(2);
+  server::OutputFate fates[2] = {server::OutputFate::answered, server::OutputFate::answered};
+  field::FieldEvent timeout;
+  timeout.kind = field::FieldEvent::Kind::motor_timeout;
+  timeout.robot = 1;  // yellow 0
+  for (int t = 0; t < 5; ++t) {
+    for (auto& out : outputs) out.set_tick(static_cast<std::uint64_t>(t));
+    server::TickRecord record;
+    record.tick = static_cast<std::uint64_t>(t);
+    record.outputs = outputs;
+    record.fates = fates;
+    if (t == 3) record.field_events = std::span<const field::FieldEvent>(&timeout, 1);
+    recorder.value()->after_tick(record, *setup.value().world);
+  }
+  ASSERT_TRUE(recorder.value()->finish("test").ok());
+  Result<Recording> recording = read_recording(path, {}, KeepFrames::yes);
+  ASSERT_TRUE(recording.ok());
+  std::vector<proto::log::Event> timeouts;
+  for (const proto::log::Event& e : recording.value().events) {
+    if (e.kind() == "motor_timeout") timeouts.push_back(e);
+  }
+  ASSERT_EQ(timeouts.size(), 1u);
+  EXPECT_EQ(timeouts[0].team(), "yellow");
+  EXPECT_EQ(timeouts[0].robot(), 0);
+  EXPECT_EQ(timeouts[0].tick(), 3u);
+  EXPECT_THAT(timeouts[0].detail(), HasSubstr("motors cut to 0 V"));
+  std::remove(path.c_str());
+}
+
 TEST(MatchLog, ALogThatCannotBeCreatedStopsTheMatchBeforeItStarts) {
   server::MatchRunOptions options;
   options.match.robots_per_team = 1;

@@ -169,6 +169,7 @@ TEST(MatchConfig, EachConfigurationThatCannotBeMetIsOneLineNamingFileLineFieldAn
        "bad.txtpb:3:", "faults[0]", "blue 0 has 3 motors"},
       {"robots_per_team: 1\nblue {\n  robots { }\n  robots { }\n}\n", "bad.txtpb:4:", "blue.robots[1]", "2 robots listed"},
       {"physics { floor_friction: -0.1 }\n", "bad.txtpb:1:", "physics.floor_friction", "-0.1"},
+      {"physics {\n  motor_timeout_ms: 0\n}\n", "bad.txtpb:2:", "physics.motor_timeout_ms", "0 must be 1"},
       {"field { division: \"c\" }\n", "bad.txtpb:1:", "field.division", "'c'"},
       {"agents: \"inproc\"\nclock { clock: \"realtime\" }\n", "bad.txtpb:1:", "agents", "lockstep only"},
   };

@@ -28,7 +28,7 @@ class ScriptedLink final : public AgentLink {
     const std::uint64_t tick = ticks[0].tick();
     for (int r = 0; r < kRobots; ++r) {
       const auto i = static_cast<std::size_t>(r);
-      if (r == 2) continue;
+      if (r == 2 || (r == 0 && tick >= robot0_silent_from)) continue;
       proto::WheelOutput& out = outputs[i];
       out.clear_voltage_v();
       for (int w = 0; w < ticks[i].encoder_counts_size(); ++w) {
@@ -49,6 +49,7 @@ class ScriptedLink final : public AgentLink {
   }
 
   bool refuse_upstream = false;
+  std::uint64_t robot0_silent_from = std::numeric_limits<std::uint64_t>::max();
   int exchanges = 0;
   int idles = 0;
   std::vector<int> released;
@@ -96,6 +97,9 @@ class Watcher final : public TickObserver {
     after_ticks.push_back(record.tick);
     last_fates.assign(record.fates.begin(), record.fates.end());
     sim_time_after = world.time_s();
+    for (const field::FieldEvent& e : record.field_events) {
+      if (e.kind == field::FieldEvent::Kind::motor_timeout) motor_timeouts.push_back({record.tick, e.robot});
+    }
     if (halt_at >= 0 && record.tick == static_cast<std::uint64_t>(halt_at)) halt = true;
   }
   bool halted() const override { return halt; }
@@ -104,6 +108,7 @@ class Watcher final : public TickObserver {
   std::vector<std::uint64_t> after_ticks;
   std::vector<Placement> placements;
   std::vector<OutputFate> last_fates;
+  std::vector<std::pair<std::uint64_t, int>> motor_timeouts;  // (tick, robot)
   field::Vec2 ball_at_vision{};
   field::Pose robot1_at_vision{};
   double sim_time_after = 0.0;
@@ -135,6 +140,27 @@ TEST(TickLoop, DecidesEachAnswersFateOnceAndAppliesOnlyWhatItAccepts) {
   EXPECT_EQ(loop.stats()[0].answered, 2u);
   EXPECT_EQ(loop.stats()[2].missing, 2u);
   EXPECT_EQ(loop.stats()[1].answered, 2u) << "a refused answer still arrived";
+}
+
+TEST(TickLoop, ARobotWhoseAgentFallsSilentHasItsMotorsCutByTheWorldAndTheRecordSaysSo) {
+  Rig rig;
+  rig.link.robot0_silent_from = 100;
+  TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
+  loop.observe(rig.watcher);
+  const field::WorldSpec spec = match_world(kRobots / 2, false, 1);
+  const auto timeout_ticks = static_cast<std::uint64_t>(std::lround(spec.motor_timeout_s / loop.config().control_period.seconds()));
+  for (std::uint64_t t = 0; t < 100 + timeout_ticks - 3; ++t) loop.tick();
+  EXPECT_NEAR(rig.world.robot(0).wheels[0].voltage_v, 1.0, 0.1) << "the drivers hold the last voltages until the timeout";
+  for (std::uint64_t t = 0; t < 2 * timeout_ticks; ++t) loop.tick();
+  EXPECT_EQ(loop.stats()[0].motor_timeouts, 1u);
+  ASSERT_FALSE(rig.watcher.motor_timeouts.empty());
+  // Robot 2 never answered and so was never commanded: nothing to cut.
+  ASSERT_EQ(rig.watcher.motor_timeouts.size(), 1u);
+  EXPECT_EQ(rig.watcher.motor_timeouts[0].second, 0);
+  // Its last command was applied at tick 99 and drove the step that followed.
+  EXPECT_NEAR(static_cast<double>(rig.watcher.motor_timeouts[0].first), 99.0 + static_cast<double>(timeout_ticks), 1.0);
+  EXPECT_EQ(rig.world.robot(0).wheels[0].voltage_v, 0.0);
+  EXPECT_TRUE(rig.world.robot(0).motors_timed_out);
 }
 
 TEST(TickLoop, AnAnswerTheLinkMarksRefusedNeverDrivesTheMotors) {
