@@ -5,6 +5,7 @@
 #include <numbers>
 #include <string>
 
+#include <Eigen/Geometry>
 #include <Eigen/SVD>
 
 #include "core/checks.hpp"
@@ -357,6 +358,36 @@ void Controller::detect_failures(const ControllerInput& input) {
   last_applied_known_ = known;
 }
 
+void Controller::even_out(kinematics::WheelVector& forces, const kinematics::WheelVector& limits) const {
+  // Minimises max |fᵢ + (K t)ᵢ| / Lᵢ over t: convex and piecewise linear in each kernel
+  // coordinate, so a golden-section search per coordinate, two rounds, finds it.
+  const kinematics::WheelBasis& kernel = kinematics_.force_kernel();
+  auto worst = [&](const kinematics::WheelVector& f) {
+    double w = 0.0;
+    for (int i = 0; i < n_; ++i) w = std::max(w, std::abs(f(i)) / limits(i));
+    return w;
+  };
+  const double span = forces.cwiseAbs().sum() + 1e-9;
+  constexpr double kGolden = 0.6180339887498949;
+  for (int round = 0; round < 2; ++round) {
+    for (int c = 0; c < kernel.cols(); ++c) {
+      const double reach = span / std::max(kernel.col(c).cwiseAbs().maxCoeff(), 1e-9);
+      double lo = -reach, hi = reach;
+      double a = hi - kGolden * (hi - lo), b = lo + kGolden * (hi - lo);
+      double fa = worst(forces + a * kernel.col(c)), fb = worst(forces + b * kernel.col(c));
+      for (int k = 0; k < 40; ++k) {
+        if (fa < fb) {
+          hi = b; b = a; fb = fa; a = hi - kGolden * (hi - lo); fa = worst(forces + a * kernel.col(c));
+        } else {
+          lo = a; a = b; fa = fb; b = lo + kGolden * (hi - lo); fb = worst(forces + b * kernel.col(c));
+        }
+      }
+      const double t = 0.5 * (lo + hi);
+      if (worst(forces + t * kernel.col(c)) < worst(forces)) forces += t * kernel.col(c);
+    }
+  }
+}
+
 double Controller::dragged_speed(int wheel) const {
   // The wheel speed the other wheels' motion implies (4 wheels or more: they determine it).
   if (n_ < 4) return 0.0;
@@ -481,6 +512,11 @@ void Controller::estimate(const ControllerInput& input) {
                                  ? kinematics::BodyVector(estimate_without_[static_cast<std::size_t>(excluded)] * rim_speed_mps_)
                                  : kinematics_.body_velocity(rim_speed_mps_);
   v.z() = kGyroWeight * model_.layout.contact_radius_m * input.gyro_radps + (1.0 - kGyroWeight) * v.z();
+  // The encoder speeds are means over the window, half a window old: in a turning frame R
+  // the velocity has turned on since by −ω·(window/2).
+  window_velocity_ = v;
+  window_age_s_ = 0.5 * std::min(tuning_.speed_window_ticks, std::max(history_size_ - 1, 0)) * period_s_;
+  v.head<2>() = Eigen::Rotation2Dd(-input.gyro_radps * window_age_s_) * Eigen::Vector2d(v.head<2>());
   velocity_estimate_ = v;
 }
 
@@ -505,18 +541,57 @@ void Controller::control(const ControllerInput& input) {
   const bool braking = age_s > tuning_.watchdog_s;
   kinematics::BodyVector target =
       braking ? kinematics::BodyVector::Zero() : kinematics_.body_vector(input.vx_mps, input.vy_mps, input.omega_radps);
+  // A command is given in frame R of its moment and held between frames. A team that
+  // wants a velocity fixed in the field while the robot turns re-sends it each frame
+  // turned by the robot's own turn (−ω T); the firmware sees that from two commands and
+  // turns the held command on at that rate in between, so the robot drives straight
+  // instead of in arcs. A command that does not turn that way is held as it is (a circle).
+  if (input.command_issued_tick != command_tick_) {
+    const Eigen::Vector2d now(input.vx_mps, input.vy_mps);
+    command_turn_radps_ = 0.0;
+    if (command_tick_ > 0 && input.command_issued_tick > command_tick_ && now.norm() > 0.05 &&
+        last_command_xy_.norm() > 0.05) {
+      const double interval_s = static_cast<double>(input.command_issued_tick - command_tick_) * period_s_;
+      const double turned = std::atan2(last_command_xy_.x() * now.y() - last_command_xy_.y() * now.x(), last_command_xy_.dot(now));
+      const double expected = -input.omega_radps * interval_s;  // what the robot's own turning explains
+      if (interval_s < 0.1 && std::abs(expected) > 1e-3 && std::abs(turned - expected) < 0.5 * std::abs(expected)) {
+        command_turn_radps_ = turned / interval_s;
+      }
+    }
+    command_tick_ = input.command_issued_tick;
+    last_command_xy_ = now;
+  }
+  if (!braking && command_turn_radps_ != 0.0 && input.tick > command_tick_) {
+    const double held_s = static_cast<double>(input.tick - command_tick_) * period_s_;
+    target.head<2>() = Eigen::Rotation2Dd(command_turn_radps_ * std::min(held_s, 0.1)) * target.head<2>();
+  }
   if (!capability.omnidirectional) target = allocation.achievable_part(target);
 
   // Reference ramps: translation and rotation each with their own acceleration limit.
+  // Frame R turns with the robot, so a velocity fixed in the field turns in R at −ω:
+  // that much turning of the translation reference is free (it asks no acceleration of
+  // the robot), and only the rest is ramped.
   const kinematics::BodyVector previous = reference_;
+  const double omega = velocity_estimate_.z() / radius;
   const double ramp = braking ? tuning_.brake_deceleration_mps2 : tuning_.max_acceleration_mps2;
   const double max_step = ramp * std::max(capability.speed_scale, 0.2) * h;
-  Eigen::Vector2d step_xy = target.head<2>() - reference_.head<2>();
+  Eigen::Vector2d xy = reference_.head<2>();
+  const Eigen::Vector2d target_xy = target.head<2>();
+  if (xy.norm() > 1e-6 && target_xy.norm() > 1e-6) {
+    const double apart = std::atan2(xy.x() * target_xy.y() - xy.y() * target_xy.x(), xy.dot(target_xy));
+    const double free_turn = std::clamp(apart, -std::abs(omega) * h, std::abs(omega) * h);
+    xy = Eigen::Rotation2Dd(free_turn) * xy;
+  }
+  Eigen::Vector2d step_xy = target_xy - xy;
   if (step_xy.norm() > max_step) step_xy *= max_step / step_xy.norm();
-  reference_.head<2>() += step_xy;
+  reference_.head<2>() = xy + step_xy;
   const double max_turn = tuning_.max_angular_acceleration_radps2 * radius * h * (braking ? 2.0 : 1.0);
   reference_.z() += std::clamp(target.z() - reference_.z(), -max_turn, max_turn);
-  const kinematics::BodyVector feed_forward = (reference_ - previous) / h;
+  // Feed-forward: the acceleration the reference asks for in the field, in R — its change
+  // in R plus ω × v (the centripetal part: holding v_R while turning is a circle).
+  kinematics::BodyVector feed_forward = (reference_ - previous) / h;
+  feed_forward.x() += -omega * reference_.y();
+  feed_forward.y() += omega * reference_.x();
 
   // Two PI controllers, superposed (§5): translation without rotation, rotation without
   // translation, each through the (possibly degraded) minimum-norm allocation.
@@ -534,8 +609,25 @@ void Controller::control(const ControllerInput& input) {
   // acceleration follows the scale: a few damped fixed-point steps from static loads find
   // the largest scale that is consistent with the loads it causes.
   const double margin = braking ? tuning_.brake_traction_margin : tuning_.traction_margin;
-  const kinematics::BodyVector demanded = kinematics_.acceleration(forces);
   const double mass = model_.layout.mass_kg;
+  // §7 carried through: the minimum-norm forces load the wheels unevenly against their
+  // grip (the asymmetric robot's rear wheels first). Forces along the kernel of C_α move
+  // nothing, so add the ones that make the largest share of μNᵢ as small as it can be —
+  // with every motor healthy and no wheel left out (a degraded allocation keeps its own).
+  if (drive_mask == 0 && kinematics_.force_kernel().cols() > 0) {
+    const kinematics::BodyVector wanted = kinematics_.acceleration(forces);
+    const kinematics::WheelVector loads =
+        load_distribution_ * Eigen::Vector3d(mass * 9.81, -mass * model_.centre_of_mass_height_m * wanted.x(),
+                                             -mass * model_.centre_of_mass_height_m * wanted.y());
+    kinematics::WheelVector limits = kinematics::WheelVector::Zero(n_);
+    for (int i = 0; i < n_; ++i) {
+      const double critical = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(loads(i), 0.0)
+                                                          : model_.critical_force_n;
+      limits(i) = std::max(margin * critical * grip_scale_[static_cast<std::size_t>(i)], 1e-3);
+    }
+    even_out(forces, limits);
+  }
+  const kinematics::BodyVector demanded = kinematics_.acceleration(forces);
   auto scale_for = [&](const kinematics::BodyVector& acceleration) {
     const kinematics::WheelVector loads =
         load_distribution_ * Eigen::Vector3d(mass * 9.81, -mass * model_.centre_of_mass_height_m * acceleration.x(),
@@ -556,6 +648,9 @@ void Controller::control(const ControllerInput& input) {
   scale = std::min(scale, scale_for(scale * demanded));  // end on the safe side
   scale = std::max(scale, 0.3 * static_scale);
   forces *= scale;
+  // The integral holds what the field resists the motion with (drag against the velocity,
+  // fixed in the field while the robot turns): it turns in R at −ω like the velocity.
+  integral_.head<2>() = Eigen::Rotation2Dd(-omega * h) * Eigen::Vector2d(integral_.head<2>());
   // Anti-windup: integrate only while the output is not limited.
   if (scale >= 1.0) {
     integral_ += error * h;
@@ -569,6 +664,15 @@ void Controller::control(const ControllerInput& input) {
   const kinematics::WheelVector wheel_acceleration =
       kinematics_.speed_increment_coupling() * forces / model_.layout.wheel_radius_m;
   const kinematics::WheelVector consistent = kinematics_.wheel_speeds(velocity_estimate_) / model_.layout.wheel_radius_m;
+  // The back-EMF to cancel is that of the coming step: the measured speeds are half a
+  // window old, and in a turning frame each wheel's speed changes quickly (a wheel of a
+  // robot crossing the field while it turns runs through a sine at ω). Each measured
+  // speed gets the change the body velocity's turn implies, to the middle of the step.
+  kinematics::BodyVector ahead = window_velocity_;
+  ahead.head<2>() = Eigen::Rotation2Dd(-velocity_estimate_.z() / radius * (window_age_s_ + 0.5 * period_s_)) *
+                    Eigen::Vector2d(window_velocity_.head<2>());
+  const kinematics::WheelVector speed_change =
+      (kinematics_.wheel_speeds(ahead) - kinematics_.wheel_speeds(window_velocity_)) / model_.layout.wheel_radius_m;
   for (int i = 0; i < n_; ++i) {
     const auto w = static_cast<std::size_t>(i);
     const bool slipping = slip_detected_ && i == slipping_wheel_;
@@ -579,7 +683,7 @@ void Controller::control(const ControllerInput& input) {
     double current = 0.0;
     if (!failed_.test(w)) {
       // A slipping wheel is driven towards the speed that matches the robot's motion.
-      const double speed = slipping ? consistent(i) : wheel_speed_radps_(i);
+      const double speed = slipping ? consistent(i) : wheel_speed_radps_(i) + speed_change(i);
       const double torque = model_.layout.wheel_radius_m * forces(i) + model_.wheel_inertia_kg_m2 * wheel_acceleration(i);
       current = torque / wheel_torque_constant_;
       if (locked_test_left_[w] > 0) {

@@ -149,6 +149,7 @@ class Controller {
   void measure(const ControllerInput& input);
   void check_encoders(const ControllerInput& input);
   double dragged_speed(int wheel) const;
+  void even_out(kinematics::WheelVector& forces, const kinematics::WheelVector& limits) const;
   void detect_failures(const ControllerInput& input);
   void detect_slip(const ControllerInput& input);
   void estimate(const ControllerInput& input);
@@ -197,9 +198,14 @@ class Controller {
   // The motor equation's wheel speed (V − R I) / k_e per tick (NaN: not known), in a ring.
   std::array<std::array<double, kMaxWheels>, 16> motor_speed_history_{};
   std::array<double, kMaxWheels> motor_speed_radps_{};  // its mean over the window (NaN: not known)
-  kinematics::BodyVector velocity_estimate_ = kinematics::BodyVector::Zero();  // (vx, vy, Rω)
+  kinematics::BodyVector velocity_estimate_ = kinematics::BodyVector::Zero();  // (vx, vy, Rω), now
+  kinematics::BodyVector window_velocity_ = kinematics::BodyVector::Zero();    // the same, as the window measured it
+  double window_age_s_ = 0.0;                                                  // how old that is
   kinematics::BodyVector reference_ = kinematics::BodyVector::Zero();           // ramped command
   kinematics::BodyVector integral_ = kinematics::BodyVector::Zero();
+  std::uint64_t command_tick_ = 0;           // issue tick of the command in force
+  Eigen::Vector2d last_command_xy_ = Eigen::Vector2d::Zero();
+  double command_turn_radps_ = 0.0;          // how fast the held command turns on in R
   // Voltages sent, by tick % 64: the current a motor draws is judged against the voltage
   // that really drove it (in realtime that can be a few ticks old).
   std::array<std::array<double, kMaxWheels>, 64> sent_voltages_v_{};

@@ -1,0 +1,111 @@
+// Motion in the rotating frame (issue #13). A robot told at every vision frame, in its own
+// frame R, to cross the field while it turns must drive straight: the firmware sees from
+// two commands that the team holds the velocity fixed in the field and turns the held
+// command on at −ω between frames; the reference's turn with the frame is free of the
+// acceleration ramp; the feed-forward carries ω × v; the integral turns with the field.
+// And a velocity held in R while turning (a circle) must be followed in R.
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "field/world.hpp"
+#include "server/harness/rig.hpp"
+#include "server/runtime/scenario.hpp"
+#include "server/runtime/tick_loop.hpp"
+
+namespace omni::agent {
+namespace {
+
+// At every vision frame: the field-frame velocity (vx, vy) in the robot's frame at that
+// frame's heading, and the yaw rate ω. What a vision-based team sends to cross the field
+// while it turns.
+class StraightWhileTurning final : public server::Scenario {
+ public:
+  StraightWhileTurning(double vx_field, double vy_field, double omega) : vx_(vx_field), vy_(vy_field), omega_(omega) {}
+  void command(const field::World& world, const server::ScenarioContext& context, server::Requests& requests,
+               std::span<server::HighLevelCommand> commands) override {
+    (void)requests;
+    (void)context;
+    commands[0] = server::to_robot_frame(vx_, vy_, omega_, world.robot(0).pose_field.orientation_rad);
+  }
+  bool finished() const override { return false; }
+
+ private:
+  double vx_, vy_, omega_;
+};
+
+struct Drift {
+  double lateral_m = 0.0;  ///< largest distance from the straight line
+  double travelled_m = 0.0;
+};
+
+// Drives along +x in F at 1 m/s while turning at omega, until 2.7 m are covered (after a
+// 0.5 s start at rest), and measures the largest distance from the line y = y0.
+Drift drift_while_turning(double omega, int wheels = 4) {
+  field::RobotSpec robot;
+  if (wheels == 3) robot.layout = kinematics::regular_layout(3, std::numbers::pi / 6);
+  if (wheels == 5) robot.layout = kinematics::regular_layout(5, std::numbers::pi / 10);
+  const server::RigRobot robots[] = {{robot, {-3.0, 0.0, 0.0}, {}}};
+  server::AgentRig rig = server::make_agent_rig(robots).value();
+  StraightWhileTurning scenario(1.0, 0.0, omega);
+  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+  const field::Pose start = rig.world.robot(0).pose_field;
+  Drift drift;
+  while (rig.world.time_s() < 6.0) {
+    loop.tick();
+    const field::Pose& p = rig.world.robot(0).pose_field;
+    drift.travelled_m = p.x_m - start.x_m;
+    drift.lateral_m = std::max(drift.lateral_m, std::abs(p.y_m - start.y_m));
+    if (drift.travelled_m >= 2.7) break;
+  }
+  return drift;
+}
+
+TEST(RotatingFrame, DrivingStraightWhileTurningAtThreeRadiansPerSecondDriftsAtMostTwentyMillimetres) {
+  const Drift d = drift_while_turning(3.0);
+  std::printf("ω = 3 rad/s: %.1f mm off the line over %.2f m\n", d.lateral_m * 1000, d.travelled_m);
+  ASSERT_GE(d.travelled_m, 2.7) << "the robot must cover the distance";
+  EXPECT_LE(d.lateral_m, 0.020);
+}
+
+TEST(RotatingFrame, DrivingStraightWhileTurningAtSixRadiansPerSecondDriftsAtMostSixtyMillimetres) {
+  const Drift d = drift_while_turning(6.0);
+  std::printf("ω = 6 rad/s: %.1f mm off the line over %.2f m\n", d.lateral_m * 1000, d.travelled_m);
+  ASSERT_GE(d.travelled_m, 2.7);
+  EXPECT_LE(d.lateral_m, 0.060);
+}
+
+TEST(RotatingFrame, ThreeAndFiveWheelRobotsDriveStraightWhileTurningToo) {
+  for (int wheels : {3, 5}) {
+    const Drift d = drift_while_turning(3.0, wheels);
+    std::printf("%d wheels, ω = 3 rad/s: %.1f mm off the line over %.2f m\n", wheels, d.lateral_m * 1000, d.travelled_m);
+    ASSERT_GE(d.travelled_m, 2.7) << wheels << " wheels";
+    EXPECT_LE(d.lateral_m, 0.020) << wheels << " wheels";
+  }
+}
+
+// vy = 1 m/s with ω = 3 rad/s in frame R, held by the firmware: the velocity in the
+// robot's frame (what the robot is told) must settle within 2 % of the command.
+TEST(RotatingFrame, ARobotFrameVelocityWithTurningSettlesWithinTwoPercent) {
+  const server::RigRobot robots[] = {{field::RobotSpec{}, {0.0, 0.0, 0.0}, {}}};
+  server::AgentRig r = server::make_agent_rig(robots).value();
+  server::ConstantScenario scenario({0.0, 1.0, 3.0, 0.0, false});
+  server::TickLoop loop = server::TickLoop::create(r.world, r.link, scenario, {}).value();
+  double worst_speed = 0.0, worst_sideways = 0.0;
+  while (r.world.time_s() < 2.0) {
+    loop.tick();
+    if (r.world.time_s() < 1.0) continue;  // settling
+    const field::RobotState& s = r.world.robot(0);
+    worst_speed = std::max(worst_speed, std::abs(s.velocity_robot.y - 1.0));
+    worst_sideways = std::max(worst_sideways, std::abs(s.velocity_robot.x));
+  }
+  std::printf("vy 1 m/s with ω 3 rad/s after 1 s: forward error %.3f m/s, sideways %.3f m/s\n", worst_speed, worst_sideways);
+  EXPECT_LE(worst_speed, 0.02);
+  EXPECT_LE(worst_sideways, 0.02);
+}
+
+}  // namespace
+}  // namespace omni::agent
