@@ -101,7 +101,7 @@ struct World::Impl {
     RobotSensors sensors;
     detail::NoiseStream noise{0};
     Vec2 filtered_acceleration_robot{};
-    detail::ChassisVelocity previous_velocity_robot{};
+    Vec2 previous_velocity_field{};
     std::int64_t kicker_ready_tick = 0;
     double front_half_width_m = 0.0;
     std::int64_t last_command_tick = -1;  // −1: never commanded
@@ -443,7 +443,7 @@ Status World::place_robot(int index, const Pose& pose) {
     wheel.drive_impulse_ns = 0;
     wheel.roller_impulse_ns = 0;
   }
-  robot.previous_velocity_robot = {};
+  robot.previous_velocity_field = {};
   robot.filtered_acceleration_robot = {};
   impl_->observe(robot, impl_->spec.step_s);
   return Status::success();
@@ -601,6 +601,12 @@ void World::Impl::kick(Robot& robot, int index) {
     velocity.x *= cap / speed;
     velocity.y *= cap / speed;
   }
+  // Recoil: the momentum the ball gains, the robot loses, at the kicker.
+  const b2Vec2 before = ball->GetLinearVelocity();
+  const double ball_mass = spec.ball.mass_kg;
+  const b2Vec2 recoil(static_cast<float>(-ball_mass * (velocity.x - before.x)),
+                      static_cast<float>(-ball_mass * (velocity.y - before.y)));
+  robot.body->ApplyLinearImpulse(recoil, ball->GetPosition(), true);
   ball->SetLinearVelocity(b2Vec2(static_cast<float>(velocity.x), static_cast<float>(velocity.y)));
   ball_roll_velocity_field = {};  // a straight kick hits the centre: the ball slides first
   robot.kicker_ready_tick = tick + static_cast<std::int64_t>(std::llround(robot.spec.kicker_recharge_s / spec.step_s));
@@ -626,13 +632,16 @@ void World::Impl::observe(Robot& robot, double h) {
   state.velocity_robot = rotate(state.velocity_field, c, -s);
   const detail::ChassisVelocity now{state.velocity_robot.x, state.velocity_robot.y, state.omega_radps};
 
-  // Chassis acceleration in R for load transfer, low-pass filtered.
+  // The chassis's inertial acceleration, in R, for load transfer, low-pass filtered: the
+  // change of the field-frame velocity (d v_R/dt alone would miss ω × v, so a spin while
+  // driving would swing the loads and a circle would shift none).
+  const Vec2 acceleration_field{(state.velocity_field.x - robot.previous_velocity_field.x) / h,
+                                (state.velocity_field.y - robot.previous_velocity_field.y) / h};
+  const Vec2 acceleration_robot = rotate(acceleration_field, c, -s);
   const double blend = h / (kLoadTransferFilter_s + h);
-  robot.filtered_acceleration_robot.x +=
-      blend * ((now.vx_mps - robot.previous_velocity_robot.vx_mps) / h - robot.filtered_acceleration_robot.x);
-  robot.filtered_acceleration_robot.y +=
-      blend * ((now.vy_mps - robot.previous_velocity_robot.vy_mps) / h - robot.filtered_acceleration_robot.y);
-  robot.previous_velocity_robot = now;
+  robot.filtered_acceleration_robot.x += blend * (acceleration_robot.x - robot.filtered_acceleration_robot.x);
+  robot.filtered_acceleration_robot.y += blend * (acceleration_robot.y - robot.filtered_acceleration_robot.y);
+  robot.previous_velocity_field = state.velocity_field;
 
   const double counts_per_wheel_rad =
       robot.spec.encoder.counts_per_motor_rev * robot.spec.motor.gear_ratio / (2 * kPi);

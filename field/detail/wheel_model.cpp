@@ -60,9 +60,21 @@ void update_normal_loads(const DriveModel& model, std::span<WheelRuntime> wheels
   const double h = model.load_transfer ? model.com_height_m : 0.0;
   const Eigen::Vector3d balance(weight, -model.mass_kg * h * acceleration_robot.x,
                                 -model.mass_kg * h * acceleration_robot.y);
+  // The transfer part sums to zero (the statics balance the weight exactly). When it would
+  // take a wheel below zero the centre of pressure has reached the support polygon's edge
+  // (the robot is about to tip): the transfer is scaled back to that edge, so the loads
+  // stay ≥ 0 and still sum to M g.
+  const Eigen::Vector3d weight_only(weight, 0.0, 0.0);
+  double share = 1.0;
   for (int i = 0; i < model.wheel_count; ++i) {
-    const double load = model.loads.row(i).dot(balance);
-    wheels[static_cast<std::size_t>(i)].normal_n = std::max(0.0, load);
+    const double base = model.loads.row(i).dot(weight_only);
+    const double transfer = model.loads.row(i).dot(balance) - base;
+    if (base + transfer < 0.0 && transfer < 0.0) share = std::min(share, std::max(0.0, base) / -transfer);
+  }
+  for (int i = 0; i < model.wheel_count; ++i) {
+    const double base = model.loads.row(i).dot(weight_only);
+    const double transfer = model.loads.row(i).dot(balance) - base;
+    wheels[static_cast<std::size_t>(i)].normal_n = std::max(0.0, base + share * transfer);
   }
 }
 

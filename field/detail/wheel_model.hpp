@@ -75,7 +75,8 @@ struct ChassisVelocity {
 };
 
 /// Sets every wheel's normal load from the static distribution plus load transfer for
-/// the chassis acceleration a_robot [m/s²] (frame R); loads are clamped at ≥ 0.
+/// the chassis acceleration a_robot [m/s²] (frame R, inertial); a transfer that would take a
+/// wheel below zero is scaled back to the tipping point, so loads stay ≥ 0 and sum to M g.
 void update_normal_loads(const DriveModel& model, std::span<WheelRuntime> wheels, Vec2 acceleration_robot);
 
 /// Phase 1: each wheel's speed if it were free, after one implicit step of motor torque

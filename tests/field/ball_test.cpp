@@ -167,6 +167,24 @@ TEST(Kicker, KickGivesTheCommandedSpeedCappedAtTheLimit) {
   }
 }
 
+TEST(Kicker, AKickPushesTheRobotBackWithTheBallsMomentum) {
+  const RobotSpec robot;
+  World world = robot_with_ball_at_front(robot);
+  world.step();
+  ASSERT_TRUE(world.robot(0).ball_in_dribbler);
+  RobotCommand command;
+  command.kick_speed_mps = 5.0;
+  ASSERT_TRUE(world.set_command(0, command).ok());
+  world.step();
+  ASSERT_EQ(world.events().size(), 1u);
+  // Right after the kick: the robot carries the opposite of the ball's momentum.
+  const double ball_momentum = world.ball_spec().mass_kg * world.ball().velocity_field.x;
+  const double robot_momentum = robot.layout.mass_kg * world.robot(0).velocity_field.x;
+  EXPECT_GT(ball_momentum, 0.2);
+  EXPECT_NEAR(robot_momentum, -ball_momentum, 0.1 * ball_momentum);
+  EXPECT_NEAR(world.robot(0).omega_radps, 0.0, 0.05) << "a kick along the robot's axis does not turn it";
+}
+
 TEST(Kicker, KickWithoutBallContactDoesNothing) {
   WorldSpec spec = testing::single_robot(RobotSpec{}, {0.0, 0.0, 0.0});
   spec.ball_position_field = {0.3, 0.0};  // 20 cm in front: not touching

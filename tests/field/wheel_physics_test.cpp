@@ -3,6 +3,8 @@
 // torque, the §8 back-EMF voltage ramp, dead, locked and weak motors.
 
 #include <cmath>
+#include <cstdio>
+#include <numbers>
 
 #include <Eigen/LU>
 #include <gtest/gtest.h>
@@ -10,6 +12,7 @@
 #include "field/world.hpp"
 #include "kinematics/kinematics.hpp"
 #include "kinematics/layout_analysis.hpp"
+#include "kinematics/static_loads.hpp"
 #include "tests/field/field_test_support.hpp"
 
 namespace omni::field {
@@ -299,6 +302,74 @@ TEST(NormalLoads, StaticLoadsCarryTheWeightAndBalance) {
   EXPECT_NEAR(moment_y, 0.0, 1e-9);
   // The asymmetric robot's front wheels (at 31°, closer to the x axis) carry more.
   EXPECT_GT(s.wheels[0].normal_load_n, s.wheels[2].normal_load_n);
+}
+
+double total_load(const RobotState& state) {
+  double sum = 0.0;
+  for (int i = 0; i < state.wheel_count; ++i) sum += state.wheels[static_cast<std::size_t>(i)].normal_load_n;
+  return sum;
+}
+
+TEST(NormalLoads, AWallImpactAt6MetresPerSecondKeepsEveryLoadPositiveAndTheirSumTheWeight) {
+  RobotSpec spec;
+  WorldSpec world_spec = single_robot(spec, {-1.0, 1.5, 0.0});  // facing +x (beside the goal), 5.8 m from the end wall
+  World world = make_world(world_spec);
+  const double weight = spec.layout.mass_kg * 9.81;
+  // Drive it at the end wall as hard as it goes, and on into it.
+  const testing::WheelSpeedDriver driver(spec);
+  double lightest = 1e9, heaviest_sum = 0.0, lightest_sum = 1e9, fastest = 0.0;
+  for (int step = 0; step < 2500; ++step) {
+    ASSERT_TRUE(world.set_command(0, driver.command(world.robot(0), 0.0, 6.0, 0.0, 5.0, 24.0)).ok());
+    world.step();
+    const RobotState& s = world.robot(0);
+    fastest = std::max(fastest, s.velocity_field.x);
+    for (int i = 0; i < s.wheel_count; ++i) lightest = std::min(lightest, s.wheels[static_cast<std::size_t>(i)].normal_load_n);
+    heaviest_sum = std::max(heaviest_sum, total_load(s));
+    lightest_sum = std::min(lightest_sum, total_load(s));
+  }
+  std::printf("wall impact at %.2f m/s: total load %.3f … %.3f N (M g = %.3f N), lightest wheel %.3f N\n", fastest,
+              lightest_sum, heaviest_sum, weight, lightest);
+  EXPECT_GT(fastest, 5.5) << "the robot must reach the wall fast";
+  EXPECT_LT(world.robot(0).pose_field.x_m, world.field().length_m / 2 + world.field().boundary_width_m) << "stopped by the wall";
+  EXPECT_LT(lightest, 1.0) << "the impact must unload a wheel nearly to zero";
+  EXPECT_GE(lightest, 0.0);
+  EXPECT_NEAR(heaviest_sum, weight, 1e-6 * weight);
+  EXPECT_NEAR(lightest_sum, weight, 1e-6 * weight);
+}
+
+TEST(NormalLoads, ACircleShiftsLoadOutwardsAndASpinInPlaceShiftsNone) {
+  RobotSpec spec;
+  const testing::WheelSpeedDriver driver(spec);
+  // Driving a circle in R: v = (0.3, 0.5) m/s, ω = 2 rad/s; the centripetal acceleration
+  // ω × v = (−ω vy, ω vx) shifts load away from the centre, as the statics give it.
+  World world = make_world(single_robot(spec, {0.0, 0.0, 0.0}));
+  for (int step = 0; step < 2000; ++step) {
+    ASSERT_TRUE(world.set_command(0, driver.command(world.robot(0), 0.3, 0.5, 2.0)).ok());
+    world.step();
+  }
+  const RobotState& s = world.robot(0);
+  const double a_x = -s.omega_radps * s.velocity_robot.y, a_y = s.omega_radps * s.velocity_robot.x;
+  const double m = spec.layout.mass_kg, h = spec.centre_of_mass_height_m;
+  const WheelVector expected =
+      kinematics::static_load_distribution(spec.layout) * Eigen::Vector3d(m * 9.81, -m * h * a_x, -m * h * a_y);
+  const WheelVector at_rest = kinematics::static_load_distribution(spec.layout) * Eigen::Vector3d(m * 9.81, 0.0, 0.0);
+  for (int i = 0; i < 4; ++i) {
+    const double load = s.wheels[static_cast<std::size_t>(i)].normal_load_n;
+    EXPECT_NEAR(load, expected(i), 0.05 * std::abs(expected(i) - at_rest(i)) + 0.02) << "wheel " << i + 1;
+  }
+  EXPECT_GT((expected - at_rest).cwiseAbs().maxCoeff(), 0.2) << "the circle must shift load measurably";
+  // Spinning in place at 8 rad/s: the centre does not accelerate, the loads stay static.
+  World spin = make_world(single_robot(spec, {0.0, 0.0, 0.0}));
+  double worst = 0.0;
+  for (int step = 0; step < 1500; ++step) {
+    ASSERT_TRUE(spin.set_command(0, driver.command(spin.robot(0), 0.0, 0.0, 8.0)).ok());
+    spin.step();
+    if (step < 500) continue;
+    for (int i = 0; i < 4; ++i) {
+      worst = std::max(worst, std::abs(spin.robot(0).wheels[static_cast<std::size_t>(i)].normal_load_n - at_rest(i)));
+    }
+  }
+  EXPECT_LT(worst, 0.1) << "N";
 }
 
 TEST(NormalLoads, AccelerationShiftsLoadToTheRear) {

@@ -7,6 +7,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "core/hex.hpp"
 #include "field/world.hpp"
 #include "tests/field/field_test_support.hpp"
 
@@ -52,6 +53,16 @@ TEST(Determinism, SameSeedAndInputsGiveTheSameStateHashAfterTenSeconds) {
   // The robots really moved (the hash covers something that changed).
   World idle = make_world(busy_world(7));
   EXPECT_NE(a.state_hash(), idle.state_hash());
+}
+
+// The golden hash of a fixed scene (as Box2D keeps one for its own): six robots of two
+// layouts, the ball, kicks, the dribbler and collisions for 3 s. Not derived from
+// anything: it records what the physics did when it was pinned. A commit that changes the
+// physics on purpose updates it and says why; any other change must leave it alone.
+TEST(Determinism, TheFixedSceneEndsOnItsGoldenStateHash) {
+  World world = make_world(busy_world(5));
+  drive_for(world, 3000);
+  EXPECT_EQ(hex16(world.state_hash()), "31e8a02793a3e57e");
 }
 
 TEST(Determinism, DifferentSeedChangesSensorNoiseButNotPhysics) {
