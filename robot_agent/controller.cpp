@@ -27,6 +27,8 @@ constexpr double kMovingSpeed_mps = 0.15;
 // A wheel the other wheels say should turn this fast while it does not is dragged.
 constexpr double kDraggedSpeed_radps = 4.0;
 constexpr double kMovingYawRate_radps = 0.5;
+// A slipping wheel the others cannot stand in for keeps this share of its grip limit.
+constexpr double kIrreplaceableGrip = 0.4;
 // The gyro is trusted this much in the fused yaw rate: it does not slip.
 constexpr double kGyroWeight = 0.8;
 
@@ -38,15 +40,31 @@ Capability capability_for(const kinematics::Kinematics& k, const kinematics::Deg
   capability.achievable_motions = allocation.achievable_motions();
   // Speed scale: the degraded robot's force in a direction over the healthy robot's, in
   // the weakest direction (omnidirectional) or the best remaining one (not).
+  auto ratio = [&](double direction) {
+    const double full = kinematics::effective_motor_count(k, direction);
+    const double left = kinematics::effective_motor_count(k, direction, allocation.failed());
+    return full > 0.0 ? left / full : 0.0;
+  };
   double weakest = 1.0;
   double best = 0.0;
   for (int degree = 0; degree < 360; degree += 5) {
-    const double direction = degree * kPi / 180.0;
-    const double full = kinematics::effective_motor_count(k, direction);
-    const double left = kinematics::effective_motor_count(k, direction, allocation.failed());
-    const double ratio = full > 0.0 ? left / full : 0.0;
-    weakest = std::min(weakest, ratio);
-    best = std::max(best, ratio);
+    const double r = ratio(degree * kPi / 180.0);
+    weakest = std::min(weakest, r);
+    best = std::max(best, r);
+  }
+  if (!capability.omnidirectional) {
+    // Without every direction, the translation the robot can still make without turning
+    // is one line in closed form: the combination of the achievable motions whose
+    // rotation cancels. Sampling would miss it (it is seldom a multiple of 5°).
+    const kinematics::BodyBasis& a = capability.achievable_motions;
+    Eigen::Vector3d line = Eigen::Vector3d::Zero();
+    if (a.cols() >= 2) line = a.col(0) * a(2, 1) - a.col(1) * a(2, 0);
+    if (a.cols() == 1 && std::abs(a(2, 0)) < 1e-9) line = a.col(0);
+    const bool whole_plane = a.cols() >= 2 && std::abs(a(2, 0)) < 1e-9 && std::abs(a(2, 1)) < 1e-9;
+    if (!whole_plane && std::hypot(line.x(), line.y()) > 1e-9) {
+      const double direction = std::atan2(line.y(), line.x());
+      best = std::max(ratio(direction), ratio(direction + kPi));
+    }
   }
   capability.speed_scale = capability.omnidirectional ? weakest : best;
   return capability;
@@ -492,9 +510,15 @@ void Controller::detect_slip(const ControllerInput& input) {
   }
 
   // §10: reduce the torque on the slipping wheel until it grips; restore it slowly after.
+  // If the others cannot drive every direction without it (a motor already failed, or 3
+  // wheels), it keeps part of its torque: at 0 the traction limit would scale every
+  // wheel's force to 0 and leave the robot limp.
+  const std::size_t failed_mask = static_cast<std::size_t>(failed_.to_ulong());
   for (int i = 0; i < n_; ++i) {
     double& scale = grip_scale_[static_cast<std::size_t>(i)];
-    scale = (slip_detected_ && i == slipping_wheel_) ? std::max(0.0, scale - 0.2) : std::min(1.0, scale + 0.05);
+    const bool replaceable = allocations_[failed_mask | (std::size_t{1} << i)].omnidirectional();
+    const double floor = replaceable ? 0.0 : kIrreplaceableGrip;
+    scale = (slip_detected_ && i == slipping_wheel_) ? std::max(floor, scale - 0.2) : std::min(1.0, scale + 0.05);
   }
 }
 

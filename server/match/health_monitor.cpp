@@ -43,6 +43,7 @@ void HealthMonitor::observe(const field::World& world, Requests& requests, std::
   for (int i = 0; i < world.robot_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
     RobotHealthRecord& record = records_[k];
+    record.contact_radius_m = world.robot_spec(i).layout.contact_radius_m;
     if (record.removed) {
       // Back: its link does not give up on it, and it has answered since it was taken out,
       // lately and without a miss in between.
@@ -161,7 +162,7 @@ HighLevelCommand HealthMonitor::adapt(int robot, const HighLevelCommand& wanted,
   // translation is not achievable, turn so that an achievable translation direction
   // points where the robot should go, and drive along it once roughly aligned.
   if (!record.omnidirectional) {
-    const double radius = 0.08;  // the contact radius scales R·ω; for projection only
+    const double radius = record.contact_radius_m;  // the basis scales ω by the robot's own R
     const kinematics::BodyVector v(c.vx_mps, c.vy_mps, radius * c.omega_radps);
     const kinematics::BodyVector reachable = record.achievable * (record.achievable.transpose() * v);
     const double speed = std::hypot(c.vx_mps, c.vy_mps);

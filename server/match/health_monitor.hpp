@@ -34,7 +34,8 @@ struct RobotHealthRecord {
   std::string reason;
   double speed_scale = 1.0;
   bool omnidirectional = true;
-  kinematics::BodyBasis achievable = kinematics::BodyBasis::Identity(3, 3);
+  kinematics::BodyBasis achievable = kinematics::BodyBasis::Identity(3, 3);  ///< in (vx, vy, R·ω), the robot's own R
+  double contact_radius_m = 0.0;  ///< that R (from the robot's spec, at each observe)
   bool removed = false;     ///< taken out of play
   double removed_at_s = -1.0;  ///< when it was last taken out (sim time)
   double max_commanded_speed_mps_since_change = 0.0;

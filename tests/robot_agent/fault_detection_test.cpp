@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "field/world.hpp"
+#include "kinematics/layout_analysis.hpp"
 #include "server/harness/rig.hpp"
 #include "server/runtime/scenario.hpp"
 #include "server/runtime/tick_loop.hpp"
@@ -147,6 +148,81 @@ TEST(OpenMotor, AFailedMotorIsDrivenAtZeroVoltsOnAverageWhileTheRobotDrives) {
   EXPECT_GT(rolling, 1.0) << "the wheel should be rolling";
   EXPECT_LT(std::abs(sum / ticks), 0.01);
   EXPECT_LT(largest, 0.1 * rolling);
+}
+
+// With two of four motors failed the robot can translate along one line only (without
+// turning): the two working wheels' forces must cancel in torque, fᵢ = −fⱼ, so the line is
+// along dᵢ − dⱼ. Its speed scale is the force there over the healthy robot's — never the
+// 0 that sampling every 5° gave for four of the six pairs.
+TEST(Capability, EveryTwoMotorSubsetReportsTheSpeedScaleOfItsOneTranslationLine) {
+  const field::RobotSpec robot;
+  const kinematics::Kinematics k = kinematics::Kinematics::create(robot.layout).value();
+  for (int a = 0; a < 4; ++a) {
+    for (int b = a + 1; b < 4; ++b) {
+      SCOPED_TRACE("motors " + std::to_string(a + 1) + " and " + std::to_string(b + 1) + " failed");
+      server::AgentRig rig = rig_for(robot);
+      ASSERT_TRUE(rig.world.schedule_fault(0.1, {field::FaultKind::motor_open, 0, a}).ok());
+      ASSERT_TRUE(rig.world.schedule_fault(0.1, {field::FaultKind::motor_open, 0, b}).ok());
+      server::ConstantScenario scenario({});
+      server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+      loop.run(0.4);
+      ASSERT_EQ(health(loop, a), proto::WHEEL_HEALTH_FAILED);
+      ASSERT_EQ(health(loop, b), proto::WHEEL_HEALTH_FAILED);
+      const proto::Capability& capability = loop.outputs()[0].status().capability();
+      ASSERT_FALSE(capability.omnidirectional());
+      int working[2], m = 0;
+      for (int w = 0; w < 4; ++w) {
+        if (w != a && w != b) working[m++] = w;
+      }
+      const double ti = robot.layout.axis_angles_rad[static_cast<std::size_t>(working[0])];
+      const double tj = robot.layout.axis_angles_rad[static_cast<std::size_t>(working[1])];
+      // dᵢ = (−sin θᵢ, cos θᵢ)
+      const double direction = std::atan2(std::cos(ti) - std::cos(tj), -std::sin(ti) + std::sin(tj));
+      kinematics::WheelMask failed;
+      failed.set(static_cast<std::size_t>(a));
+      failed.set(static_cast<std::size_t>(b));
+      const double expected =
+          kinematics::effective_motor_count(k, direction, failed) / kinematics::effective_motor_count(k, direction);
+      std::printf("motors %d, %d failed: line at %.1f°, speed scale %.3f\n", a + 1, b + 1, direction * 180 / std::numbers::pi,
+                  capability.speed_scale());
+      EXPECT_GT(expected, 0.05);
+      EXPECT_NEAR(capability.speed_scale(), expected, 1e-9);
+    }
+  }
+}
+
+// One motor already failed, then a wheel slips: the slipping wheel cannot be left out
+// (the two others alone could not drive every direction), so its torque is reduced, not
+// taken away — the robot must keep driving, not go limp.
+// Forward at 1 m/s, then back at 1 m/s from 1.5 s: the robot must brake and reverse.
+class ForwardThenBack final : public server::Scenario {
+ public:
+  void command(const field::World& world, const server::ScenarioContext&, server::Requests&,
+               std::span<server::HighLevelCommand> commands) override {
+    commands[0] = {0.0, world.time_s() < 1.5 ? 1.0 : -1.0, 0.0, 0.0, false};
+  }
+  bool finished() const override { return false; }
+};
+
+TEST(Slip, WithOneMotorFailedASlipDoesNotLeaveTheRobotLimp) {
+  server::AgentRig rig = rig_for(field::RobotSpec{});
+  ASSERT_TRUE(rig.world.schedule_fault(0.1, {field::FaultKind::motor_open, 0, 0}).ok());
+  ForwardThenBack scenario;
+  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+  loop.run(0.3);
+  ASSERT_EQ(health(loop, 0), proto::WHEEL_HEALTH_FAILED);
+  // From now on the whole floor is slippery: wheels slip as the robot accelerates.
+  ASSERT_TRUE(rig.world.add_floor_patch({{-4.5, -3.0}, {4.5, 3.0}, 0.3}).ok());
+  int slipping_ticks = 0;
+  while (rig.world.time_s() < 3.5) {
+    loop.tick();
+    for (int w = 1; w < 4; ++w) slipping_ticks += health(loop, w) == proto::WHEEL_HEALTH_SLIPPING;
+  }
+  const double forward = rig.world.robot(0).velocity_robot.y;
+  std::printf("one motor failed on a μ = 0.24 floor: %d slipping reports; forward speed 2 s after reversing %.2f m/s\n",
+              slipping_ticks, forward);
+  EXPECT_GT(slipping_ticks, 0) << "the floor must make a wheel slip";
+  EXPECT_LT(forward, -0.2) << "the robot braked and drives back: it did not go limp (it reached -0.07 m/s when it did)";
 }
 
 TEST(LockedMotor, AMotorThatLocksMidDriveIsFoundAndTheOthersStayHealthy) {

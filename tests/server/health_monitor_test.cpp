@@ -13,8 +13,8 @@ namespace omni::server {
 namespace {
 
 // A status as an agent with the given failed wheels would report it.
-proto::WheelOutput status_with_failed(const std::vector<int>& failed) {
-  const kinematics::Kinematics k = kinematics::Kinematics::create(kinematics::WheelLayout{}).value();
+proto::WheelOutput status_with_failed(const std::vector<int>& failed, const kinematics::WheelLayout& layout = {}) {
+  const kinematics::Kinematics k = kinematics::Kinematics::create(layout).value();
   const kinematics::DegradedAllocation allocation = kinematics::DegradedAllocation::create(k, failed).value();
   proto::WheelOutput out;
   for (int w = 0; w < 4; ++w) {
@@ -98,12 +98,37 @@ TEST(HealthMonitor, ANonOmnidirectionalRobotOnlyGetsMotionsItCanMake) {
   for (const HighLevelCommand& wanted : {HighLevelCommand{1.0, 0.0, 0.0, 0, false}, HighLevelCommand{0.0, 1.0, 0.0, 0, false},
                                          HighLevelCommand{0.5, -0.5, 2.0, 0, false}, HighLevelCommand{0.0, 0.0, 3.0, 0, false}}) {
     const HighLevelCommand c = rig.monitor.adapt(0, wanted, {}, 1.0 / 60, rig.world.robot(0));
-    const kinematics::BodyVector v(c.vx_mps, c.vy_mps, 0.08 * c.omega_radps);
+    const kinematics::BodyVector v(c.vx_mps, c.vy_mps, rig.world.robot_spec(0).layout.contact_radius_m * c.omega_radps);
     const kinematics::BodyVector inside = record.achievable * (record.achievable.transpose() * v);
     EXPECT_LT((inside - v).norm(), 1e-9) << c.vx_mps << " " << c.vy_mps << " " << c.omega_radps;
     moving += v.norm() > 1e-3;
   }
   EXPECT_GE(moving, 3) << "it still gets something to do";
+}
+
+TEST(HealthMonitor, TheAchievableMotionsAreReadWithTheRobotsOwnContactRadius) {
+  // A small robot (R = 0.06 m): its agent reports the basis in (vx, vy, R·ω) with its R.
+  field::WorldSpec spec = match_world(1, false, 1);
+  spec.robots[0].spec.layout.contact_radius_m = 0.06;
+  spec.robots[0].spec.chassis_radius_m = 0.085;
+  field::World world = field::World::create(spec).value();
+  ReleaseLog link;
+  Requests requests{world, link};
+  HealthMonitor monitor{{}, {TeamColor::blue, TeamColor::yellow}, {0, 0}};
+  std::vector<proto::WheelOutput> outputs = {status_with_failed({0, 2}, spec.robots[0].spec.layout), status_with_failed({})};
+  const std::vector<double> answered = {0.0, 0.0};
+  const std::vector<std::uint64_t> missed = {0, 0};
+  const std::vector<HighLevelCommand> commanded(2);
+  monitor.observe(world, requests, outputs, answered, missed, commanded);
+  const RobotHealthRecord& record = monitor.records()[0];
+  ASSERT_FALSE(record.omnidirectional);
+  const double radius = spec.robots[0].spec.layout.contact_radius_m;
+  for (const HighLevelCommand& wanted : {HighLevelCommand{0.5, -0.5, 2.0, 0, false}, HighLevelCommand{0.0, 0.0, 3.0, 0, false}}) {
+    const HighLevelCommand c = monitor.adapt(0, wanted, {}, 1.0 / 60, world.robot(0));
+    const kinematics::BodyVector v(c.vx_mps, c.vy_mps, radius * c.omega_radps);
+    const kinematics::BodyVector inside = record.achievable * (record.achievable.transpose() * v);
+    EXPECT_LT((inside - v).norm(), 1e-9) << "achievable with R = 0.06 m: " << c.vx_mps << " " << c.vy_mps << " " << c.omega_radps;
+  }
 }
 
 TEST(HealthMonitor, SilentAgentMakesTheRobotUnresponsiveAndTakesItOut) {

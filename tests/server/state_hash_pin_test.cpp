@@ -42,7 +42,7 @@ TEST(StateHashPin, SixAgainstSixWithAnOpenMotorAndNoisyLateVision) {
   options.match.vision_latency_frames = 2;
   options.faults = {"blue:2:motor1:open@3s", "yellow:1:motor3:weak=0.4@5s"};
   const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "6ece3ac26fc6d4a8");
+  EXPECT_EQ(summary.value("state_hash", ""), "75a91c571fd5abfb");
   EXPECT_EQ(summary["score"].dump(), R"({"blue":1,"yellow":0})");
 }
 
