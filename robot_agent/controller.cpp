@@ -597,7 +597,11 @@ void Controller::control(const ControllerInput& input) {
   // the robot), and only the rest is ramped.
   const kinematics::BodyVector previous = reference_;
   const double omega = velocity_estimate_.z() / radius;
-  const double ramp = braking ? tuning_.brake_deceleration_mps2 : tuning_.max_acceleration_mps2;
+  const bool slowing = !braking && target.head<2>().norm() < reference_.head<2>().norm() - 1e-9 &&
+                      target.head<2>().dot(reference_.head<2>()) >= 0.0;
+  const double ramp = braking   ? tuning_.brake_deceleration_mps2
+                      : slowing ? tuning_.max_deceleration_mps2
+                                : tuning_.max_acceleration_mps2;
   const double max_step = ramp * std::max(capability.speed_scale, 0.2) * h;
   Eigen::Vector2d xy = reference_.head<2>();
   const Eigen::Vector2d target_xy = target.head<2>();
@@ -632,14 +636,18 @@ void Controller::control(const ControllerInput& input) {
   // direction. Nᵢ follows the acceleration (load shifts to the wheels behind it), and the
   // acceleration follows the scale: a few damped fixed-point steps from static loads find
   // the largest scale that is consistent with the loads it causes.
-  const double margin = braking ? tuning_.brake_traction_margin : tuning_.traction_margin;
+  const double margin = braking || slowing ? tuning_.brake_traction_margin : tuning_.traction_margin;
   const double mass = model_.layout.mass_kg;
   // §7 carried through: the minimum-norm forces load the wheels unevenly against their
   // grip (the asymmetric robot's rear wheels first). Forces along the kernel of C_α move
   // nothing, so add the ones that make the largest share of μNᵢ as small as it can be —
   // with every motor healthy and no wheel left out (a degraded allocation keeps its own).
   if (drive_mask == 0 && kinematics_.force_kernel().cols() > 0) {
-    const kinematics::BodyVector wanted = kinematics_.acceleration(forces);
+    // The loads at the acceleration the robot can really reach (no more than the grip
+    // allows): at a larger demand they would tip onto the front wheels and starve the rest.
+    kinematics::BodyVector wanted = kinematics_.acceleration(forces);
+    const double reachable = margin * (model_.floor_friction > 0.0 ? model_.floor_friction : 0.8) * 9.81;
+    if (wanted.head<2>().norm() > reachable) wanted.head<2>() *= reachable / wanted.head<2>().norm();
     const kinematics::WheelVector loads =
         load_distribution_ * Eigen::Vector3d(mass * 9.81, -mass * model_.centre_of_mass_height_m * wanted.x(),
                                              -mass * model_.centre_of_mass_height_m * wanted.y());

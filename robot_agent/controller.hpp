@@ -46,11 +46,14 @@ struct ControllerTuning {
   double rotation_kp_per_s = 14.0;      ///< on R·ω, its own time constant (§3: Δt′ ≠ Δt)
   double rotation_ki_per_s2 = 40.0;
   double max_acceleration_mps2 = 3.0;   ///< reference ramp, translation
+  /// Reference ramp while slowing down (the target is slower than the reference): braking
+  /// may use the grip up to brake_traction_margin, the forces evened out over μNᵢ (§7).
+  double max_deceleration_mps2 = 6.0;
   double max_angular_acceleration_radps2 = 25.0;
   double watchdog_s = 0.1;              ///< command older than this ⇒ brake to a stop
   double brake_deceleration_mps2 = 10.0;  ///< reference ramp when braking (the traction limit caps it)
   double traction_margin = 0.7;         ///< share of the critical force to use when driving …
-  double brake_traction_margin = 0.9;   ///< … and when braking to a stop
+  double brake_traction_margin = 0.9;   ///< … and when slowing down or braking to a stop
   int speed_window_ticks = 4;           ///< encoder speed over this many ticks
   double slip_threshold_sigmas = 6.0;   ///< residual threshold, in encoder-noise standard deviations
   double slip_threshold_floor_mps = 0.012;  ///< and at least this (model error)

@@ -109,3 +109,50 @@ TEST(RotatingFrame, ARobotFrameVelocityWithTurningSettlesWithinTwoPercent) {
 
 }  // namespace
 }  // namespace omni::agent
+
+namespace omni::agent {
+namespace {
+
+// Forward at 2 m/s, then a commanded stop at 2 s.
+class DriveThenStop final : public server::Scenario {
+ public:
+  void command(const field::World& world, const server::ScenarioContext&, server::Requests&,
+               std::span<server::HighLevelCommand> commands) override {
+    commands[0] = {0.0, world.time_s() < 2.0 ? 2.0 : 0.0, 0.0, 0.0, false};
+  }
+  bool finished() const override { return false; }
+};
+
+// §7 carried through: braking from 2 m/s harder than the driving ramp (3 m/s²), without a
+// wheel slipping — the asymmetric robot's forces evened out over its wheels' μNᵢ. Issue
+// #13's goal is 5.5 m/s²; this firmware reaches ≈ 4.9 (the traction limit, not the ramp,
+// caps it: a steeper ramp brakes less), so the test guards 4.5 until that is closed.
+TEST(Braking, FromTwoMetresPerSecondTheRobotBrakesHarderThanItsDrivingRampWithoutSlip) {
+  const server::RigRobot robots[] = {{field::RobotSpec{}, {-3.5, 1.0, 0.0}, {}}};
+  server::AgentRig rig = server::make_agent_rig(robots).value();
+  DriveThenStop scenario;
+  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+  loop.run(2.0);
+  const double start_speed = std::hypot(rig.world.robot(0).velocity_field.x, rig.world.robot(0).velocity_field.y);
+  ASSERT_NEAR(start_speed, 2.0, 0.05);
+  // The deceleration between 90 % and 10 % of the start speed (the PI's last approach to
+  // standstill is not braking).
+  double at_90 = -1.0, at_10 = -1.0, worst_slip = 0.0;
+  while (rig.world.time_s() < 3.5 && at_10 < 0) {
+    loop.tick();
+    const field::RobotState& s = rig.world.robot(0);
+    for (int w = 0; w < s.wheel_count; ++w) worst_slip = std::max(worst_slip, std::abs(s.wheels[static_cast<std::size_t>(w)].slip_mps));
+    const double speed = std::hypot(s.velocity_field.x, s.velocity_field.y);
+    if (at_90 < 0 && speed < 0.9 * start_speed) at_90 = rig.world.time_s();
+    if (at_10 < 0 && speed < 0.1 * start_speed) at_10 = rig.world.time_s();
+  }
+  ASSERT_GT(at_10, 0.0);
+  const double deceleration = 0.8 * start_speed / (at_10 - at_90);
+  std::printf("braking from %.2f m/s: 90 %% → 10 %% in %.3f s, %.2f m/s², largest contact slip %.3f m/s\n", start_speed,
+              at_10 - at_90, deceleration, worst_slip);
+  EXPECT_GE(deceleration, 4.5);
+  EXPECT_LT(worst_slip, 0.05) << "no wheel slips (a rolling wheel's contact creeps a few cm/s at most)";
+}
+
+}  // namespace
+}  // namespace omni::agent

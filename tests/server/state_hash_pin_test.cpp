@@ -42,8 +42,8 @@ TEST(StateHashPin, SixAgainstSixWithAnOpenMotorAndNoisyLateVision) {
   options.match.vision_latency_frames = 2;
   options.faults = {"blue:2:motor1:open@3s", "yellow:1:motor3:weak=0.4@5s"};
   const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "75a91c571fd5abfb");
-  EXPECT_EQ(summary["score"].dump(), R"({"blue":1,"yellow":0})");
+  EXPECT_EQ(summary.value("state_hash", ""), "58b9aac8d5d234fc");
+  EXPECT_EQ(summary["score"].dump(), R"({"blue":0,"yellow":0})");
 }
 
 TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
@@ -57,7 +57,7 @@ TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
   options.control_period = ControlPeriod::from_seconds(0.002).value();
   options.faults = {"yellow:0:motor2:encoder_dead@2s"};
   const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "ba2c0bed95bb53f6");
+  EXPECT_EQ(summary.value("state_hash", ""), "5c7fbadb7e574db9");
 }
 
 TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) {
@@ -68,7 +68,7 @@ TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) {
   ASSERT_TRUE(loop.ok()) << loop.error().message;
   loop.value().run(20.0);
   EXPECT_EQ(square->arrivals().size(), 4u) << "the square has four corners";
-  EXPECT_EQ(hex16(rig.value().world.state_hash()), "8a5482ce724ff791");
+  EXPECT_EQ(hex16(rig.value().world.state_hash()), "381a0a29aed60c50");
 }
 
 }  // namespace
