@@ -83,9 +83,9 @@ struct RobotSpec {
   double max_kick_speed_mps = 6.5;
   /// Kicker recharge time after a kick [s].
   double kicker_recharge_s = 0.2;
-  /// Dribbler: largest force it can exert to hold the ball [N]. 0.35 N holds a 46 g ball
-  /// under ≈ 7 m/s² (driving at 1 m/s with ordinary accelerations) but not the ≈ 0.5 N
-  /// centripetal force of a 10 rad/s spin at 0.1 m.
+  /// Dribbler: largest force it can exert to hold the ball [N]. A rolling 46 g ball acts
+  /// as 7/5 of its mass (64 g), so 0.35 N holds it under ≈ 5.4 m/s² (driving with ordinary
+  /// accelerations) but not in a spin faster than ≈ 7.5 rad/s (ball centre ≈ 0.0965 m out).
   double dribbler_max_force_n = 0.35;
   /// Ball centre within this distance [m] of its resting place in front of the dribbler
   /// counts as "in the dribbler" (the sensor) and is held when the dribbler is on.

@@ -99,6 +99,7 @@ Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const vol
       arrivals.push_back({{"robot", a.robot},
                           {"leg", a.leg},
                           {"time_s", a.time_s},
+                          {"arrived_s", a.arrived_s},
                           {"position_error_m", a.position_error_m},
                           {"heading_error_rad", a.heading_error_rad}});
     }

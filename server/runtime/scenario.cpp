@@ -87,6 +87,7 @@ void WaypointScenario::command(const field::World& world, const ScenarioContext&
     current_.assign(robots, 0);
     leg_started_s_.assign(robots, now);
     leg_budget_s_.assign(robots, 0.0);
+    leg_arrived_s_.assign(robots, -1.0);
     hold_.resize(robots);
     for (std::size_t r = 0; r < robots; ++r) {
       hold_[r] = world.robot(static_cast<int>(r)).pose_field;
@@ -107,11 +108,17 @@ void WaypointScenario::command(const field::World& world, const ScenarioContext&
     }
     const Leg& leg = legs_[r][leg_index];
     commands[r] = go_to(robot, leg.target, leg.speed_mps);
+    if (leg_arrived_s_[r] < 0 &&
+        std::hypot(leg.target.x_m - robot.pose_field.x_m, leg.target.y_m - robot.pose_field.y_m) <= kArrivedM) {
+      leg_arrived_s_[r] = now;
+    }
     if (now - leg_started_s_[r] >= leg_budget_s_[r] + dwell_s_) {
       Arrival arrival;
       arrival.robot = static_cast<int>(r);
       arrival.leg = current_[r];
       arrival.time_s = now;
+      arrival.arrived_s = leg_arrived_s_[r];
+      leg_arrived_s_[r] = -1.0;
       arrival.position_error_m =
           std::hypot(leg.target.x_m - robot.pose_field.x_m, leg.target.y_m - robot.pose_field.y_m);
       arrival.heading_error_rad = std::abs(wrap(leg.target.orientation_rad - robot.pose_field.orientation_rad));

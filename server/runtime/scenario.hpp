@@ -48,6 +48,7 @@ HighLevelCommand to_robot_frame(double vx_field_mps, double vy_field_mps, double
 /// like a vision-based team's position controller.
 class WaypointScenario final : public Scenario {
  public:
+  static constexpr double kArrivedM = 0.02;  ///< "there": within 20 mm of the target
   struct Leg {
     field::Pose target;   ///< field frame
     double speed_mps;     ///< cruise speed
@@ -55,7 +56,8 @@ class WaypointScenario final : public Scenario {
   struct Arrival {
     int robot = 0;
     int leg = 0;
-    double time_s = 0.0;
+    double time_s = 0.0;     ///< when the leg's error was taken: its schedule's end (drive time + dwell)
+    double arrived_s = -1.0;  ///< when the robot really got there: first within kArrivedM of the target (−1: never)
     double position_error_m = 0.0;
     double heading_error_rad = 0.0;
   };
@@ -79,6 +81,7 @@ class WaypointScenario final : public Scenario {
   std::vector<int> current_;
   std::vector<double> leg_started_s_;
   std::vector<double> leg_budget_s_;
+  std::vector<double> leg_arrived_s_;
   std::vector<field::Pose> hold_;  // where a robot without a leg stays
   double dwell_s_;
   bool initialised_ = false;

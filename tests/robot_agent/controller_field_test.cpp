@@ -72,9 +72,16 @@ TEST_P(Square, RobotDrivesAOneMetreSquareAndStopsAtEveryCorner) {
   EXPECT_LT(path_error, 0.03);
   ASSERT_TRUE(scenario->finished());
   ASSERT_EQ(scenario->arrivals().size(), 4u);
+  double leg_start_s = 0.0;
   for (const auto& arrival : scenario->arrivals()) {
-    std::printf("corner %d: %.1f mm, %.2f deg at %.2f s\n", arrival.leg + 1, arrival.position_error_m * 1000,
-                arrival.heading_error_rad / kDegree, arrival.time_s);
+    std::printf("corner %d: %.1f mm, %.2f deg; there at %.2f s (error taken at %.2f s)\n", arrival.leg + 1,
+                arrival.position_error_m * 1000, arrival.heading_error_rad / kDegree, arrival.arrived_s, arrival.time_s);
+    // Really there before the schedule's end, and after the leg began: 1 m at 1 m/s with a
+    // 3 m/s² ramp is ≈ 1.3 s of driving plus the approach.
+    EXPECT_GT(arrival.arrived_s, leg_start_s) << "corner " << arrival.leg + 1;
+    EXPECT_LT(arrival.arrived_s, leg_start_s + 2.2) << "corner " << arrival.leg + 1;
+    EXPECT_LT(arrival.arrived_s, arrival.time_s) << "corner " << arrival.leg + 1;
+    leg_start_s = arrival.time_s;
     EXPECT_LT(arrival.position_error_m, 0.02) << "corner " << arrival.leg + 1;
     EXPECT_LT(arrival.heading_error_rad, 2 * kDegree) << "corner " << arrival.leg + 1;
   }
