@@ -193,7 +193,8 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
   excitation_v_ = std::max(tuning_.excitation_v, 0.5 * 8.0 * noise_step_a * model_.winding_resistance_ohm);
   excitation_v_ = std::min(excitation_v_, 0.1 * model_.supply_voltage_v);
   // No motor turns its wheel faster than twice its no-load speed at full supply.
-  max_counts_per_s_ = 2.0 * model_.supply_voltage_v / wheel_back_emf_ * counts_per_wheel_rad_;
+  max_wheel_speed_radps_ = 2.0 * model_.supply_voltage_v / wheel_back_emf_;
+  max_counts_per_s_ = max_wheel_speed_radps_ * counts_per_wheel_rad_;
 
   // The current whose torque equals a wheel's grip on the floor at its static load.
   const kinematics::WheelVector static_loads =
@@ -245,19 +246,27 @@ void Controller::measure(const ControllerInput& input) {
     const double voltage = known ? sent_voltages_v_[slot][w] : 0.0;
     const double current = input.motor_current_a[w];
     const bool clamped = std::abs(current) > kNearCurrentLimit * model_.current_limit_a;
-    motor_speed_history_[head][w] = known && !failed_.test(w) && !clamped
-                                        ? (voltage - model_.winding_resistance_ohm * current) / wheel_back_emf_
-                                        : std::nan("");
+    // (Bounded by what any motor can do: a current sensor that reads nonsense must not
+    // carry the count anywhere.)
+    motor_speed_history_[head][w] =
+        known && !failed_.test(w) && !clamped
+            ? std::clamp((voltage - model_.winding_resistance_ohm * current) / wheel_back_emf_, -max_wheel_speed_radps_,
+                         max_wheel_speed_radps_)
+            : std::nan("");
     // Encoder plausibility: a step no motor could make is not motion. The trusted count
     // then advances by what the motor says instead, as it does for a failed encoder.
     const std::int64_t raw = input.encoder_counts[w];
-    const std::int64_t step = started_ ? raw - last_raw_count_[w] : 0;
+    // The difference wraps like the counter does (no overflow whatever the counts say).
+    const auto step = started_ ? static_cast<std::int64_t>(static_cast<std::uint64_t>(raw) -
+                                                           static_cast<std::uint64_t>(last_raw_count_[w]))
+                               : std::int64_t{0};
     implausible_[w] = std::abs(static_cast<double>(step)) > max_counts_per_s_ * dt_s_ + 4.0;
     last_raw_count_[w] = raw;
     if (!started_) {
-      trusted_count_[w] = raw;
+      trusted_count_[w] = 0;  // only differences matter; from 0 they cannot overflow
     } else if (implausible_[w] || encoder_failed_.test(w)) {
-      const double speed = std::isnan(motor_speed_radps_[w]) ? wheel_speed_radps_(i) : motor_speed_radps_[w];
+      const double speed = std::clamp(std::isnan(motor_speed_radps_[w]) ? wheel_speed_radps_(i) : motor_speed_radps_[w],
+                                      -max_wheel_speed_radps_, max_wheel_speed_radps_);
       trusted_count_[w] += static_cast<std::int64_t>(std::llround(speed * dt_s_ * counts_per_wheel_rad_));
     } else {
       trusted_count_[w] += step;

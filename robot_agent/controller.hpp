@@ -179,7 +179,8 @@ class Controller {
 
   double excitation_v_;
   double excitation_gate_a_;       // |ΔV| / R below this says nothing (current-sensor noise)
-  double max_counts_per_s_;        // encoder plausibility: faster than any motor can turn a wheel
+  double max_wheel_speed_radps_;   // twice the no-load speed at full supply: no motor turns a wheel faster
+  double max_counts_per_s_;        // the same in encoder counts (the plausibility bound)
 
   // State.
   bool started_ = false;

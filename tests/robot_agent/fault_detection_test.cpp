@@ -7,6 +7,7 @@
 // healthy runs for false alarms.
 
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <numbers>
 #include <random>
@@ -277,6 +278,38 @@ TEST(EncoderFault, AStuckEncoderOnAThreeWheelRobotIsAnEncoderFault) {
   const double found_s = run_until(loop, rig.world, 0, proto::WHEEL_HEALTH_ENCODER_FAILED, 1.2);
   ASSERT_GE(found_s, 0.6);
   EXPECT_LE(found_s - 0.6, 0.05);
+}
+
+// Sensors that read nonsense — counts jumping across the whole 64-bit range, currents of
+// 1e300 A — are faults of those sensors, not of the firmware: every voltage stays finite
+// and within the supply, and the encoders are reported failed. (Run under UBSan too: no
+// overflow anywhere.)
+TEST(EncoderFault, CountsAcrossTheWholeCounterRangeAndAbsurdCurrentsAreSensorFaultsNotACrash) {
+  RobotModel model;
+  Result<Controller> created = Controller::create(model, 0.001);
+  ASSERT_TRUE(created.ok()) << created.error().message;
+  Controller& controller = created.value();
+  ControllerInput in;
+  in.vy_mps = 1.0;
+  for (std::uint64_t t = 1; t <= 300; ++t) {
+    in.tick = t;
+    in.command_issued_tick = t;
+    in.applied_output_tick_plus_one = t;
+    for (std::size_t w = 0; w < 4; ++w) {
+      constexpr std::int64_t kWild[] = {std::numeric_limits<std::int64_t>::max(), 0,
+                                        std::numeric_limits<std::int64_t>::min() / 2};
+      in.encoder_counts[w] = w == 0 ? kWild[t % 3] : static_cast<std::int64_t>(t * 40);
+      in.motor_current_a[w] = w == 1 ? (t % 2 ? 1e300 : -1e300) : 0.5;
+    }
+    const ControllerOutput& out = controller.tick(in);
+    for (int w = 0; w < 4; ++w) {
+      const double v = out.voltages_v[static_cast<std::size_t>(w)];
+      ASSERT_TRUE(std::isfinite(v)) << "tick " << t << ", wheel " << w + 1;
+      ASSERT_LE(std::abs(v), model.supply_voltage_v);
+    }
+    ASSERT_TRUE(std::isfinite(out.estimated_vx_mps) && std::isfinite(out.estimated_vy_mps));
+  }
+  EXPECT_TRUE(controller.encoder_failed().test(0)) << "a counter that jumps by 2^64 is an encoder fault";
 }
 
 // Forwards to another link, but loses a share of the control ticks at random: the tick
