@@ -265,8 +265,8 @@ void Controller::measure(const ControllerInput& input) {
     if (!started_) {
       trusted_count_[w] = 0;  // only differences matter; from 0 they cannot overflow
     } else if (implausible_[w] || encoder_failed_.test(w)) {
-      const double speed = std::clamp(std::isnan(motor_speed_radps_[w]) ? wheel_speed_radps_(i) : motor_speed_radps_[w],
-                                      -max_wheel_speed_radps_, max_wheel_speed_radps_);
+      const double estimate = std::isnan(motor_speed_radps_[w]) ? wheel_speed_radps_(i) : motor_speed_radps_[w];
+      const double speed = std::isfinite(estimate) ? std::clamp(estimate, -max_wheel_speed_radps_, max_wheel_speed_radps_) : 0.0;
       trusted_count_[w] += static_cast<std::int64_t>(std::llround(speed * dt_s_ * counts_per_wheel_rad_));
     } else {
       trusted_count_[w] += step;
@@ -288,7 +288,12 @@ void Controller::measure(const ControllerInput& input) {
   const auto then_index = static_cast<std::size_t>((history_head_ - window + capacity) % capacity);
   const auto& now = count_history_[head];
   const auto& then = count_history_[then_index];
-  const double span_s = static_cast<double>(tick_history_[head] - tick_history_[then_index]) * period_s_;
+  // Over the ticks that really passed; a tick number seen twice, or going back (a
+  // confused or hostile server), counts as the window's nominal span instead.
+  const std::uint64_t ticks_passed = tick_history_[head] > tick_history_[then_index]
+                                         ? tick_history_[head] - tick_history_[then_index]
+                                         : static_cast<std::uint64_t>(window);
+  const double span_s = static_cast<double>(ticks_passed) * period_s_;
   for (int i = 0; i < n_; ++i) {
     const auto w = static_cast<std::size_t>(i);
     wheel_speed_radps_(i) = static_cast<double>(now[w] - then[w]) / counts_per_wheel_rad_ / span_s;

@@ -310,6 +310,14 @@ TEST(EncoderFault, CountsAcrossTheWholeCounterRangeAndAbsurdCurrentsAreSensorFau
     ASSERT_TRUE(std::isfinite(out.estimated_vx_mps) && std::isfinite(out.estimated_vy_mps));
   }
   EXPECT_TRUE(controller.encoder_failed().test(0)) << "a counter that jumps by 2^64 is an encoder fault";
+  // Tick numbers that repeat or go back (found by the agent-datagram fuzzer: a zero time
+  // span made the speeds infinite and the count step overflow).
+  for (std::uint64_t t : {300u, 300u, 300u, 299u, 5u, 5u, 301u}) {
+    in.tick = t;
+    const ControllerOutput& out = controller.tick(in);
+    for (int w = 0; w < 4; ++w) ASSERT_TRUE(std::isfinite(out.voltages_v[static_cast<std::size_t>(w)])) << "tick " << t;
+    ASSERT_TRUE(std::isfinite(out.estimated_vx_mps) && std::isfinite(out.estimated_vy_mps)) << "tick " << t;
+  }
 }
 
 // Forwards to another link, but loses a share of the control ticks at random: the tick
