@@ -495,8 +495,19 @@ void Controller::detect_slip(const ControllerInput& input) {
     ++clear_ticks_;
     slip_ticks_ = 0;
   }
-  if (!slip_detected_ && slip_ticks_ >= tuning_.slip_persistence_ticks) slip_detected_ = true;
+  if (!slip_detected_ && slip_ticks_ >= tuning_.slip_persistence_ticks) {
+    slip_detected_ = true;
+    learn_floor_grip(input.tick);
+  }
   if (slip_detected_ && clear_ticks_ >= tuning_.slip_clear_ticks) slip_detected_ = false;
+  if (slip_detected_) {
+    since_slip_s_ = 0.0;
+  } else {
+    since_slip_s_ += dt_s_;
+    if (since_slip_s_ > tuning_.floor_grip_recovery_wait_s) {
+      floor_grip_ = std::min(1.0, floor_grip_ + tuning_.floor_grip_recovery_per_s * dt_s_);
+    }
+  }
 
   if (above && n_ >= 4) {
     // Blame the wheel whose removal best explains the measurements, smoothed over ticks.
@@ -536,6 +547,57 @@ void Controller::detect_slip(const ControllerInput& input) {
   }
 }
 
+void Controller::learn_floor_grip(std::uint64_t tick) {
+  // The slip was caused by the forces of the ticks it took to declare it (the persistence
+  // and the speed window): the floor gives at most the largest share of its grip a wheel
+  // used then. Not news about the floor:
+  // - a slip at a use near the grip believed: the creep any carpet shows there (on the
+  //   carpet the firmware was told of, slips are declared at 0.65–0.9 of μN in hard
+  //   starts and braking);
+  // - one at a use far below it: a lifted wheel;
+  // - one while the robot does not move towards the velocity it was asked for: it is
+  //   pushed, or has run into something;
+  // - one of a robot with a failed motor or encoder: that is its reason;
+  // - the same wheel slipping again: a patch under it, or a fault of its own (§10 cuts
+  //   its torque). So after the first slip the floor is learnt only from another wheel;
+  //   three wheels cannot tell which wheel slipped, so they do not learn it.
+  // A slip that starts while braking says little: braking asks its force at once, above
+  // what a slippery floor holds, so the force of the slip's onset is not known.
+  const int look_back = std::min(tuning_.slip_persistence_ticks + tuning_.speed_window_ticks + 2,
+                                 static_cast<int>(force_history_.size()) - 1);
+  const int blamed = slipping_wheel_;
+  const bool same_wheel_again = floor_grip_ < 1.0 && blamed == last_slip_wheel_;
+  last_slip_wheel_ = blamed;
+  if (blamed < 0 || same_wheel_again || failed_.any() || encoder_failed_.any()) return;
+  const auto b = static_cast<std::size_t>(blamed);
+  const Eigen::Vector2d now = (estimate_without_[b] * rim_speed_mps_).head<2>();
+  const Eigen::Vector2d then =
+      velocity_history_[(tick + velocity_history_.size() - 1 - static_cast<std::size_t>(look_back)) %
+                        velocity_history_.size()];
+  const Eigen::Vector2d moved = now - then;
+  const Eigen::Vector2d asked = reference_.head<2>() - then;
+  if (asked.norm() < 0.02 || moved.dot(asked) <= 0.5 * moved.norm() * asked.norm()) return;
+  // Each wheel's force over its grip on the carpet, at the loads the forces cause.
+  const double mass = model_.layout.mass_kg;
+  double used = 0.0;
+  kinematics::WheelVector forces = kinematics::WheelVector::Zero(n_);
+  for (int k = 1; k <= look_back; ++k) {  // this tick's forces are not decided yet
+    const auto& row = force_history_[(tick + force_history_.size() - static_cast<std::size_t>(k)) % force_history_.size()];
+    for (int i = 0; i < n_; ++i) forces(i) = row[static_cast<std::size_t>(i)];
+    const kinematics::BodyVector reached = kinematics_.acceleration(forces);
+    const kinematics::WheelVector loads =
+        load_distribution_ * Eigen::Vector3d(mass * 9.81, -mass * model_.centre_of_mass_height_m * reached.x(),
+                                             -mass * model_.centre_of_mass_height_m * reached.y());
+    for (int i = 0; i < n_; ++i) {
+      const double critical = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(loads(i), 0.0)
+                                                          : model_.critical_force_n;
+      used = std::max(used, std::abs(forces(i)) / std::max(critical, 1e-3));
+    }
+  }
+  if (used > tuning_.floor_grip_news * floor_grip_ || used < tuning_.floor_grip_evidence * floor_grip_) return;
+  floor_grip_ = std::max(used, tuning_.floor_grip_min);
+}
+
 void Controller::estimate(const ControllerInput& input) {
   // v = D⁺ m, which already discards the inconsistent part of m (§10); with a slipping
   // wheel isolated, or (4 wheels or more) a failed encoder, leave that wheel out
@@ -556,6 +618,7 @@ void Controller::estimate(const ControllerInput& input) {
   window_age_s_ = 0.5 * std::min(tuning_.speed_window_ticks, std::max(history_size_ - 1, 0)) * period_s_;
   v.head<2>() = Eigen::Rotation2Dd(-input.gyro_radps * window_age_s_) * Eigen::Vector2d(v.head<2>());
   velocity_estimate_ = v;
+  velocity_history_[input.tick % velocity_history_.size()] = v.head<2>();
 }
 
 void Controller::control(const ControllerInput& input) {
@@ -616,7 +679,11 @@ void Controller::control(const ControllerInput& input) {
   const double ramp = braking   ? tuning_.brake_deceleration_mps2
                       : slowing ? tuning_.max_deceleration_mps2
                                 : tuning_.max_acceleration_mps2;
-  const double max_step = ramp * std::max(capability.speed_scale, 0.2) * h;
+  // On a floor believed to give less than the carpet, no ramp asks for more than its grip.
+  const double floor_ramp = floor_grip_ < 1.0 ? (braking || slowing ? tuning_.brake_traction_margin : tuning_.traction_margin) *
+                                                    floor_grip_ * nominal_friction() * 9.81
+                                              : ramp;
+  const double max_step = std::min(ramp, floor_ramp) * std::max(capability.speed_scale, 0.2) * h;
   Eigen::Vector2d xy = reference_.head<2>();
   const Eigen::Vector2d target_xy = target.head<2>();
   if (xy.norm() > 1e-6 && target_xy.norm() > 1e-6) {
@@ -660,7 +727,7 @@ void Controller::control(const ControllerInput& input) {
     // The loads at the acceleration the robot can really reach (no more than the grip
     // allows): at a larger demand they would tip onto the front wheels and starve the rest.
     kinematics::BodyVector wanted = kinematics_.acceleration(forces);
-    const double reachable = margin * (model_.floor_friction > 0.0 ? model_.floor_friction : 0.8) * 9.81;
+    const double reachable = margin * floor_grip_ * nominal_friction() * 9.81;
     if (wanted.head<2>().norm() > reachable) wanted.head<2>() *= reachable / wanted.head<2>().norm();
     const kinematics::WheelVector loads =
         load_distribution_ * Eigen::Vector3d(mass * 9.81, -mass * model_.centre_of_mass_height_m * wanted.x(),
@@ -669,7 +736,7 @@ void Controller::control(const ControllerInput& input) {
     for (int i = 0; i < n_; ++i) {
       const double critical = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(loads(i), 0.0)
                                                           : model_.critical_force_n;
-      limits(i) = std::max(margin * critical * grip_scale_[static_cast<std::size_t>(i)], 1e-3);
+      limits(i) = std::max(margin * floor_grip_ * critical * grip_scale_[static_cast<std::size_t>(i)], 1e-3);
     }
     even_out(forces, limits);
   }
@@ -683,7 +750,7 @@ void Controller::control(const ControllerInput& input) {
       if (forces(i) == 0.0) continue;
       const double critical = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(loads(i), 0.0)
                                                           : model_.critical_force_n;
-      const double limit = margin * critical * grip_scale_[static_cast<std::size_t>(i)];
+      const double limit = margin * floor_grip_ * critical * grip_scale_[static_cast<std::size_t>(i)];
       if (std::abs(forces(i)) > limit) result = std::min(result, limit / std::abs(forces(i)));
     }
     return result;
@@ -694,6 +761,8 @@ void Controller::control(const ControllerInput& input) {
   scale = std::min(scale, scale_for(scale * demanded));  // end on the safe side
   scale = std::max(scale, 0.3 * static_scale);
   forces *= scale;
+  auto& sent = force_history_[input.tick % force_history_.size()];
+  for (int i = 0; i < n_; ++i) sent[static_cast<std::size_t>(i)] = forces(i);  // for learn_floor_grip
   // The integral holds what the field resists the motion with (drag against the velocity,
   // fixed in the field while the robot turns): it turns in R at −ω like the velocity.
   integral_.head<2>() = Eigen::Rotation2Dd(-omega * h) * Eigen::Vector2d(integral_.head<2>());

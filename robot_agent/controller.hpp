@@ -81,6 +81,16 @@ struct ControllerTuning {
   int encoder_evidence_ticks = 15;      ///< ticks of disagreement ⇒ encoder failed
   int encoder_recovery_ticks = 100;     ///< ticks of agreement ⇒ encoder trusted again
   double encoder_disagreement_radps = 1.5;  ///< wheel speed difference that counts (and ≥ 8 σ)
+  // The floor (§7 on a floor the robot was not told of): a slip that comes while a wheel
+  // uses a real part of its grip says the floor gives at most that share of the carpet's
+  // μ; the traction limit and the reference ramps then keep within it. Without a slip
+  // for a while the estimate creeps back, so a robot that leaves a slippery patch gets
+  // its grip back.
+  double floor_grip_min = 0.1;              ///< the estimate never goes below this share of μ
+  double floor_grip_news = 0.6;             ///< a slip at more use than this share of the estimate is the carpet's own creep
+  double floor_grip_evidence = 0.15;        ///< a slip at less use than this share of the estimate is not the floor (a lifted wheel)
+  double floor_grip_recovery_wait_s = 2.0;  ///< no slip for this long before the estimate creeps back …
+  double floor_grip_recovery_per_s = 0.1;   ///< … at this share of μ per second
 };
 
 /// One control tick's inputs: the command (frame R) and the sensors.
@@ -145,6 +155,9 @@ class Controller {
   int slipping_wheel() const { return slipping_wheel_; }
   /// Residual threshold [m/s] derived from the encoder noise.
   double slip_threshold_mps() const { return slip_threshold_mps_; }
+  /// The share of the carpet's grip (RobotModel::floor_friction, or critical_force_n) the
+  /// floor is believed to give: 1 until a wheel slips while using its grip.
+  double floor_grip() const { return floor_grip_; }
 
  private:
   Controller(const RobotModel& model, double period_s, const ControllerTuning& tuning, kinematics::Kinematics kinematics);
@@ -152,6 +165,9 @@ class Controller {
   void measure(const ControllerInput& input);
   void check_encoders(const ControllerInput& input);
   double dragged_speed(int wheel) const;
+  void learn_floor_grip(std::uint64_t tick);
+  /// μ of the carpet the firmware was told of (0.8 when it was told a critical force instead).
+  double nominal_friction() const { return model_.floor_friction > 0.0 ? model_.floor_friction : 0.8; }
   void even_out(kinematics::WheelVector& forces, const kinematics::WheelVector& limits) const;
   void detect_failures(const ControllerInput& input);
   void detect_slip(const ControllerInput& input);
@@ -230,6 +246,13 @@ class Controller {
   std::array<int, kMaxWheels> encoder_evidence_{};
   std::array<int, kMaxWheels> encoder_recovery_{};
   std::array<double, kMaxWheels> grip_scale_{};  // torque reduction on a slipping wheel
+  // The traction forces asked for, by tick % 16: what a slip declared a few ticks later
+  // was caused by.
+  std::array<std::array<double, kMaxWheels>, 16> force_history_{};
+  std::array<Eigen::Vector2d, 16> velocity_history_{};  // (vx, vy) estimated, by tick % 16
+  double floor_grip_ = 1.0;
+  double since_slip_s_ = 0.0;
+  int last_slip_wheel_ = -1;  // the wheel blamed for the last slip declared (−1: none, or not known)
   std::array<double, kMaxWheels> isolation_score_{};  // smoothed, so one noisy tick cannot move the blame
   kinematics::WheelMask failed_;
   kinematics::WheelMask encoder_failed_;

@@ -3,6 +3,7 @@ add_executable(robot_agent_tests
   fault_detection_test.cpp
   rotating_frame_test.cpp
   slip_and_failure_test.cpp
+  slippery_floor_test.cpp
 )
 target_link_libraries(robot_agent_tests PRIVATE omni::robot_agent omni::harness omni::field GTest::gtest_main GTest::gmock omni::warnings)
 gtest_discover_tests(robot_agent_tests)

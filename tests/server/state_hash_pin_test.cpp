@@ -42,7 +42,7 @@ TEST(StateHashPin, SixAgainstSixWithAnOpenMotorAndNoisyLateVision) {
   options.match.vision_latency_frames = 2;
   options.faults = {"blue:2:motor1:open@3s", "yellow:1:motor3:weak=0.4@5s"};
   const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "58b9aac8d5d234fc");
+  EXPECT_EQ(summary.value("state_hash", ""), "6e0d58a1b56ef6ae");
   EXPECT_EQ(summary["score"].dump(), R"({"blue":0,"yellow":0})");
 }
 
