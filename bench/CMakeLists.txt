@@ -23,3 +23,6 @@ target_link_libraries(replay_bench PRIVATE omni::replay omni::server omni::harne
 
 add_executable(fault_campaign fault_campaign.cpp)
 target_link_libraries(fault_campaign PRIVATE omni::harness CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
+
+add_executable(motion_bench motion_bench.cpp)
+target_link_libraries(motion_bench PRIVATE omni::harness CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
