@@ -208,6 +208,7 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
 
   wheel_speed_radps_ = kinematics::WheelVector::Zero(n_);
   encoder_speed_radps_ = kinematics::WheelVector::Zero(n_);
+  raw_encoder_speed_radps_ = kinematics::WheelVector::Zero(n_);
   rim_speed_mps_ = kinematics::WheelVector::Zero(n_);
   grip_scale_.fill(1.0);
   motor_speed_radps_.fill(std::nan(""));
@@ -273,6 +274,7 @@ void Controller::measure(const ControllerInput& input) {
     }
   }
   count_history_[head] = trusted_count_;
+  raw_count_history_[head] = last_raw_count_;
   tick_history_[head] = input.tick;
   history_size_ = std::min(history_size_ + 1, capacity);
   started_ = true;
@@ -282,6 +284,7 @@ void Controller::measure(const ControllerInput& input) {
   if (window <= 0) {
     wheel_speed_radps_.setZero();
     encoder_speed_radps_.setZero();
+    raw_encoder_speed_radps_.setZero();
     rim_speed_mps_.setZero();
     return;
   }
@@ -298,6 +301,10 @@ void Controller::measure(const ControllerInput& input) {
     const auto w = static_cast<std::size_t>(i);
     wheel_speed_radps_(i) = static_cast<double>(now[w] - then[w]) / counts_per_wheel_rad_ / span_s;
     encoder_speed_radps_(i) = wheel_speed_radps_(i);
+    // What the encoder itself says, whatever the firmware trusts (wraps like the counter).
+    const auto raw_step = static_cast<std::int64_t>(static_cast<std::uint64_t>(raw_count_history_[head][w]) -
+                                                    static_cast<std::uint64_t>(raw_count_history_[then_index][w]));
+    raw_encoder_speed_radps_(i) = static_cast<double>(raw_step) / counts_per_wheel_rad_ / span_s;
     // The motor equation's speed over the same ticks (NaN if any tick did not give one).
     double sum = 0.0;
     for (int k = 0; k < window; ++k) {
@@ -447,7 +454,9 @@ void Controller::check_encoders(const ControllerInput& input) {
       encoder_evidence_[w] = tuning_.encoder_evidence_ticks;
       encoder_recovery_[w] = 0;
     } else if (!failed_.test(w) && alive_ticks_[w] <= 3 && !std::isnan(motor_speed)) {
-      if (std::abs(encoder_speed_radps_(i) - motor_speed) > threshold) {
+      // The encoder's own speed: a failed encoder's trusted count follows the motor, and
+      // agreeing with that would prove nothing.
+      if (std::abs(raw_encoder_speed_radps_(i) - motor_speed) > threshold) {
         encoder_evidence_[w] = std::min(encoder_evidence_[w] + 1, tuning_.encoder_evidence_ticks);
         encoder_recovery_[w] = 0;
       } else {

@@ -213,7 +213,9 @@ class Controller {
   std::array<std::int64_t, kMaxWheels> trusted_count_{};
   std::array<bool, kMaxWheels> implausible_{};  // this tick's count step was impossible
   kinematics::WheelVector wheel_speed_radps_;  // measured (the motor's estimate for a failed encoder)
-  kinematics::WheelVector encoder_speed_radps_;  // the encoders' own, over the window
+  kinematics::WheelVector encoder_speed_radps_;  // from the trusted counts, over the window
+  kinematics::WheelVector raw_encoder_speed_radps_;  // from the counts as read (what an encoder under suspicion says)
+  std::array<std::array<std::int64_t, kMaxWheels>, 16> raw_count_history_{};  // counts as read, with count_history_
   kinematics::WheelVector rim_speed_mps_;
   // The motor equation's wheel speed (V − R I) / k_e per tick (NaN: not known), in a ring.
   std::array<std::array<double, kMaxWheels>, 16> motor_speed_history_{};

@@ -280,6 +280,30 @@ TEST(EncoderFault, AStuckEncoderOnAThreeWheelRobotIsAnEncoderFault) {
   EXPECT_LE(found_s - 0.6, 0.05);
 }
 
+// Once failed, an encoder is trusted again only on its own word: the firmware's count for
+// it follows the motor, and agreeing with that proves nothing. A dead or stuck encoder on
+// a wheel that keeps turning stays an encoder fault, in any motion.
+TEST(EncoderFault, AFailedEncoderOnATurningWheelStaysFailed) {
+  for (const field::FaultKind kind : {field::FaultKind::encoder_dead, field::FaultKind::encoder_stuck}) {
+    for (const Motion& motion : kMotions) {
+      if (motion.command.vx_mps == 0.0 && motion.command.vy_mps == 0.0 && motion.command.omega_radps == 0.0) continue;
+      SCOPED_TRACE(std::string(motion.name) + (kind == field::FaultKind::encoder_dead ? ", dead" : ", stuck"));
+      server::AgentRig rig = rig_for(field::RobotSpec{});
+      ASSERT_TRUE(rig.world.schedule_fault(0.5, {kind, 0, 1}).ok());
+      server::ConstantScenario scenario(motion.command);
+      server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+      const double found_s = run_until(loop, rig.world, 1, proto::WHEEL_HEALTH_ENCODER_FAILED, 1.0);
+      ASSERT_GE(found_s, 0.5);
+      int trusted_ticks = 0;
+      while (rig.world.time_s() < 2.5) {
+        loop.tick();
+        if (health(loop, 1) != proto::WHEEL_HEALTH_ENCODER_FAILED) ++trusted_ticks;
+      }
+      EXPECT_EQ(trusted_ticks, 0) << "the failed encoder was trusted again";
+    }
+  }
+}
+
 // Sensors that read nonsense — counts jumping across the whole 64-bit range, currents of
 // 1e300 A — are faults of those sensors, not of the firmware: every voltage stays finite
 // and within the supply, and the encoders are reported failed. (Run under UBSan too: no

@@ -57,7 +57,7 @@ TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
   options.control_period = ControlPeriod::from_seconds(0.002).value();
   options.faults = {"yellow:0:motor2:encoder_dead@2s"};
   const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "5c7fbadb7e574db9");
+  EXPECT_EQ(summary.value("state_hash", ""), "2322b3c8b5f093ab");
 }
 
 TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) {
