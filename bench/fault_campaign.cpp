@@ -39,22 +39,8 @@ using namespace omni;
 
 constexpr double kDetectionWindowS = 0.5;
 
-struct Layout {
-  const char* name;
-  field::RobotSpec spec;
-};
-
-std::vector<Layout> layouts() {
-  Layout three{"3 wheels", {}};
-  three.spec.layout = kinematics::regular_layout(3, kinematics::deg_to_rad(30));
-  three.spec.layout.contact_radius_m = 0.075;
-  three.spec.layout.mass_kg = 2.2;
-  Layout four{"4 wheels", {}};
-  Layout five{"5 wheels", {}};
-  five.spec.layout = kinematics::regular_layout(5, kinematics::deg_to_rad(18));
-  five.spec.layout.mass_kg = 2.8;
-  return {three, four, five};
-}
+using Layout = server::NamedRobot;
+std::vector<Layout> layouts() { return server::benchmark_robots(); }
 
 enum class Motion { standing, cruising, turning, braking, square };
 const char* name(Motion m) {

@@ -34,23 +34,8 @@ namespace {
 
 using namespace omni;
 
-struct Layout {
-  const char* name;
-  field::RobotSpec spec;
-};
-
-// The fault campaign's layouts: the SSL-style 4-wheel default, and regular 3 and 5.
-std::vector<Layout> layouts() {
-  Layout three{"3 wheels", {}};
-  three.spec.layout = kinematics::regular_layout(3, kinematics::deg_to_rad(30));
-  three.spec.layout.contact_radius_m = 0.075;
-  three.spec.layout.mass_kg = 2.2;
-  Layout four{"4 wheels", {}};
-  Layout five{"5 wheels", {}};
-  five.spec.layout = kinematics::regular_layout(5, kinematics::deg_to_rad(18));
-  five.spec.layout.mass_kg = 2.8;
-  return {three, four, five};
-}
+using Layout = server::NamedRobot;
+std::vector<Layout> layouts() { return server::benchmark_robots(); }
 
 server::AgentRig rig_with(const field::RobotSpec& spec, const field::Pose& start) {
   const server::RigRobot robots[] = {{spec, start, {}}};
@@ -140,19 +125,10 @@ double drift_while_turning(const field::RobotSpec& spec, double omega) {
   return NAN;  // never covered the distance
 }
 
-// Forward (y in R) at 2 m/s, stopped at 2 s.
-class DriveThenStop final : public server::Scenario {
- public:
-  void command(const field::World& world, const server::ScenarioContext&, server::Requests&,
-               std::span<server::HighLevelCommand> commands) override {
-    commands[0] = {0.0, world.time_s() < 2.0 ? 2.0 : 0.0, 0.0, 0.0, false};
-  }
-  bool finished() const override { return false; }
-};
 
 double braking_deceleration(const field::RobotSpec& spec) {
   server::AgentRig rig = rig_with(spec, {-3.5, 1.0, 0.0});
-  DriveThenStop scenario;
+  server::DriveThenStop scenario(2.0, 2.0);
   server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
   loop.run(2.0);
   const auto speed = [&] { return std::hypot(rig.world.robot(0).velocity_field.x, rig.world.robot(0).velocity_field.y); };

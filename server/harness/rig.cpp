@@ -1,5 +1,6 @@
 #include "server/harness/rig.hpp"
 
+#include "kinematics/wheel_layout.hpp"
 #include "server/runtime/robot_description.hpp"
 
 namespace omni::server {
@@ -45,6 +46,26 @@ std::vector<RigRobot> robots_in_a_row(std::span<const field::RobotSpec> specs) {
     robots.push_back(robot);
   }
   return robots;
+}
+
+void DriveThenStop::command(const field::World& world, const ScenarioContext& context, Requests& requests,
+                            std::span<HighLevelCommand> commands) {
+  (void)context;
+  (void)requests;
+  const HighLevelCommand command{0.0, world.time_s() < stop_s_ ? speed_mps_ : 0.0, 0.0, 0.0, false};
+  for (HighLevelCommand& c : commands) c = command;
+}
+
+std::vector<NamedRobot> benchmark_robots() {
+  NamedRobot three{"3 wheels", {}};
+  three.spec.layout = kinematics::regular_layout(3, kinematics::deg_to_rad(30));
+  three.spec.layout.contact_radius_m = 0.075;
+  three.spec.layout.mass_kg = 2.2;
+  NamedRobot four{"4 wheels", {}};
+  NamedRobot five{"5 wheels", {}};
+  five.spec.layout = kinematics::regular_layout(5, kinematics::deg_to_rad(18));
+  five.spec.layout.mass_kg = 2.8;
+  return {three, four, five};
 }
 
 void ConstantScenario::command(const field::World& world, const ScenarioContext& context, Requests& requests,

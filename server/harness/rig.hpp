@@ -53,6 +53,30 @@ Result<InprocLink> inproc_agents_for(const field::WorldSpec& spec, ControlPeriod
 /// Robots side by side along y = −0.5 (2 m apart, from x = −1), each with the given spec.
 std::vector<RigRobot> robots_in_a_row(std::span<const field::RobotSpec> specs);
 
+/// Every robot forward (y in R) at `speed_mps`, then told to stop at `stop_s`: a braking test.
+class DriveThenStop final : public Scenario {
+ public:
+  DriveThenStop(double speed_mps, double stop_s) : speed_mps_(speed_mps), stop_s_(stop_s) {}
+  void command(const field::World& world, const ScenarioContext& context, Requests& requests,
+               std::span<HighLevelCommand> commands) override;
+  bool finished() const override { return false; }
+
+ private:
+  double speed_mps_;
+  double stop_s_;
+};
+
+/// A robot the benchmarks compare, with the name they print.
+struct NamedRobot {
+  const char* name;
+  field::RobotSpec spec;
+};
+
+/// "3 wheels" (regular at 30°, contact radius 75 mm, 2.2 kg), "4 wheels" (the default
+/// SSL-style robot) and "5 wheels" (regular at 18°, 2.8 kg): the fault campaign's and the
+/// motion benchmark's robots.
+std::vector<NamedRobot> benchmark_robots();
+
 /// Every robot gets the same command, in its frame R, for ever.
 class ConstantScenario final : public Scenario {
  public:

@@ -113,15 +113,6 @@ TEST(RotatingFrame, ARobotFrameVelocityWithTurningSettlesWithinTwoPercent) {
 namespace omni::agent {
 namespace {
 
-// Forward at 2 m/s, then a commanded stop at 2 s.
-class DriveThenStop final : public server::Scenario {
- public:
-  void command(const field::World& world, const server::ScenarioContext&, server::Requests&,
-               std::span<server::HighLevelCommand> commands) override {
-    commands[0] = {0.0, world.time_s() < 2.0 ? 2.0 : 0.0, 0.0, 0.0, false};
-  }
-  bool finished() const override { return false; }
-};
 
 // §7 carried through: braking from 2 m/s harder than the driving ramp (3 m/s²), without a
 // wheel slipping — the asymmetric robot's forces evened out over its wheels' μNᵢ. Issue
@@ -130,7 +121,7 @@ class DriveThenStop final : public server::Scenario {
 TEST(Braking, FromTwoMetresPerSecondTheRobotBrakesHarderThanItsDrivingRampWithoutSlip) {
   const server::RigRobot robots[] = {{field::RobotSpec{}, {-3.5, 1.0, 0.0}, {}}};
   server::AgentRig rig = server::make_agent_rig(robots).value();
-  DriveThenStop scenario;
+  server::DriveThenStop scenario(2.0, 2.0);
   server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
   loop.run(2.0);
   const double start_speed = std::hypot(rig.world.robot(0).velocity_field.x, rig.world.robot(0).velocity_field.y);
