@@ -713,7 +713,11 @@ void Controller::control(const ControllerInput& input) {
 
   // Two PI controllers, superposed (§5): translation without rotation, rotation without
   // translation, each through the (possibly degraded) minimum-norm allocation.
-  const kinematics::BodyVector error = reference_ - velocity_estimate_;
+  // With motors out, only the achievable part of the error is the controller's to act
+  // on: the rest it cannot change, and integrating it (the integral turns with the robot)
+  // would push the robot with it.
+  kinematics::BodyVector error = reference_ - velocity_estimate_;
+  if (!capability.omnidirectional) error = allocation.achievable_part(error);
   const kinematics::BodyVector a_translation(
       feed_forward.x() + tuning_.translation_kp_per_s * error.x() + tuning_.translation_ki_per_s2 * integral_.x(),
       feed_forward.y() + tuning_.translation_kp_per_s * error.y() + tuning_.translation_ki_per_s2 * integral_.y(), 0.0);
