@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <Eigen/Geometry>
+
 #include "proto/agent_link_checks.hpp"
 
 namespace omni::server {
@@ -14,6 +16,8 @@ HealthMonitor::HealthMonitor(HealthMonitorConfig config, std::vector<TeamColor> 
   records_.resize(team_.size());
   last_slip_s_.assign(team_.size(), -1e9);
   not_moving_since_s_.assign(team_.size(), -1.0);
+  manoeuvre_.assign(team_.size(), Manoeuvre::drive);
+  stop_since_s_.assign(team_.size(), 0.0);
 }
 
 std::vector<MatchEvent> HealthMonitor::take_events() {
@@ -40,6 +44,7 @@ void HealthMonitor::observe(const field::World& world, Requests& requests, std::
                             std::span<const HighLevelCommand> commanded, std::span<const std::string> link_given_up,
                             bool stoppage) {
   const double now = world.time_s();
+  observed_s_ = now;
   for (int i = 0; i < world.robot_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
     RobotHealthRecord& record = records_[k];
@@ -58,6 +63,7 @@ void HealthMonitor::observe(const field::World& world, Requests& requests, std::
         record.achievable = kinematics::BodyBasis::Identity(3, 3);
         last_slip_s_[k] = -1e9;
         not_moving_since_s_[k] = -1.0;
+        manoeuvre_[k] = Manoeuvre::drive;
         change(i, strategy::RobotHealth::healthy, "its agent rejoined", now);
         events_.push_back({now, EventKind::adaptation, to_string(team_[k]), number_[k], "back in play at the touch line"});
       }
@@ -158,44 +164,7 @@ HighLevelCommand HealthMonitor::adapt(int robot, const HighLevelCommand& wanted,
   const RobotHealthRecord& record = records_[static_cast<std::size_t>(robot)];
   if (record.removed) return {};
   HighLevelCommand c = wanted;
-  // Non-omnidirectional: keep only what the remaining motors can do. If the wanted
-  // translation is not achievable, turn so that an achievable translation direction
-  // points where the robot should go, and drive along it once roughly aligned.
-  if (!record.omnidirectional) {
-    const double radius = record.contact_radius_m;  // the basis scales ω by the robot's own R
-    const kinematics::BodyVector v(c.vx_mps, c.vy_mps, radius * c.omega_radps);
-    const kinematics::BodyVector reachable = record.achievable * (record.achievable.transpose() * v);
-    const double speed = std::hypot(c.vx_mps, c.vy_mps);
-    if (speed > 0.05 && std::hypot(reachable.x(), reachable.y()) < 0.7 * speed && record.achievable.cols() > 0) {
-      // Find the achievable direction with the least rotation in it.
-      int best = -1;
-      double best_z = 1e9;
-      for (Eigen::Index k = 0; k < record.achievable.cols(); ++k) {
-        const double planar = std::hypot(record.achievable(0, k), record.achievable(1, k));
-        if (planar > 0.5 && std::abs(record.achievable(2, k)) < best_z) {
-          best_z = std::abs(record.achievable(2, k));
-          best = static_cast<int>(k);
-        }
-      }
-      if (best >= 0) {
-        const double dx = record.achievable(0, best);
-        const double dy = record.achievable(1, best);
-        // Angle (in R) from the achievable direction to the wanted direction.
-        const double error = std::remainder(std::atan2(c.vy_mps, c.vx_mps) - std::atan2(dy, dx), 3.141592653589793);
-        const double sign = std::cos(std::atan2(c.vy_mps, c.vx_mps) - std::atan2(dy, dx)) >= 0 ? 1.0 : -1.0;
-        const double along = std::abs(error) < 0.35 ? sign * speed * std::cos(error) : 0.0;
-        c.vx_mps = along * dx / std::hypot(dx, dy);
-        c.vy_mps = along * dy / std::hypot(dx, dy);
-        c.omega_radps = std::clamp(4.0 * error, -3.0, 3.0);
-      }
-    }
-    // Whatever the manoeuvre, only its achievable part reaches the robot.
-    const kinematics::BodyVector planned(c.vx_mps, c.vy_mps, radius * c.omega_radps);
-    const kinematics::BodyVector sent = record.achievable * (record.achievable.transpose() * planned);
-    c.vx_mps = sent.x();
-    c.vy_mps = sent.y();
-    c.omega_radps = sent.z() / radius;
-  }
+  if (!record.omnidirectional) c = manoeuvre(robot, wanted, state);
   // Speed and acceleration scaled to what the remaining motors can deliver.
   const double scale = record.state == strategy::RobotHealth::healthy || record.state == strategy::RobotHealth::slipping
                            ? 1.0
@@ -224,11 +193,76 @@ HighLevelCommand HealthMonitor::adapt(int robot, const HighLevelCommand& wanted,
       c.vy_mps *= max_speed / limited;
     }
   }
-  (void)state;
   RobotHealthRecord& mutable_record = records_[static_cast<std::size_t>(robot)];
   mutable_record.max_commanded_speed_mps_since_change =
       std::max(mutable_record.max_commanded_speed_mps_since_change, std::hypot(c.vx_mps, c.vy_mps));
   return c;
+}
+
+HighLevelCommand HealthMonitor::manoeuvre(int robot, const HighLevelCommand& wanted, const field::RobotState& state) {
+  constexpr double kPi = 3.141592653589793;
+  const auto k = static_cast<std::size_t>(robot);
+  const RobotHealthRecord& record = records_[k];
+  const double radius = record.contact_radius_m;  // the basis scales ω by the robot's own R
+  const kinematics::BodyBasis& basis = record.achievable;
+  // Only the achievable part of any motion reaches the robot.
+  auto achievable = [&](double vx, double vy, double omega) {
+    const kinematics::BodyVector v(vx, vy, radius * omega);
+    const kinematics::BodyVector sent = basis * (basis.transpose() * v);
+    return HighLevelCommand{sent.x(), sent.y(), sent.z() / radius, wanted.kick_speed_mps, wanted.dribbler_on};
+  };
+  const double speed = std::hypot(wanted.vx_mps, wanted.vy_mps);
+  // Two motors left: the achievable motions are a plane in (vx, vy, R·ω) with normal n.
+  // Its line in the translation plane (n × ẑ) is the one direction the robot drives in
+  // without turning; n × that direction turns it (about a point beside the robot).
+  kinematics::BodyVector normal = kinematics::BodyVector::Zero();
+  if (basis.cols() == 2) normal = basis.col(0).cross(basis.col(1)).normalized();
+  const double planar_normal = std::hypot(normal.x(), normal.y());
+  if (speed <= 0.05 || basis.cols() != 2 || planar_normal < 0.05) {
+    // Standing (only a turn is wanted), a single motion left, or one that cannot turn but
+    // translates every way: whatever is achievable of the wish.
+    manoeuvre_[k] = Manoeuvre::drive;
+    return achievable(wanted.vx_mps, wanted.vy_mps, wanted.omega_radps);
+  }
+  const kinematics::BodyVector along(-normal.y() / planar_normal, normal.x() / planar_normal, 0.0);
+  const kinematics::BodyVector turning = normal.cross(along);  // unit, in the plane, ⟂ along
+  // How far the robot must turn for `along` (either way round) to point where it should go.
+  double error = std::remainder(std::atan2(wanted.vy_mps, wanted.vx_mps) - std::atan2(along.y(), along.x()), kPi);
+  const double sign = std::cos(std::atan2(wanted.vy_mps, wanted.vx_mps) - std::atan2(along.y(), along.x())) >= 0 ? 1.0 : -1.0;
+  // A turn of the robot at ω through the turning motion (it cannot turn without it).
+  auto turn_at = [&](double omega) {
+    if (std::abs(turning.z()) < 1e-6) return kinematics::BodyVector(kinematics::BodyVector::Zero());
+    return kinematics::BodyVector(turning * (radius * omega / turning.z()));
+  };
+  const double moving = std::hypot(state.velocity_field.x, state.velocity_field.y);
+  const double now = observed_s_;
+  switch (manoeuvre_[k]) {
+    case Manoeuvre::drive:
+      if (std::abs(error) > 0.3) {
+        manoeuvre_[k] = Manoeuvre::stop;
+        stop_since_s_[k] = now;
+      }
+      break;
+    case Manoeuvre::stop:
+      // Its motion across `along` is not controlled any more: let it die away before
+      // turning, or the turn carries it off sideways. (At most a second.)
+      if ((moving < 0.05 && std::abs(state.omega_radps) < 0.3) || now - stop_since_s_[k] > 1.0) {
+        manoeuvre_[k] = Manoeuvre::turn;
+      }
+      break;
+    case Manoeuvre::turn:
+      if (std::abs(error) < 0.05) manoeuvre_[k] = Manoeuvre::drive;
+      break;
+  }
+  kinematics::BodyVector motion = kinematics::BodyVector::Zero();
+  if (manoeuvre_[k] == Manoeuvre::turn) {
+    const double omega = std::clamp(3.0 * error, -2.0, 2.0);
+    motion = turn_at(std::abs(omega) < 0.4 ? std::copysign(0.4, error) : omega);
+  } else if (manoeuvre_[k] == Manoeuvre::drive) {
+    // Along the line, with small heading corrections as it goes.
+    motion = sign * speed * std::cos(error) * along + turn_at(std::clamp(2.0 * error, -1.0, 1.0));
+  }
+  return achievable(motion.x(), motion.y(), motion.z() / radius);
 }
 
 }  // namespace omni::server

@@ -81,12 +81,21 @@ class HealthMonitor {
   // both are as before).
   void change(int robot, strategy::RobotHealth state, std::string_view reason, double time_s);
 
+  // A non-omnidirectional robot's manoeuvre towards where it should go: it drives along
+  // the one direction it can translate in without turning; when that points too far off,
+  // it stops (its uncontrolled motion left to die away), turns, then drives again.
+  enum class Manoeuvre : std::uint8_t { drive, stop, turn };
+  HighLevelCommand manoeuvre(int robot, const HighLevelCommand& wanted, const field::RobotState& state);
+
   HealthMonitorConfig config_;
   std::vector<TeamColor> team_;
   std::vector<int> number_;
   std::vector<RobotHealthRecord> records_;
   std::vector<double> last_slip_s_;
   std::vector<double> not_moving_since_s_;  // −1: moving as commanded
+  std::vector<Manoeuvre> manoeuvre_;
+  std::vector<double> stop_since_s_;  // when the current stop began
+  double observed_s_ = 0.0;  // sim time of the last observe
   std::vector<MatchEvent> events_;
 };
 

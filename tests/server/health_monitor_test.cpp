@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include "kinematics/degraded_allocation.hpp"
@@ -104,6 +105,43 @@ TEST(HealthMonitor, ANonOmnidirectionalRobotOnlyGetsMotionsItCanMake) {
     moving += v.norm() > 1e-3;
   }
   EXPECT_GE(moving, 3) << "it still gets something to do";
+}
+
+TEST(HealthMonitor, ANonOmnidirectionalRobotStopsThenTurnsThenDrivesWhereItCannotTranslate) {
+  Rig rig;
+  rig.outputs[0] = status_with_failed({0, 2});
+  rig.observe();
+  const RobotHealthRecord& record = rig.monitor.records()[0];
+  ASSERT_FALSE(record.omnidirectional);
+  const double radius = rig.world.robot_spec(0).layout.contact_radius_m;
+  // The plane of its achievable motions in (vx, vy, R·ω) has a normal; a translation along
+  // the normal's planar part is one the robot cannot make without turning.
+  const kinematics::BodyVector normal = record.achievable.col(0).cross(record.achievable.col(1));
+  const double planar = std::hypot(normal.x(), normal.y());
+  ASSERT_GT(planar, 0.1);
+  const HighLevelCommand wanted{normal.x() / planar, normal.y() / planar, 0.0, 0.0, false};
+  // Still moving: it is stopped first (the motion it can no longer control dies away).
+  field::RobotState moving = rig.world.robot(0);
+  moving.velocity_field = {0.4, 0.3};
+  const HighLevelCommand stop = rig.monitor.adapt(0, wanted, {}, 1.0 / 60, moving);
+  EXPECT_EQ(stop.vx_mps, 0.0);
+  EXPECT_EQ(stop.vy_mps, 0.0);
+  EXPECT_EQ(stop.omega_radps, 0.0);
+  // At rest: it turns (a motion it can make, mostly rotation) …
+  field::RobotState resting = rig.world.robot(0);
+  resting.velocity_field = {0.0, 0.0};
+  resting.omega_radps = 0.0;
+  const HighLevelCommand turn = rig.monitor.adapt(0, wanted, {}, 1.0 / 60, resting);
+  const kinematics::BodyVector turning(turn.vx_mps, turn.vy_mps, radius * turn.omega_radps);
+  EXPECT_LT((record.achievable * (record.achievable.transpose() * turning) - turning).norm(), 1e-9);
+  EXPECT_GE(std::abs(turn.omega_radps), 0.4);
+  EXPECT_LT(std::hypot(turn.vx_mps, turn.vy_mps), radius * std::abs(turn.omega_radps));
+  // … and once the wish points along a direction it can drive in, it drives there.
+  const HighLevelCommand aligned{-normal.y() / planar, normal.x() / planar, 0.0, 0.0, false};  // ⟂ the normal: achievable
+  for (int frame = 0; frame < 3; ++frame) {
+    const HighLevelCommand drive = rig.monitor.adapt(0, aligned, {}, 1.0 / 60, resting);
+    EXPECT_GT(drive.vx_mps * aligned.vx_mps + drive.vy_mps * aligned.vy_mps, 0.9) << "frame " << frame;
+  }
 }
 
 TEST(HealthMonitor, TheAchievableMotionsAreReadWithTheRobotsOwnContactRadius) {
