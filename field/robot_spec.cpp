@@ -90,6 +90,8 @@ Status RobotSpec::validate() const {
       {"roller_friction", roller_friction},
       {"centre_of_mass_height_m", centre_of_mass_height_m},
       {"gyro_noise_radps", gyro_noise_radps},
+      {"accelerometer_noise_mps2", accelerometer_noise_mps2},
+      {"accelerometer_bias_mps2", accelerometer_bias_mps2},
       {"current_noise_a", current_noise_a},
       {"kicker_recharge_s", kicker_recharge_s},
       {"dribbler_max_force_n", dribbler_max_force_n},

@@ -77,6 +77,13 @@ struct RobotSpec {
   bool load_transfer = true;
   /// Gyro noise, standard deviation [rad/s], seeded (MEMS gyro class at 1 kHz).
   double gyro_noise_radps = 0.005;
+  /// IMU accelerometer (in the chassis plane, at the centre of mass, axes of frame R):
+  /// white noise per reading, standard deviation [m/s²], seeded — a MEMS part's
+  /// ≈ 150 µg/√Hz over a 1 kHz sample rate's bandwidth.
+  double accelerometer_noise_mps2 = 0.05;
+  /// What a standstill calibration leaves of the accelerometer's bias: each axis gets a
+  /// constant bias drawn once per robot from its seed, with this standard deviation [m/s²].
+  double accelerometer_bias_mps2 = 0.05;
   /// Motor current sensor noise, standard deviation [A], seeded.
   double current_noise_a = 0.02;
   /// Kicker: largest ball speed it gives [m/s] (SSL rules cap ball speed at 6.5 m/s).

@@ -100,6 +100,8 @@ struct World::Impl {
     RobotState state;
     RobotSensors sensors;
     detail::NoiseStream noise{0};
+    detail::NoiseStream imu_noise{0};
+    Vec2 accelerometer_bias{};
     Vec2 filtered_acceleration_robot{};
     Vec2 previous_velocity_field{};
     std::int64_t kicker_ready_tick = 0;
@@ -241,6 +243,9 @@ void World::Impl::build_robot(const RobotSetup& setup, int index) {
   robot.spec = setup.spec;
   robot.drive = detail::make_drive_model(setup.spec);
   robot.noise = detail::NoiseStream(splitmix64(spec.seed ^ splitmix64(static_cast<std::uint64_t>(index) + 1)));
+  robot.imu_noise = detail::NoiseStream(splitmix64(spec.seed ^ splitmix64(static_cast<std::uint64_t>(index) + 0x1d0001)));
+  robot.accelerometer_bias = {robot.imu_noise.gaussian(setup.spec.accelerometer_bias_mps2),
+                              robot.imu_noise.gaussian(setup.spec.accelerometer_bias_mps2)};
   robot.state.wheel_count = robot.drive.wheel_count;
   robot.state.present = setup.present;
   robot.front_half_width_m = std::sqrt(setup.spec.chassis_radius_m * setup.spec.chassis_radius_m -
@@ -668,6 +673,9 @@ void World::Impl::observe(Robot& robot, double h) {
     sensors.motor_current_a[k] = detail::read_current(w.current_a, w.faults, robot.spec.current_noise_a, robot.noise);
   }
   sensors.gyro_radps = state.omega_radps + robot.noise.gaussian(robot.spec.gyro_noise_radps);
+  sensors.accelerometer_mps2 = {
+      acceleration_robot.x + robot.accelerometer_bias.x + robot.imu_noise.gaussian(robot.spec.accelerometer_noise_mps2),
+      acceleration_robot.y + robot.accelerometer_bias.y + robot.imu_noise.gaussian(robot.spec.accelerometer_noise_mps2)};
   state.ball_in_dribbler = state.present && ball_at_front(robot, nullptr);
   sensors.ball_in_dribbler = state.ball_in_dribbler;
 }

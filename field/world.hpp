@@ -91,6 +91,10 @@ struct RobotSensors {
   std::array<double, kMaxWheels> wheel_speed_radps{};
   std::array<double, kMaxWheels> motor_current_a{};
   double gyro_radps = 0.0;
+  /// The accelerometer: the centre of mass's acceleration in the field, in R's axes
+  /// [m/s²], with its robot's constant bias and seeded noise (its own stream, so the
+  /// other sensors read as they did before it existed).
+  Vec2 accelerometer_mps2{};
   bool ball_in_dribbler = false;
 };
 

@@ -44,8 +44,9 @@ const char* control_tick_problem(const ControlTick& tick, int wheels) {
   }
   const VelocityCommand& c = tick.command();
   if (!std::isfinite(c.vx_mps()) || !std::isfinite(c.vy_mps()) || !std::isfinite(c.omega_radps()) ||
-      !std::isfinite(c.kick_speed_mps()) || !std::isfinite(tick.gyro_radps()) || !std::isfinite(tick.sim_time_s())) {
-    return "a command, gyro or time value is not finite";
+      !std::isfinite(c.kick_speed_mps()) || !std::isfinite(tick.gyro_radps()) || !std::isfinite(tick.sim_time_s()) ||
+      !std::isfinite(tick.accelerometer_x_mps2()) || !std::isfinite(tick.accelerometer_y_mps2())) {
+    return "a command, gyro, accelerometer or time value is not finite";
   }
   for (double a : tick.motor_current_a()) {
     if (!std::isfinite(a)) return "a motor current is not finite";

@@ -28,6 +28,8 @@ Result<RobotModel> model_from_description(const proto::RobotDescription& d) {
   model.encoder_counts_per_motor_rev = d.encoder_counts_per_motor_rev();
   model.encoder_noise_counts = d.encoder_noise_counts();
   model.gyro_noise_radps = d.gyro_noise_radps();
+  model.accelerometer_noise_mps2 = d.accelerometer_noise_mps2();
+  model.accelerometer_bias_mps2 = d.accelerometer_bias_mps2();
   model.current_noise_a = d.current_noise_a();
   model.critical_force_n = d.critical_force_n();
   model.floor_friction = d.floor_friction();
@@ -64,6 +66,7 @@ Status AgentSession::handle(const proto::ControlTick& tick, proto::WheelOutput* 
     in.motor_current_a[static_cast<std::size_t>(i)] = tick.motor_current_a(i);
   }
   in.gyro_radps = tick.gyro_radps();
+  in.accelerometer_mps2 = {tick.accelerometer_x_mps2(), tick.accelerometer_y_mps2()};
   in.applied_output_tick_plus_one = tick.applied_output_tick_plus_one();
 
   const ControllerOutput& out = controller_.tick(in);

@@ -90,6 +90,8 @@ Status RobotModel::validate() const {
   }
   for (const auto& [name, value] : {std::pair{"encoder_noise_counts", encoder_noise_counts},
                                     std::pair{"gyro_noise_radps", gyro_noise_radps},
+                                    std::pair{"accelerometer_noise_mps2", accelerometer_noise_mps2},
+                                    std::pair{"accelerometer_bias_mps2", accelerometer_bias_mps2},
                                     std::pair{"current_noise_a", current_noise_a}}) {
     if (!std::isfinite(value) || value < 0.0) {
       return Error{std::string("robot model: ") + name + " must be a finite number >= 0"};

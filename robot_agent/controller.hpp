@@ -30,6 +30,8 @@ struct RobotModel {
   double encoder_counts_per_motor_rev = 4096.0;
   double encoder_noise_counts = 0.3;
   double gyro_noise_radps = 0.005;
+  double accelerometer_noise_mps2 = 0.05;  ///< standard deviation of one reading
+  double accelerometer_bias_mps2 = 0.05;   ///< spread of its constant bias per axis (estimated, not known)
   double current_noise_a = 0.02;
   double critical_force_n = 4.9;  ///< largest traction force per wheel without slip (§7): μ·N of the lightest wheel
   /// Floor friction μ and centre-of-mass height: with them the firmware follows each
@@ -105,6 +107,8 @@ struct ControllerInput {
   std::array<std::int64_t, kMaxWheels> encoder_counts{};
   std::array<double, kMaxWheels> motor_current_a{};
   double gyro_radps = 0.0;
+  /// The IMU accelerometer: the centre of mass's acceleration in the field, along R's axes.
+  Eigen::Vector2d accelerometer_mps2 = Eigen::Vector2d::Zero();
   /// Tick of the output whose voltages drove the motors during the last step, + 1 (0: none).
   std::uint64_t applied_output_tick_plus_one = 0;
 };

@@ -168,6 +168,8 @@ proto::RobotConfig robot_config_of(const field::RobotSpec& s) {
   c.set_centre_of_mass_height_m(s.centre_of_mass_height_m);
   c.set_load_transfer(s.load_transfer);
   c.set_gyro_noise_radps(s.gyro_noise_radps);
+  c.set_accelerometer_noise_mps2(s.accelerometer_noise_mps2);
+  c.set_accelerometer_bias_mps2(s.accelerometer_bias_mps2);
   c.set_current_noise_a(s.current_noise_a);
   c.set_max_kick_speed_mps(s.max_kick_speed_mps);
   c.set_kicker_recharge_s(s.kicker_recharge_s);
@@ -211,6 +213,8 @@ field::RobotSpec robot_spec_of(const proto::RobotConfig& c, const proto::Physics
   s.centre_of_mass_height_m = c.centre_of_mass_height_m();
   s.load_transfer = c.load_transfer();
   s.gyro_noise_radps = c.gyro_noise_radps();
+  s.accelerometer_noise_mps2 = c.accelerometer_noise_mps2();
+  s.accelerometer_bias_mps2 = c.accelerometer_bias_mps2();
   s.current_noise_a = c.current_noise_a();
   s.max_kick_speed_mps = c.max_kick_speed_mps();
   s.kicker_recharge_s = c.kicker_recharge_s();

@@ -25,6 +25,8 @@ proto::RobotDescription describe(const field::RobotSpec& spec) {
   d.set_encoder_counts_per_motor_rev(spec.encoder.counts_per_motor_rev);
   d.set_encoder_noise_counts(spec.encoder.noise_counts);
   d.set_gyro_noise_radps(spec.gyro_noise_radps);
+  d.set_accelerometer_noise_mps2(spec.accelerometer_noise_mps2);
+  d.set_accelerometer_bias_mps2(spec.accelerometer_bias_mps2);
   d.set_current_noise_a(spec.current_noise_a);
   d.set_max_kick_speed_mps(spec.max_kick_speed_mps);
 

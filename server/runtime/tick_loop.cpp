@@ -94,6 +94,8 @@ void TickLoop::tick() {
       t.add_motor_current_a(sensors.motor_current_a[static_cast<std::size_t>(w)]);
     }
     t.set_gyro_radps(sensors.gyro_radps);
+    t.set_accelerometer_x_mps2(sensors.accelerometer_mps2.x);
+    t.set_accelerometer_y_mps2(sensors.accelerometer_mps2.y);
     t.set_ball_in_dribbler(sensors.ball_in_dribbler);
     t.set_applied_output_tick_plus_one(applied_output_tick_plus_one_[i]);
   }

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -294,6 +295,75 @@ TEST(FieldSpec, DivisionsFollowTheRules) {
   EXPECT_FALSE(b.inside_defense_area({-3.2, 0.5}, -1));
   EXPECT_TRUE(b.inside_playing_area({4.5, 3.0}));
   EXPECT_FALSE(b.inside_playing_area({4.6, 0.0}));
+}
+
+// The accelerometer reads the centre of mass's acceleration in the field, along R's axes:
+// exactly so without noise and bias, for a robot that speeds up and turns.
+TEST(Accelerometer, ReadsTheCentreOfMassAccelerationInTheRobotsAxes) {
+  RobotSpec spec;
+  spec.accelerometer_noise_mps2 = 0.0;
+  spec.accelerometer_bias_mps2 = 0.0;
+  World world = make_world(testing::single_robot(spec, {0.0, 0.0, 0.7}));
+  const testing::WheelSpeedDriver driver(spec);
+  double largest = 0.0;
+  for (int step = 0; step < 800; ++step) {
+    const Vec2 before = world.robot(0).velocity_field;
+    ASSERT_TRUE(world.set_command(0, driver.command(world.robot(0), 0.3, 1.2, 2.0)).ok());
+    world.step();
+    const RobotState& r = world.robot(0);
+    const double h = world.step_s();
+    const double ax = (r.velocity_field.x - before.x) / h;
+    const double ay = (r.velocity_field.y - before.y) / h;
+    // Frame R: y forward along the heading ψ, x to its right (docs/frames.md).
+    const double psi = r.pose_field.orientation_rad;
+    const Vec2 expected{ax * std::sin(psi) - ay * std::cos(psi), ax * std::cos(psi) + ay * std::sin(psi)};
+    EXPECT_NEAR(world.sensors(0).accelerometer_mps2.x, expected.x, 1e-6 + 1e-6 * std::abs(expected.x)) << "step " << step;
+    EXPECT_NEAR(world.sensors(0).accelerometer_mps2.y, expected.y, 1e-6 + 1e-6 * std::abs(expected.y)) << "step " << step;
+    largest = std::max(largest, std::hypot(expected.x, expected.y));
+  }
+  EXPECT_GT(largest, 1.0) << "the robot really accelerated";
+}
+
+// Standing still, each robot's accelerometer reads its own constant bias plus white noise
+// of the specified spread; the biases spread as specified across robots; and the other
+// sensors read the same with or without it (its own noise stream).
+TEST(Accelerometer, HasASeededBiasPerRobotAndNoiseOfTheSpecifiedSpreadAndLeavesTheOtherSensorsAlone) {
+  RobotSpec spec;
+  spec.accelerometer_noise_mps2 = 0.05;
+  spec.accelerometer_bias_mps2 = 0.08;
+  RobotSpec quiet = spec;
+  quiet.accelerometer_noise_mps2 = 0.0;
+  quiet.accelerometer_bias_mps2 = 0.0;
+  std::vector<double> biases;
+  for (std::uint64_t seed = 1; seed <= 24; ++seed) {
+    WorldSpec noisy_world = testing::single_robot(spec);
+    noisy_world.seed = seed;
+    WorldSpec quiet_world = testing::single_robot(quiet);
+    quiet_world.seed = seed;
+    World noisy = make_world(noisy_world);
+    World calm = make_world(quiet_world);
+    double sum = 0.0;
+    double sum_sq = 0.0;
+    constexpr int kSteps = 1000;
+    for (int step = 0; step < kSteps; ++step) {
+      noisy.step();
+      calm.step();
+      const double reading = noisy.sensors(0).accelerometer_mps2.x - calm.sensors(0).accelerometer_mps2.x;
+      sum += reading;
+      sum_sq += reading * reading;
+      ASSERT_EQ(noisy.sensors(0).gyro_radps, calm.sensors(0).gyro_radps) << "seed " << seed << " step " << step;
+      ASSERT_EQ(noisy.sensors(0).encoder_counts[0], calm.sensors(0).encoder_counts[0]);
+    }
+    const double mean = sum / kSteps;
+    const double spread = std::sqrt(sum_sq / kSteps - mean * mean);
+    EXPECT_NEAR(spread, spec.accelerometer_noise_mps2, 0.1 * spec.accelerometer_noise_mps2) << "seed " << seed;
+    biases.push_back(mean);
+  }
+  double sum_sq = 0.0;
+  for (double b : biases) sum_sq += b * b;
+  const double bias_spread = std::sqrt(sum_sq / static_cast<double>(biases.size()));
+  EXPECT_GT(bias_spread, 0.5 * spec.accelerometer_bias_mps2);
+  EXPECT_LT(bias_spread, 1.6 * spec.accelerometer_bias_mps2);
 }
 
 }  // namespace
