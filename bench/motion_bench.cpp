@@ -8,7 +8,10 @@
 //     field velocity re-sent in R every vision frame as a team does;
 //   - braking from 2 m/s (mean deceleration from 90 % to 10 % of the speed);
 //   - the 1 m square at 1 m/s on the carpet (μ 0.8) and with the whole field at μ 0.4 and
-//     0.2, the firmware told only the carpet's μ: worst corner.
+//     0.2, the firmware told only the carpet's μ: worst corner;
+//   - slip isolation: the square with one wheel lifted from 0.3 s (each wheel in turn):
+//     the ticks whose status names a slipping wheel, the share of them naming the lifted
+//     one, the largest real slip of any wheel, and the worst corner.
 //
 //   build/release/bin/motion_bench [--json FILE]
 //
@@ -154,6 +157,42 @@ double square_error(const field::RobotSpec& spec, double floor_scale) {
   return worst;
 }
 
+struct Isolation {
+  int report_ticks = 0;   ///< ticks whose status names a slipping wheel
+  int right_ticks = 0;    ///< … naming the lifted one
+  double worst_slip_mps = 0.0;  ///< largest contact slip of any wheel on the floor
+  double worst_corner_m = 0.0;
+};
+
+// The square with each wheel lifted in turn (from 0.3 s), summed over the wheels.
+Isolation lifted_wheel_isolation(const field::RobotSpec& spec) {
+  Isolation total;
+  const int wheels = static_cast<int>(spec.layout.axis_angles_rad.size());
+  for (int lifted = 0; lifted < wheels; ++lifted) {
+    server::AgentRig rig = rig_with(spec, {0.0, 0.0, 0.0});
+    (void)rig.world.schedule_fault(0.3, {field::FaultKind::wheel_lifted, 0, lifted});
+    auto square = server::WaypointScenario::square(rig.world);
+    server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, *square, {}).value();
+    while (!square->finished() && rig.world.time_s() < 40.0) {
+      loop.tick();
+      const proto::AgentStatus& status = loop.outputs()[0].status();
+      int named = -1;
+      for (int w = 0; w < status.wheel_health_size(); ++w) {
+        if (status.wheel_health(w) == proto::WHEEL_HEALTH_SLIPPING) named = w;
+      }
+      total.report_ticks += named >= 0;
+      total.right_ticks += named == lifted;
+      const field::RobotState& s = rig.world.robot(0);
+      for (int w = 0; w < s.wheel_count; ++w) {
+        if (w != lifted) total.worst_slip_mps = std::max(total.worst_slip_mps, std::abs(s.wheels[static_cast<std::size_t>(w)].slip_mps));
+      }
+    }
+    for (const auto& arrival : square->arrivals()) total.worst_corner_m = std::max(total.worst_corner_m, arrival.position_error_m);
+    if (!square->finished()) total.worst_corner_m = NAN;
+  }
+  return total;
+}
+
 std::string ms(double s) { return std::isnan(s) ? "-" : std::to_string(static_cast<int>(std::lround(s * 1000))); }
 
 }  // namespace
@@ -208,6 +247,14 @@ int main(int argc, char** argv) {
       std::snprintf(key, sizeof key, "square_mu_%.1f_m", layout.spec.drive_friction * scale);
       entry[key] = square_error(layout.spec, scale);
     }
+    const Isolation isolation = lifted_wheel_isolation(layout.spec);
+    entry["lifted_wheel"] = {{"report_ticks", isolation.report_ticks},
+                             {"right_share", isolation.report_ticks > 0
+                                                 ? nlohmann::json(static_cast<double>(isolation.right_ticks) / isolation.report_ticks)
+                                                 : nlohmann::json()},
+                             {"worst_slip_mps", isolation.worst_slip_mps},
+                             {"worst_corner_m", std::isnan(isolation.worst_corner_m) ? nlohmann::json()
+                                                                                     : nlohmann::json(isolation.worst_corner_m)}};
     out.push_back(entry);
   }
   std::printf("\n%-9s %12s %12s %10s %13s %13s %13s\n", "layout", "drift ω=3", "drift ω=6", "braking", "square μ0.8",
@@ -220,6 +267,14 @@ int main(int argc, char** argv) {
     std::printf("%-9s %12s %12s %6.2f m/s² %13s %13s %13s\n", e["layout"].get<std::string>().c_str(), mm("drift_3_radps_m").c_str(),
                 mm("drift_6_radps_m").c_str(), e["braking_mps2"].get<double>(), mm("square_mu_0.8_m").c_str(),
                 mm("square_mu_0.4_m").c_str(), mm("square_mu_0.2_m").c_str());
+  }
+  std::printf("\nlifted wheel (each wheel in turn, the square): slip reports, naming the lifted wheel, largest slip of the others, worst corner\n");
+  for (const nlohmann::json& e : out) {
+    const nlohmann::json& l = e["lifted_wheel"];
+    std::printf("%-9s %8d ticks %8s %9.2f m/s %10s\n", e["layout"].get<std::string>().c_str(), l["report_ticks"].get<int>(),
+                l["right_share"].is_number() ? (std::to_string(static_cast<int>(std::lround(l["right_share"].get<double>() * 100))) + " %").c_str() : "-",
+                l["worst_slip_mps"].get<double>(),
+                l["worst_corner_m"].is_number() ? (std::to_string(static_cast<int>(std::lround(l["worst_corner_m"].get<double>() * 1000))) + " mm").c_str() : "-");
   }
   if (!json_path.empty()) {
     std::ofstream file(json_path);
