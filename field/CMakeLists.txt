@@ -7,6 +7,7 @@ add_library(omni_field
   detail/wheel_model.cpp
   detail/ball_model.cpp
   detail/sensor_model.cpp
+  detail/box2d_timer.cpp
 )
 add_library(omni::field ALIAS omni_field)
 omni_include_root(omni_field field)
