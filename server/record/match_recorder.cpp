@@ -93,7 +93,7 @@ void MatchRecorder::after_tick(const TickRecord& record, const field::World& wor
     e.set_kind(to_string(EventKind::motor_timeout));
     e.set_team(to_string(match_.team_of(f.robot)));
     e.set_robot(match_.number_of(f.robot));
-    e.set_detail("no fresh command within the motor drivers' timeout: motors cut to 0 V");
+    e.set_detail(kMotorTimeoutDetail);
     pending_events_.push_back(std::move(e));
   }
 }

@@ -54,6 +54,26 @@ class ProgressLine final : public TickObserver {
   SteadyClock::time_point last_;
 };
 
+// The motor drivers' timeouts, as events for the summary (the world reports them per
+// physics step; the log records them itself).
+class MotorTimeoutList final : public TickObserver {
+ public:
+  explicit MotorTimeoutList(const Match& match) : match_(match) {}
+
+  void after_tick(const TickRecord& record, const field::World& world) override {
+    for (const field::FieldEvent& e : record.field_events) {
+      if (e.kind != field::FieldEvent::Kind::motor_timeout || e.robot < 0 || e.robot >= world.robot_count()) continue;
+      events_.push_back({world.time_s(), EventKind::motor_timeout, to_string(match_.team_of(e.robot)), match_.number_of(e.robot),
+                         kMotorTimeoutDetail});
+    }
+  }
+  const std::vector<MatchEvent>& events() const { return events_; }
+
+ private:
+  const Match& match_;
+  std::vector<MatchEvent> events_;
+};
+
 // The match log, when one was asked for: opened before any agent connects, so a path that
 // cannot be written stops the match before it starts.
 struct Recording {
@@ -142,7 +162,7 @@ nlohmann::json robot_summary(const Match& match, const TickLoop& loop, const Age
 }
 
 nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& setup, const TickLoop& loop,
-                             const AgentHub* hub, double wall_s, bool stopped) {
+                             const AgentHub* hub, const MotorTimeoutList& timeouts, double wall_s, bool stopped) {
   const field::World& world = *setup.world;
   const Match& match = *setup.match;
   nlohmann::json summary;
@@ -171,6 +191,10 @@ nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& s
   nlohmann::json events = nlohmann::json::array();
   for (const MatchEvent& e : match.events()) {
     if (e.routine()) continue;
+    events.push_back(
+        {{"time_s", e.time_s}, {"kind", to_string(e.kind)}, {"team", e.team}, {"robot", e.robot}, {"detail", e.detail}});
+  }
+  for (const MatchEvent& e : timeouts.events()) {
     events.push_back(
         {{"time_s", e.time_s}, {"kind", to_string(e.kind)}, {"team", e.team}, {"robot", e.robot}, {"detail", e.detail}});
   }
@@ -233,6 +257,8 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   ProgressLine progress(match, options.progress_interval_s, hooks.progress);
   loop.observe(progress);
   if (recording.recorder) loop.observe(*recording.recorder);
+  MotorTimeoutList timeouts(match);
+  loop.observe(timeouts);
 
   const double max_s = 2 * options.match.referee.half_s + 1.0;
   const double wall_s = run_clock(loop, options.clock, max_s, hooks.stop);
@@ -245,7 +271,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
                  " s (the log holds what was written before)"};
   }
   if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
-  nlohmann::json summary = match_summary(options, setup, loop, hub, wall_s, stopped);
+  nlohmann::json summary = match_summary(options, setup, loop, hub, timeouts, wall_s, stopped);
   if (recording.recorder) {
     MatchRecorder& recorder = *recording.recorder;
     if (Status s = recorder.finish(stopped ? "stopped" : match.finished() ? "final whistle" : "time limit"); !s) {

@@ -29,6 +29,9 @@ enum class EventKind : std::uint8_t {
   motor_timeout,   ///< the robot's motor drivers cut its motors: no fresh command within their timeout
 };
 
+/// The detail a motor_timeout event carries, in the log and the summaries alike.
+inline constexpr const char* kMotorTimeoutDetail = "no fresh command within the motor drivers' timeout: motors cut to 0 V";
+
 /// The kind's name as the log and the summaries write it ("kickoff", "ball_out", …).
 const char* to_string(EventKind kind);
 

@@ -355,5 +355,37 @@ TEST(AgentProcesses, RealtimeMissesAreCountedInScenariosAndAMatchWarnsAboveOnePe
   EXPECT_THAT(match_summary["warnings"][1].get<std::string>(), HasSubstr("yellow 0 missed"));
 }
 
+// A robot's motor drivers cut its motors when no fresh command comes within their timeout
+// (50 ms of sim time): with nine answers in ten lost, runs of 50 misses happen, but not the
+// 250 that would make the robot unresponsive. Each cut is counted for the robot and listed
+// in the summary's events, as the log lists it.
+TEST(AgentProcesses, MotorTimeoutsAreCountedAndListedInTheMatchSummary) {
+  Server match = start_server({"--match", "--clock", "realtime", "--robots-per-team", "1", "--half-s", "1", "--link-chaos",
+                               "loss=0.9,seed=5"},
+                              "motor_timeout_server");
+  ASSERT_GT(match.port, 0);
+  auto blue = start_agent(match.port, "blue", 0, kToken, "motor_timeout_blue");
+  auto yellow = start_agent(match.port, "yellow", 0, kToken, "motor_timeout_yellow");
+  ASSERT_EQ(match.process->wait(60.0), 0) << match.process->errors();
+  blue->wait(5.0);
+  yellow->wait(5.0);
+  const std::string out = match.process->output();
+  const auto at = out.rfind("summary: ");
+  ASSERT_NE(at, std::string::npos) << out;
+  const nlohmann::json summary = nlohmann::json::parse(out.substr(at + 9), nullptr, false);
+  ASSERT_TRUE(summary.is_object());
+  int counted = 0;
+  for (const auto& robot : summary["robots"]) counted += robot["motor_timeouts"].get<int>();
+  int listed = 0;
+  for (const auto& e : summary["events"]) {
+    if (e["kind"] != "motor_timeout") continue;
+    ++listed;
+    EXPECT_THAT(e["detail"].get<std::string>(), HasSubstr("motors cut to 0 V"));
+    EXPECT_GE(e["robot"].get<int>(), 0);
+  }
+  EXPECT_GT(counted, 0) << "runs of 50 lost answers in 2 s at 90 % loss";
+  EXPECT_EQ(listed, counted);
+}
+
 }  // namespace
 }  // namespace omni
