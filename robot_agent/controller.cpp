@@ -400,31 +400,46 @@ void Controller::detect_failures(const ControllerInput& input) {
 }
 
 void Controller::even_out(kinematics::WheelVector& forces, const kinematics::WheelVector& limits) const {
-  // Minimises max |fᵢ + (K t)ᵢ| / Lᵢ over t: convex and piecewise linear in each kernel
-  // coordinate, so a golden-section search per coordinate, two rounds, finds it.
+  // Minimises max |fᵢ + (K t)ᵢ| / Lᵢ over t, one kernel coordinate at a time (two rounds).
+  // Along one coordinate c it is g(t) = maxᵢ |aᵢ + t bᵢ| with aᵢ = fᵢ/Lᵢ, bᵢ = Kᵢc/Lᵢ:
+  // convex and piecewise linear, so its minimum lies where two of the lines |aᵢ + t bᵢ|
+  // cross (or where one is 0) — a handful of candidates, each checked exactly.
   const kinematics::WheelBasis& kernel = kinematics_.force_kernel();
-  auto worst = [&](const kinematics::WheelVector& f) {
+  std::array<double, kMaxWheels> a{};
+  std::array<double, kMaxWheels> b{};
+  auto worst_at = [&](double t) {
     double w = 0.0;
-    for (int i = 0; i < n_; ++i) w = std::max(w, std::abs(f(i)) / limits(i));
+    for (int i = 0; i < n_; ++i) w = std::max(w, std::abs(a[static_cast<std::size_t>(i)] + t * b[static_cast<std::size_t>(i)]));
     return w;
   };
-  const double span = forces.cwiseAbs().sum() + 1e-9;
-  constexpr double kGolden = 0.6180339887498949;
   for (int round = 0; round < 2; ++round) {
     for (int c = 0; c < kernel.cols(); ++c) {
-      const double reach = span / std::max(kernel.col(c).cwiseAbs().maxCoeff(), 1e-9);
-      double lo = -reach, hi = reach;
-      double a = hi - kGolden * (hi - lo), b = lo + kGolden * (hi - lo);
-      double fa = worst(forces + a * kernel.col(c)), fb = worst(forces + b * kernel.col(c));
-      for (int k = 0; k < 40; ++k) {
-        if (fa < fb) {
-          hi = b; b = a; fb = fa; a = hi - kGolden * (hi - lo); fa = worst(forces + a * kernel.col(c));
-        } else {
-          lo = a; a = b; fa = fb; b = lo + kGolden * (hi - lo); fb = worst(forces + b * kernel.col(c));
+      for (int i = 0; i < n_; ++i) {
+        a[static_cast<std::size_t>(i)] = forces(i) / limits(i);
+        b[static_cast<std::size_t>(i)] = kernel(i, c) / limits(i);
+      }
+      double best_t = 0.0;
+      double best = worst_at(0.0);
+      auto consider = [&](double t) {
+        if (!std::isfinite(t)) return;
+        const double w = worst_at(t);
+        if (w < best) {
+          best = w;
+          best_t = t;
+        }
+      };
+      for (int i = 0; i < n_; ++i) {
+        const double ai = a[static_cast<std::size_t>(i)];
+        const double bi = b[static_cast<std::size_t>(i)];
+        if (std::abs(bi) > 1e-12) consider(-ai / bi);
+        for (int j = i + 1; j < n_; ++j) {
+          const double aj = a[static_cast<std::size_t>(j)];
+          const double bj = b[static_cast<std::size_t>(j)];
+          if (std::abs(bi - bj) > 1e-12) consider((aj - ai) / (bi - bj));
+          if (std::abs(bi + bj) > 1e-12) consider(-(ai + aj) / (bi + bj));
         }
       }
-      const double t = 0.5 * (lo + hi);
-      if (worst(forces + t * kernel.col(c)) < worst(forces)) forces += t * kernel.col(c);
+      if (best_t != 0.0) forces += best_t * kernel.col(c);
     }
   }
 }
