@@ -31,6 +31,19 @@ constexpr double kMovingYawRate_radps = 0.5;
 constexpr double kIrreplaceableGrip = 0.4;
 // The gyro is trusted this much in the fused yaw rate: it does not slip.
 constexpr double kGyroWeight = 0.8;
+// The inertial witness (the accelerometer integrated) follows the wheels' estimate with
+// this rate while they agree: a slip that builds up faster than the rate times the
+// threshold below shows as a disagreement, a bias b as a steady b / rate only. The bias is
+// learnt quickly while the robot stands (told to, and its wheels still), slowly otherwise;
+// while a wheel slips the witness follows the estimate without the blamed wheel, slowly.
+constexpr double kInertialGain_per_s = 5.0;
+constexpr double kBiasGainStanding_per_s2 = 5.0;
+constexpr double kBiasGain_per_s2 = 0.2;
+constexpr double kInertialGainWhileSlipping_per_s = 0.3;
+// A disagreement between the wheels' (vx, vy) and the inertial witness above this is a
+// slip [m/s] (what the wheels cannot see themselves: all of them slipping together, or a
+// wheel without load turned along with the rest).
+constexpr double kInertialSlipThreshold_mps = 0.05;
 
 Status positive(const char* name, double value) { return require_positive("robot model", name, value); }
 
@@ -499,21 +512,78 @@ void Controller::check_encoders(const ControllerInput& input) {
   }
 }
 
+double Controller::window_age_s() const {
+  return 0.5 * std::min(tuning_.speed_window_ticks, std::max(history_size_ - 1, 0)) * period_s_;
+}
+
+Eigen::Vector2d Controller::to_now(const Eigen::Vector2d& xy, const ControllerInput& input) const {
+  const double age = window_age_s();
+  return Eigen::Rotation2Dd(-input.gyro_radps * age) * xy + age * acceleration_;
+}
+
+bool Controller::xy_without(int wheel, double gyro_rim_mps, Eigen::Vector2d& xy) const {
+  // Row j of D is (−sin θⱼ, cos θⱼ, 1): with R·ω from the gyro, two wheels give (vx, vy).
+  Eigen::Matrix2d rows;
+  Eigen::Vector2d rims;
+  int k = 0;
+  for (int j = 0; j < n_ && k < 2; ++j) {
+    if (j == wheel) continue;
+    rows.row(k) = kinematics_.velocity_coupling().row(j).head<2>();
+    rims(k) = rim_speed_mps_(j) - gyro_rim_mps;
+    ++k;
+  }
+  if (k < 2 || std::abs(rows.determinant()) < 1e-3) return false;
+  xy = rows.inverse() * rims;
+  return true;
+}
+
+void Controller::propagate_inertial(const ControllerInput& input) {
+  // In R, which turns at ω: v_R' = a_R − ω × v_R, i.e. the old velocity turned by −ω dt.
+  acceleration_ = input.accelerometer_mps2 - accelerometer_bias_;
+  inertial_velocity_ = Eigen::Rotation2Dd(-input.gyro_radps * dt_s_) * inertial_velocity_ + dt_s_ * acceleration_;
+}
+
+void Controller::correct_inertial(const ControllerInput& input) {
+  if (history_size_ <= tuning_.speed_window_ticks) {
+    inertial_velocity_ = velocity_estimate_.head<2>();
+    return;
+  }
+  const Eigen::Vector2d error = velocity_estimate_.head<2>() - inertial_velocity_;
+  if (!slip_detected_ && !slip_evidence_) {
+    const bool standing = std::hypot(input.vx_mps, input.vy_mps) < 1e-6 && velocity_estimate_.norm() < 0.01 &&
+                          std::abs(input.gyro_radps) < 0.05;
+    inertial_velocity_ += kInertialGain_per_s * dt_s_ * error;
+    accelerometer_bias_ -= (standing ? kBiasGainStanding_per_s2 : kBiasGain_per_s2) * dt_s_ * error;
+    const double bound = 4.0 * model_.accelerometer_bias_mps2 + 0.05;
+    accelerometer_bias_ = accelerometer_bias_.cwiseMax(-bound).cwiseMin(bound);
+  } else if (slip_detected_ && slipping_wheel_ >= 0) {
+    inertial_velocity_ += kInertialGainWhileSlipping_per_s * dt_s_ * error;
+  }
+}
+
 void Controller::detect_slip(const ControllerInput& input) {
   // §9: consistent speeds satisfy (I − D D⁺) m = 0; a residual above the noise, for a few
   // ticks in a row, says a wheel slips. With 4 wheels it cannot say which (one residual
-  // direction): the gyro can — the wheel whose removal makes the rest agree with it.
+  // direction): the gyro and the accelerometer can — the wheel whose removal makes the
+  // rest agree with them.
+  propagate_inertial(input);
   const double radius = model_.layout.contact_radius_m;
-  double evidence = 0.0;
+  const double gyro_rim = radius * input.gyro_radps;
+  const bool warm = history_size_ > tuning_.speed_window_ticks;
+  bool above = false;
   if (n_ >= 4) {
     residual_norm_ = kinematics_.slip_residual_norm(rim_speed_mps_);
-    evidence = residual_norm_;
+    above = residual_norm_ > slip_threshold_mps_;
   } else {
-    // Three wheels: no redundancy; only the gyro can disagree with them.
+    // Three wheels: no redundancy. The wheels together against the witnesses: the gyro's
+    // turn, and the accelerometer's (vx, vy).
     residual_norm_ = 0.0;
-    evidence = std::abs(kinematics_.body_velocity(rim_speed_mps_).z() - radius * input.gyro_radps);
+    const kinematics::BodyVector wheels = kinematics_.body_velocity(rim_speed_mps_);
+    const double drift = (to_now(wheels.head<2>(), input) - inertial_velocity_).norm();
+    above = std::abs(wheels.z() - gyro_rim) > slip_threshold_mps_ || drift > kInertialSlipThreshold_mps;
   }
-  const bool above = history_size_ > tuning_.speed_window_ticks && evidence > slip_threshold_mps_;
+  above = above && warm;
+  slip_evidence_ = above;
   if (above) {
     ++slip_ticks_;
     clear_ticks_ = 0;
@@ -535,19 +605,29 @@ void Controller::detect_slip(const ControllerInput& input) {
     }
   }
 
-  if (above && n_ >= 4) {
+  if (above) {
     // Blame the wheel whose removal best explains the measurements, smoothed over ticks.
-    const double gyro_rim = radius * input.gyro_radps;
     const double gyro_sigma = radius * std::max(model_.gyro_noise_radps, 1e-3) + 0.5 * slip_threshold_mps_;
     const double residual_sigma = 0.5 * slip_threshold_mps_;
+    const double inertial_sigma = 0.5 * slip_threshold_mps_ + 0.01;
     double best = 0.0;
     int best_wheel = -1;
     for (int i = 0; i < n_; ++i) {
       const auto w = static_cast<std::size_t>(i);
-      const double rest = (residual_without_[w] * rim_speed_mps_).norm() / residual_sigma;
-      const double turn = ((estimate_without_[w] * rim_speed_mps_).z() - gyro_rim) / gyro_sigma;
+      double score = 0.0;
+      if (n_ >= 4) {
+        const kinematics::BodyVector without = estimate_without_[w] * rim_speed_mps_;
+        const double rest = (residual_without_[w] * rim_speed_mps_).norm() / residual_sigma;
+        const double turn = (without.z() - gyro_rim) / gyro_sigma;
+        score = rest * rest + turn * turn;
+      } else {
+        Eigen::Vector2d xy;
+        if (!xy_without(i, gyro_rim, xy)) continue;
+        const double off = (to_now(xy, input) - inertial_velocity_).norm() / inertial_sigma;
+        score = off * off;
+      }
       double& smoothed = isolation_score_[w];
-      smoothed = 0.8 * smoothed + 0.2 * (rest * rest + turn * turn);
+      smoothed = 0.8 * smoothed + 0.2 * score;
       if (best_wheel < 0 || smoothed < best) {
         best = smoothed;
         best_wheel = i;
@@ -585,8 +665,8 @@ void Controller::learn_floor_grip(std::uint64_t tick) {
   //   pushed, or has run into something;
   // - one of a robot with a failed motor or encoder: that is its reason;
   // - the same wheel slipping again: a patch under it, or a fault of its own (§10 cuts
-  //   its torque). So after the first slip the floor is learnt only from another wheel;
-  //   three wheels cannot tell which wheel slipped, so they do not learn it.
+  //   its torque). So after the first slip the floor is learnt only from another wheel
+  //   (three wheels name it with the accelerometer: the other two and the gyro agree with it).
   // A slip that starts while braking says little: braking asks its force at once, above
   // what a slippery floor holds, so the force of the slip's onset is not known.
   const int look_back = std::min(tuning_.slip_persistence_ticks + tuning_.speed_window_ticks + 2,
@@ -634,17 +714,21 @@ void Controller::estimate(const ControllerInput& input) {
       if (encoder_failed_.test(static_cast<std::size_t>(i))) excluded = i;
     }
   }
-  kinematics::BodyVector v = excluded >= 0
+  kinematics::BodyVector v = excluded >= 0 && n_ >= 4
                                  ? kinematics::BodyVector(estimate_without_[static_cast<std::size_t>(excluded)] * rim_speed_mps_)
                                  : kinematics_.body_velocity(rim_speed_mps_);
   v.z() = kGyroWeight * model_.layout.contact_radius_m * input.gyro_radps + (1.0 - kGyroWeight) * v.z();
+  // Three wheels with one slipping: the other two and the gyro still give (vx, vy).
+  Eigen::Vector2d xy;
+  if (excluded >= 0 && n_ == 3 && xy_without(excluded, model_.layout.contact_radius_m * input.gyro_radps, xy)) v.head<2>() = xy;
   // The encoder speeds are means over the window, half a window old: in a turning frame R
   // the velocity has turned on since by −ω·(window/2).
   window_velocity_ = v;
-  window_age_s_ = 0.5 * std::min(tuning_.speed_window_ticks, std::max(history_size_ - 1, 0)) * period_s_;
+  window_age_s_ = window_age_s();
   v.head<2>() = Eigen::Rotation2Dd(-input.gyro_radps * window_age_s_) * Eigen::Vector2d(v.head<2>());
   velocity_estimate_ = v;
   velocity_history_[input.tick % velocity_history_.size()] = v.head<2>();
+  correct_inertial(input);
 }
 
 void Controller::control(const ControllerInput& input) {

@@ -155,6 +155,10 @@ class Controller {
   kinematics::WheelMask encoder_failed() const { return encoder_failed_; }
   /// The excitation amplitude [V] in use (tuning, raised for a noisy current sensor).
   double excitation_v() const { return excitation_v_; }
+  /// The inertial witness: (vx, vy) in R now, from the accelerometer [m/s].
+  const Eigen::Vector2d& inertial_velocity() const { return inertial_velocity_; }
+  /// The accelerometer bias it has estimated [m/s²].
+  const Eigen::Vector2d& accelerometer_bias() const { return accelerometer_bias_; }
   /// The wheel isolated as slipping, or −1.
   int slipping_wheel() const { return slipping_wheel_; }
   /// Residual threshold [m/s] derived from the encoder noise.
@@ -176,6 +180,17 @@ class Controller {
   void detect_failures(const ControllerInput& input);
   void detect_slip(const ControllerInput& input);
   void estimate(const ControllerInput& input);
+  // The inertial witness (the accelerometer integrated, its bias estimated while the
+  // wheels agree): on by one tick, and corrected towards the wheels' estimate.
+  void propagate_inertial(const ControllerInput& input);
+  void correct_inertial(const ControllerInput& input);
+  // (vx, vy) now, from the window's mean velocity `xy` (half a window old): turned on by
+  // the robot's turn since and advanced by the measured acceleration.
+  Eigen::Vector2d to_now(const Eigen::Vector2d& xy, const ControllerInput& input) const;
+  // Three wheels: (vx, vy) from the two wheels other than `wheel` and the gyro's turn, as
+  // the window measured it; false if those two drive along one line.
+  bool xy_without(int wheel, double gyro_rim_mps, Eigen::Vector2d& xy) const;
+  double window_age_s() const;
   void control(const ControllerInput& input);
 
   RobotModel model_;
@@ -260,6 +275,10 @@ class Controller {
   double since_slip_s_ = 0.0;
   int last_slip_wheel_ = -1;  // the wheel blamed for the last slip declared (−1: none, or not known)
   std::array<double, kMaxWheels> isolation_score_{};  // smoothed, so one noisy tick cannot move the blame
+  Eigen::Vector2d inertial_velocity_ = Eigen::Vector2d::Zero();  // (vx, vy) now, from the accelerometer
+  Eigen::Vector2d accelerometer_bias_ = Eigen::Vector2d::Zero();  // its estimate
+  Eigen::Vector2d acceleration_ = Eigen::Vector2d::Zero();        // this tick's reading, bias taken off
+  bool slip_evidence_ = false;  // this tick's evidence was above the threshold
   kinematics::WheelMask failed_;
   kinematics::WheelMask encoder_failed_;
   kinematics::WheelMask locked_;  // failed because locked: recovered only by turning again
