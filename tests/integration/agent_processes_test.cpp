@@ -321,6 +321,32 @@ TEST(AgentProcesses, AnAgentWaitingForItsServerSaysSoOnceASecondAndLocalhostWork
 namespace omni {
 namespace {
 
+// A realtime 1 v 1 match of 2 s with agent processes over the hub's seeded lossy link
+// (`chaos`, as --link-chaos takes it): its summary, or null if it did not end properly.
+nlohmann::json realtime_one_against_one(const std::string& chaos, const std::string& name) {
+  Server match = start_server(
+      {"--match", "--clock", "realtime", "--robots-per-team", "1", "--half-s", "1", "--link-chaos", chaos}, name + "_server");
+  if (match.port <= 0) {
+    ADD_FAILURE() << "the server did not start";
+    return nullptr;
+  }
+  auto blue = start_agent(match.port, "blue", 0, kToken, name + "_blue");
+  auto yellow = start_agent(match.port, "yellow", 0, kToken, name + "_yellow");
+  if (match.process->wait(60.0) != 0) {
+    ADD_FAILURE() << match.process->errors();
+    return nullptr;
+  }
+  blue->wait(5.0);
+  yellow->wait(5.0);
+  const std::string out = match.process->output();
+  const auto at = out.rfind("summary: ");
+  if (at == std::string::npos) {
+    ADD_FAILURE() << "no summary in: " << out;
+    return nullptr;
+  }
+  return nlohmann::json::parse(out.substr(at + 9), nullptr, false);
+}
+
 // Issue #12: realtime never waits, so misses went unnoticed on a loaded machine. A lossy
 // link (the hub's seeded chaos) makes a third of the answers miss: the scenario counts
 // them, and a match warns.
@@ -336,19 +362,7 @@ TEST(AgentProcesses, RealtimeMissesAreCountedInScenariosAndAMatchWarnsAboveOnePe
   ASSERT_TRUE(summary.is_object()) << scenario.process->output();
   EXPECT_GT(summary["robots"][0]["missing"].get<int>(), 100) << "about a third of 1000 ticks: " << summary["robots"][0].dump();
 
-  Server match = start_server({"--match", "--clock", "realtime", "--robots-per-team", "1", "--half-s", "1", "--link-chaos",
-                               "loss=0.3,seed=3"},
-                              "realtime_match_server");
-  ASSERT_GT(match.port, 0);
-  auto blue = start_agent(match.port, "blue", 0, kToken, "realtime_match_blue");
-  auto yellow = start_agent(match.port, "yellow", 0, kToken, "realtime_match_yellow");
-  ASSERT_EQ(match.process->wait(60.0), 0) << match.process->errors();
-  blue->wait(5.0);
-  yellow->wait(5.0);
-  const std::string out = match.process->output();
-  const auto at = out.rfind("summary: ");
-  ASSERT_NE(at, std::string::npos) << out;
-  const nlohmann::json match_summary = nlohmann::json::parse(out.substr(at + 9), nullptr, false);
+  const nlohmann::json match_summary = realtime_one_against_one("loss=0.3,seed=3", "realtime_match");
   ASSERT_TRUE(match_summary.is_object());
   ASSERT_EQ(match_summary["warnings"].size(), 2u) << match_summary["warnings"].dump();
   EXPECT_THAT(match_summary["warnings"][0].get<std::string>(), HasSubstr("blue 0 missed"));
@@ -360,19 +374,7 @@ TEST(AgentProcesses, RealtimeMissesAreCountedInScenariosAndAMatchWarnsAboveOnePe
 // 250 that would make the robot unresponsive. Each cut is counted for the robot and listed
 // in the summary's events, as the log lists it.
 TEST(AgentProcesses, MotorTimeoutsAreCountedAndListedInTheMatchSummary) {
-  Server match = start_server({"--match", "--clock", "realtime", "--robots-per-team", "1", "--half-s", "1", "--link-chaos",
-                               "loss=0.9,seed=5"},
-                              "motor_timeout_server");
-  ASSERT_GT(match.port, 0);
-  auto blue = start_agent(match.port, "blue", 0, kToken, "motor_timeout_blue");
-  auto yellow = start_agent(match.port, "yellow", 0, kToken, "motor_timeout_yellow");
-  ASSERT_EQ(match.process->wait(60.0), 0) << match.process->errors();
-  blue->wait(5.0);
-  yellow->wait(5.0);
-  const std::string out = match.process->output();
-  const auto at = out.rfind("summary: ");
-  ASSERT_NE(at, std::string::npos) << out;
-  const nlohmann::json summary = nlohmann::json::parse(out.substr(at + 9), nullptr, false);
+  const nlohmann::json summary = realtime_one_against_one("loss=0.9,seed=5", "motor_timeout");
   ASSERT_TRUE(summary.is_object());
   int counted = 0;
   for (const auto& robot : summary["robots"]) counted += robot["motor_timeouts"].get<int>();
