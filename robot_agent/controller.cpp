@@ -180,6 +180,15 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
   for (int i = 0; i < n_; ++i) {
     estimate_without_[static_cast<std::size_t>(i)] = kinematics::BodyFromWheel::Zero(3, n_);
     residual_without_[static_cast<std::size_t>(i)] = kinematics::WheelFromWheel::Zero(n_, n_);
+    if (n_ == 3) {
+      // Three wheels: the other two give (vx, vy) once R·ω is known (from the gyro).
+      Eigen::Matrix2d rows;
+      for (int r = 0, row = 0; r < n_; ++r) {
+        if (r != i) rows.row(row++) = d.row(r).head<2>();
+      }
+      two_wheel_ok_[static_cast<std::size_t>(i)] = std::abs(rows.determinant()) >= 1e-3;
+      if (two_wheel_ok_[static_cast<std::size_t>(i)]) two_wheel_inverse_[static_cast<std::size_t>(i)] = rows.inverse();
+    }
     if (n_ < 4) continue;
     Eigen::MatrixXd reduced(n_ - 1, 3);
     for (int r = 0, row = 0; r < n_; ++r) {
@@ -523,17 +532,13 @@ Eigen::Vector2d Controller::to_now(const Eigen::Vector2d& xy, const ControllerIn
 
 bool Controller::xy_without(int wheel, double gyro_rim_mps, Eigen::Vector2d& xy) const {
   // Row j of D is (−sin θⱼ, cos θⱼ, 1): with R·ω from the gyro, two wheels give (vx, vy).
-  Eigen::Matrix2d rows;
+  const auto w = static_cast<std::size_t>(wheel);
+  if (n_ != 3 || !two_wheel_ok_[w]) return false;
   Eigen::Vector2d rims;
-  int k = 0;
-  for (int j = 0; j < n_ && k < 2; ++j) {
-    if (j == wheel) continue;
-    rows.row(k) = kinematics_.velocity_coupling().row(j).head<2>();
-    rims(k) = rim_speed_mps_(j) - gyro_rim_mps;
-    ++k;
+  for (int j = 0, k = 0; j < n_; ++j) {
+    if (j != wheel) rims(k++) = rim_speed_mps_(j) - gyro_rim_mps;
   }
-  if (k < 2 || std::abs(rows.determinant()) < 1e-3) return false;
-  xy = rows.inverse() * rims;
+  xy = two_wheel_inverse_[w] * rims;
   return true;
 }
 
@@ -724,8 +729,7 @@ void Controller::estimate(const ControllerInput& input) {
   // The encoder speeds are means over the window, half a window old: in a turning frame R
   // the velocity has turned on since by −ω·(window/2).
   window_velocity_ = v;
-  window_age_s_ = window_age_s();
-  v.head<2>() = Eigen::Rotation2Dd(-input.gyro_radps * window_age_s_) * Eigen::Vector2d(v.head<2>());
+  v.head<2>() = Eigen::Rotation2Dd(-input.gyro_radps * window_age_s()) * Eigen::Vector2d(v.head<2>());
   velocity_estimate_ = v;
   velocity_history_[input.tick % velocity_history_.size()] = v.head<2>();
   correct_inertial(input);
@@ -898,7 +902,7 @@ void Controller::control(const ControllerInput& input) {
   // robot crossing the field while it turns runs through a sine at ω). Each measured
   // speed gets the change the body velocity's turn implies, to the middle of the step.
   kinematics::BodyVector ahead = window_velocity_;
-  ahead.head<2>() = Eigen::Rotation2Dd(-velocity_estimate_.z() / radius * (window_age_s_ + 0.5 * period_s_)) *
+  ahead.head<2>() = Eigen::Rotation2Dd(-velocity_estimate_.z() / radius * (window_age_s() + 0.5 * period_s_)) *
                     Eigen::Vector2d(window_velocity_.head<2>());
   const kinematics::WheelVector speed_change =
       (kinematics_.wheel_speeds(ahead) - kinematics_.wheel_speeds(window_velocity_)) / model_.layout.wheel_radius_m;

@@ -209,6 +209,10 @@ class Controller {
   // Per excluded wheel: velocity estimate and residual without it (slip isolation).
   std::array<kinematics::BodyFromWheel, kMaxWheels> estimate_without_;
   std::array<kinematics::WheelFromWheel, kMaxWheels> residual_without_;
+  // Three wheels, per excluded wheel: the inverse of the other two rows' (vx, vy) part of D
+  // (false: they drive along one line).
+  std::array<Eigen::Matrix2d, kMaxWheels> two_wheel_inverse_{};
+  std::array<bool, kMaxWheels> two_wheel_ok_{};
   // Wheel loads [N] from (M g, −M h a_x, −M h a_y): the minimum-norm statics, as the field has them.
   kinematics::WheelFromBody load_distribution_;
 
@@ -241,7 +245,6 @@ class Controller {
   std::array<double, kMaxWheels> motor_speed_radps_{};  // its mean over the window (NaN: not known)
   kinematics::BodyVector velocity_estimate_ = kinematics::BodyVector::Zero();  // (vx, vy, Rω), now
   kinematics::BodyVector window_velocity_ = kinematics::BodyVector::Zero();    // the same, as the window measured it
-  double window_age_s_ = 0.0;                                                  // how old that is
   kinematics::BodyVector reference_ = kinematics::BodyVector::Zero();           // ramped command
   kinematics::BodyVector integral_ = kinematics::BodyVector::Zero();
   std::uint64_t command_tick_ = 0;           // issue tick of the command in force
