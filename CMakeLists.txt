@@ -149,4 +149,8 @@ endif()
 if(OMNI_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+  # The benchmarks' own machinery that a figure depends on (the bare exchange probe).
+  if(BUILD_TESTING)
+    add_subdirectory(tests/bench)
+  endif()
 endif()

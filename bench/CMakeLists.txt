@@ -4,8 +4,18 @@ target_link_libraries(kinematics_bench PRIVATE omni::kinematics benchmark::bench
 add_executable(field_bench field_bench.cpp)
 target_link_libraries(field_bench PRIVATE omni::field benchmark::benchmark omni::warnings)
 
+# The bare exchange probe (one datagram each way per agent process per tick, nothing
+# else): a library, so match_bench and link_bench run it in the same invocation.
+add_library(omni_exchange_probe exchange_probe.cpp)
+add_library(omni::exchange_probe ALIAS omni_exchange_probe)
+omni_include_root(omni_exchange_probe bench/exchange_probe.hpp)
+target_link_libraries(omni_exchange_probe PUBLIC omni::core PRIVATE omni::warnings)
+
+add_executable(exchange_probe exchange_probe_main.cpp)
+target_link_libraries(exchange_probe PRIVATE omni::exchange_probe CLI11::CLI11 omni::warnings)
+
 add_executable(link_bench link_bench.cpp)
-target_link_libraries(link_bench PRIVATE omni::process CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
+target_link_libraries(link_bench PRIVATE omni::exchange_probe omni::process CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
 target_compile_definitions(link_bench PRIVATE OMNITEAM_SERVER="$<TARGET_FILE:omniteam-server>"
                                               OMNITEAM_AGENT="$<TARGET_FILE:omniteam-agent>")
 add_dependencies(link_bench omniteam-server omniteam-agent)
@@ -14,7 +24,7 @@ add_executable(agent_bench agent_bench.cpp)
 target_link_libraries(agent_bench PRIVATE omni::robot_agent omni::harness benchmark::benchmark omni::warnings)
 
 add_executable(match_bench match_bench.cpp)
-target_link_libraries(match_bench PRIVATE omni::process CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
+target_link_libraries(match_bench PRIVATE omni::exchange_probe omni::process CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
 target_compile_definitions(match_bench PRIVATE OMNITEAM="$<TARGET_FILE:omniteam>")
 add_dependencies(match_bench omniteam)
 

@@ -8,6 +8,10 @@
 // processes spent per sim second, and in realtime the round trip from sending a tick to
 // taking in its answer (percentiles). Issue goals: lockstep ≥ 6× with 12 agents and ≥ 3.5×
 // with 22; realtime p99 under 2 ms.
+//
+// In lockstep it then runs the bare exchange probe (bench/exchange_probe.hpp) with as many
+// agents for as many ticks, and gives the link's real-time factor as a fraction of the
+// probe's: this machine's limit, measured in the same invocation (issue #16: ≥ 90 %).
 
 #include <sys/resource.h>
 
@@ -18,6 +22,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "bench/exchange_probe.hpp"
 #include "tools/child_process.hpp"
 
 int main(int argc, char** argv) {
@@ -80,5 +85,17 @@ int main(int argc, char** argv) {
                 summary["latency_ms"]["p99"].get<double>(), summary["latency_ms"]["max"].get<double>());
   }
   std::printf("\n");
+  if (clock == "lockstep") {
+    omni::bench::ExchangeProbeOptions probe;
+    probe.agents = robots;
+    probe.ticks = static_cast<std::uint64_t>(sim_s / probe.control_period_s + 0.5);
+    const auto limit = omni::bench::run_exchange_probe(probe);
+    if (!limit) {
+      std::fprintf(stderr, "%s\n", limit.error().message.c_str());
+      return 1;
+    }
+    std::printf("%s\nthe link at %.0f %% of the bare probe\n", omni::bench::describe(limit.value(), robots).c_str(),
+                100.0 * summary["real_time_factor"].get<double>() / limit.value().real_time_factor());
+  }
   return 0;
 }

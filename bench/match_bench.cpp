@@ -7,6 +7,13 @@
 // Issue goals (1 ms control period): processes ≥ 6× real time for 6 v 6 and ≥ 3.5× for
 // 11 v 11; inproc ≥ 30× for 11 v 11 and under 0.05 CPU-s per simulated second.
 //
+// With agent processes each match is followed by the bare exchange probe
+// (bench/exchange_probe.hpp: as many agents, as many ticks, nothing but one datagram each
+// way per tick), and the match's real-time factor is given as a fraction of the probe's —
+// this machine's limit, measured in the same invocation. --repeat K alternates K matches
+// and K probes and reports the medians; --control-period-ms 2 runs both at 2 ms:
+//   build/release/bin/match_bench --robots-per-team 11 --duration-s 60 --agents process --repeat 3
+//
 // Logging overhead (goal < 5 % of wall time on lockstep 11 v 11) and log size:
 //   build/release/bin/match_bench --robots-per-team 11 --duration-s 120 --agents process --log-compare 3
 // runs the match 3 times without and 3 times with a match log, alternating, and reports
@@ -26,6 +33,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "bench/exchange_probe.hpp"
 #include "tools/child_process.hpp"
 
 namespace {
@@ -42,11 +50,13 @@ double children_cpu_s() {
          1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
 }
 
-bool run_once(int per_team, double duration_s, const std::string& agents, const std::string& log, Run* run) {
+bool run_once(int per_team, double duration_s, const std::string& agents, const std::string& log, Run* run,
+              int period_ms = 1) {
   const std::string summary_path = "/tmp/omniteam_match_bench_" + std::to_string(::getpid()) + ".json";
   std::vector<std::string> args = {OMNITEAM, "match", "--robots-per-team", std::to_string(per_team), "--duration-s",
                                    std::to_string(duration_s), "--agents", agents, "--blue", "basic", "--yellow",
-                                   "formation", "--summary-json", summary_path, "--quiet"};
+                                   "formation", "--summary-json", summary_path, "--quiet", "--control-period-ms",
+                                   std::to_string(period_ms)};
   if (!log.empty()) {
     args.push_back("--log");
     args.push_back(log);
@@ -88,7 +98,13 @@ int main(int argc, char** argv) {
   double duration_s = 120.0;
   std::string agents = "process";
   int log_compare = 0;
-  app.add_option("--robots-per-team", per_team);
+  int repeat = 1;
+  int period_ms = 1;
+  app.add_option("--robots-per-team", per_team)->check(CLI::Range(1, 16));
+  app.add_option("--repeat", repeat, "Matches (each followed by the bare probe with agent processes); medians reported")
+      ->check(CLI::Range(1, 50));
+  app.add_option("--control-period-ms", period_ms, "Control period of the match and the probe [ms]")
+      ->check(CLI::Range(1, 20));
   app.add_option("--duration-s", duration_s);
   app.add_option("--agents", agents)->check(CLI::IsMember({"process", "inproc"}));
   app.add_option("--log-compare", log_compare, "Pairs of runs without and with a match log (0: one run, no log)");
@@ -117,11 +133,39 @@ int main(int argc, char** argv) {
                 100.0 * median(share), median(writer));
     return 0;
   }
-  Run run;
-  if (!run_once(per_team, duration_s, agents, "", &run)) return 1;
-  std::printf("%d v %d, %s agents: %.1f s of play in %.2f s wall, real-time factor %.2f, %.4f CPU-s per sim-s, "
-              "score %d : %d\n",
-              per_team, per_team, agents.c_str(), run.sim_s, run.wall_s, run.sim_s / run.wall_s, run.cpu_s / run.sim_s,
-              run.blue, run.yellow);
+  std::vector<double> factors, cpus, limits, limit_cpus, fractions;
+  for (int k = 0; k < repeat; ++k) {
+    Run run;
+    if (!run_once(per_team, duration_s, agents, "", &run, period_ms)) return 1;
+    factors.push_back(run.sim_s / run.wall_s);
+    cpus.push_back(run.cpu_s / run.sim_s);
+    std::printf("%d v %d, %s agents, %d ms control period: %.1f s of play in %.2f s wall, real-time factor %.2f, "
+                "%.4f CPU-s per sim-s, score %d : %d\n",
+                per_team, per_team, agents.c_str(), period_ms, run.sim_s, run.wall_s, factors.back(), cpus.back(),
+                run.blue, run.yellow);
+    if (agents != "process") continue;
+    omni::bench::ExchangeProbeOptions probe;
+    probe.agents = 2 * per_team;
+    probe.control_period_s = 1e-3 * period_ms;
+    probe.ticks = static_cast<std::uint64_t>(run.sim_s / probe.control_period_s + 0.5);
+    const auto limit = omni::bench::run_exchange_probe(probe);
+    if (!limit) {
+      std::fprintf(stderr, "%s\n", limit.error().message.c_str());
+      return 1;
+    }
+    limits.push_back(limit.value().real_time_factor());
+    limit_cpus.push_back(limit.value().cpu_per_sim_s());
+    fractions.push_back(factors.back() / limits.back());
+    std::printf("%s: the match at %.0f %% of it\n", omni::bench::describe(limit.value(), probe.agents).c_str(),
+                100.0 * fractions.back());
+  }
+  if (repeat > 1) {
+    std::printf("median of %d: real-time factor %.2f, %.4f CPU-s per sim-s", repeat, median(factors), median(cpus));
+    if (!limits.empty()) {
+      std::printf("; bare probe %.2f (%.3f CPU-s per sim-s); the match at %.0f %% of the probe", median(limits),
+                  median(limit_cpus), 100.0 * median(fractions));
+    }
+    std::printf("\n");
+  }
   return 0;
 }
