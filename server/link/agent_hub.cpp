@@ -43,6 +43,19 @@ void frame_tick(const proto::ControlTick& tick, std::string* out) {
   tick.SerializeWithCachedSizesToArray(reinterpret_cast<std::uint8_t*>(out->data() + header));
 }
 
+// The kernel's arrival stamp of a received datagram (SO_TIMESTAMPNS), or none.
+std::chrono::system_clock::time_point arrival_stamp(const msghdr& header) {
+  if (header.msg_controllen == 0) return {};
+  for (const cmsghdr* c = CMSG_FIRSTHDR(&header); c != nullptr; c = CMSG_NXTHDR(const_cast<msghdr*>(&header), const_cast<cmsghdr*>(c))) {
+    if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SCM_TIMESTAMPNS) continue;
+    timespec stamp{};
+    std::memcpy(&stamp, CMSG_DATA(c), sizeof stamp);
+    return std::chrono::system_clock::time_point(std::chrono::duration_cast<std::chrono::system_clock::duration>(
+        std::chrono::seconds(stamp.tv_sec) + std::chrono::nanoseconds(stamp.tv_nsec)));
+  }
+  return {};
+}
+
 }  // namespace
 
 Result<LinkChaos> parse_link_chaos(const std::string& text) {
@@ -111,6 +124,12 @@ Result<AgentHub> AgentHub::create(const HubConfig& config, std::vector<RobotSlot
   // Blocking receives wake up at least this often, so deadlines and stop flags are seen.
   const timeval receive_timeout{0, 2000};
   ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &receive_timeout, sizeof receive_timeout);
+  // Round trips are measured to the datagram's arrival in the kernel, not to when the hub
+  // reads it (in realtime the hub reads at the next tick).
+  if (config.record_latency) {
+    const int on = 1;
+    ::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);
+  }
   return AgentHub(config, std::move(robots), fd, ntohs(address.sin_port));
 }
 
@@ -323,7 +342,12 @@ void AgentHub::handle(const sockaddr_in& from, const char* data, std::size_t siz
   const std::uint64_t tick = output->tick();
   auto record_latency = [&] {
     if (!config_.record_latency || latencies_s_.size() == latencies_s_.capacity()) return;
-    latencies_s_.push_back(std::chrono::duration<float>(std::chrono::steady_clock::now() - sent_at_[tick % sent_at_.size()]).count());
+    // The kernel stamped the arrival on the system clock: take its age off the steady time.
+    const auto waited = arrival_ == std::chrono::system_clock::time_point{}
+                            ? std::chrono::system_clock::duration{}
+                            : std::max(std::chrono::system_clock::duration{}, std::chrono::system_clock::now() - arrival_);
+    latencies_s_.push_back(
+        std::chrono::duration<float>(std::chrono::steady_clock::now() - sent_at_[tick % sent_at_.size()] - waited).count());
   };
   if (config_.clock.waits_for_answers()) {
     if (outputs_.empty() || !given_up_[r].empty()) {
@@ -383,6 +407,8 @@ void AgentHub::pump(int timeout_us, std::uint64_t lockstep_tick, bool precise) {
   mmsghdr messages[kBatch];
   iovec vectors[kBatch];
   sockaddr_in sources[kBatch];
+  // Room for the kernel's arrival stamp (SO_TIMESTAMPNS, on when latency is recorded).
+  alignas(cmsghdr) char stamps[kBatch][CMSG_SPACE(sizeof(timespec))];
   for (;;) {
     for (int i = 0; i < kBatch; ++i) {
       vectors[i] = {receive_buffer_.data() + static_cast<std::size_t>(i) * (kMaxDatagramBytes + 1), kMaxDatagramBytes + 1};
@@ -391,6 +417,10 @@ void AgentHub::pump(int timeout_us, std::uint64_t lockstep_tick, bool precise) {
       messages[i].msg_hdr.msg_iovlen = 1;
       messages[i].msg_hdr.msg_name = &sources[i];
       messages[i].msg_hdr.msg_namelen = sizeof sources[i];
+      if (config_.record_latency) {
+        messages[i].msg_hdr.msg_control = stamps[i];
+        messages[i].msg_hdr.msg_controllen = sizeof stamps[i];
+      }
     }
     const int count = ::recvmmsg(fd_, messages, kBatch, flags, nullptr);
     if (count <= 0) break;  // EAGAIN: drained or timed out; EINTR: a signal; else: try again next pump
@@ -399,7 +429,9 @@ void AgentHub::pump(int timeout_us, std::uint64_t lockstep_tick, bool precise) {
       const bool truncated = (messages[i].msg_hdr.msg_flags & MSG_TRUNC) != 0 || messages[i].msg_len > kMaxDatagramBytes;
       const char* data = static_cast<const char*>(vectors[i].iov_base);
       const int copies = truncated ? 1 : chaos_copies(sources[i], data, messages[i].msg_len);
+      arrival_ = arrival_stamp(messages[i].msg_hdr);
       for (int c = 0; c < copies; ++c) handle(sources[i], data, messages[i].msg_len, truncated, lockstep_tick);
+      arrival_ = {};
     }
     if (count < kBatch) break;
   }
@@ -531,6 +563,20 @@ void AgentHub::send_ticks(std::span<const std::size_t> robots) {
 void AgentHub::exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
                         std::span<bool> received) {
   const std::uint64_t tick = ticks.empty() ? 0 : ticks[0].tick();
+  if (!config_.clock.waits_for_answers()) {
+    // Realtime: the answers that came in since the last tick are taken before tick k is
+    // sent, so the answer applied at tick k is the one to tick k − 1 (or, late, to an
+    // earlier one), never to tick k itself: a constant one-period delay from sensing to
+    // actuation, which the agent sees in applied_output_tick_plus_one.
+    pump(0, tick);
+    for (std::size_t r = 0; r < robots_.size() && r < received.size(); ++r) {
+      if (!fresh_[r]) continue;
+      outputs[r].Swap(&latest_[r]);
+      fresh_[r] = false;
+      received[r] = true;
+      ++robot_counters_[r].answered;
+    }
+  }
   current_tick_ = tick;
   outputs_ = outputs;
   received_ = received;
@@ -593,15 +639,6 @@ void AgentHub::exchange(std::span<const proto::ControlTick> ticks, std::span<pro
       if (bound_[r] && !received[r] && given_up_[r].empty()) ++robot_counters_[r].missing;  // sent, not answered
     }
     apply_lockstep_rules(received);
-  } else {
-    pump(0, tick);
-    for (std::size_t r = 0; r < robots_.size() && r < received.size(); ++r) {
-      if (!fresh_[r]) continue;
-      outputs[r].Swap(&latest_[r]);
-      fresh_[r] = false;
-      received[r] = true;
-      ++robot_counters_[r].answered;
-    }
   }
   outputs_ = {};
   received_ = {};
@@ -637,14 +674,6 @@ void AgentHub::apply_lockstep_rules(std::span<const bool> received) {
     answer_count_[r] = 0;
   }
   window_start_ = now;
-}
-
-void AgentHub::idle_until(std::chrono::steady_clock::time_point deadline) {
-  for (;;) {
-    const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - std::chrono::steady_clock::now());
-    if (left.count() <= 0) return;
-    pump(static_cast<int>(left.count()), current_tick_, /*precise=*/true);
-  }
 }
 
 void AgentHub::send_match_over(const std::string& reason) {

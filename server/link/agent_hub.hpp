@@ -2,7 +2,8 @@
 // The server's end of the agent link over UDP: registration, one ControlTick out and one
 // WheelOutput back per robot per control period, in either clock:
 //   lockstep: send tick k to all, wait for every answer to k (up to a deadline), then step;
-//   realtime: send tick k to all, never wait, use the newest answer each robot has sent.
+//   realtime: take in the answers that came since tick k − 1, apply each robot's newest,
+//   send tick k to all, never wait (the answer to tick k drives the robot from tick k + 1).
 // Nothing a peer sends can crash or stall it: every datagram is bounded, parsed and
 // checked; bad ones are counted and dropped. Datagrams are authenticated, not endpoints
 // (proto/link_auth.hpp): a Hello proves the match token with a MAC, registration gives
@@ -118,9 +119,6 @@ class AgentHub final : public AgentLink {
   }
   /// Tells every registered agent the match is over (a few times: UDP may drop one).
   void send_match_over(const std::string& reason);
-  /// Realtime: keeps receiving until `deadline` (instead of sleeping), so answers are
-  /// taken in as they arrive; the next exchange() hands out the newest.
-  void idle_until(std::chrono::steady_clock::time_point deadline) override;
   /// Round-trip times [s] from sending a tick to taking in its answer, if recorded.
   const std::vector<float>& latencies_s() const { return latencies_s_; }
   /// Drops a robot's agent binding (it is out of play); its datagrams count as unregistered.
@@ -187,6 +185,7 @@ class AgentHub final : public AgentLink {
   std::vector<bool> fresh_;                   // realtime: latest_[r] is new since the last exchange
   std::array<std::chrono::steady_clock::time_point, 1024> sent_at_{};  // by tick % 1024
   std::vector<float> latencies_s_;
+  std::chrono::system_clock::time_point arrival_{};  // the datagram being handled: the kernel's arrival stamp
   std::size_t answered_this_tick_ = 0;
   // Lockstep rules for agents that do not keep up (per robot).
   std::vector<std::uint64_t> consecutive_missed_;

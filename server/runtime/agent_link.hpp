@@ -38,8 +38,8 @@ class AgentLink {
   /// The match took the robot out of play: stop expecting its agent (a fresh agent may
   /// register for it later). Links without registration ignore it.
   virtual void release(int robot) { (void)robot; }
-  /// Realtime, between ticks: waits until `deadline`. The UDP hub keeps receiving answers
-  /// meanwhile, so the next exchange hands out the newest; other links just sleep.
+  /// Realtime, between ticks: waits until `deadline` (one wake-up per tick; the UDP hub
+  /// takes in the answers that came meanwhile at the next exchange).
   virtual void idle_until(std::chrono::steady_clock::time_point deadline) { std::this_thread::sleep_until(deadline); }
 };
 

@@ -59,7 +59,8 @@ struct ClockPolicy {
 /// observer halts), or *stop becomes true. Lockstep: back to back. Realtime: one tick per
 /// control period of wall time; deadlines advance from the previous deadline, never from
 /// "now", so a slow tick does not shift the schedule, and between ticks the loop's link
-/// waits in AgentLink::idle_until (the hub keeps receiving answers there).
+/// waits in AgentLink::idle_until (a sleep: the hub takes in the answers that came
+/// meanwhile at the next tick).
 /// Returns the wall time it took [s].
 double run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop);
 

@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -234,14 +235,15 @@ TEST(AgentHub, AnswersThatDoNotFitTheRobotAreCountedAndDroppedBeforeTheMonitorSe
     *packet.mutable_output() = answer_with_motions(numbers, wheels);
     packet.mutable_output()->set_tick(tick);
     agent.send(packet);
+    // Realtime applies the answer to tick k at tick k + 1.
     std::vector<proto::ControlTick> ticks(1);
-    ticks[0].set_tick(tick);
+    ticks[0].set_tick(tick + 1);
     std::vector<proto::WheelOutput> outputs(1);
     bool received[1] = {false};
     // The datagram is on loopback already; give the kernel a moment to queue it.
     for (int attempt = 0; attempt < 200 && !received[0] && hub.robot_counters()[0].malformed == dropped_so_far; ++attempt) {
       hub.exchange(ticks, outputs, received);
-      if (!received[0]) hub.idle_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(5));
+      if (!received[0]) std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     ++tick;
     const bool fits = numbers % 3 == 0 && numbers <= 9;
@@ -369,6 +371,57 @@ TEST(LinkAuth, ASealedDatagramOpensOnlyWithItsKeyDirectionAndSession) {
   EXPECT_FALSE(proto::link_auth::hello_is_authentic(master, hello)) << "the MAC covers the robot it claims";
 }
 
+// Issue #16: realtime has a defined timing. The hub takes in the answers that came while it
+// slept before it sends tick k, so tick k applies the answer to tick k − 1 — never to tick
+// k itself, however fast the agent — and the round trip it reports is to the datagram's
+// arrival (the kernel's stamp), not to the next tick that reads it.
+TEST(AgentHub, RealtimeAppliesTheAnswerToThePreviousTickAndTimesItsArrival) {
+  const field::WorldSpec spec = scenario_world(1, 1);
+  HubConfig config;
+  config.token = kToken;
+  config.clock.clock = Clock::realtime;
+  config.record_latency = true;
+  AgentHub hub = AgentHub::create(config, scenario_slots(spec, 0.001)).value();
+  const int wheels = hub.robots()[0].welcome.robot().axis_angles_rad_size();
+  RawAgent agent(hub.port());
+  agent.hello("blue", 0);
+  ASSERT_TRUE(hub.wait_for_agents(5.0).ok());
+  ASSERT_TRUE(agent.welcome());
+  agent.answer_ticks(wheels, std::chrono::milliseconds(0), false);
+
+  const auto sleep = std::chrono::milliseconds(5);
+  constexpr std::uint64_t kTicks = 60;
+  std::uint64_t previous = 0;  // ticks whose applied answer was to the tick before
+  std::uint64_t taken = 0;     // ticks that applied an answer
+  for (std::uint64_t k = 0; k < kTicks; ++k) {
+    std::vector<proto::ControlTick> ticks(1);
+    ticks[0].set_tick(k);
+    std::vector<proto::WheelOutput> outputs(1);
+    bool received[1] = {false};
+    hub.exchange(ticks, outputs, received);
+    if (k == 0) {
+      EXPECT_FALSE(received[0]) << "nothing can answer a tick not sent yet";
+    }
+    if (received[0]) {
+      ++taken;
+      EXPECT_LT(outputs[0].tick(), k) << "tick " << k << " applied an answer to itself";
+      previous += outputs[0].tick() + 1 == k;
+    }
+    std::this_thread::sleep_for(sleep);
+  }
+  // The agent answers within microseconds and the hub sleeps 5 ms: on a loaded machine an
+  // answer may still miss its period now and then, not one in ten.
+  EXPECT_GE(previous, (kTicks - 1) * 9 / 10);
+  EXPECT_EQ(hub.robot_counters()[0].answered, taken);
+  ASSERT_GE(hub.latencies_s().size(), (kTicks - 1) * 9 / 10);
+  std::vector<float> latencies = hub.latencies_s();
+  std::sort(latencies.begin(), latencies.end());
+  const double median_s = latencies[latencies.size() / 2];
+  EXPECT_GT(median_s, 0.0);
+  EXPECT_LT(median_s, 0.5 * std::chrono::duration<double>(sleep).count())
+      << "the round trip is to the answer's arrival, not to the read 5 ms later";
+}
+
 TEST(AgentHub, AProcessOnADeadAgentsPortCannotDriveItsRobot) {
   // Issue #10, defect 3: after an agent died, a process that bound the same UDP port was
   // accepted as that robot. Now the session's key, not the endpoint, decides.
@@ -399,7 +452,7 @@ TEST(AgentHub, AProcessOnADeadAgentsPortCannotDriveItsRobot) {
   bool received[1] = {false};
   for (int attempt = 0; attempt < 200 && !received[0]; ++attempt) {
     hub.exchange(ticks, outputs, received);
-    if (!received[0]) hub.idle_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(5));
+    if (!received[0]) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   ASSERT_TRUE(received[0]) << "the genuine answer is used";
   const std::uint64_t answered = hub.robot_counters()[0].answered;
