@@ -10,7 +10,8 @@
 // With agent processes each match is followed by the bare exchange probe
 // (bench/exchange_probe.hpp: as many agents, as many ticks, nothing but one datagram each
 // way per tick), and the match's real-time factor is given as a fraction of the probe's —
-// this machine's limit, measured in the same invocation. --repeat K alternates K matches
+// this machine's limit, measured in the same invocation. --clock realtime gives the share
+// of robot ticks with a fresh answer and the CPU instead. --repeat K alternates K matches
 // and K probes and reports the medians; --control-period-ms 2 runs both at 2 ms:
 //   build/release/bin/match_bench --robots-per-team 11 --duration-s 60 --agents process --repeat 3
 //
@@ -41,6 +42,7 @@ namespace {
 struct Run {
   double sim_s = 0, wall_s = 0, cpu_s = 0, log_bytes = 0, tick_thread_s = 0, writer_cpu_s = 0;
   int blue = 0, yellow = 0;
+  std::uint64_t answered = 0, missing = 0;  // control ticks with and without a fresh answer, all robots
 };
 
 double children_cpu_s() {
@@ -51,12 +53,12 @@ double children_cpu_s() {
 }
 
 bool run_once(int per_team, double duration_s, const std::string& agents, const std::string& log, Run* run,
-              int period_ms = 1) {
+              int period_ms = 1, const std::string& clock = "lockstep") {
   const std::string summary_path = "/tmp/omniteam_match_bench_" + std::to_string(::getpid()) + ".json";
   std::vector<std::string> args = {OMNITEAM, "match", "--robots-per-team", std::to_string(per_team), "--duration-s",
                                    std::to_string(duration_s), "--agents", agents, "--blue", "basic", "--yellow",
                                    "formation", "--summary-json", summary_path, "--quiet", "--control-period-ms",
-                                   std::to_string(period_ms)};
+                                   std::to_string(period_ms), "--clock", clock};
   if (!log.empty()) {
     args.push_back("--log");
     args.push_back(log);
@@ -77,6 +79,10 @@ bool run_once(int per_team, double duration_s, const std::string& agents, const 
   run->wall_s = s["wall_time_s"].get<double>();
   run->blue = s["score"]["blue"].get<int>();
   run->yellow = s["score"]["yellow"].get<int>();
+  for (const auto& robot : s["robots"]) {
+    run->answered += robot["answered"].get<std::uint64_t>();
+    run->missing += robot["missing"].get<std::uint64_t>();
+  }
   if (!log.empty()) {
     run->log_bytes = static_cast<double>(std::filesystem::file_size(log));
     run->tick_thread_s = s["log"]["tick_thread_s"].get<double>();
@@ -100,6 +106,9 @@ int main(int argc, char** argv) {
   int log_compare = 0;
   int repeat = 1;
   int period_ms = 1;
+  std::string clock = "lockstep";
+  app.add_option("--clock", clock, "lockstep (as fast as it goes) or realtime (fresh-answer rate and CPU)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}));
   app.add_option("--robots-per-team", per_team)->check(CLI::Range(1, 16));
   app.add_option("--repeat", repeat, "Matches (each followed by the bare probe with agent processes); medians reported")
       ->check(CLI::Range(1, 50));
@@ -136,14 +145,17 @@ int main(int argc, char** argv) {
   std::vector<double> factors, cpus, limits, limit_cpus, fractions;
   for (int k = 0; k < repeat; ++k) {
     Run run;
-    if (!run_once(per_team, duration_s, agents, "", &run, period_ms)) return 1;
+    if (!run_once(per_team, duration_s, agents, "", &run, period_ms, clock)) return 1;
     factors.push_back(run.sim_s / run.wall_s);
     cpus.push_back(run.cpu_s / run.sim_s);
-    std::printf("%d v %d, %s agents, %d ms control period: %.1f s of play in %.2f s wall, real-time factor %.2f, "
-                "%.4f CPU-s per sim-s, score %d : %d\n",
-                per_team, per_team, agents.c_str(), period_ms, run.sim_s, run.wall_s, factors.back(), cpus.back(),
-                run.blue, run.yellow);
-    if (agents != "process") continue;
+    const double fresh = run.answered + run.missing > 0
+                             ? 100.0 * static_cast<double>(run.answered) / static_cast<double>(run.answered + run.missing)
+                             : 0.0;
+    std::printf("%d v %d, %s agents, %s, %d ms control period: %.1f s of play in %.2f s wall, real-time factor %.2f, "
+                "%.4f CPU-s per sim-s, fresh answers on %.2f %% of robot ticks, score %d : %d\n",
+                per_team, per_team, agents.c_str(), clock.c_str(), period_ms, run.sim_s, run.wall_s, factors.back(),
+                cpus.back(), fresh, run.blue, run.yellow);
+    if (agents != "process" || clock != "lockstep") continue;  // the probe is the lockstep limit
     omni::bench::ExchangeProbeOptions probe;
     probe.agents = 2 * per_team;
     probe.control_period_s = 1e-3 * period_ms;
