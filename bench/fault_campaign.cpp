@@ -7,6 +7,7 @@
 // (hard accelerations, collisions, pushes, a lifted wheel, a slippery floor).
 //
 //   build/release/bin/fault_campaign [--fault-runs 360] [--healthy-runs 540] [--seed 1] [--json FILE]
+//                                    [--control-period-ms 1]
 //
 // What is expected of each kind: an open or locked motor is reported failed; a dead or
 // stuck encoder is reported as an encoder fault; a weak motor (40 % torque) and a lifted
@@ -167,12 +168,16 @@ struct RunSpec {
   std::uint64_t seed = 1;
 };
 
+// The firmware's control period for every run (--control-period-ms).
+ControlPeriod g_control_period = ControlPeriod::one_millisecond();
+
 RunResult run(RunSpec spec) {
   RunResult result;
   std::vector<server::RigRobot> robots{{spec.robot, spec.start, {}}};
   if (spec.pusher) robots.push_back({field::RobotSpec{}, {spec.start.x_m - 0.5, spec.start.y_m, 0.0}, {}});
   server::RigOptions options;
   options.seed = spec.seed;
+  options.control_period = g_control_period;
   Result<server::AgentRig> rig = server::make_agent_rig(robots, options);
   if (!rig) {
     std::fprintf(stderr, "fault_campaign: %s\n", rig.error().message.c_str());
@@ -184,7 +189,9 @@ RunResult run(RunSpec spec) {
     field::Fault fault{field_kind(spec.kind), 0, spec.wheel, spec.kind == Kind::weak ? 0.4 : 1.0};
     if (!world.schedule_fault(spec.fault_s, fault).ok()) return result;
   }
-  Result<server::TickLoop> created = server::TickLoop::create(world, rig.value().link, *spec.scenario, {});
+  server::TickLoopConfig loop_config;
+  loop_config.control_period = g_control_period;
+  Result<server::TickLoop> created = server::TickLoop::create(world, rig.value().link, *spec.scenario, loop_config);
   if (!created) return result;
   server::TickLoop& loop = created.value();
   const proto::WheelHealth wanted = expected_health(spec.kind);
@@ -248,7 +255,11 @@ int main(int argc, char** argv) {
   app.add_option("--healthy-runs", healthy_runs, "runs without a motor or encoder fault")->check(CLI::Range(0, 100000));
   app.add_option("--seed", seed, "campaign seed");
   app.add_option("--json", json_path, "also write the figures as JSON to this file");
+  int period_ms = 1;
+  app.add_option("--control-period-ms", period_ms, "the firmware's control period (its evidence counts are ticks)")
+      ->check(CLI::Range(1, 20));
   CLI11_PARSE(app, argc, argv);
+  g_control_period = ControlPeriod::from_seconds(1e-3 * period_ms).value();
 
   std::mt19937_64 random(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);

@@ -13,7 +13,7 @@
 //     the ticks whose status names a slipping wheel, the share of them naming the lifted
 //     one, the largest real slip of any wheel, and the worst corner.
 //
-//   build/release/bin/motion_bench [--json FILE]
+//   build/release/bin/motion_bench [--json FILE] [--control-period-ms 1]
 //
 // Deterministic: the same build prints the same figures.
 
@@ -40,9 +40,20 @@ using namespace omni;
 using Layout = server::NamedRobot;
 std::vector<Layout> layouts() { return server::benchmark_robots(); }
 
+// The firmware's control period for every run (--control-period-ms).
+ControlPeriod g_control_period = ControlPeriod::one_millisecond();
+
 server::AgentRig rig_with(const field::RobotSpec& spec, const field::Pose& start) {
   const server::RigRobot robots[] = {{spec, start, {}}};
-  return server::make_agent_rig(robots).value();
+  server::RigOptions options;
+  options.control_period = g_control_period;
+  return server::make_agent_rig(robots, options).value();
+}
+
+server::TickLoopConfig loop_config() {
+  server::TickLoopConfig config;
+  config.control_period = g_control_period;
+  return config;
 }
 
 // Rest for 0.5 s, then `step` for ever.
@@ -75,7 +86,7 @@ StepFigures step_response(const field::RobotSpec& spec, const field::Pose& start
                           Measure measure, Error error) {
   server::AgentRig rig = rig_with(spec, start);
   Step scenario(command);
-  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, loop_config()).value();
   const double window_s = 2.5;
   double at_10 = NAN, at_90 = NAN, peak = 0.0, last_outside = Step::kStartS;
   while (rig.world.time_s() < Step::kStartS + window_s) {
@@ -116,7 +127,7 @@ class StraightWhileTurning final : public server::Scenario {
 double drift_while_turning(const field::RobotSpec& spec, double omega) {
   server::AgentRig rig = rig_with(spec, {-3.0, 0.0, 0.0});
   StraightWhileTurning scenario(omega);
-  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, loop_config()).value();
   const field::Pose start = rig.world.robot(0).pose_field;
   double lateral = 0.0;
   while (rig.world.time_s() < 8.0) {
@@ -132,7 +143,7 @@ double drift_while_turning(const field::RobotSpec& spec, double omega) {
 double braking_deceleration(const field::RobotSpec& spec) {
   server::AgentRig rig = rig_with(spec, {-3.5, 1.0, 0.0});
   server::DriveThenStop scenario(2.0, 2.0);
-  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, loop_config()).value();
   loop.run(2.0);
   const auto speed = [&] { return std::hypot(rig.world.robot(0).velocity_field.x, rig.world.robot(0).velocity_field.y); };
   const double start_speed = speed();
@@ -149,7 +160,7 @@ double square_error(const field::RobotSpec& spec, double floor_scale) {
   server::AgentRig rig = rig_with(spec, {0.0, 0.0, 0.0});
   if (floor_scale < 1.0) (void)rig.world.add_floor_patch({{-10.0, -10.0}, {10.0, 10.0}, floor_scale});
   auto square = server::WaypointScenario::square(rig.world);
-  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, *square, {}).value();
+  server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, *square, loop_config()).value();
   loop.run(40.0);
   if (!square->finished()) return NAN;
   double worst = 0.0;
@@ -172,7 +183,7 @@ Isolation lifted_wheel_isolation(const field::RobotSpec& spec) {
     server::AgentRig rig = rig_with(spec, {0.0, 0.0, 0.0});
     (void)rig.world.schedule_fault(0.3, {field::FaultKind::wheel_lifted, 0, lifted});
     auto square = server::WaypointScenario::square(rig.world);
-    server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, *square, {}).value();
+    server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, *square, loop_config()).value();
     while (!square->finished() && rig.world.time_s() < 40.0) {
       loop.tick();
       const proto::AgentStatus& status = loop.outputs()[0].status();
@@ -201,7 +212,10 @@ int main(int argc, char** argv) {
   CLI::App app{"Motion benchmark: step responses, drift while turning, braking and the square on three floors (issue #13)"};
   std::string json_path;
   app.add_option("--json", json_path, "also write the figures as JSON to this file");
+  int period_ms = 1;
+  app.add_option("--control-period-ms", period_ms, "the firmware's control period")->check(CLI::Range(1, 20));
   CLI11_PARSE(app, argc, argv);
+  g_control_period = ControlPeriod::from_seconds(1e-3 * period_ms).value();
 
   nlohmann::json out = nlohmann::json::array();
   std::printf("%-9s %-12s %8s %10s %12s %10s\n", "layout", "step", "rise ms", "overshoot", "settling ms", "final err");
