@@ -11,6 +11,7 @@
 #include "core/checks.hpp"
 #include "kinematics/layout_analysis.hpp"
 #include "kinematics/static_loads.hpp"
+#include "kinematics/traction_shares.hpp"
 
 namespace omni::agent {
 namespace {
@@ -421,51 +422,6 @@ void Controller::detect_failures(const ControllerInput& input) {
   last_applied_known_ = known;
 }
 
-void Controller::even_out(kinematics::WheelVector& forces, const kinematics::WheelVector& limits) const {
-  // Minimises max |fᵢ + (K t)ᵢ| / Lᵢ over t, one kernel coordinate at a time (two rounds).
-  // Along one coordinate c it is g(t) = maxᵢ |aᵢ + t bᵢ| with aᵢ = fᵢ/Lᵢ, bᵢ = Kᵢc/Lᵢ:
-  // convex and piecewise linear, so its minimum lies where two of the lines |aᵢ + t bᵢ|
-  // cross (or where one is 0) — a handful of candidates, each checked exactly.
-  const kinematics::WheelBasis& kernel = kinematics_.force_kernel();
-  std::array<double, kMaxWheels> a{};
-  std::array<double, kMaxWheels> b{};
-  auto worst_at = [&](double t) {
-    double w = 0.0;
-    for (int i = 0; i < n_; ++i) w = std::max(w, std::abs(a[static_cast<std::size_t>(i)] + t * b[static_cast<std::size_t>(i)]));
-    return w;
-  };
-  for (int round = 0; round < 2; ++round) {
-    for (int c = 0; c < kernel.cols(); ++c) {
-      for (int i = 0; i < n_; ++i) {
-        a[static_cast<std::size_t>(i)] = forces(i) / limits(i);
-        b[static_cast<std::size_t>(i)] = kernel(i, c) / limits(i);
-      }
-      double best_t = 0.0;
-      double best = worst_at(0.0);
-      auto consider = [&](double t) {
-        if (!std::isfinite(t)) return;
-        const double w = worst_at(t);
-        if (w < best) {
-          best = w;
-          best_t = t;
-        }
-      };
-      for (int i = 0; i < n_; ++i) {
-        const double ai = a[static_cast<std::size_t>(i)];
-        const double bi = b[static_cast<std::size_t>(i)];
-        if (std::abs(bi) > 1e-12) consider(-ai / bi);
-        for (int j = i + 1; j < n_; ++j) {
-          const double aj = a[static_cast<std::size_t>(j)];
-          const double bj = b[static_cast<std::size_t>(j)];
-          if (std::abs(bi - bj) > 1e-12) consider((aj - ai) / (bi - bj));
-          if (std::abs(bi + bj) > 1e-12) consider(-(ai + aj) / (bi + bj));
-        }
-      }
-      if (best_t != 0.0) forces += best_t * kernel.col(c);
-    }
-  }
-}
-
 double Controller::dragged_speed(int wheel) const {
   // The wheel speed the other wheels' motion implies (4 wheels or more: they determine it).
   if (n_ < 4) return 0.0;
@@ -856,7 +812,7 @@ void Controller::control(const ControllerInput& input) {
                                                           : model_.critical_force_n;
       limits(i) = std::max(margin * floor_grip_ * critical * grip_scale_[static_cast<std::size_t>(i)], 1e-3);
     }
-    even_out(forces, limits);
+    kinematics::even_out_shares(kinematics_.force_kernel(), limits, forces);
   }
   const kinematics::BodyVector demanded = kinematics_.acceleration(forces);
   auto scale_for = [&](const kinematics::BodyVector& acceleration) {

@@ -176,7 +176,6 @@ class Controller {
   void learn_floor_grip(std::uint64_t tick);
   /// μ of the carpet the firmware was told of (0.8 when it was told a critical force instead).
   double nominal_friction() const { return model_.floor_friction > 0.0 ? model_.floor_friction : 0.8; }
-  void even_out(kinematics::WheelVector& forces, const kinematics::WheelVector& limits) const;
   void detect_failures(const ControllerInput& input);
   void detect_slip(const ControllerInput& input);
   void estimate(const ControllerInput& input);

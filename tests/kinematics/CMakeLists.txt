@@ -6,6 +6,7 @@ add_executable(kinematics_tests
   static_loads_test.cpp
   frames_test.cpp
   layout_analysis_test.cpp
+  traction_shares_test.cpp
 )
 omni_include_root(kinematics_tests tests/kinematics/test_support.hpp)
 target_link_libraries(kinematics_tests PRIVATE omni::kinematics GTest::gtest_main GTest::gmock omni::warnings)

@@ -1,0 +1,95 @@
+// even_out_shares (§7 carried through): kernel forces that make the largest share of a
+// wheel's grip as small as it can be. The oracle is an independent search of the same
+// convex function (nested ternary search over the kernel coordinates), not the
+// candidate-crossing method the code uses.
+
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "kinematics/traction_shares.hpp"
+#include "kinematics/wheel_layout.hpp"
+#include "test_support.hpp"
+
+namespace omni::kinematics {
+namespace {
+
+double worst_share(const WheelVector& forces, const WheelVector& limits) {
+  return (forces.cwiseAbs().array() / limits.array()).maxCoeff();
+}
+
+// Minimum over t ∈ [−span, span] of a convex function of one variable.
+double ternary_min(const std::function<double(double)>& f, double span) {
+  double lo = -span;
+  double hi = span;
+  for (int k = 0; k < 200; ++k) {
+    const double m1 = lo + (hi - lo) / 3.0;
+    const double m2 = hi - (hi - lo) / 3.0;
+    if (f(m1) < f(m2)) {
+      hi = m2;
+    } else {
+      lo = m1;
+    }
+  }
+  return f(0.5 * (lo + hi));
+}
+
+// The smallest worst share over forces + K t, by nested ternary search (k ≤ 2).
+double oracle(const WheelBasis& kernel, const WheelVector& forces, const WheelVector& limits) {
+  const double span = 4.0 * forces.cwiseAbs().sum() + 1.0;
+  if (kernel.cols() == 1) {
+    return ternary_min([&](double t) { return worst_share(forces + t * kernel.col(0), limits); }, span);
+  }
+  return ternary_min(
+      [&](double t0) {
+        return ternary_min(
+            [&](double t1) { return worst_share(forces + t0 * kernel.col(0) + t1 * kernel.col(1), limits); }, span);
+      },
+      span);
+}
+
+struct Case {
+  WheelVector forces;
+  WheelVector limits;
+};
+
+std::vector<Case> random_cases(int n, int count, std::uint64_t seed) {
+  std::mt19937_64 random(seed);
+  std::uniform_real_distribution<double> force(-10.0, 10.0);
+  std::uniform_real_distribution<double> limit(0.5, 8.0);
+  std::vector<Case> cases;
+  for (int c = 0; c < count; ++c) {
+    Case k{WheelVector(n), WheelVector(n)};
+    for (int i = 0; i < n; ++i) {
+      k.forces(i) = force(random);
+      k.limits(i) = limit(random);
+    }
+    cases.push_back(k);
+  }
+  return cases;
+}
+
+TEST(TractionShares, WithOneKernelDimensionTheLargestShareIsTheSmallestPossible) {
+  const Kinematics k = testing::make(WheelLayout{});  // the default 4-wheel robot
+  ASSERT_EQ(k.force_kernel().cols(), 1);
+  for (const Case& c : random_cases(4, 50, 7)) {
+    WheelVector evened = c.forces;
+    even_out_shares(k.force_kernel(), c.limits, evened);
+    EXPECT_LE(worst_share(evened, c.limits), oracle(k.force_kernel(), c.forces, c.limits) + 1e-9);
+    EXPECT_LT((k.acceleration(evened) - k.acceleration(c.forces)).norm(), 1e-9) << "kernel forces move nothing";
+  }
+}
+
+TEST(TractionShares, WithoutAKernelTheForcesStayAsTheyAre) {
+  const Kinematics k = testing::make(regular_layout(3, 0.5));
+  ASSERT_EQ(k.force_kernel().cols(), 0);
+  const Case c = random_cases(3, 1, 3)[0];
+  WheelVector evened = c.forces;
+  even_out_shares(k.force_kernel(), c.limits, evened);
+  EXPECT_EQ(evened, c.forces);
+}
+
+}  // namespace
+}  // namespace omni::kinematics
