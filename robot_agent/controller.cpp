@@ -793,47 +793,67 @@ void Controller::control(const ControllerInput& input) {
   // the largest scale that is consistent with the loads it causes.
   const double margin = braking || slowing ? tuning_.brake_traction_margin : tuning_.traction_margin;
   const double mass = model_.layout.mass_kg;
+  // Each wheel's usable grip [N] while the robot accelerates at `acceleration`: its
+  // critical force μ·Nᵢ times the margin, the floor's estimated grip and its own grip
+  // scale (less on a wheel that slipped), with Nᵢ shifted onto the wheels behind it.
+  const auto loads_at = [&](const Eigen::Vector2d& acceleration) -> kinematics::WheelVector {
+    return load_distribution_ * Eigen::Vector3d(mass * 9.81, -mass * model_.centre_of_mass_height_m * acceleration.x(),
+                                                -mass * model_.centre_of_mass_height_m * acceleration.y());
+  };
+  auto grip_limits = [&](const kinematics::BodyVector& acceleration) {
+    const kinematics::WheelVector loads = loads_at(acceleration.head<2>());
+    kinematics::WheelVector limits(n_);
+    for (int i = 0; i < n_; ++i) {
+      const double critical = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(loads(i), 0.0)
+                                                          : model_.critical_force_n;
+      limits(i) = margin * floor_grip_ * critical * grip_scale_[static_cast<std::size_t>(i)];
+    }
+    return limits;
+  };
   // §7 carried through: the minimum-norm forces load the wheels unevenly against their
   // grip (the asymmetric robot's rear wheels first). Forces along the kernel of C_α move
   // nothing, so add the ones that make the largest share of μNᵢ as small as it can be —
   // with every motor healthy and no wheel left out (a degraded allocation keeps its own).
-  if (drive_mask == 0 && kinematics_.force_kernel().cols() > 0) {
+  const bool evens_out = drive_mask == 0 && kinematics_.force_kernel().cols() > 0;
+  auto even_out_at = [&](const kinematics::BodyVector& acceleration) {
+    kinematics::even_out_shares(kinematics_.force_kernel(), grip_limits(acceleration).cwiseMax(1e-3), forces);
+  };
+  if (evens_out) {
     // The loads at the acceleration the robot can really reach (no more than the grip
     // allows): at a larger demand they would tip onto the front wheels and starve the rest.
     kinematics::BodyVector wanted = kinematics_.acceleration(forces);
     const double reachable = margin * floor_grip_ * nominal_friction() * 9.81;
     if (wanted.head<2>().norm() > reachable) wanted.head<2>() *= reachable / wanted.head<2>().norm();
-    const kinematics::WheelVector loads =
-        load_distribution_ * Eigen::Vector3d(mass * 9.81, -mass * model_.centre_of_mass_height_m * wanted.x(),
-                                             -mass * model_.centre_of_mass_height_m * wanted.y());
-    kinematics::WheelVector limits = kinematics::WheelVector::Zero(n_);
-    for (int i = 0; i < n_; ++i) {
-      const double critical = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(loads(i), 0.0)
-                                                          : model_.critical_force_n;
-      limits(i) = std::max(margin * floor_grip_ * critical * grip_scale_[static_cast<std::size_t>(i)], 1e-3);
-    }
-    kinematics::even_out_shares(kinematics_.force_kernel(), limits, forces);
+    even_out_at(wanted);
   }
+  // Kernel forces move nothing: the acceleration asked for is the same before and after.
   const kinematics::BodyVector demanded = kinematics_.acceleration(forces);
   auto scale_for = [&](const kinematics::BodyVector& acceleration) {
-    const kinematics::WheelVector loads =
-        load_distribution_ * Eigen::Vector3d(mass * 9.81, -mass * model_.centre_of_mass_height_m * acceleration.x(),
-                                             -mass * model_.centre_of_mass_height_m * acceleration.y());
+    const kinematics::WheelVector limits = grip_limits(acceleration);
     double result = 1.0;
     for (int i = 0; i < n_; ++i) {
       if (forces(i) == 0.0) continue;
-      const double critical = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(loads(i), 0.0)
-                                                          : model_.critical_force_n;
-      const double limit = margin * floor_grip_ * critical * grip_scale_[static_cast<std::size_t>(i)];
-      if (std::abs(forces(i)) > limit) result = std::min(result, limit / std::abs(forces(i)));
+      if (std::abs(forces(i)) > limits(i)) result = std::min(result, limits(i) / std::abs(forces(i)));
     }
     return result;
   };
-  double scale = scale_for(kinematics::BodyVector::Zero());
-  const double static_scale = scale;
-  for (int iteration = 0; iteration < 4; ++iteration) scale = 0.5 * (scale + scale_for(scale * demanded));
-  scale = std::min(scale, scale_for(scale * demanded));  // end on the safe side
-  scale = std::max(scale, 0.3 * static_scale);
+  // The largest scale consistent with the loads it causes: a few damped fixed-point steps
+  // from static loads, ending on the safe side.
+  auto consistent_scale = [&] {
+    double value = scale_for(kinematics::BodyVector::Zero());
+    const double static_value = value;
+    for (int iteration = 0; iteration < 4; ++iteration) value = 0.5 * (value + scale_for(value * demanded));
+    value = std::min(value, scale_for(value * demanded));
+    return std::max(value, 0.3 * static_value);
+  };
+  double scale = consistent_scale();
+  // When the grip limits the acceleration, the loads are those of the acceleration it
+  // allows, not of the reachable one the even-out assumed (braking hard, the rear wheels
+  // keep more load than that): even out again for them, twice (each pass allows more).
+  for (int pass = 0; pass < 2 && evens_out && scale < 1.0 && floor_grip_ >= 1.0; ++pass) {
+    even_out_at(scale * demanded);
+    scale = consistent_scale();
+  }
   forces *= scale;
   auto& sent = force_history_[input.tick % force_history_.size()];
   for (int i = 0; i < n_; ++i) sent[static_cast<std::size_t>(i)] = forces(i);  // for learn_floor_grip

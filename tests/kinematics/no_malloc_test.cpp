@@ -10,6 +10,7 @@
 
 #include "kinematics/degraded_allocation.hpp"
 #include "kinematics/kinematics.hpp"
+#include "kinematics/traction_shares.hpp"
 #include "tests/kinematics/test_support.hpp"
 
 namespace omni::kinematics {
@@ -39,7 +40,11 @@ TEST(KinematicsTick, AllocatesNothingForAnyWheelCount) {
       const WheelVector forces = k.forces(estimate);
       const WheelVector degraded_forces = degraded.value().forces(estimate);
       const BodyVector achievable = degraded.value().achievable_part(v);
-      sink = k.slip_residual_norm(m) + residual.sum() + corrected.sum() + forces.sum() + degraded_forces.sum() +
+      WheelVector evened = forces;
+      WheelVector limits = WheelVector::Constant(n, 1.0);
+      limits(0) = 0.2;  // one wheel with little grip: the kernel forces have work to do
+      even_out_shares(k.force_kernel(), limits, evened);
+      sink = evened.sum() + k.slip_residual_norm(m) + residual.sum() + corrected.sum() + forces.sum() + degraded_forces.sum() +
              achievable.sum() + k.acceleration(forces).sum();
     }
     EXPECT_TRUE(std::isfinite(sink));

@@ -82,6 +82,28 @@ TEST(TractionShares, WithOneKernelDimensionTheLargestShareIsTheSmallestPossible)
   }
 }
 
+// Issue #13: with a kernel of two dimensions, evening out one coordinate at a time
+// stopped where two wheels share the largest share — braking the 5-wheel robot, wheels 1
+// and 3 carried it all and the robot braked at 2.8 m/s² of about 7. The minimum is found
+// whatever the forces and limits.
+TEST(TractionShares, WithTwoKernelDimensionsTheLargestShareIsTheSmallestPossible) {
+  const Kinematics k = testing::make(regular_layout(5, 18.0 * std::acos(-1.0) / 180.0));
+  ASSERT_EQ(k.force_kernel().cols(), 2);
+  std::vector<Case> cases = random_cases(5, 40, 11);
+  // Braking straight ahead (−y in R) with the load shifted onto the front wheels: the
+  // minimum-norm forces and the grip each wheel then has.
+  Case braking{k.forces(k.body_vector(0.0, -6.0, 0.0)) * 2.8, testing::wheels({6.0, 7.5, 6.0, 2.2, 2.2})};
+  cases.push_back(braking);
+  for (const Case& c : cases) {
+    WheelVector evened = c.forces;
+    even_out_shares(k.force_kernel(), c.limits, evened);
+    const double best = oracle(k.force_kernel(), c.forces, c.limits);
+    EXPECT_LE(worst_share(evened, c.limits), best * (1.0 + 1e-6) + 1e-9)
+        << "forces " << c.forces.transpose() << " limits " << c.limits.transpose();
+    EXPECT_LT((k.acceleration(evened) - k.acceleration(c.forces)).norm(), 1e-9) << "kernel forces move nothing";
+  }
+}
+
 TEST(TractionShares, WithoutAKernelTheForcesStayAsTheyAre) {
   const Kinematics k = testing::make(regular_layout(3, 0.5));
   ASSERT_EQ(k.force_kernel().cols(), 0);

@@ -114,35 +114,61 @@ namespace omni::agent {
 namespace {
 
 
-// §7 carried through: braking from 2 m/s harder than the driving ramp (3 m/s²), without a
-// wheel slipping — the asymmetric robot's forces evened out over its wheels' μNᵢ. Issue
-// #13's goal is 5.5 m/s²; this firmware reaches ≈ 4.9 (the traction limit, not the ramp,
-// caps it: a steeper ramp brakes less), so the test guards 4.5 until that is closed.
-TEST(Braking, FromTwoMetresPerSecondTheRobotBrakesHarderThanItsDrivingRampWithoutSlip) {
-  const server::RigRobot robots[] = {{field::RobotSpec{}, {-3.5, 1.0, 0.0}, {}}};
+struct BrakingRun {
+  double deceleration_mps2 = 0.0;  ///< between 90 % and 10 % of the start speed
+  double worst_slip_mps = 0.0;
+};
+
+// Drives forward at 2 m/s, then is told to stop; the deceleration between 90 % and 10 % of
+// the start speed (the PI's last approach to standstill is not braking).
+BrakingRun brake_from_two_metres_per_second(const field::RobotSpec& spec) {
+  const server::RigRobot robots[] = {{spec, {-3.5, 1.0, 0.0}, {}}};
   server::AgentRig rig = server::make_agent_rig(robots).value();
   server::DriveThenStop scenario(2.0, 2.0);
   server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
   loop.run(2.0);
   const double start_speed = std::hypot(rig.world.robot(0).velocity_field.x, rig.world.robot(0).velocity_field.y);
-  ASSERT_NEAR(start_speed, 2.0, 0.05);
-  // The deceleration between 90 % and 10 % of the start speed (the PI's last approach to
-  // standstill is not braking).
-  double at_90 = -1.0, at_10 = -1.0, worst_slip = 0.0;
+  EXPECT_NEAR(start_speed, 2.0, 0.05);
+  BrakingRun run;
+  double at_90 = -1.0, at_10 = -1.0;
   while (rig.world.time_s() < 3.5 && at_10 < 0) {
     loop.tick();
     const field::RobotState& s = rig.world.robot(0);
-    for (int w = 0; w < s.wheel_count; ++w) worst_slip = std::max(worst_slip, std::abs(s.wheels[static_cast<std::size_t>(w)].slip_mps));
+    for (int w = 0; w < s.wheel_count; ++w) {
+      run.worst_slip_mps = std::max(run.worst_slip_mps, std::abs(s.wheels[static_cast<std::size_t>(w)].slip_mps));
+    }
     const double speed = std::hypot(s.velocity_field.x, s.velocity_field.y);
     if (at_90 < 0 && speed < 0.9 * start_speed) at_90 = rig.world.time_s();
     if (at_10 < 0 && speed < 0.1 * start_speed) at_10 = rig.world.time_s();
   }
-  ASSERT_GT(at_10, 0.0);
-  const double deceleration = 0.8 * start_speed / (at_10 - at_90);
-  std::printf("braking from %.2f m/s: 90 %% → 10 %% in %.3f s, %.2f m/s², largest contact slip %.3f m/s\n", start_speed,
-              at_10 - at_90, deceleration, worst_slip);
-  EXPECT_GE(deceleration, 4.5);
-  EXPECT_LT(worst_slip, 0.05) << "no wheel slips (a rolling wheel's contact creeps a few cm/s at most)";
+  EXPECT_GT(at_10, 0.0);
+  run.deceleration_mps2 = 0.8 * start_speed / (at_10 - at_90);
+  std::printf("%d wheels braking from %.2f m/s: 90 %% → 10 %% in %.3f s, %.2f m/s², largest contact slip %.3f m/s\n",
+              spec.layout.wheel_count(), start_speed, at_10 - at_90, run.deceleration_mps2, run.worst_slip_mps);
+  return run;
+}
+
+// §7 carried through: braking from 2 m/s harder than the driving ramp (3 m/s²), without a
+// wheel slipping — the asymmetric robot's forces evened out over its wheels' μNᵢ at the
+// loads of the deceleration the grip allows. Issue #13's goal is 5.5 m/s²; this firmware
+// reaches ≈ 5.4 with 0.9 of the grip (the traction limit, not the ramp, caps it: a steeper
+// ramp brakes less), so the test guards 5.2 until that is closed.
+TEST(Braking, FromTwoMetresPerSecondTheRobotBrakesHarderThanItsDrivingRampWithoutSlip) {
+  const BrakingRun run = brake_from_two_metres_per_second(field::RobotSpec{});
+  EXPECT_GE(run.deceleration_mps2, 5.2);
+  EXPECT_LT(run.worst_slip_mps, 0.05) << "no wheel slips (a rolling wheel's contact creeps a few cm/s at most)";
+}
+
+// A kernel of two dimensions: the regular 5-wheel robot braked at 2.8 m/s² while the
+// even-out stopped with two wheels carrying it all. Its front wheel drives sideways, so
+// forward braking rests on four wheels at |cos θ| 0.95 and 0.59: about 4.1 m/s² with 0.9
+// of the grip at most.
+TEST(Braking, TheFiveWheelRobotSharesItsBrakingOverFourWheels) {
+  const server::NamedRobot five = server::benchmark_robots()[2];
+  ASSERT_EQ(five.spec.layout.wheel_count(), 5);
+  const BrakingRun run = brake_from_two_metres_per_second(five.spec);
+  EXPECT_GE(run.deceleration_mps2, 3.5);
+  EXPECT_LT(run.worst_slip_mps, 0.05);
 }
 
 }  // namespace
