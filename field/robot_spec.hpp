@@ -91,8 +91,9 @@ struct RobotSpec {
   /// Kicker recharge time after a kick [s].
   double kicker_recharge_s = 0.2;
   /// Dribbler: largest force it can exert to hold the ball [N]. A rolling 46 g ball acts
-  /// as 7/5 of its mass (64 g), so 0.35 N holds it under ≈ 5.4 m/s² (driving with ordinary
-  /// accelerations) but not in a spin faster than ≈ 7.5 rad/s (ball centre ≈ 0.0965 m out).
+  /// as 7/5 of its mass (64 g), so 0.35 N does not hold it in a spin faster than ≈ 7.5 rad/s
+  /// (ball centre ≈ 0.0965 m out; measured 7.7); braking, the world keeps the ball even at
+  /// 6.5 m/s², the hardest the default robot brakes (tests/field/ball_test.cpp, Dribbler.*).
   double dribbler_max_force_n = 0.35;
   /// Ball centre within this distance [m] of its resting place in front of the dribbler
   /// counts as "in the dribbler" (the sensor) and is held when the dribbler is on.

@@ -1,6 +1,7 @@
 // The ball: two-phase deceleration, bounces, no tunnelling; the kicker and dribbler.
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -229,6 +230,62 @@ TEST(Dribbler, HoldsTheBallDrivingForwardAndLosesItInAFastSpin) {
   }
   EXPECT_TRUE(lost);
   EXPECT_GT(std::abs(spinning.robot(0).omega_radps), 3.0);
+}
+
+// Issue #13: the dribbler's limits measured in the world. A rolling ball acts as 7/5 of
+// its mass (its spin must change with its speed), so the dribbler's largest force F holds
+// it in a spin up to √(F / (7/5 m d)), d the ball centre's distance from the robot's centre.
+TEST(Dribbler, LosesTheBallInTheSpinItsForceAndTheRollingBallsEffectiveMassPredict) {
+  const RobotSpec robot;
+  const BallSpec ball;
+  const double d = robot.front_distance_m + ball.radius_m;
+  const double spin_limit = std::sqrt(robot.dribbler_max_force_n / (7.0 / 5.0 * ball.mass_kg * d));
+  const testing::WheelSpeedDriver driver(robot);
+  // Spin up slowly (0.5 rad/s per second: the ball's tangential acceleration is nothing).
+  World spinning = robot_with_ball_at_front(robot);
+  double lost_at_radps = 0.0;
+  for (int step = 0; step < 30000 && lost_at_radps == 0.0; ++step) {
+    RobotCommand command = driver.command(spinning.robot(0), 0.0, 0.0, step * 0.0005, 2.0, 6.0);
+    command.dribbler_on = true;
+    ASSERT_TRUE(spinning.set_command(0, command).ok());
+    spinning.step();
+    if (!spinning.robot(0).ball_in_dribbler) lost_at_radps = std::abs(spinning.robot(0).omega_radps);
+  }
+  std::printf("spin: lost at %.2f rad/s (F, 7/5 m and d say %.2f)\n", lost_at_radps, spin_limit);
+  EXPECT_NEAR(lost_at_radps, spin_limit, 0.1 * spin_limit);
+}
+
+// Braking, the ball ahead of the robot: F / (7/5 m) = 5.4 m/s² would be the limit if the
+// dribbler alone held the ball back, but the world keeps it through the hardest braking the
+// robot can do (measured here, not analysed: the floor's friction on the ball the dribbler
+// spins back takes part).
+TEST(Dribbler, HoldsTheBallThroughTheHardestBrakingTheRobotCanDo) {
+  const RobotSpec robot;
+  const testing::WheelSpeedDriver driver(robot);
+  World world = robot_with_ball_at_front(robot);
+  for (int step = 0; step < 2500; ++step) {
+    RobotCommand command = driver.command(world.robot(0), 0.0, std::min(1.5, step * 0.001), 0.0, 2.0, 6.0);
+    command.dribbler_on = true;
+    ASSERT_TRUE(world.set_command(0, command).ok());
+    world.step();
+    ASSERT_TRUE(world.robot(0).ball_in_dribbler) << "lost while driving, step " << step;
+  }
+  double t90 = -1.0, t30 = -1.0;
+  for (int braking = 0; braking < 2000; ++braking) {
+    const double target = std::max(0.0, 1.5 - 9.0 * braking * 0.001);  // a 9 m/s² ramp: more than the grip gives
+    RobotCommand command = driver.command(world.robot(0), 0.0, target, 0.0, 20.0, 12.0);
+    command.dribbler_on = true;
+    ASSERT_TRUE(world.set_command(0, command).ok());
+    world.step();
+    const double speed = norm(world.robot(0).velocity_field);
+    if (t90 < 0 && speed < 0.9 * 1.5) t90 = world.time_s();
+    if (t30 < 0 && speed < 0.3 * 1.5) t30 = world.time_s();
+    ASSERT_TRUE(world.robot(0).ball_in_dribbler) << "lost while braking, step " << braking;
+  }
+  ASSERT_GT(t30, t90);
+  const double deceleration = 0.6 * 1.5 / (t30 - t90);
+  std::printf("braking at %.2f m/s² with the ball held\n", deceleration);
+  EXPECT_GT(deceleration, robot.dribbler_max_force_n / (7.0 / 5.0 * BallSpec{}.mass_kg)) << "harder than F / (7/5 m)";
 }
 
 TEST(Dribbler, WithoutTheDribblerTheBallRollsAwayOnATurn) {
