@@ -422,6 +422,12 @@ void Controller::detect_failures(const ControllerInput& input) {
   last_applied_known_ = known;
 }
 
+kinematics::WheelVector Controller::loads_at(const Eigen::Vector2d& acceleration) const {
+  const double mass = model_.layout.mass_kg;
+  return load_distribution_ * Eigen::Vector3d(mass * 9.81, -mass * model_.centre_of_mass_height_m * acceleration.x(),
+                                              -mass * model_.centre_of_mass_height_m * acceleration.y());
+}
+
 double Controller::dragged_speed(int wheel) const {
   // The wheel speed the other wheels' motion implies (4 wheels or more: they determine it).
   if (n_ < 4) return 0.0;
@@ -645,16 +651,13 @@ void Controller::learn_floor_grip(std::uint64_t tick) {
   const Eigen::Vector2d asked = reference_.head<2>() - then;
   if (asked.norm() < 0.02 || moved.dot(asked) <= 0.5 * moved.norm() * asked.norm()) return;
   // Each wheel's force over its grip on the carpet, at the loads the forces cause.
-  const double mass = model_.layout.mass_kg;
   double used = 0.0;
   kinematics::WheelVector forces = kinematics::WheelVector::Zero(n_);
   for (int k = 1; k <= look_back; ++k) {  // this tick's forces are not decided yet
     const auto& row = force_history_[(tick + force_history_.size() - static_cast<std::size_t>(k)) % force_history_.size()];
     for (int i = 0; i < n_; ++i) forces(i) = row[static_cast<std::size_t>(i)];
     const kinematics::BodyVector reached = kinematics_.acceleration(forces);
-    const kinematics::WheelVector loads =
-        load_distribution_ * Eigen::Vector3d(mass * 9.81, -mass * model_.centre_of_mass_height_m * reached.x(),
-                                             -mass * model_.centre_of_mass_height_m * reached.y());
+    const kinematics::WheelVector loads = loads_at(reached.head<2>());
     for (int i = 0; i < n_; ++i) {
       const double critical = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(loads(i), 0.0)
                                                           : model_.critical_force_n;
@@ -792,14 +795,9 @@ void Controller::control(const ControllerInput& input) {
   // acceleration follows the scale: a few damped fixed-point steps from static loads find
   // the largest scale that is consistent with the loads it causes.
   const double margin = braking || slowing ? tuning_.brake_traction_margin : tuning_.traction_margin;
-  const double mass = model_.layout.mass_kg;
   // Each wheel's usable grip [N] while the robot accelerates at `acceleration`: its
   // critical force μ·Nᵢ times the margin, the floor's estimated grip and its own grip
   // scale (less on a wheel that slipped), with Nᵢ shifted onto the wheels behind it.
-  const auto loads_at = [&](const Eigen::Vector2d& acceleration) -> kinematics::WheelVector {
-    return load_distribution_ * Eigen::Vector3d(mass * 9.81, -mass * model_.centre_of_mass_height_m * acceleration.x(),
-                                                -mass * model_.centre_of_mass_height_m * acceleration.y());
-  };
   auto grip_limits = [&](const kinematics::BodyVector& acceleration) {
     const kinematics::WheelVector loads = loads_at(acceleration.head<2>());
     kinematics::WheelVector limits(n_);

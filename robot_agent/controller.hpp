@@ -173,6 +173,9 @@ class Controller {
   void measure(const ControllerInput& input);
   void check_encoders(const ControllerInput& input);
   double dragged_speed(int wheel) const;
+  /// Each wheel's normal load [N] while the chassis accelerates at `acceleration` (R):
+  /// the static loads shifted onto the wheels behind the acceleration.
+  kinematics::WheelVector loads_at(const Eigen::Vector2d& acceleration) const;
   void learn_floor_grip(std::uint64_t tick);
   /// μ of the carpet the firmware was told of (0.8 when it was told a critical force instead).
   double nominal_friction() const { return model_.floor_friction > 0.0 ? model_.floor_friction : 0.8; }
