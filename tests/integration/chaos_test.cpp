@@ -86,9 +86,10 @@ INSTANTIATE_TEST_SUITE_P(Chaos, LinkChaosMatch,
 
 TEST(Chaos, AnAgentFrozenFor2sIsTakenOutAfterThreeDeadlinesWhileTheOthersPlayOn) {
   constexpr int kPerTeam = 2;
-  // Long enough that the match is still on when the agent thaws (lockstep runs faster than
-  // real time).
-  auto processes = start_match_processes(kPerTeam, {"--half-s", "20"}, "frozen");
+  // Long enough that the match is still on when the agent thaws and a second after (its
+  // silence limit): lockstep 2 v 2 runs at 10–20× real time, and with 2 × 20 s a fast run
+  // ended the match first (the agent then saw the server's port refuse, not silence).
+  auto processes = start_match_processes(kPerTeam, {"--half-s", "60"}, "frozen");
   ASSERT_GT(processes.port, 0) << processes.server->errors();
   ASSERT_TRUE(processes.server->wait_for_output("progress: t", 30.0)) << processes.server->errors();
   tools::ChildProcess& frozen = processes.agent("yellow", 1, kPerTeam);
