@@ -99,6 +99,14 @@ void print_summary(const nlohmann::json& s) {
     std::printf("  %6.1f s  %-14s %s %s\n", e["time_s"].get<double>(), kind.c_str(), e["team"].get<std::string>().c_str(),
                 e["detail"].get<std::string>().c_str());
   }
+  if (s.contains("vision")) {
+    const nlohmann::json& v = s["vision"];
+    std::printf("SSL vision: %llu frames × %d camera(s) %s to %s, %llu datagrams, %llu failed sends\n",
+                static_cast<unsigned long long>(v["frames"].get<std::uint64_t>()), v["cameras"].get<int>(),
+                v["mode"].get<std::string>().c_str(), v["address"].get<std::string>().c_str(),
+                static_cast<unsigned long long>(v["datagrams_sent"].get<std::uint64_t>()),
+                static_cast<unsigned long long>(v["send_failures"].get<std::uint64_t>()));
+  }
   if (s.contains("dropped")) {
     std::printf("Dropped datagrams: %llu unregistered, %llu malformed, %llu oversized, %llu refused hellos\n",
                 static_cast<unsigned long long>(s["dropped"]["unregistered"].get<std::uint64_t>()),

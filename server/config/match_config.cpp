@@ -307,6 +307,12 @@ proto::MatchConfig effective_match_config(const proto::MatchConfig& config) {
   if (config.blue().robot().wheel_angles_deg_size() > 0) e.mutable_blue()->mutable_robot()->clear_wheel_angles_deg();
   if (config.yellow().robot().wheel_angles_deg_size() > 0) e.mutable_yellow()->mutable_robot()->clear_wheel_angles_deg();
   e.MergeFrom(config);
+  if (!config.ssl().vision().has_address()) {
+    // The address left out is the mode's: multicast has its own.
+    const bool multicast = e.ssl().vision().mode() == "multicast";
+    e.mutable_ssl()->mutable_vision()->set_address(
+        (multicast ? ssl::kDefaultMulticastVision : ssl::kDefaultUnicastVision).text());
+  }
   if (e.field().has_custom()) {
     // A custom field: the dimensions left out are the named division's.
     MatchRunOptions division;
@@ -471,6 +477,44 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
   o.match.vision_noise_rad = realism.vision_noise_rad();
   o.match.vision_latency_frames = static_cast<int>(std::lround(realism.vision_latency_ms() * 60.0 / 1000.0));
 
+  // SSL vision output.
+  const proto::SslVisionConfig& v = e.ssl().vision();
+  const Path vision_at{{"ssl"}, {"vision"}};
+  if (v.mode() == "off") {
+    o.vision.mode = ssl::VisionMode::off;
+  } else if (v.mode() == "unicast") {
+    o.vision.mode = ssl::VisionMode::unicast;
+  } else if (v.mode() == "multicast") {
+    o.vision.mode = ssl::VisionMode::multicast;
+  } else {
+    check.fail(vision_at + Step{"mode"}, "'" + v.mode() + "' is not off, unicast or multicast");
+    return failed();
+  }
+  Result<ssl::UdpAddress> vision_address = ssl::UdpAddress::parse(v.address());
+  if (!vision_address) {
+    check.fail(vision_at + Step{"address"}, vision_address.error().message);
+    return failed();
+  }
+  o.vision.address = vision_address.value();
+  o.vision.rate_hz = v.rate_hz();
+  o.vision.cameras = static_cast<int>(std::min<std::uint32_t>(v.cameras(), 1000));
+  o.vision.camera_overlap_m = v.camera_overlap_m();
+  o.vision.multicast_interface = v.multicast_interface();
+  o.vision.drop_probability = realism.vision_drop_probability();
+  if (Status s = o.vision.check(); !s) {
+    // The check's message starts with the field it is about.
+    const std::string& m = s.error().message;
+    const std::size_t colon = m.find(':');
+    const std::string name = m.substr(0, colon);
+    const std::string rest = colon == std::string::npos ? m : m.substr(colon + 2);
+    check.fail(name == "vision_drop_probability" ? Path{{"realism"}, {name}} : vision_at + Step{name}, rest);
+    return failed();
+  }
+  if (o.vision.rate_hz * field::WorldSpec{}.step_s > 1.0 + 1e-9) {
+    check.fail(vision_at + Step{"rate_hz"}, number_text(o.vision.rate_hz) + " Hz is faster than the physics");
+    return failed();
+  }
+
   // Faults.
   for (int k = 0; k < e.faults_size(); ++k) {
     Result<ScheduledFault> fault = parse_fault(e.faults(k), per_team);
@@ -617,6 +661,14 @@ proto::MatchConfig match_config_of(const MatchRunOptions& o) {
   realism.set_vision_noise_m(o.match.vision_noise_m);
   realism.set_vision_noise_rad(o.match.vision_noise_rad);
   realism.set_vision_latency_ms(o.match.vision_latency_frames * 1000.0 / 60.0);
+  realism.set_vision_drop_probability(o.vision.drop_probability);
+  proto::SslVisionConfig& vision = *c.mutable_ssl()->mutable_vision();
+  vision.set_mode(ssl::to_string(o.vision.mode));
+  vision.set_address(o.vision.address.text());
+  vision.set_rate_hz(o.vision.rate_hz);
+  vision.set_cameras(static_cast<std::uint32_t>(std::max(0, o.vision.cameras)));
+  vision.set_camera_overlap_m(o.vision.camera_overlap_m);
+  vision.set_multicast_interface(o.vision.multicast_interface);
   for (const std::string& fault : o.faults) c.add_faults(fault);
   proto::ClockConfig& clock = *c.mutable_clock();
   clock.set_clock(to_string(o.clock.clock));

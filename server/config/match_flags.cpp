@@ -25,6 +25,9 @@ void MatchFlags::define(CLI::App& app, Program program) {
   slow_answer_ms_ = d.clock().slow_answer_ms();
   retransmit_ms_ = d.clock().retransmit_ms();
   register_timeout_s_ = d.clock().register_timeout_s();
+  vision_mode_ = d.ssl().vision().mode();
+  vision_cameras_ = static_cast<int>(d.ssl().vision().cameras());
+  vision_rate_hz_ = d.ssl().vision().rate_hz();
 
   app.add_option("--config", config_path_,
                  "Match configuration file (protobuf text format, proto/match_config.proto); flags given override it");
@@ -94,6 +97,24 @@ void MatchFlags::define(CLI::App& app, Program program) {
   on_given(app.add_option("--vision-latency-ms", vision_latency_ms_, "Delay of what strategies see [ms], in whole 1/60 s frames")
                ->check(tools::finite_number(0.0, 1000.0)),
            [this](proto::MatchConfig& c) { c.mutable_realism()->set_vision_latency_ms(vision_latency_ms_); });
+  on_given(app.add_option("--vision", vision_mode_,
+                          "SSL-Vision output: off, unicast (to 127.0.0.1:10020) or multicast (224.5.23.2:10020; opt-in)")
+               ->check(CLI::IsMember({"off", "unicast", "multicast"}))
+               ->capture_default_str(),
+           [this](proto::MatchConfig& c) { c.mutable_ssl()->mutable_vision()->set_mode(vision_mode_); });
+  on_given(app.add_option("--vision-address", vision_address_, "SSL-Vision output to this IPv4 address:port instead"),
+           [this](proto::MatchConfig& c) { c.mutable_ssl()->mutable_vision()->set_address(vision_address_); });
+  on_given(app.add_option("--vision-cameras", vision_cameras_, "SSL-Vision output: 1, 2, 4 or 8 cameras over the field")
+               ->check(CLI::IsMember({1, 2, 4, 8}))
+               ->capture_default_str(),
+           [this](proto::MatchConfig& c) { c.mutable_ssl()->mutable_vision()->set_cameras(static_cast<std::uint32_t>(vision_cameras_)); });
+  on_given(app.add_option("--vision-rate-hz", vision_rate_hz_, "SSL-Vision output: frames per camera per second of sim time")
+               ->check(tools::finite_number(0.001, 1000.0))
+               ->capture_default_str(),
+           [this](proto::MatchConfig& c) { c.mutable_ssl()->mutable_vision()->set_rate_hz(vision_rate_hz_); });
+  on_given(app.add_option("--vision-drop", vision_drop_, "SSL-Vision output: each detection left out with this probability")
+               ->check(tools::finite_number(0.0, 1.0)),
+           [this](proto::MatchConfig& c) { c.mutable_realism()->set_vision_drop_probability(vision_drop_); });
   on_given(app.add_option("--log", log_, "Write the match log here (.omlog), for omniteam replay"),
            [this](proto::MatchConfig& c) { c.set_log(log_); });
 }

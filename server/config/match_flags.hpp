@@ -44,7 +44,9 @@ class MatchFlags {
 
   std::string config_path_;
   int robots_per_team_ = 6;
-  std::string blue_, yellow_, division_, agents_, clock_, log_;
+  std::string blue_, yellow_, division_, agents_, clock_, log_, vision_mode_, vision_address_;
+  int vision_cameras_ = 1;
+  double vision_rate_hz_ = 60, vision_drop_ = 0;
   std::uint64_t seed_ = 1;
   double duration_s_ = 0, half_s_ = 0, control_period_ms_ = 1, deadline_ms_ = 500, slow_answer_ms_ = 50,
          retransmit_ms_ = 5, register_timeout_s_ = 20, vision_noise_m_ = 0, vision_noise_rad_ = 0,

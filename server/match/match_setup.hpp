@@ -13,6 +13,7 @@
 #include "core/sim_time.hpp"
 #include "server/link/agent_hub.hpp"
 #include "server/match/match.hpp"
+#include "server/ssl/vision_options.hpp"
 
 namespace omni::server {
 
@@ -40,6 +41,7 @@ struct MatchRunOptions {
   std::vector<std::string> faults;     ///< "blue:2:motor1:open@30s", …
   double progress_interval_s = 1.0;    ///< wall time between progress lines (0: none)
   std::string log_path;                ///< write the match log here (empty: no log)
+  ssl::VisionOutputOptions vision;     ///< live SSL-Vision output (off); noise and latency are the match's
 };
 
 /// A parsed --fault.

@@ -12,6 +12,7 @@
 #include "server/runtime/clock_driver.hpp"
 #include "server/runtime/robot_description.hpp"
 #include "server/runtime/tick_loop.hpp"
+#include "server/ssl/vision_publisher.hpp"
 
 namespace omni::server {
 namespace {
@@ -227,6 +228,34 @@ nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& s
   return summary;
 }
 
+// Live SSL-Vision output, when asked for: the match's noise and latency, its own stream of
+// the seed, t_capture in Unix time from the moment the match starts.
+Result<std::unique_ptr<ssl::VisionPublisher>> open_vision(const MatchRunOptions& options, const MatchSetup& setup,
+                                                          double vision_period_s) {
+  if (options.vision.mode == ssl::VisionMode::off) return std::unique_ptr<ssl::VisionPublisher>();
+  std::vector<ssl::VisionPublisher::Robot> robots;
+  for (int i = 0; i < setup.world->robot_count(); ++i) {
+    robots.push_back({setup.match->team_of(i) == TeamColor::blue, setup.match->number_of(i)});
+  }
+  ssl::VisionRealism realism;
+  realism.noise_m = options.match.vision_noise_m;
+  realism.noise_rad = options.match.vision_noise_rad;
+  realism.latency_s = options.match.vision_latency_frames * vision_period_s;
+  realism.seed = options.match.seed;
+  const double epoch_s = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  return ssl::VisionPublisher::create(options.vision, realism, *setup.world, std::move(robots), epoch_s);
+}
+
+nlohmann::json vision_summary(const MatchRunOptions& options, const ssl::VisionPublisher& vision) {
+  const ssl::VisionStats s = vision.stats();
+  return {{"mode", ssl::to_string(options.vision.mode)}, {"address", options.vision.address.text()},
+          {"cameras", options.vision.cameras},         {"rate_hz", options.vision.rate_hz},
+          {"frames", s.frames},                         {"detection_packets", s.detection_packets},
+          {"geometry_packets", s.geometry_packets},     {"dropped_detections", s.dropped_detections},
+          {"datagrams_sent", s.udp.datagrams},          {"bytes_sent", s.udp.bytes},
+          {"send_failures", s.udp.failed}};
+}
+
 }  // namespace
 
 Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunHooks& hooks) {
@@ -243,6 +272,11 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   Result<Recording> recording_result = open_recording(options, setup, loop_config.vision_period_s);
   if (!recording_result) return recording_result.error();
   Recording& recording = recording_result.value();
+  Result<std::unique_ptr<ssl::VisionPublisher>> vision = open_vision(options, setup, loop_config.vision_period_s);
+  if (!vision) {
+    if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + vision.error().message);
+    return vision.error();
+  }
   Result<Agents> agents_result = connect_agents(options, hooks, setup);
   if (!agents_result) {
     if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + agents_result.error().message);
@@ -259,6 +293,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   if (recording.recorder) loop.observe(*recording.recorder);
   MotorTimeoutList timeouts(match);
   loop.observe(timeouts);
+  if (vision.value()) loop.observe(*vision.value());
 
   const double max_s = 2 * options.match.referee.half_s + 1.0;
   const double wall_s = run_clock(loop, options.clock, max_s, hooks.stop);
@@ -272,6 +307,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   }
   if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
   nlohmann::json summary = match_summary(options, setup, loop, hub, timeouts, wall_s, stopped);
+  if (vision.value()) summary["vision"] = vision_summary(options, *vision.value());
   if (recording.recorder) {
     MatchRecorder& recorder = *recording.recorder;
     if (Status s = recorder.finish(stopped ? "stopped" : match.finished() ? "final whistle" : "time limit"); !s) {

@@ -1,0 +1,85 @@
+#pragma once
+// Live SSL-Vision output: an observer of the tick loop that, at the vision rate of sim
+// time, captures what each camera sees — with the realism's seeded noise, dropped
+// detections and latency — and sends it as SSL_WrapperPacket datagrams, with the field's
+// geometry first and then once a second. It reads the world and changes nothing: the
+// match is the same with vision on or off (the pinned state hashes hold).
+
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/result.hpp"
+#include "proto/ssl/ssl_vision.pb.h"
+#include "server/runtime/tick_record.hpp"
+#include "server/ssl/udp_sender.hpp"
+#include "server/ssl/vision_options.hpp"
+#include "server/ssl/vision_packets.hpp"
+
+namespace omni::server::ssl {
+
+/// The vision's realism and identity, from the match.
+struct VisionRealism {
+  double noise_m = 0.0;     ///< Gaussian on every detected position, per camera
+  double noise_rad = 0.0;   ///< on every detected orientation
+  double latency_s = 0.0;   ///< capture → send, sim time (rounded up to the ticks that pass)
+  std::uint64_t seed = 1;   ///< the match's seed; vision draws from its own stream of it
+};
+
+struct VisionStats {
+  std::uint64_t frames = 0;               ///< capture instants (each gives one packet per camera)
+  std::uint64_t detection_packets = 0;    ///< sent or failed
+  std::uint64_t geometry_packets = 0;
+  std::uint64_t dropped_detections = 0;   ///< left out by drop_probability
+  UdpSenderStats udp;
+};
+
+class VisionPublisher final : public TickObserver {
+ public:
+  /// One entry per world robot: its team and number (the SSL robot id).
+  struct Robot {
+    bool blue = true;
+    int number = 0;
+  };
+  /// epoch_s: the Unix time [s] that sim time 0 stands for (t_capture = epoch_s + sim time).
+  /// Errors: options.check(), a robot list that does not match the world, a socket that
+  /// cannot be opened.
+  static Result<std::unique_ptr<VisionPublisher>> create(const VisionOutputOptions& options, const VisionRealism& realism,
+                                                         const field::World& world, std::vector<Robot> robots, double epoch_s);
+
+  void after_tick(const TickRecord& record, const field::World& world) override;
+
+  VisionStats stats() const;
+  const std::vector<CameraView>& cameras() const { return cameras_; }
+  std::uint16_t local_port() const { return sender_.local_port(); }
+
+ private:
+  VisionPublisher(const VisionOutputOptions& options, const VisionRealism& realism, std::vector<CameraView> cameras,
+                  std::vector<Robot> robots, double epoch_s, UdpSender sender, proto::ssl::SSL_WrapperPacket geometry);
+  void capture(const field::World& world);
+
+  VisionOutputOptions options_;
+  VisionRealism realism_;
+  std::vector<CameraView> cameras_;
+  std::vector<Robot> robots_;
+  double epoch_s_;
+  UdpSender sender_;
+  std::string geometry_bytes_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> gauss_{0.0, 1.0};
+  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
+  std::vector<std::uint32_t> frame_numbers_;  // per camera
+  struct Pending {
+    double due_s;
+    std::string bytes;
+  };
+  std::vector<Pending> pending_;  // in capture order; due times never decrease
+  std::size_t pending_head_ = 0;
+  std::uint64_t next_frame_ = 0;  // index on the rate's grid of the next capture
+  proto::ssl::SSL_WrapperPacket packet_;  // reused
+  VisionStats stats_;
+};
+
+}  // namespace omni::server::ssl
