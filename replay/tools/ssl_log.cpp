@@ -11,6 +11,7 @@
 
 #include "proto/ssl/ssl_referee.pb.h"
 #include "proto/ssl/ssl_vision.pb.h"
+#include "server/ssl/vision_packets.hpp"
 
 namespace omni::replay {
 namespace {
@@ -37,19 +38,21 @@ std::int64_t base_time_ns(const proto::log::LogHeader& header) {
   return static_cast<std::int64_t>(timegm(&parts)) * 1'000'000'000;
 }
 
+// The geometry packet of the live vision output, from the field the log's header holds
+// (the centre circle is the SSL rules' 0.5 m of both divisions: the header has no radius).
 proto::ssl::SSL_WrapperPacket geometry(const proto::log::LogHeader& header) {
-  proto::ssl::SSL_WrapperPacket packet;
-  proto::ssl::SSL_GeometryFieldSize& f = *packet.mutable_geometry()->mutable_field();
   const proto::log::FieldInfo& info = header.field();
-  const auto mm = [](double m) { return static_cast<std::int32_t>(std::lround(m * 1000)); };
-  f.set_field_length(mm(info.length_m()));
-  f.set_field_width(mm(info.width_m()));
-  f.set_goal_width(mm(info.goal_width_m()));
-  f.set_goal_depth(mm(info.goal_depth_m()));
-  f.set_boundary_width(mm(info.boundary_m()));
-  f.set_penalty_area_depth(mm(info.defense_area_depth_m()));
-  f.set_penalty_area_width(mm(info.defense_area_width_m()));
-  return packet;
+  field::FieldSpec f;
+  f.length_m = info.length_m();
+  f.width_m = info.width_m();
+  f.goal_width_m = info.goal_width_m();
+  f.goal_depth_m = info.goal_depth_m();
+  f.boundary_width_m = info.boundary_m();
+  f.defense_area_depth_m = info.defense_area_depth_m();
+  f.defense_area_width_m = info.defense_area_width_m();
+  double widest = 0;
+  for (const proto::log::RobotInfo& r : header.robots()) widest = std::max(widest, r.chassis_radius_m());
+  return server::ssl::geometry_packet(f, info.ball_radius_m(), widest);
 }
 
 proto::ssl::Referee::Command command_for(int game_state) {
@@ -146,25 +149,12 @@ void SslLogWriter::write(const WorldFrame& f, bool last) {
   d.set_t_capture(t_s);
   d.set_t_sent(t_s);
   d.set_camera_id(0);
-  proto::ssl::SSL_DetectionBall& ball = *d.add_balls();
-  ball.set_confidence(1.0f);
-  ball.set_x(static_cast<float>(f.ball.x_m * 1000));
-  ball.set_y(static_cast<float>(f.ball.y_m * 1000));
-  ball.set_pixel_x(0);
-  ball.set_pixel_y(0);
+  server::ssl::add_ball(d, {f.ball.x_m, f.ball.y_m});
   for (std::size_t r = 0; r < f.robots.size() && r < static_cast<std::size_t>(header_.robots_size()); ++r) {
     const RobotFrame& robot = f.robots[r];
     if (!robot.present) continue;
     const proto::log::RobotInfo& info = header_.robots(static_cast<int>(r));
-    proto::ssl::SSL_DetectionRobot& det = info.team() == "blue" ? *d.add_robots_blue() : *d.add_robots_yellow();
-    det.set_confidence(1.0f);
-    det.set_robot_id(info.number());
-    det.set_x(static_cast<float>(robot.x_m * 1000));
-    det.set_y(static_cast<float>(robot.y_m * 1000));
-    det.set_orientation(static_cast<float>(robot.orientation_rad));
-    det.set_pixel_x(0);
-    det.set_pixel_y(0);
-    det.set_height(150);
+    server::ssl::add_robot(d, {info.team() == "blue", info.number(), {robot.x_m, robot.y_m}, robot.orientation_rad});
   }
   message(t_ns, kSslVision2014, packet.SerializeAsString());
   out_.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));

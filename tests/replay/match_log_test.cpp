@@ -3,9 +3,11 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <random>
 #include <sstream>
 
@@ -343,7 +345,8 @@ TEST_F(RecordedMatch, SslExportThenImportGivesTheSamePositionsToTheMillimetre) {
       if (!a.robots[i].present) continue;
       ASSERT_NEAR(a.robots[i].x_m, b.robots[i].x_m, 0.001);
       ASSERT_NEAR(a.robots[i].y_m, b.robots[i].y_m, 0.001);
-      ASSERT_NEAR(a.robots[i].orientation_rad, b.robots[i].orientation_rad, 1e-3);
+      // SSL orientations are −π … π: the same angle, maybe a turn apart.
+      ASSERT_NEAR(std::remainder(a.robots[i].orientation_rad - b.robots[i].orientation_rad, 2 * std::numbers::pi), 0.0, 1e-3);
     }
   }
   // The goals come back as events from the referee messages.
