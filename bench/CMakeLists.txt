@@ -36,3 +36,6 @@ target_link_libraries(fault_campaign PRIVATE omni::harness CLI11::CLI11 nlohmann
 
 add_executable(motion_bench motion_bench.cpp)
 target_link_libraries(motion_bench PRIVATE omni::harness CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
+
+add_executable(ssl_bench ssl_bench.cpp)
+target_link_libraries(ssl_bench PRIVATE omni::server benchmark::benchmark omni::warnings)
