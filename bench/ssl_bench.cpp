@@ -62,7 +62,7 @@ void BM_VisionCapture(benchmark::State& state) {
   for (int i = 0; i < world.robot_count(); ++i) robots.push_back({i < 11, i % 11});
   Sink sink;
   server::ssl::VisionOutputOptions o;
-  o.mode = server::ssl::VisionMode::unicast;
+  o.mode = server::ssl::OutputMode::unicast;
   o.address = {0x7f000001u, sink.port()};
   o.cameras = cameras;
   o.rate_hz = 1000;  // a capture at every 1 ms tick: each iteration is one capture

@@ -4,7 +4,7 @@
 #   link/     the UDP agent hub and its report
 #   match/    referee, health monitor, the match flow and how a match is set up
 #   config/   the match configuration file: read, defaults, checks, to and from options
-#   ssl/      the Small Size League's protocols: live SSL-Vision output
+#   ssl/      the Small Size League's protocols: live SSL-Vision output, Referee messages
 #   record/   the match log: header, frame capture, the recorder
 #   run/      a whole run assembled (world, link, loop, recorder, summary) for the mains
 #   harness/  the in-process link: links the runtime and the firmware on purpose, so no
@@ -21,8 +21,8 @@ add_library(omni::server_link ALIAS omni_server_link)
 omni_include_root(omni_server_link server/link)
 target_link_libraries(omni_server_link PUBLIC omni::server_runtime nlohmann_json::nlohmann_json PRIVATE omni::warnings)
 
-# ssl/: the Small Size League's protocols (live vision out); below match/, whose options hold its settings.
-add_library(omni_server_ssl ssl/udp_sender.cpp ssl/vision_options.cpp ssl/vision_packets.cpp ssl/vision_publisher.cpp)
+# ssl/: the Small Size League's protocols (live vision and referee messages out); below match/, whose options hold its settings.
+add_library(omni_server_ssl ssl/udp_sender.cpp ssl/vision_options.cpp ssl/vision_packets.cpp ssl/vision_publisher.cpp ssl/referee_publisher.cpp)
 add_library(omni::server_ssl ALIAS omni_server_ssl)
 omni_include_root(omni_server_ssl server/ssl)
 target_link_libraries(omni_server_ssl PUBLIC omni::server_runtime PRIVATE omni::warnings)

@@ -268,6 +268,13 @@ void check_robot(Checker& check, const Path& at, const proto::RobotConfig& c, co
   }
 }
 
+Result<ssl::OutputMode> output_mode(const std::string& text) {
+  for (const ssl::OutputMode m : {ssl::OutputMode::off, ssl::OutputMode::unicast, ssl::OutputMode::multicast}) {
+    if (text == ssl::to_string(m)) return m;
+  }
+  return Error{"'" + text + "' is not off, unicast or multicast"};
+}
+
 }  // namespace
 
 // ---- Reading --------------------------------------------------------------------------
@@ -312,6 +319,11 @@ proto::MatchConfig effective_match_config(const proto::MatchConfig& config) {
     const bool multicast = e.ssl().vision().mode() == "multicast";
     e.mutable_ssl()->mutable_vision()->set_address(
         (multicast ? ssl::kDefaultMulticastVision : ssl::kDefaultUnicastVision).text());
+  }
+  if (!config.ssl().referee().has_address()) {
+    const bool multicast = e.ssl().referee().mode() == "multicast";
+    e.mutable_ssl()->mutable_referee()->set_address(
+        (multicast ? ssl::kDefaultMulticastReferee : ssl::kDefaultUnicastReferee).text());
   }
   if (e.field().has_custom()) {
     // A custom field: the dimensions left out are the named division's.
@@ -480,16 +492,12 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
   // SSL vision output.
   const proto::SslVisionConfig& v = e.ssl().vision();
   const Path vision_at{{"ssl"}, {"vision"}};
-  if (v.mode() == "off") {
-    o.vision.mode = ssl::VisionMode::off;
-  } else if (v.mode() == "unicast") {
-    o.vision.mode = ssl::VisionMode::unicast;
-  } else if (v.mode() == "multicast") {
-    o.vision.mode = ssl::VisionMode::multicast;
-  } else {
-    check.fail(vision_at + Step{"mode"}, "'" + v.mode() + "' is not off, unicast or multicast");
+  Result<ssl::OutputMode> vision_mode = output_mode(v.mode());
+  if (!vision_mode) {
+    check.fail(vision_at + Step{"mode"}, vision_mode.error().message);
     return failed();
   }
+  o.vision.mode = vision_mode.value();
   Result<ssl::UdpAddress> vision_address = ssl::UdpAddress::parse(v.address());
   if (!vision_address) {
     check.fail(vision_at + Step{"address"}, vision_address.error().message);
@@ -508,6 +516,25 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
     const std::string name = m.substr(0, colon);
     const std::string rest = colon == std::string::npos ? m : m.substr(colon + 2);
     check.fail(name == "vision_drop_probability" ? Path{{"realism"}, {name}} : vision_at + Step{name}, rest);
+    return failed();
+  }
+  const proto::SslRefereeConfig& rc = e.ssl().referee();
+  const Path referee_at{{"ssl"}, {"referee"}};
+  Result<ssl::OutputMode> referee_mode = output_mode(rc.mode());
+  if (!referee_mode) {
+    check.fail(referee_at + Step{"mode"}, referee_mode.error().message);
+    return failed();
+  }
+  Result<ssl::UdpAddress> referee_address = ssl::UdpAddress::parse(rc.address());
+  if (!referee_address) {
+    check.fail(referee_at + Step{"address"}, referee_address.error().message);
+    return failed();
+  }
+  o.referee_output = {referee_mode.value(), referee_address.value(), rc.multicast_interface()};
+  if (Status s = o.referee_output.check(); !s) {
+    const std::string& m = s.error().message;
+    const std::size_t colon = m.find(':');
+    check.fail(referee_at + Step{m.substr(0, colon)}, colon == std::string::npos ? m : m.substr(colon + 2));
     return failed();
   }
   if (o.vision.rate_hz * field::WorldSpec{}.step_s > 1.0 + 1e-9) {
@@ -669,6 +696,10 @@ proto::MatchConfig match_config_of(const MatchRunOptions& o) {
   vision.set_cameras(static_cast<std::uint32_t>(std::max(0, o.vision.cameras)));
   vision.set_camera_overlap_m(o.vision.camera_overlap_m);
   vision.set_multicast_interface(o.vision.multicast_interface);
+  proto::SslRefereeConfig& referee_out = *c.mutable_ssl()->mutable_referee();
+  referee_out.set_mode(ssl::to_string(o.referee_output.mode));
+  referee_out.set_address(o.referee_output.address.text());
+  referee_out.set_multicast_interface(o.referee_output.multicast_interface);
   for (const std::string& fault : o.faults) c.add_faults(fault);
   proto::ClockConfig& clock = *c.mutable_clock();
   clock.set_clock(to_string(o.clock.clock));

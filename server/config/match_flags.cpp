@@ -26,6 +26,7 @@ void MatchFlags::define(CLI::App& app, Program program) {
   retransmit_ms_ = d.clock().retransmit_ms();
   register_timeout_s_ = d.clock().register_timeout_s();
   vision_mode_ = d.ssl().vision().mode();
+  referee_mode_ = d.ssl().referee().mode();
   vision_cameras_ = static_cast<int>(d.ssl().vision().cameras());
   vision_rate_hz_ = d.ssl().vision().rate_hz();
 
@@ -115,6 +116,13 @@ void MatchFlags::define(CLI::App& app, Program program) {
   on_given(app.add_option("--vision-drop", vision_drop_, "SSL-Vision output: each detection left out with this probability")
                ->check(tools::finite_number(0.0, 1.0)),
            [this](proto::MatchConfig& c) { c.mutable_realism()->set_vision_drop_probability(vision_drop_); });
+  on_given(app.add_option("--referee-output", referee_mode_,
+                          "The referee's SSL Referee messages: off, unicast (to 127.0.0.1:10003) or multicast (224.5.23.1:10003)")
+               ->check(CLI::IsMember({"off", "unicast", "multicast"}))
+               ->capture_default_str(),
+           [this](proto::MatchConfig& c) { c.mutable_ssl()->mutable_referee()->set_mode(referee_mode_); });
+  on_given(app.add_option("--referee-address", referee_address_, "Referee messages to this IPv4 address:port instead"),
+           [this](proto::MatchConfig& c) { c.mutable_ssl()->mutable_referee()->set_address(referee_address_); });
   on_given(app.add_option("--log", log_, "Write the match log here (.omlog), for omniteam replay"),
            [this](proto::MatchConfig& c) { c.set_log(log_); });
 }

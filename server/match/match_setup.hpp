@@ -13,6 +13,7 @@
 #include "core/sim_time.hpp"
 #include "server/link/agent_hub.hpp"
 #include "server/match/match.hpp"
+#include "server/ssl/referee_publisher.hpp"
 #include "server/ssl/vision_options.hpp"
 
 namespace omni::server {
@@ -42,6 +43,7 @@ struct MatchRunOptions {
   double progress_interval_s = 1.0;    ///< wall time between progress lines (0: none)
   std::string log_path;                ///< write the match log here (empty: no log)
   ssl::VisionOutputOptions vision;     ///< live SSL-Vision output (off); noise and latency are the match's
+  ssl::RefereeOutputOptions referee_output;  ///< the referee's Referee messages (off)
 };
 
 /// A parsed --fault.

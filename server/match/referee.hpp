@@ -38,6 +38,13 @@ class Referee {
 
   strategy::GameState state() const { return state_; }
   TeamColor kicking_team() const { return kicking_; }
+  /// While stopped: the state play resumes in (kickoff or free_kick), and when [s].
+  strategy::GameState upcoming() const { return after_pause_; }
+  double resumes_at_s() const { return pause_until_s_; }
+  /// Since when the current state holds [s of sim time].
+  double state_since_s() const { return state_since_s_; }
+  int half() const { return half_; }
+  const RefereeConfig& config() const { return config_; }
   int goals(TeamColor team) const { return team == TeamColor::blue ? blue_goals_ : yellow_goals_; }
   bool finished() const { return finished_; }
   /// Events since the last call (moved out).

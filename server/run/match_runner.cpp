@@ -12,6 +12,7 @@
 #include "server/runtime/clock_driver.hpp"
 #include "server/runtime/robot_description.hpp"
 #include "server/runtime/tick_loop.hpp"
+#include "server/ssl/referee_publisher.hpp"
 #include "server/ssl/vision_publisher.hpp"
 
 namespace omni::server {
@@ -231,8 +232,8 @@ nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& s
 // Live SSL-Vision output, when asked for: the match's noise and latency, its own stream of
 // the seed, t_capture in Unix time from the moment the match starts.
 Result<std::unique_ptr<ssl::VisionPublisher>> open_vision(const MatchRunOptions& options, const MatchSetup& setup,
-                                                          double vision_period_s) {
-  if (options.vision.mode == ssl::VisionMode::off) return std::unique_ptr<ssl::VisionPublisher>();
+                                                          double vision_period_s, double epoch_s) {
+  if (options.vision.mode == ssl::OutputMode::off) return std::unique_ptr<ssl::VisionPublisher>();
   std::vector<ssl::VisionPublisher::Robot> robots;
   for (int i = 0; i < setup.world->robot_count(); ++i) {
     robots.push_back({setup.match->team_of(i) == TeamColor::blue, setup.match->number_of(i)});
@@ -242,9 +243,53 @@ Result<std::unique_ptr<ssl::VisionPublisher>> open_vision(const MatchRunOptions&
   realism.noise_rad = options.match.vision_noise_rad;
   realism.latency_s = options.match.vision_latency_frames * vision_period_s;
   realism.seed = options.match.seed;
-  const double epoch_s = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   return ssl::VisionPublisher::create(options.vision, realism, *setup.world, std::move(robots), epoch_s);
 }
+
+// The referee's state, as Referee messages, read at each vision tick right after the
+// referee decided it (so a goal goes out in the frame it was scored in).
+class RefereeOutput final : public TickObserver {
+ public:
+  RefereeOutput(const Match& match, std::unique_ptr<ssl::RefereePublisher> publisher)
+      : match_(match), publisher_(std::move(publisher)) {}
+
+  void at_vision(const TickRecord& record, const field::World& world) override {
+    (void)record;
+    using Play = ssl::RefereeSnapshot::Play;
+    const Referee& referee = match_.referee();
+    const auto play_of = [](strategy::GameState state) {
+      switch (state) {
+        case strategy::GameState::kickoff: return Play::kickoff;
+        case strategy::GameState::running: return Play::running;
+        case strategy::GameState::free_kick: return Play::free_kick;
+        case strategy::GameState::stopped: break;
+      }
+      return Play::stopped;
+    };
+    snapshot_.time_s = world.time_s();
+    snapshot_.play = referee.finished() ? Play::finished : play_of(referee.state());
+    snapshot_.upcoming = play_of(referee.upcoming());
+    snapshot_.blue_kicks = referee.kicking_team() == TeamColor::blue;
+    const double timeout = referee.state() == strategy::GameState::kickoff ? referee.config().kickoff_timeout_s
+                                                                          : referee.config().free_kick_timeout_s;
+    snapshot_.action_time_left_s = timeout - (world.time_s() - referee.state_since_s());
+    snapshot_.blue_goals = referee.goals(TeamColor::blue);
+    snapshot_.yellow_goals = referee.goals(TeamColor::yellow);
+    snapshot_.half = referee.half();
+    snapshot_.half_s = referee.config().half_s;
+    if (snapshot_.blue_name.empty()) {
+      snapshot_.blue_name = match_.strategy_name(TeamColor::blue);
+      snapshot_.yellow_name = match_.strategy_name(TeamColor::yellow);
+    }
+    publisher_->update(snapshot_);
+  }
+  const ssl::RefereePublisher& publisher() const { return *publisher_; }
+
+ private:
+  const Match& match_;
+  std::unique_ptr<ssl::RefereePublisher> publisher_;
+  ssl::RefereeSnapshot snapshot_;
+};
 
 nlohmann::json vision_summary(const MatchRunOptions& options, const ssl::VisionPublisher& vision) {
   const ssl::VisionStats s = vision.stats();
@@ -272,10 +317,17 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   Result<Recording> recording_result = open_recording(options, setup, loop_config.vision_period_s);
   if (!recording_result) return recording_result.error();
   Recording& recording = recording_result.value();
-  Result<std::unique_ptr<ssl::VisionPublisher>> vision = open_vision(options, setup, loop_config.vision_period_s);
-  if (!vision) {
-    if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + vision.error().message);
-    return vision.error();
+  // SSL outputs stamp their messages with the Unix time the match's sim time 0 stands for.
+  const double epoch_s = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  Result<std::unique_ptr<ssl::VisionPublisher>> vision = open_vision(options, setup, loop_config.vision_period_s, epoch_s);
+  Result<std::unique_ptr<ssl::RefereePublisher>> referee_publisher = std::unique_ptr<ssl::RefereePublisher>();
+  if (vision && options.referee_output.mode != ssl::OutputMode::off) {
+    referee_publisher = ssl::RefereePublisher::create(options.referee_output, epoch_s);
+  }
+  if (!vision || !referee_publisher) {
+    const std::string why = !vision ? vision.error().message : referee_publisher.error().message;
+    if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + why);
+    return Error{why};
   }
   Result<Agents> agents_result = connect_agents(options, hooks, setup);
   if (!agents_result) {
@@ -294,6 +346,11 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   MotorTimeoutList timeouts(match);
   loop.observe(timeouts);
   if (vision.value()) loop.observe(*vision.value());
+  std::unique_ptr<RefereeOutput> referee_output;
+  if (referee_publisher.value()) {
+    referee_output = std::make_unique<RefereeOutput>(match, std::move(referee_publisher).value());
+    loop.observe(*referee_output);
+  }
 
   const double max_s = 2 * options.match.referee.half_s + 1.0;
   const double wall_s = run_clock(loop, options.clock, max_s, hooks.stop);
@@ -308,6 +365,14 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
   nlohmann::json summary = match_summary(options, setup, loop, hub, timeouts, wall_s, stopped);
   if (vision.value()) summary["vision"] = vision_summary(options, *vision.value());
+  if (referee_output) {
+    const ssl::RefereePublisher& p = referee_output->publisher();
+    summary["referee_output"] = {{"mode", ssl::to_string(options.referee_output.mode)},
+                                 {"address", options.referee_output.address.text()},
+                                 {"messages", p.messages()},
+                                 {"commands", p.command_counter()},
+                                 {"send_failures", p.udp().failed}};
+  }
   if (recording.recorder) {
     MatchRecorder& recorder = *recording.recorder;
     if (Status s = recorder.finish(stopped ? "stopped" : match.finished() ? "final whistle" : "time limit"); !s) {

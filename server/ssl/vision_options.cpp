@@ -6,11 +6,11 @@
 
 namespace omni::server::ssl {
 
-const char* to_string(VisionMode mode) {
+const char* to_string(OutputMode mode) {
   switch (mode) {
-    case VisionMode::off: return "off";
-    case VisionMode::unicast: return "unicast";
-    case VisionMode::multicast: return "multicast";
+    case OutputMode::off: return "off";
+    case OutputMode::unicast: return "unicast";
+    case OutputMode::multicast: return "multicast";
   }
   return "?";
 }
@@ -28,13 +28,13 @@ Status VisionOutputOptions::check() const {
   if (!(std::isfinite(drop_probability) && drop_probability >= 0 && drop_probability <= 1)) {
     return Error{"vision_drop_probability: " + number_text(drop_probability) + " is not 0 … 1"};
   }
-  if (mode == VisionMode::multicast && !address.multicast()) {
+  if (mode == OutputMode::multicast && !address.multicast()) {
     return Error{"address: " + address.text() + " is not a multicast address (224.0.0.0 … 239.255.255.255) for mode multicast"};
   }
-  if (mode == VisionMode::unicast && address.multicast()) {
+  if (mode == OutputMode::unicast && address.multicast()) {
     return Error{"address: " + address.text() + " is a multicast address; mode multicast sends there (it is opt-in)"};
   }
-  if (mode != VisionMode::multicast && !multicast_interface.empty()) {
+  if (mode != OutputMode::multicast && !multicast_interface.empty()) {
     return Error{"multicast_interface: " + multicast_interface + " is for mode multicast only"};
   }
   return Status::success();

@@ -9,8 +9,8 @@
 
 namespace omni::server::ssl {
 
-enum class VisionMode { off, unicast, multicast };
-const char* to_string(VisionMode mode);
+enum class OutputMode { off, unicast, multicast };
+const char* to_string(OutputMode mode);
 
 /// 127.0.0.1:10020, where grSim and the ER-Force simulator send vision.
 inline constexpr UdpAddress kDefaultUnicastVision{0x7f000001u, 10020};
@@ -19,7 +19,7 @@ inline constexpr UdpAddress kDefaultMulticastVision{0xe0051702u, 10020};
 
 /// Where and how vision goes out (proto/match_config.proto SslVisionConfig).
 struct VisionOutputOptions {
-  VisionMode mode = VisionMode::off;
+  OutputMode mode = OutputMode::off;
   UdpAddress address = kDefaultUnicastVision;
   double rate_hz = 60.0;          ///< frames per camera per second of sim time
   int cameras = 1;                ///< 1, 2, 4 or 8

@@ -16,7 +16,7 @@ constexpr double kTimeSlackS = 0.5e-3;
 Result<std::unique_ptr<VisionPublisher>> VisionPublisher::create(const VisionOutputOptions& options, const VisionRealism& realism,
                                                                  const field::World& world, std::vector<Robot> robots,
                                                                  double epoch_s) {
-  if (options.mode == VisionMode::off) return Error{"vision output is off"};
+  if (options.mode == OutputMode::off) return Error{"vision output is off"};
   if (Status s = options.check(); !s) return s.error();
   if (static_cast<int>(robots.size()) != world.robot_count()) {
     return Error{"vision output: " + std::to_string(robots.size()) + " robot identities for a world of " +

@@ -11,17 +11,21 @@ gtest_discover_tests(server_no_allocation_tests)
 # SSL protocols (issue #14). The tests decode with their own schema (ssl_wire/), compiled
 # here, so that what omniteam sends is read without omniteam's proto/ssl/ definitions.
 set(ssl_wire_out ${PROJECT_BINARY_DIR}/generated/tests/server/ssl_wire)
-add_custom_command(
-  OUTPUT ${ssl_wire_out}/vision_wire.pb.cc ${ssl_wire_out}/vision_wire.pb.h
-  COMMAND protobuf::protoc --cpp_out=${PROJECT_BINARY_DIR}/generated -I ${PROJECT_SOURCE_DIR}
-          ${CMAKE_CURRENT_SOURCE_DIR}/ssl_wire/vision_wire.proto
-  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ssl_wire/vision_wire.proto protobuf::protoc
-  COMMENT "protoc tests/server/ssl_wire/vision_wire.proto"
-  VERBATIM)
-add_library(ssl_wire_test_schema STATIC ${ssl_wire_out}/vision_wire.pb.cc)
+set(ssl_wire_sources)
+foreach(stem vision_wire referee_wire)
+  add_custom_command(
+    OUTPUT ${ssl_wire_out}/${stem}.pb.cc ${ssl_wire_out}/${stem}.pb.h
+    COMMAND protobuf::protoc --cpp_out=${PROJECT_BINARY_DIR}/generated -I ${PROJECT_SOURCE_DIR}
+            ${CMAKE_CURRENT_SOURCE_DIR}/ssl_wire/${stem}.proto
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ssl_wire/${stem}.proto protobuf::protoc
+    COMMENT "protoc tests/server/ssl_wire/${stem}.proto"
+    VERBATIM)
+  list(APPEND ssl_wire_sources ${ssl_wire_out}/${stem}.pb.cc)
+endforeach()
+add_library(ssl_wire_test_schema STATIC ${ssl_wire_sources})
 target_include_directories(ssl_wire_test_schema PUBLIC ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(ssl_wire_test_schema PUBLIC protobuf::libprotobuf)
-add_executable(ssl_tests ssl_vision_test.cpp)
+add_executable(ssl_tests ssl_vision_test.cpp ssl_referee_test.cpp)
 target_link_libraries(ssl_tests PRIVATE omni::server omni::server_config omni::harness ssl_wire_test_schema GTest::gtest_main
                                         omni::warnings)
 gtest_discover_tests(ssl_tests)

@@ -110,7 +110,7 @@ Scene make_scene(bool division_a = false) {
 
 ssl::VisionOutputOptions unicast_to(std::uint16_t port) {
   ssl::VisionOutputOptions o;
-  o.mode = ssl::VisionMode::unicast;
+  o.mode = ssl::OutputMode::unicast;
   o.address = {0x7f000001u, port};
   return o;
 }
@@ -358,7 +358,7 @@ TEST(SslVision, BadOptionsAreRefusedSayingWhat) {
   o = unicast_to(10020);
   o.address = ssl::kDefaultMulticastVision;
   refused(o, "is a multicast address");
-  o.mode = ssl::VisionMode::multicast;
+  o.mode = ssl::OutputMode::multicast;
   o.address = ssl::kDefaultUnicastVision;
   refused(o, "is not a multicast address");
   o = unicast_to(10020);
@@ -380,7 +380,7 @@ TEST(SslVision, TheConfigurationTurnsItOnAndNamesWhatIsWrong) {
   ASSERT_TRUE(loaded.ok());
   Result<MatchRunOptions> o = match_run_options(loaded.value());
   ASSERT_TRUE(o.ok()) << o.error().message;
-  EXPECT_EQ(o.value().vision.mode, ssl::VisionMode::multicast);
+  EXPECT_EQ(o.value().vision.mode, ssl::OutputMode::multicast);
   EXPECT_EQ(o.value().vision.address.text(), "224.5.23.2:10020") << "the multicast mode's own default address";
   EXPECT_EQ(o.value().vision.cameras, 4);
   EXPECT_DOUBLE_EQ(o.value().vision.drop_probability, 0.1);
@@ -392,7 +392,7 @@ TEST(SslVision, TheConfigurationTurnsItOnAndNamesWhatIsWrong) {
   // The default is off, to 127.0.0.1:10020.
   Result<MatchRunOptions> plain = match_run_options(proto::MatchConfig{});
   ASSERT_TRUE(plain.ok());
-  EXPECT_EQ(plain.value().vision.mode, ssl::VisionMode::off);
+  EXPECT_EQ(plain.value().vision.mode, ssl::OutputMode::off);
   EXPECT_EQ(plain.value().vision.address.text(), "127.0.0.1:10020");
   for (const auto& [text, words] : std::vector<std::pair<std::string, std::string>>{
            {"ssl { vision { mode: \"loud\" } }", "m.txtpb:1:16: ssl.vision.mode: 'loud' is not off, unicast or multicast"},
@@ -468,7 +468,7 @@ TEST(SslVision, MulticastInsideANetworkNamespace) {
     Receiver receiver(ssl::kDefaultMulticastVision.ipv4, 10020);
     if (!receiver.ok()) ::_exit(1);
     ssl::VisionOutputOptions o;
-    o.mode = ssl::VisionMode::multicast;
+    o.mode = ssl::OutputMode::multicast;
     o.address = ssl::kDefaultMulticastVision;
     o.multicast_interface = "127.0.0.1";
     Result<std::unique_ptr<ssl::VisionPublisher>> vision = ssl::VisionPublisher::create(o, {}, scene.world, scene.robots, 0);
