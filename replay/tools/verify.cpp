@@ -329,6 +329,13 @@ Result<VerifyReport> verify_log(const std::string& path, const VerifyPlugins& pl
   if (Status s = choose_strategy("yellow", plugins.yellow, &options.value().match.yellow); !s) {
     return Error{"'" + path + "': " + s.error().message};
   }
+  for (const auto& [team, name] : {std::pair{"blue", options.value().match.blue}, std::pair{"yellow", options.value().match.yellow}}) {
+    if (name == server::kExternalStrategy) {
+      return Error{"'" + path + "': " + team +
+                   " was played by outside software (external): its commands are not in the log yet, so the match "
+                   "cannot be re-simulated"};
+    }
+  }
   Result<server::MatchSetup> setup = server::setup_match(options.value());
   if (!setup) return Error{"'" + path + "': the match cannot be rebuilt: " + setup.error().message};
   field::World& world = *setup.value().world;

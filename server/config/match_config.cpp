@@ -449,13 +449,13 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
       check.fail(at + Step{"strategy"}, "empty: a built-in name or a plug-in's path");
       return failed();
     }
-    if (!strategy::is_plugin_path(*strategy)) {
+    if (*strategy != kExternalStrategy && !strategy::is_plugin_path(*strategy)) {
       const std::vector<std::string> names = strategy::builtin_names();
       if (std::find(names.begin(), names.end(), *strategy) == names.end()) {
         std::string list;
         for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
         check.fail(at + Step{"strategy"}, "unknown strategy '" + *strategy + "': not a built-in (" + list +
-                                              ") nor a plug-in's path (with a '/')");
+                                              "), external, nor a plug-in's path (with a '/')");
         return failed();
       }
     }
@@ -537,6 +537,26 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
     check.fail(referee_at + Step{m.substr(0, colon)}, colon == std::string::npos ? m : m.substr(colon + 2));
     return failed();
   }
+  for (const auto& [name, text, out] : {std::tuple{"blue_control", &e.ssl().blue_control(), &o.blue_external.listen},
+                                        std::tuple{"yellow_control", &e.ssl().yellow_control(), &o.yellow_external.listen}}) {
+    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(*text);
+    if (!a || a.value().multicast()) {
+      check.fail({{"ssl"}, {name}}, a ? *text + " is a multicast address; a robot control port is unicast" : a.error().message);
+      return failed();
+    }
+    *out = a.value();
+  }
+  for (const auto& [name, text, out] : {std::tuple{"blue_controller", &e.ssl().blue_controller(), &o.blue_external.controller},
+                                        std::tuple{"yellow_controller", &e.ssl().yellow_controller(), &o.yellow_external.controller}}) {
+    out->reset();
+    if (text->empty()) continue;
+    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(*text);
+    if (!a) {
+      check.fail({{"ssl"}, {name}}, a.error().message);
+      return failed();
+    }
+    *out = a.value();
+  }
   if (o.vision.rate_hz * field::WorldSpec{}.step_s > 1.0 + 1e-9) {
     check.fail(vision_at + Step{"rate_hz"}, number_text(o.vision.rate_hz) + " Hz is faster than the physics");
     return failed();
@@ -616,6 +636,13 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
     return failed();
   }
   o.inproc_agents = e.agents() == "inproc";
+  for (const auto& [team, strategy] : {std::pair{"blue", &o.match.blue}, std::pair{"yellow", &o.match.yellow}}) {
+    if (*strategy == kExternalStrategy && o.clock.waits_for_answers()) {
+      check.fail({{team}, {"strategy"}}, std::string("external: outside software keeps the wall clock's pace, so the match needs "
+                                                     "clock.clock realtime (synchronous mode is not built yet)"));
+      return failed();
+    }
+  }
   if (o.inproc_agents && !o.clock.waits_for_answers()) {
     check.fail({{"agents"}}, "inproc agents run in lockstep only (clock.clock is realtime)");
     return failed();
@@ -696,6 +723,10 @@ proto::MatchConfig match_config_of(const MatchRunOptions& o) {
   vision.set_cameras(static_cast<std::uint32_t>(std::max(0, o.vision.cameras)));
   vision.set_camera_overlap_m(o.vision.camera_overlap_m);
   vision.set_multicast_interface(o.vision.multicast_interface);
+  c.mutable_ssl()->set_blue_control(o.blue_external.listen.text());
+  c.mutable_ssl()->set_yellow_control(o.yellow_external.listen.text());
+  c.mutable_ssl()->set_blue_controller(o.blue_external.controller ? o.blue_external.controller->text() : "");
+  c.mutable_ssl()->set_yellow_controller(o.yellow_external.controller ? o.yellow_external.controller->text() : "");
   proto::SslRefereeConfig& referee_out = *c.mutable_ssl()->mutable_referee();
   referee_out.set_mode(ssl::to_string(o.referee_output.mode));
   referee_out.set_address(o.referee_output.address.text());

@@ -34,7 +34,7 @@ void MatchFlags::define(CLI::App& app, Program program) {
                  "Match configuration file (protobuf text format, proto/match_config.proto); flags given override it");
   on_given(app.add_option("--robots-per-team", robots_per_team_, "Robots per team")->check(CLI::Range(1, 11))->capture_default_str(),
            [this](proto::MatchConfig& c) { c.set_robots_per_team(static_cast<std::uint32_t>(robots_per_team_)); });
-  on_given(app.add_option("--blue", blue_, "Blue's strategy: idle, formation, basic, or a plug-in's path")->capture_default_str(),
+  on_given(app.add_option("--blue", blue_, "Blue's strategy: idle, formation, basic, a plug-in's path, or external (outside software, SSL simulation protocol)")->capture_default_str(),
            [this](proto::MatchConfig& c) { c.mutable_blue()->set_strategy(blue_); });
   on_given(app.add_option("--yellow", yellow_, "Yellow's strategy")->capture_default_str(),
            [this](proto::MatchConfig& c) { c.mutable_yellow()->set_strategy(yellow_); });
@@ -123,6 +123,10 @@ void MatchFlags::define(CLI::App& app, Program program) {
            [this](proto::MatchConfig& c) { c.mutable_ssl()->mutable_referee()->set_mode(referee_mode_); });
   on_given(app.add_option("--referee-address", referee_address_, "Referee messages to this IPv4 address:port instead"),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->mutable_referee()->set_address(referee_address_); });
+  on_given(app.add_option("--blue-control", blue_control_, "An external blue team's robot control port (IPv4 address:port; 127.0.0.1:10301)"),
+           [this](proto::MatchConfig& c) { c.mutable_ssl()->set_blue_control(blue_control_); });
+  on_given(app.add_option("--yellow-control", yellow_control_, "An external yellow team's robot control port (127.0.0.1:10302)"),
+           [this](proto::MatchConfig& c) { c.mutable_ssl()->set_yellow_control(yellow_control_); });
   on_given(app.add_option("--log", log_, "Write the match log here (.omlog), for omniteam replay"),
            [this](proto::MatchConfig& c) { c.set_log(log_); });
 }

@@ -23,7 +23,8 @@ field::WorldSpec match_world(int robots_per_team, bool division_a, std::uint64_t
   return spec;
 }
 
-Result<std::unique_ptr<Match>> Match::create(const MatchConfig& config, const field::World& world) {
+Result<std::unique_ptr<Match>> Match::create(const MatchConfig& config, const field::World& world,
+                                             const StrategyFactory& factory) {
   if (world.robot_count() != 2 * config.robots_per_team) {
     return Error{"match: the world has " + std::to_string(world.robot_count()) + " robots, not 2 × " +
                  std::to_string(config.robots_per_team)};
@@ -34,9 +35,12 @@ Result<std::unique_ptr<Match>> Match::create(const MatchConfig& config, const fi
     team.push_back(i < config.robots_per_team ? TeamColor::blue : TeamColor::yellow);
     number.push_back(i % config.robots_per_team);
   }
-  auto blue = strategy::make_strategy(config.blue);
+  const auto make = [&](const std::string& name, TeamColor color) {
+    return factory ? factory(name, color) : strategy::make_strategy(name);
+  };
+  auto blue = make(config.blue, TeamColor::blue);
   if (!blue) return Error{"--blue: " + blue.error().message};
-  auto yellow = strategy::make_strategy(config.yellow);
+  auto yellow = make(config.yellow, TeamColor::yellow);
   if (!yellow) return Error{"--yellow: " + yellow.error().message};
   auto blue_host = std::make_unique<strategy::StrategyHost>(
       std::move(blue).value(), strategy::TeamInfo{"blue", config.robots_per_team, config.seed * 2 + 1}, true);

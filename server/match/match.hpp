@@ -4,6 +4,7 @@
 // referee → monitor (both through the tick's requests) → snapshots → strategies →
 // adaptation → commands.
 
+#include <functional>
 #include <memory>
 #include <random>
 #include <string>
@@ -36,10 +37,16 @@ struct MatchConfig {
 /// on a Division B (or A) field.
 field::WorldSpec match_world(int robots_per_team, bool division_a, std::uint64_t seed);
 
+/// Makes a team's strategy from its name. The default: strategy::make_strategy (built-ins
+/// and plug-ins); the run adds "external" (a team played by outside software).
+using StrategyFactory =
+    std::function<Result<std::unique_ptr<strategy::Strategy>>(const std::string& name, TeamColor team)>;
+
 class Match final : public Scenario {
  public:
   /// Errors: unknown strategy names, a world that does not hold 2 × robots_per_team robots.
-  static Result<std::unique_ptr<Match>> create(const MatchConfig& config, const field::World& world);
+  static Result<std::unique_ptr<Match>> create(const MatchConfig& config, const field::World& world,
+                                               const StrategyFactory& factory = {});
 
   void command(const field::World& world, const ScenarioContext& context, Requests& requests,
                std::span<HighLevelCommand> commands) override;

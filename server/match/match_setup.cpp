@@ -122,7 +122,7 @@ field::WorldSpec match_world(const MatchRunOptions& options) {
   return spec;
 }
 
-Result<MatchSetup> setup_match(const MatchRunOptions& options) {
+Result<MatchSetup> setup_match(const MatchRunOptions& options, const StrategyFactory& factory) {
   const int per_team = options.match.robots_per_team;
   if (per_team < 1 || per_team > 11) return Error{"--robots-per-team must be 1 … 11"};
   if (Status s = options.clock.check(); !s) return s.error();
@@ -160,7 +160,7 @@ Result<MatchSetup> setup_match(const MatchRunOptions& options) {
   if (options.clock.waits_for_answers() && !options.inproc_agents) {
     setup.config.monitor.max_consecutive_missed = options.clock.max_consecutive_missed;
   }
-  Result<std::unique_ptr<Match>> match = Match::create(setup.config, *setup.world);
+  Result<std::unique_ptr<Match>> match = Match::create(setup.config, *setup.world, factory);
   if (!match) return match.error();
   setup.match = std::move(match).value();
   return setup;

@@ -13,10 +13,14 @@
 #include "core/sim_time.hpp"
 #include "server/link/agent_hub.hpp"
 #include "server/match/match.hpp"
+#include "server/ssl/external_team.hpp"
 #include "server/ssl/referee_publisher.hpp"
 #include "server/ssl/vision_options.hpp"
 
 namespace omni::server {
+
+/// The strategy name of a team played by outside software.
+inline constexpr const char* kExternalStrategy = "external";
 
 struct MatchRunOptions {
   MatchConfig match{};
@@ -44,6 +48,10 @@ struct MatchRunOptions {
   std::string log_path;                ///< write the match log here (empty: no log)
   ssl::VisionOutputOptions vision;     ///< live SSL-Vision output (off); noise and latency are the match's
   ssl::RefereeOutputOptions referee_output;  ///< the referee's Referee messages (off)
+  /// A team whose strategy is "external" takes its commands on this port (the SSL
+  /// simulation protocol's robot control).
+  ssl::ExternalTeamOptions blue_external{ssl::kDefaultBlueControl, std::nullopt};
+  ssl::ExternalTeamOptions yellow_external{ssl::kDefaultYellowControl, std::nullopt};
 };
 
 /// A parsed --fault.
@@ -76,8 +84,8 @@ field::RobotSpec match_robot(const MatchRunOptions& options, TeamColor team, int
 /// The world for a match: both teams' robots (blue first) on the options' field.
 field::WorldSpec match_world(const MatchRunOptions& options);
 
-/// Builds world, faults and match. Errors: team size, clock/agents combination, faults,
-/// strategies.
-Result<MatchSetup> setup_match(const MatchRunOptions& options);
+/// Builds world, faults and match (its strategies from `factory`, default: built-ins and
+/// plug-ins). Errors: team size, clock/agents combination, faults, strategies.
+Result<MatchSetup> setup_match(const MatchRunOptions& options, const StrategyFactory& factory = {});
 
 }  // namespace omni::server

@@ -12,6 +12,7 @@
 #include "server/runtime/clock_driver.hpp"
 #include "server/runtime/robot_description.hpp"
 #include "server/runtime/tick_loop.hpp"
+#include "strategy/plugin_loader.hpp"
 #include "server/ssl/referee_publisher.hpp"
 #include "server/ssl/vision_publisher.hpp"
 
@@ -291,6 +292,52 @@ class RefereeOutput final : public TickObserver {
   ssl::RefereeSnapshot snapshot_;
 };
 
+// Teams played by outside software: their strategies, made here so the run can feed them
+// the world and report on them (the match's strategy host owns them).
+struct ExternalTeams {
+  ssl::ExternalTeam* blue = nullptr;
+  ssl::ExternalTeam* yellow = nullptr;
+  StrategyFactory factory(const MatchRunOptions& options) {
+    return [this, &options](const std::string& name, TeamColor team) -> Result<std::unique_ptr<strategy::Strategy>> {
+      if (name != kExternalStrategy) return strategy::make_strategy(name);
+      std::vector<kinematics::WheelLayout> layouts;
+      for (int n = 0; n < options.match.robots_per_team; ++n) layouts.push_back(match_robot(options, team, n).layout);
+      const bool is_blue = team == TeamColor::blue;
+      Result<std::unique_ptr<ssl::ExternalTeam>> opened =
+          ssl::ExternalTeam::open(is_blue ? options.blue_external : options.yellow_external, is_blue, layouts);
+      if (!opened) return opened.error();
+      (is_blue ? blue : yellow) = opened.value().get();
+      return std::unique_ptr<strategy::Strategy>(std::move(opened).value());
+    };
+  }
+};
+
+// Feeds the external teams what their feedback reports, after every tick.
+class ExternalFeed final : public TickObserver {
+ public:
+  ExternalFeed(const ExternalTeams& teams, int per_team) : teams_(teams), per_team_(per_team) {}
+  void after_tick(const TickRecord& record, const field::World& world) override {
+    if (teams_.blue) teams_.blue->observe(world, 0, record.outputs);
+    if (teams_.yellow) teams_.yellow->observe(world, per_team_, record.outputs);
+  }
+
+ private:
+  const ExternalTeams& teams_;
+  int per_team_;
+};
+
+nlohmann::json external_summary(const ssl::ExternalTeam& team) {
+  const ssl::ExternalTeamStats& s = team.stats();
+  return {{"port", team.port()},
+          {"controller", team.controller() ? team.controller()->text() : ""},
+          {"messages", s.messages},
+          {"robot_commands", s.robot_commands},
+          {"refused_peers", s.refused_peers},
+          {"malformed", s.malformed},
+          {"errors", s.errors},
+          {"responses", s.responses}};
+}
+
 nlohmann::json vision_summary(const MatchRunOptions& options, const ssl::VisionPublisher& vision) {
   const ssl::VisionStats s = vision.stats();
   return {{"mode", ssl::to_string(options.vision.mode)}, {"address", options.vision.address.text()},
@@ -307,7 +354,8 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   if (options.inproc_agents && !hooks.inproc) {
     return Error{"in-process agents: this program was built without them (no server::inproc_agents())"};
   }
-  Result<MatchSetup> setup_result = setup_match(options);
+  ExternalTeams externals;
+  Result<MatchSetup> setup_result = setup_match(options, externals.factory(options));
   if (!setup_result) return setup_result.error();
   MatchSetup& setup = setup_result.value();
   field::World& world = *setup.world;
@@ -346,6 +394,8 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   MotorTimeoutList timeouts(match);
   loop.observe(timeouts);
   if (vision.value()) loop.observe(*vision.value());
+  ExternalFeed external_feed(externals, options.match.robots_per_team);
+  if (externals.blue || externals.yellow) loop.observe(external_feed);
   std::unique_ptr<RefereeOutput> referee_output;
   if (referee_publisher.value()) {
     referee_output = std::make_unique<RefereeOutput>(match, std::move(referee_publisher).value());
@@ -365,6 +415,12 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
   nlohmann::json summary = match_summary(options, setup, loop, hub, timeouts, wall_s, stopped);
   if (vision.value()) summary["vision"] = vision_summary(options, *vision.value());
+  if (externals.blue || externals.yellow) {
+    nlohmann::json external;
+    if (externals.blue) external["blue"] = external_summary(*externals.blue);
+    if (externals.yellow) external["yellow"] = external_summary(*externals.yellow);
+    summary["external"] = external;
+  }
   if (referee_output) {
     const ssl::RefereePublisher& p = referee_output->publisher();
     summary["referee_output"] = {{"mode", ssl::to_string(options.referee_output.mode)},

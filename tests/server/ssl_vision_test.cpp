@@ -409,6 +409,34 @@ TEST(SslVision, TheConfigurationTurnsItOnAndNamesWhatIsWrong) {
   }
 }
 
+TEST(SslExternalTeamConfig, AnExternalTeamNeedsRealtimeAndItsPortsAreChecked) {
+  const auto options = [](const std::string& text) { return match_run_options(parse_match_config(text, "m.txtpb").value()); };
+  Result<MatchRunOptions> lockstep = options("blue { strategy: \"external\" }");
+  ASSERT_FALSE(lockstep.ok());
+  EXPECT_NE(lockstep.error().message.find("blue.strategy: external"), std::string::npos) << lockstep.error().message;
+  EXPECT_NE(lockstep.error().message.find("realtime"), std::string::npos) << lockstep.error().message;
+  Result<MatchRunOptions> ok = options(
+      "yellow { strategy: \"external\" } clock { clock: \"realtime\" } ssl { yellow_control: \"127.0.0.1:20302\" "
+      "yellow_controller: \"127.0.0.1:40000\" }");
+  ASSERT_TRUE(ok.ok()) << ok.error().message;
+  EXPECT_EQ(ok.value().yellow_external.listen.text(), "127.0.0.1:20302");
+  ASSERT_TRUE(ok.value().yellow_external.controller.has_value());
+  EXPECT_EQ(ok.value().yellow_external.controller->text(), "127.0.0.1:40000");
+  EXPECT_EQ(ok.value().blue_external.listen.text(), "127.0.0.1:10301") << "the simulation protocol's blue port";
+  EXPECT_FALSE(ok.value().blue_external.controller.has_value());
+  Result<MatchRunOptions> again = match_run_options(match_config_of(ok.value()));
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again.value().yellow_external.controller->text(), "127.0.0.1:40000");
+  for (const auto& [text, words] : std::vector<std::pair<std::string, std::string>>{
+           {"ssl { blue_control: \"224.5.23.2:10301\" }", "ssl.blue_control: 224.5.23.2:10301 is a multicast address"},
+           {"ssl { yellow_control: \"10302\" }", "ssl.yellow_control: '10302' is not an IPv4 address"},
+           {"ssl { blue_controller: \"me\" }", "ssl.blue_controller: 'me'"}}) {
+    Result<MatchRunOptions> r = options(text);
+    ASSERT_FALSE(r.ok()) << text;
+    EXPECT_NE(r.error().message.find(words), std::string::npos) << r.error().message;
+  }
+}
+
 nlohmann::json play(MatchRunOptions options) {
   options.inproc_agents = true;
   options.clock.clock = Clock::lockstep;

@@ -1,0 +1,114 @@
+#pragma once
+// A team played by outside software (`--blue external`): its commands arrive as the SSL
+// simulation protocol's RobotControl messages on the team's port (10301 blue, 10302
+// yellow by default), and each one is answered with a RobotControlResponse — errors for
+// what omniteam cannot do, and every robot's feedback (ball in the dribbler, and in
+// `custom` omniteam's health: the monitor's state, speed scale, each wheel's health). The
+// robots are still driven by their agents: the outside AI is the team's computer, the
+// agents the robots' firmware, so slip handling, failure detection and the health monitor
+// work as for any team.
+//
+// It is the team's strategy (the match's strategy host runs it, with its checks), polled
+// at each vision tick on the tick thread: no thread of its own. Conversions, explicitly:
+//   local velocity (forward, left, angular) → frame R (vx = −left, vy = forward, ω);
+//   global velocity (vel_x, vel_y in F) → R through the robot's orientation as vision has it;
+//   wheel velocity (4-wheel robots only): front_right, back_right, back_left, front_left are
+//     the wheels whose axis angle lies in the first, fourth, third and second quadrant of R;
+//     each is the rim speed [m/s], positive along the wheel's drive direction (θᵢ + 90°,
+//     i.e. turning the robot counter-clockwise: omniteam's convention, docs/frames.md);
+//     the body velocity is D⁺ of those speeds;
+//   kick_speed [m/s] with kick_angle 0 arms the kicker; a kick angle ≠ 0 (a chip) is
+//     refused with CHIP_KICK_UNSUPPORTED; dribbler_speed > 0 [rpm] turns the dribbler on.
+// A robot's command holds for 0.1 s of sim time; after that the robot is told to stop.
+//
+// Tournament safety: the first peer (address and port) whose RobotControl is read controls
+// the port, or the configured one only; datagrams from anyone else are refused and counted.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/result.hpp"
+#include "field/world.hpp"
+#include "kinematics/kinematics.hpp"
+#include "proto/agent_link.pb.h"
+#include "proto/ssl/ssl_simulation_robot.pb.h"
+#include "server/ssl/udp_sender.hpp"
+#include "strategy/strategy.hpp"
+
+namespace omni::server::ssl {
+
+/// 127.0.0.1:10301 and :10302, the simulation protocol's robot control ports.
+inline constexpr UdpAddress kDefaultBlueControl{0x7f000001u, 10301};
+inline constexpr UdpAddress kDefaultYellowControl{0x7f000001u, 10302};
+
+struct ExternalTeamOptions {
+  UdpAddress listen = kDefaultBlueControl;
+  std::optional<UdpAddress> controller;  ///< only this peer may control the team (else: the first)
+};
+
+struct ExternalTeamStats {
+  std::uint64_t messages = 0;         ///< RobotControl messages read from the controller
+  std::uint64_t robot_commands = 0;   ///< commands applied
+  std::uint64_t refused_peers = 0;    ///< datagrams from another peer than the controller
+  std::uint64_t malformed = 0;        ///< not a RobotControl, or too large
+  std::uint64_t errors = 0;           ///< errors answered (unsupported, unknown robot, bad number)
+  std::uint64_t responses = 0;        ///< RobotControlResponse datagrams sent
+};
+
+class ExternalTeam final : public strategy::Strategy {
+ public:
+  /// One entry per robot of the team, by number: its wheel layout (for wheel velocities).
+  /// Errors: the port cannot be bound (already in use: say which).
+  static Result<std::unique_ptr<ExternalTeam>> open(const ExternalTeamOptions& options, bool blue,
+                                                    const std::vector<kinematics::WheelLayout>& robots);
+  ~ExternalTeam() override;
+  ExternalTeam(const ExternalTeam&) = delete;
+  ExternalTeam& operator=(const ExternalTeam&) = delete;
+
+  void tick(const strategy::WorldSnapshot& snapshot, std::span<strategy::Command> commands) override;
+
+  /// What the feedback reports, from the world and the team's robots' last answers
+  /// (world robot index first_robot + number). Called by the run after each tick.
+  void observe(const field::World& world, int first_robot, std::span<const proto::WheelOutput> outputs);
+
+  const ExternalTeamStats& stats() const { return stats_; }
+  std::uint16_t port() const { return port_; }
+  /// The peer that controls the team, once one does.
+  std::optional<UdpAddress> controller() const { return controller_; }
+
+ private:
+  ExternalTeam(int fd, std::uint16_t port, bool blue, std::vector<std::optional<kinematics::Kinematics>> robots,
+               std::optional<UdpAddress> controller);
+  struct Held {
+    strategy::Command command;
+    bool global = false;           // vx/vy in F still to be turned into R at each tick
+    double vx_field = 0, vy_field = 0;
+    double until_s = -1;           // sim time the command holds until
+  };
+  void handle(const proto::ssl::RobotControl& control, const strategy::WorldSnapshot& snapshot,
+              proto::ssl::RobotControlResponse& response);
+  void reply(const UdpAddress& to, proto::ssl::RobotControlResponse& response);
+
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+  bool blue_ = true;
+  std::vector<std::optional<kinematics::Kinematics>> robots_;  // per number; 4-wheel robots only
+  std::optional<UdpAddress> controller_;
+  bool fixed_controller_ = false;
+  std::vector<Held> held_;
+  struct Seen {
+    bool ball_contact = false;
+    std::string health = "healthy";
+    double speed_scale = 1.0;
+    bool omnidirectional = true;
+    std::vector<std::string> wheels;
+  };
+  std::vector<Seen> seen_;
+  ExternalTeamStats stats_;
+  std::string buffer_;
+};
+
+}  // namespace omni::server::ssl

@@ -1,0 +1,273 @@
+// A team played by outside software (issue #14): this test is the team's AI. It starts a
+// whole realtime match (omniteam, its server and one agent process per robot) with blue
+// external, watches the SSL-Vision packets, and drives blue 0 through the SSL simulation
+// protocol's robot control, closing the loop on what it sees: a global-velocity go-to, a
+// local-velocity run along the heading, wheel velocities, the errors for what omniteam
+// cannot do, another peer refused, and a motor fault reported in the robot's feedback. All
+// messages are read and written with the tests' own schema (tests/server/ssl_wire/).
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <functional>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/server/ssl_wire/simulation_wire.pb.h"
+#include "tests/server/ssl_wire/vision_wire.pb.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+class Socket {
+ public:
+  explicit Socket(const char* address = "127.0.0.1") {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    const int big = 4 << 20;
+    (void)::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &big, sizeof big);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    ::inet_pton(AF_INET, address, &a.sin_addr);
+    bound_ = ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+    socklen_t size = sizeof a;
+    ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &size);
+    port_ = ntohs(a.sin_port);
+  }
+  ~Socket() { ::close(fd_); }
+  bool bound() const { return bound_; }
+  std::uint16_t port() const { return port_; }
+  void send_to(std::uint16_t port, const std::string& bytes) const {
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_port = htons(port);
+    (void)::sendto(fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  }
+  std::vector<std::string> drain() const {
+    std::vector<std::string> got;
+    char buffer[65536];
+    for (;;) {
+      const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+      if (n < 0) break;
+      got.emplace_back(buffer, static_cast<std::size_t>(n));
+    }
+    return got;
+  }
+
+ private:
+  int fd_ = -1;
+  bool bound_ = false;
+  std::uint16_t port_ = 0;
+};
+
+std::uint16_t free_udp_port() {
+  Socket s;
+  return s.port();  // closed again when s goes: free for the match to bind (a small race, on loopback only)
+}
+
+struct Pose {
+  double x_m = 0, y_m = 0, orientation_rad = 0, t_s = -1;
+};
+
+std::string control(std::uint32_t id, const std::function<void(ssl_wire::SimRobotCommand&)>& fill) {
+  ssl_wire::SimRobotControl c;
+  ssl_wire::SimRobotCommand& r = *c.add_robot_commands();
+  r.set_id(id);
+  fill(r);
+  return c.SerializeAsString();
+}
+
+std::string global_velocity(double vx, double vy, double w) {
+  return control(0, [&](ssl_wire::SimRobotCommand& r) {
+    auto& v = *r.mutable_move_command()->mutable_global_velocity();
+    v.set_vel_x(static_cast<float>(vx));
+    v.set_vel_y(static_cast<float>(vy));
+    v.set_vel_angular(static_cast<float>(w));
+  });
+}
+
+TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFault) {
+  Socket vision;
+  Socket client;
+  Socket intruder("127.0.0.2");
+  ASSERT_TRUE(vision.bound() && client.bound());
+  const std::uint16_t control_port = free_udp_port();
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("omni_external_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string summary_path = (dir / "summary.json").string();
+  const double fault_s = 5.0;
+  std::vector<std::string> args = {OMNITEAM, "match", "--robots-per-team", "1", "--blue", "external", "--yellow", "idle",
+                                   "--clock", "realtime", "--duration-s", "13", "--quiet", "--summary-json", summary_path,
+                                   "--vision", "unicast", "--vision-address", "127.0.0.1:" + std::to_string(vision.port()),
+                                   "--blue-control", "127.0.0.1:" + std::to_string(control_port),
+                                   "--fault", "blue:0:motor1:open@5s"};
+  const pid_t match = ::fork();
+  ASSERT_GE(match, 0);
+  if (match == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, 1);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  // What the test sees: blue 0's pose from vision, sim time from the frames' capture times.
+  Pose seen;
+  std::optional<double> first_capture;
+  const auto look = [&] {
+    for (const std::string& bytes : vision.drain()) {
+      ssl_wire::Wrapper w;
+      ASSERT_TRUE(w.ParseFromString(bytes));
+      if (!w.has_detection()) continue;
+      if (!first_capture) first_capture = w.detection().t_capture();
+      for (const ssl_wire::Robot& r : w.detection().robots_blue()) {
+        if (r.robot_id() == 0) seen = {r.x() / 1000, r.y() / 1000, r.orientation(), w.detection().t_capture() - *first_capture};
+      }
+    }
+  };
+  std::vector<ssl_wire::SimRobotControlResponse> responses;
+  std::vector<double> response_times;
+  const auto hear = [&] {
+    for (const std::string& bytes : client.drain()) {
+      ssl_wire::SimRobotControlResponse r;
+      ASSERT_TRUE(r.ParseFromString(bytes)) << r.InitializationErrorString();
+      responses.push_back(r);
+      response_times.push_back(seen.t_s);
+    }
+  };
+  const auto wait_until = [&](double sim_s, const std::function<void()>& each) {
+    const auto give_up = Clock::now() + std::chrono::seconds(30);
+    while (seen.t_s < sim_s && Clock::now() < give_up) {
+      look();
+      hear();
+      if (each) each();
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  };
+  wait_until(1.0, {});
+  ASSERT_GE(seen.t_s, 1.0) << "no vision from the match";
+
+  // What omniteam cannot do is answered with an error code; another peer is refused.
+  client.send_to(control_port, control(0, [](ssl_wire::SimRobotCommand& r) {
+                   r.set_kick_speed(3);
+                   r.set_kick_angle(30);
+                 }));
+  client.send_to(control_port, control(7, [](ssl_wire::SimRobotCommand& r) { r.set_dribbler_speed(100); }));
+  for (int k = 0; k < 5; ++k) intruder.send_to(control_port, global_velocity(1.0, 0, 0));
+
+  // A go-to on global velocities, closed on vision: 0.8 m into the field (blue 0 starts as
+  // the keeper, at its goal) and 0.6 m towards +y, turning to face +x.
+  const Pose start = seen;
+  const double tx = start.x_m + 0.8;
+  const double ty = start.y_m + 0.6;
+  wait_until(3.5, [&] {
+    const double ex = tx - seen.x_m;
+    const double ey = ty - seen.y_m;
+    const double d = std::hypot(ex, ey);
+    const double speed = std::min(1.0, 2.5 * d);
+    const double turn = std::clamp(-3.0 * std::remainder(seen.orientation_rad, 2 * M_PI), -3.0, 3.0);
+    client.send_to(control_port, d > 1e-6 ? global_velocity(speed * ex / d, speed * ey / d, turn) : global_velocity(0, 0, turn));
+  });
+  EXPECT_LT(std::abs(std::remainder(seen.orientation_rad, 2 * M_PI)), 0.1) << "it did not turn to face +x";
+  EXPECT_LT(std::hypot(tx - seen.x_m, ty - seen.y_m), 0.1) << "blue 0 at (" << seen.x_m << ", " << seen.y_m << "), target ("
+                                                           << tx << ", " << ty << ")";
+
+  // Local velocity: 0.4 m/s forward for 1 s moves it along its heading.
+  const Pose before = seen;
+  wait_until(4.5, [&] {
+    client.send_to(control_port, control(0, [](ssl_wire::SimRobotCommand& r) {
+                     auto& v = *r.mutable_move_command()->mutable_local_velocity();
+                     v.set_forward(0.4f);
+                     v.set_left(0);
+                     v.set_angular(0);
+                   }));
+  });
+  const double dx = seen.x_m - before.x_m;
+  const double dy = seen.y_m - before.y_m;
+  EXPECT_GT(std::hypot(dx, dy), 0.25) << "it did not drive forward";
+  EXPECT_LT(std::abs(std::remainder(std::atan2(dy, dx) - before.orientation_rad, 2 * M_PI)), 0.35)
+      << "it did not drive along its heading (" << before.orientation_rad << " rad)";
+
+  // Wheel velocities (zero: stand) are understood; then the motor fault comes, standing.
+  const std::size_t before_fault = responses.size();
+  wait_until(fault_s + 0.8, [&] {
+    client.send_to(control_port, control(0, [](ssl_wire::SimRobotCommand& r) {
+                     auto& v = *r.mutable_move_command()->mutable_wheel_velocity();
+                     v.set_front_right(0);
+                     v.set_back_right(0);
+                     v.set_back_left(0);
+                     v.set_front_left(0);
+                   }));
+  });
+  std::optional<double> reported_at;
+  for (std::size_t k = before_fault; k < responses.size(); ++k) {
+    EXPECT_EQ(responses[k].errors_size(), 0) << responses[k].errors(0).code();
+    for (const ssl_wire::SimRobotFeedback& f : responses[k].feedback()) {
+      if (f.id().id() != 0 || !f.has_custom()) continue;
+      EXPECT_EQ(f.id().team(), ssl_wire::TEAM_BLUE);
+      EXPECT_NE(f.custom().type_url().find("OmniteamRobotFeedback"), std::string::npos);
+      ssl_wire::OmniteamCustom custom;
+      ASSERT_TRUE(custom.ParseFromString(f.custom().value()));
+      if (!reported_at && custom.wheel_health_size() > 0 && custom.wheel_health(0) == "failed" && custom.health() == "degraded") {
+        reported_at = response_times[k];
+      }
+    }
+  }
+  ASSERT_TRUE(reported_at.has_value()) << "the open motor was never reported in the feedback";
+  EXPECT_GE(*reported_at, fault_s - 0.02);
+  EXPECT_LT(*reported_at - fault_s, 0.5);
+
+  // The first probes' errors.
+  bool chip = false;
+  bool unknown = false;
+  for (const ssl_wire::SimRobotControlResponse& r : responses) {
+    for (const ssl_wire::SimError& e : r.errors()) {
+      chip = chip || e.code() == "CHIP_KICK_UNSUPPORTED";
+      unknown = unknown || e.code() == "UNKNOWN_ROBOT";
+    }
+  }
+  EXPECT_TRUE(chip);
+  EXPECT_TRUE(unknown);
+  EXPECT_TRUE(intruder.drain().empty()) << "the other peer got an answer";
+
+  int status = 0;
+  const auto deadline = Clock::now() + std::chrono::seconds(40);
+  while (::waitpid(match, &status, WNOHANG) == 0 && Clock::now() < deadline) {
+    hear();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (::waitpid(match, &status, WNOHANG) == 0) {
+    ::kill(match, SIGTERM);  // the one process this test started
+    ::waitpid(match, &status, 0);
+    FAIL() << "the match did not end";
+  }
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  std::ifstream in(summary_path);
+  const nlohmann::json summary = nlohmann::json::parse(in);
+  const nlohmann::json& blue = summary["external"]["blue"];
+  EXPECT_GE(blue["refused_peers"].get<int>(), 5);
+  EXPECT_EQ(blue["controller"].get<std::string>(), "127.0.0.1:" + std::to_string(client.port()));
+  EXPECT_GT(blue["robot_commands"].get<int>(), 200);
+  EXPECT_GE(blue["errors"].get<int>(), 2);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
