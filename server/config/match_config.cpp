@@ -557,6 +557,25 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
     }
     *out = a.value();
   }
+  o.simulation_control = {};
+  if (!e.ssl().simulation_control().empty()) {
+    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().simulation_control());
+    if (!a || a.value().multicast()) {
+      check.fail({{"ssl"}, {"simulation_control"}},
+                 a ? e.ssl().simulation_control() + " is a multicast address; the control port is unicast" : a.error().message);
+      return failed();
+    }
+    o.simulation_control.enabled = true;
+    o.simulation_control.listen = a.value();
+  }
+  if (!e.ssl().simulation_controller().empty()) {
+    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().simulation_controller());
+    if (!a) {
+      check.fail({{"ssl"}, {"simulation_controller"}}, a.error().message);
+      return failed();
+    }
+    o.simulation_control.controller = a.value();
+  }
   if (o.vision.rate_hz * field::WorldSpec{}.step_s > 1.0 + 1e-9) {
     check.fail(vision_at + Step{"rate_hz"}, number_text(o.vision.rate_hz) + " Hz is faster than the physics");
     return failed();
@@ -727,6 +746,8 @@ proto::MatchConfig match_config_of(const MatchRunOptions& o) {
   c.mutable_ssl()->set_yellow_control(o.yellow_external.listen.text());
   c.mutable_ssl()->set_blue_controller(o.blue_external.controller ? o.blue_external.controller->text() : "");
   c.mutable_ssl()->set_yellow_controller(o.yellow_external.controller ? o.yellow_external.controller->text() : "");
+  c.mutable_ssl()->set_simulation_control(o.simulation_control.enabled ? o.simulation_control.listen.text() : "");
+  c.mutable_ssl()->set_simulation_controller(o.simulation_control.controller ? o.simulation_control.controller->text() : "");
   proto::SslRefereeConfig& referee_out = *c.mutable_ssl()->mutable_referee();
   referee_out.set_mode(ssl::to_string(o.referee_output.mode));
   referee_out.set_address(o.referee_output.address.text());

@@ -127,6 +127,9 @@ void MatchFlags::define(CLI::App& app, Program program) {
            [this](proto::MatchConfig& c) { c.mutable_ssl()->set_blue_control(blue_control_); });
   on_given(app.add_option("--yellow-control", yellow_control_, "An external yellow team's robot control port (127.0.0.1:10302)"),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->set_yellow_control(yellow_control_); });
+  on_given(app.add_option("--simulation-control", simulation_control_,
+                          "Take the SSL simulation protocol's teleports on this IPv4 address:port (e.g. 127.0.0.1:10300; off)"),
+           [this](proto::MatchConfig& c) { c.mutable_ssl()->set_simulation_control(simulation_control_); });
   on_given(app.add_option("--log", log_, "Write the match log here (.omlog), for omniteam replay"),
            [this](proto::MatchConfig& c) { c.set_log(log_); });
 }

@@ -15,6 +15,7 @@
 #include "server/match/match.hpp"
 #include "server/ssl/external_team.hpp"
 #include "server/ssl/referee_publisher.hpp"
+#include "server/ssl/simulation_control_port.hpp"
 #include "server/ssl/vision_options.hpp"
 
 namespace omni::server {
@@ -52,6 +53,7 @@ struct MatchRunOptions {
   /// simulation protocol's robot control).
   ssl::ExternalTeamOptions blue_external{ssl::kDefaultBlueControl, std::nullopt};
   ssl::ExternalTeamOptions yellow_external{ssl::kDefaultYellowControl, std::nullopt};
+  ssl::SimulationControlOptions simulation_control;  ///< teleports from outside (off)
 };
 
 /// A parsed --fault.

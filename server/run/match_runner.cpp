@@ -372,8 +372,16 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   if (vision && options.referee_output.mode != ssl::OutputMode::off) {
     referee_publisher = ssl::RefereePublisher::create(options.referee_output, epoch_s);
   }
-  if (!vision || !referee_publisher) {
-    const std::string why = !vision ? vision.error().message : referee_publisher.error().message;
+  Result<std::unique_ptr<ssl::SimulationControlPort>> simulation_control = std::unique_ptr<ssl::SimulationControlPort>();
+  if (vision && referee_publisher && options.simulation_control.enabled) {
+    std::vector<ssl::RobotIdentity> robots;
+    for (int i = 0; i < setup.world->robot_count(); ++i) robots.push_back({match.team_of(i) == TeamColor::blue, match.number_of(i)});
+    simulation_control = ssl::SimulationControlPort::open(options.simulation_control, std::move(robots));
+  }
+  if (!vision || !referee_publisher || !simulation_control) {
+    const std::string why = !vision              ? vision.error().message
+                            : !referee_publisher ? referee_publisher.error().message
+                                                 : simulation_control.error().message;
     if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + why);
     return Error{why};
   }
@@ -394,6 +402,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   MotorTimeoutList timeouts(match);
   loop.observe(timeouts);
   if (vision.value()) loop.observe(*vision.value());
+  if (simulation_control.value()) loop.take_requests_from(*simulation_control.value());
   ExternalFeed external_feed(externals, options.match.robots_per_team);
   if (externals.blue || externals.yellow) loop.observe(external_feed);
   std::unique_ptr<RefereeOutput> referee_output;
@@ -415,6 +424,18 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
   nlohmann::json summary = match_summary(options, setup, loop, hub, timeouts, wall_s, stopped);
   if (vision.value()) summary["vision"] = vision_summary(options, *vision.value());
+  if (simulation_control.value()) {
+    const ssl::SimulationControlPort& port = *simulation_control.value();
+    const ssl::SimulationControlStats& st = port.stats();
+    summary["simulation_control"] = {{"port", port.port()},
+                                     {"controller", port.controller() ? port.controller()->text() : ""},
+                                     {"commands", st.commands},
+                                     {"teleports", st.teleports},
+                                     {"refused_peers", st.refused_peers},
+                                     {"malformed", st.malformed},
+                                     {"errors", st.errors},
+                                     {"responses", st.responses}};
+  }
   if (externals.blue || externals.yellow) {
     nlohmann::json external;
     if (externals.blue) external["blue"] = external_summary(*externals.blue);

@@ -58,6 +58,7 @@ void TickLoop::tick() {
     requests_->clear();
     const ScenarioContext context{outputs_, last_answer_time_s_, consecutive_missed_, given_up_,
                                   ticks_per_vision_ * config_.control_period.seconds()};
+    for (RequestSource* source : sources_) source->drain(world_, *requests_);
     scenario_.command(world_, context, *requests_, commands_);
     command_issued_tick_ = tick_;
     record.vision = true;

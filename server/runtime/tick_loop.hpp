@@ -38,6 +38,9 @@ class TickLoop {
 
   /// Adds an observer (it must outlive the loop); observers are called in the order added.
   void observe(TickObserver& observer) { observers_.push_back(&observer); }
+  /// Adds an outside input (it must outlive the loop), drained at each command phase
+  /// before the scenario decides, in the order added.
+  void take_requests_from(RequestSource& source) { sources_.push_back(&source); }
 
   /// Runs one control tick.
   void tick();
@@ -79,6 +82,7 @@ class TickLoop {
   std::span<const std::string> given_up_;  // the link's, as read at the last vision tick
   std::unique_ptr<Requests> requests_;  // points at world_ and link_: stable across moves
   std::vector<TickObserver*> observers_;
+  std::vector<RequestSource*> sources_;
   std::vector<field::FieldEvent> field_events_;  // of this tick's steps (storage reused)
 };
 

@@ -23,11 +23,12 @@ void Requests::place_robot(int robot, const field::Pose& pose) {
   placements_.push_back(p);
 }
 
-void Requests::place_ball(field::Vec2 position) {
+void Requests::place_ball(field::Vec2 position, field::Vec2 velocity, bool rolling) {
   Placement p;
   p.kind = Placement::Kind::ball;
   p.ball = position;
-  world_.place_ball(position);
+  p.ball_velocity = velocity;
+  world_.place_ball(position, velocity, rolling);
   placements_.push_back(p);
 }
 

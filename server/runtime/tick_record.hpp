@@ -34,7 +34,7 @@ const char* to_string(OutputFate fate);
 struct Placement {
   enum class Kind : std::uint8_t {
     robot,     ///< a robot moved to `pose` (at rest)
-    ball,      ///< the ball moved to `ball` (at rest)
+    ball,      ///< the ball moved to `ball` (with `ball_velocity`: at rest unless an outside request gave one)
     take_out,  ///< a robot stopped and taken off the field
     put_back,  ///< a robot taken out brought back at `pose`
   };
@@ -42,6 +42,7 @@ struct Placement {
   int robot = -1;
   field::Pose pose{};
   field::Vec2 ball{};
+  field::Vec2 ball_velocity{};
   bool applied = true;  ///< false: the world refused it (a pose not finite, no such robot)
 };
 
@@ -57,7 +58,7 @@ class Requests {
   Requests(field::World& world, AgentLink& link) : world_(world), link_(link) { placements_.reserve(64); }
 
   void place_robot(int robot, const field::Pose& pose);
-  void place_ball(field::Vec2 position);
+  void place_ball(field::Vec2 position, field::Vec2 velocity = {}, bool rolling = true);
   /// Stops the robot and takes it off the field; with release_agent the link stops
   /// expecting its agent too (a fresh agent may register for it).
   void take_out(int robot, bool release_agent = true);
@@ -95,6 +96,15 @@ struct TickRecord {
   std::span<const Placement> placements;      ///< requested at this tick (vision ticks)
   std::span<const MatchEvent> events;         ///< reported at this tick (vision ticks)
   std::span<const field::FieldEvent> field_events;  ///< of this tick's physics steps (after_tick only): kicks, faults, motor timeouts
+};
+
+/// An outside input (the simulation-control protocol, the live view's steering): drained
+/// into the requests first in each command phase, before the command source decides, on
+/// the tick thread. Registered with TickLoop::take_requests_from.
+class RequestSource {
+ public:
+  virtual ~RequestSource() = default;
+  virtual void drain(const field::World& world, Requests& requests) = 0;
 };
 
 /// Reads the record; registered with TickLoop::observe. Observers must not change the world.

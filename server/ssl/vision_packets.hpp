@@ -38,6 +38,12 @@ Result<std::vector<CameraView>> camera_layout(const field::FieldSpec& field, int
 /// radius and the widest robot's.
 proto::ssl::SSL_WrapperPacket geometry_packet(const field::FieldSpec& field, double ball_radius_m, double max_robot_radius_m);
 
+/// Which robot a world robot is, in the SSL's terms: its team and its number (the id).
+struct RobotIdentity {
+  bool blue = true;
+  int number = 0;
+};
+
 /// One robot as a camera sees it.
 struct SeenRobot {
   bool blue = true;

@@ -39,10 +39,7 @@ struct VisionStats {
 class VisionPublisher final : public TickObserver {
  public:
   /// One entry per world robot: its team and number (the SSL robot id).
-  struct Robot {
-    bool blue = true;
-    int number = 0;
-  };
+  using Robot = RobotIdentity;
   /// epoch_s: the Unix time [s] that sim time 0 stands for (t_capture = epoch_s + sim time).
   /// Errors: options.check(), a robot list that does not match the world, a socket that
   /// cannot be opened.

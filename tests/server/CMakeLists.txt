@@ -25,7 +25,7 @@ endforeach()
 add_library(ssl_wire_test_schema STATIC ${ssl_wire_sources})
 target_include_directories(ssl_wire_test_schema PUBLIC ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(ssl_wire_test_schema PUBLIC protobuf::libprotobuf)
-add_executable(ssl_tests ssl_vision_test.cpp ssl_referee_test.cpp ssl_external_team_test.cpp)
+add_executable(ssl_tests ssl_vision_test.cpp ssl_referee_test.cpp ssl_external_team_test.cpp ssl_simulation_control_test.cpp)
 target_link_libraries(ssl_tests PRIVATE omni::server omni::server_config omni::harness ssl_wire_test_schema GTest::gtest_main
                                         omni::warnings)
 # The external team's test runs a whole match (omniteam, its server and agents) as the team's outside software would.

@@ -18,6 +18,7 @@
 #include <chrono>
 #include <functional>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -108,6 +109,7 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
   Socket intruder("127.0.0.2");
   ASSERT_TRUE(vision.bound() && client.bound());
   const std::uint16_t control_port = free_udp_port();
+  const std::uint16_t simulation_port = free_udp_port();
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("omni_external_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string summary_path = (dir / "summary.json").string();
@@ -116,6 +118,7 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
                                    "--clock", "realtime", "--duration-s", "13", "--quiet", "--summary-json", summary_path,
                                    "--vision", "unicast", "--vision-address", "127.0.0.1:" + std::to_string(vision.port()),
                                    "--blue-control", "127.0.0.1:" + std::to_string(control_port),
+                                   "--simulation-control", "127.0.0.1:" + std::to_string(simulation_port),
                                    "--fault", "blue:0:motor1:open@5s"};
   const pid_t match = ::fork();
   ASSERT_GE(match, 0);
@@ -128,8 +131,10 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }
-  // What the test sees: blue 0's pose from vision, sim time from the frames' capture times.
+  // What the test sees: blue 0's pose and the ball from vision, sim time from the frames'
+  // capture times.
   Pose seen;
+  double ball_x = 0, ball_y = 0;
   std::optional<double> first_capture;
   const auto look = [&] {
     for (const std::string& bytes : vision.drain()) {
@@ -137,6 +142,10 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
       ASSERT_TRUE(w.ParseFromString(bytes));
       if (!w.has_detection()) continue;
       if (!first_capture) first_capture = w.detection().t_capture();
+      if (w.detection().balls_size() > 0) {
+        ball_x = w.detection().balls(0).x() / 1000;
+        ball_y = w.detection().balls(0).y() / 1000;
+      }
       for (const ssl_wire::Robot& r : w.detection().robots_blue()) {
         if (r.robot_id() == 0) seen = {r.x() / 1000, r.y() / 1000, r.orientation(), w.detection().t_capture() - *first_capture};
       }
@@ -171,6 +180,29 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
                  }));
   client.send_to(control_port, control(7, [](ssl_wire::SimRobotCommand& r) { r.set_dribbler_speed(100); }));
   for (int k = 0; k < 5; ++k) intruder.send_to(control_port, global_velocity(1.0, 0, 0));
+
+  // The simulation control teleports the ball (metres, as the protocol has it).
+  {
+    Socket simulation_client;
+    std::string teleport;
+    {
+      // SimulatorCommand{control{teleport_ball{x: 1.0, y: 1.5}}}, encoded by hand from the
+      // public field numbers (control = 1, teleport_ball = 1; x = 1, y = 2, floats).
+      const auto fixed32 = [](float v) {
+        std::string b(4, '\0');
+        std::memcpy(b.data(), &v, 4);
+        return b;
+      };
+      const std::string ball = std::string("\x0d") + fixed32(1.0f) + "\x15" + fixed32(1.5f);
+      const std::string control = std::string("\x0a") + static_cast<char>(ball.size()) + ball;
+      teleport = std::string("\x0a") + static_cast<char>(control.size()) + control;
+    }
+    simulation_client.send_to(simulation_port, teleport);
+    const double sent_at = seen.t_s;
+    wait_until(sent_at + 0.1, {});
+    EXPECT_NEAR(ball_x, 1.0, 0.01);
+    EXPECT_NEAR(ball_y, 1.5, 0.01);
+  }
 
   // A go-to on global velocities, closed on vision: 0.8 m into the field (blue 0 starts as
   // the keeper, at its goal) and 0.6 m towards +y, turning to face +x.

@@ -1,0 +1,78 @@
+#pragma once
+// The SSL simulation protocol's simulation control (opt-in, `ssl.simulation_control`,
+// conventionally 127.0.0.1:10300): SimulatorCommand datagrams in, a SimulatorResponse
+// back to the sender. Its teleports enter the match through the tick's requests, drained
+// first in each command phase (the referee and the strategies then see the world as
+// placed), and are listed in the tick's record like the referee's.
+//   teleport_ball: x, y [m] (a coordinate left out keeps the ball's), vx, vy [m/s], roll
+//     (rolling, else sliding); a height (z, vz ≠ 0), teleport_safely or by_force is
+//     answered with an error (…_UNSUPPORTED) and the ball placed on the floor as asked.
+//   teleport_robot: id (team, number), x, y [m], orientation [rad] (left out: kept);
+//     present false takes the robot off the field (its agent stays connected), true puts
+//     it back; velocities ≠ 0 and by_force are answered with errors (robots are placed at
+//     rest; by_force is not teleported).
+//   simulation_speed and config are answered with SIMULATION_SPEED_UNSUPPORTED and
+//   CONFIG_UNSUPPORTED.
+// Only the first peer (or the configured one) may use it; anyone else is refused, counted.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/result.hpp"
+#include "proto/ssl/ssl_simulation_control.pb.h"
+#include "server/runtime/tick_record.hpp"
+#include "server/ssl/udp_sender.hpp"
+#include "server/ssl/vision_packets.hpp"
+
+namespace omni::server::ssl {
+
+inline constexpr UdpAddress kDefaultSimulationControl{0x7f000001u, 10300};
+
+struct SimulationControlOptions {
+  bool enabled = false;
+  UdpAddress listen = kDefaultSimulationControl;
+  std::optional<UdpAddress> controller;  ///< only this peer (else: the first)
+};
+
+struct SimulationControlStats {
+  std::uint64_t commands = 0;       ///< SimulatorCommand messages read from the controller
+  std::uint64_t teleports = 0;      ///< ball and robot placements requested
+  std::uint64_t refused_peers = 0;
+  std::uint64_t malformed = 0;
+  std::uint64_t errors = 0;
+  std::uint64_t responses = 0;
+};
+
+class SimulationControlPort final : public RequestSource {
+ public:
+  /// robots: who each world robot is. Errors: the port cannot be bound.
+  static Result<std::unique_ptr<SimulationControlPort>> open(const SimulationControlOptions& options,
+                                                             std::vector<RobotIdentity> robots);
+  ~SimulationControlPort() override;
+  SimulationControlPort(const SimulationControlPort&) = delete;
+  SimulationControlPort& operator=(const SimulationControlPort&) = delete;
+
+  void drain(const field::World& world, Requests& requests) override;
+
+  const SimulationControlStats& stats() const { return stats_; }
+  std::uint16_t port() const { return port_; }
+  std::optional<UdpAddress> controller() const { return controller_; }
+
+ private:
+  SimulationControlPort(int fd, std::uint16_t port, std::vector<RobotIdentity> robots, std::optional<UdpAddress> controller)
+      : fd_(fd), port_(port), robots_(std::move(robots)), controller_(controller), buffer_(65536, '\0') {}
+  void handle(const proto::ssl::SimulatorCommand& command, const field::World& world, Requests& requests,
+              proto::ssl::SimulatorResponse& response);
+
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+  std::vector<RobotIdentity> robots_;
+  std::optional<UdpAddress> controller_;
+  SimulationControlStats stats_;
+  std::string buffer_;
+};
+
+}  // namespace omni::server::ssl

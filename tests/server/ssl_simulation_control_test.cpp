@@ -1,0 +1,167 @@
+// The SSL simulation protocol's simulation control (issue #14): teleports of the ball and
+// the robots, taking robots off and back, the errors for what omniteam does not do, and the
+// first peer's lock — driven over real UDP into a real world through the tick's requests
+// (the link here is a stand-in that is never exchanged with; the end-to-end match with an
+// external team is in ssl_external_team_test.cpp).
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "server/match/match_setup.hpp"
+#include "server/runtime/agent_link.hpp"
+#include "server/ssl/simulation_control_port.hpp"
+
+namespace omni::server {
+namespace {
+
+class Peer {
+ public:
+  explicit Peer(const char* address = "127.0.0.1") {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    ::inet_pton(AF_INET, address, &a.sin_addr);
+    EXPECT_EQ(::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  }
+  ~Peer() { ::close(fd_); }
+  void send(std::uint16_t port, const proto::ssl::SimulatorCommand& c) const {
+    const std::string bytes = c.SerializeAsString();
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_port = htons(port);
+    (void)::sendto(fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  }
+  std::vector<proto::ssl::SimulatorResponse> replies() const {
+    std::vector<proto::ssl::SimulatorResponse> got;
+    char buffer[65536];
+    for (;;) {
+      const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+      if (n < 0) break;
+      got.emplace_back();
+      EXPECT_TRUE(got.back().ParseFromArray(buffer, static_cast<int>(n)));
+    }
+    return got;
+  }
+
+ private:
+  int fd_ = -1;
+};
+
+class IdleLink final : public AgentLink {
+ public:
+  void exchange(std::span<const proto::ControlTick>, std::span<proto::WheelOutput>, std::span<bool>) override {}
+  void release(int robot) override { released.push_back(robot); }
+  std::vector<int> released;
+};
+
+std::set<std::string> codes(const std::vector<proto::ssl::SimulatorResponse>& replies) {
+  std::set<std::string> c;
+  for (const auto& r : replies) {
+    for (const auto& e : r.errors()) c.insert(e.code());
+  }
+  return c;
+}
+
+TEST(SslSimulationControl, TeleportsGoThroughTheRequestsAndWhatIsNotDoneIsAnError) {
+  MatchRunOptions options;
+  options.match.robots_per_team = 2;
+  field::World world = field::World::create(match_world(options)).value();
+  IdleLink link;
+  Requests requests(world, link);
+  ssl::SimulationControlOptions o;
+  o.enabled = true;
+  o.listen = {0x7f000001u, 0};
+  auto port = ssl::SimulationControlPort::open(o, {{true, 0}, {true, 1}, {false, 0}, {false, 1}}).value();
+  Peer peer;
+  Peer intruder("127.0.0.2");
+
+  proto::ssl::SimulatorCommand c;
+  proto::ssl::TeleportBall& ball = *c.mutable_control()->mutable_teleport_ball();
+  ball.set_x(1.25f);
+  ball.set_y(-0.5f);
+  ball.set_vx(2.0f);
+  ball.set_roll(true);
+  proto::ssl::TeleportRobot& yellow1 = *c.mutable_control()->add_teleport_robot();
+  yellow1.mutable_id()->set_team(proto::ssl::YELLOW);
+  yellow1.mutable_id()->set_id(1);
+  yellow1.set_x(-2.0f);
+  yellow1.set_y(1.0f);
+  yellow1.set_orientation(1.5f);
+  yellow1.set_v_x(1.0f);  // not done: an error, placed at rest
+  proto::ssl::TeleportRobot& blue0 = *c.mutable_control()->add_teleport_robot();
+  blue0.mutable_id()->set_team(proto::ssl::BLUE);
+  blue0.mutable_id()->set_id(0);
+  blue0.set_present(false);
+  proto::ssl::TeleportRobot& nobody = *c.mutable_control()->add_teleport_robot();
+  nobody.mutable_id()->set_team(proto::ssl::BLUE);
+  nobody.mutable_id()->set_id(9);
+  c.mutable_control()->set_simulation_speed(2.0f);
+  peer.send(port->port(), c);
+  port->drain(world, requests);
+
+  EXPECT_NEAR(world.ball().position_field.x, 1.25, 1e-6);
+  EXPECT_NEAR(world.ball().position_field.y, -0.5, 1e-6);
+  EXPECT_NEAR(world.ball().velocity_field.x, 2.0, 1e-6);
+  const field::Pose& y1 = world.robot(3).pose_field;
+  EXPECT_NEAR(y1.x_m, -2.0, 1e-6);
+  EXPECT_NEAR(y1.y_m, 1.0, 1e-6);
+  EXPECT_NEAR(y1.orientation_rad, 1.5, 1e-6);
+  EXPECT_FALSE(world.robot(0).present) << "present: false takes blue 0 off";
+  EXPECT_TRUE(link.released.empty()) << "its agent stays connected";
+  ASSERT_EQ(requests.placements().size(), 3u) << "ball, yellow 1, blue 0: listed in the tick's record";
+  const std::vector<proto::ssl::SimulatorResponse> replies = peer.replies();
+  ASSERT_EQ(replies.size(), 1u);
+  EXPECT_EQ(codes(replies), (std::set<std::string>{"ROBOT_VELOCITY_UNSUPPORTED", "UNKNOWN_ROBOT", "SIMULATION_SPEED_UNSUPPORTED"}));
+
+  // Put back, a coordinate left out is kept; a ball in the air and by_force are errors.
+  proto::ssl::SimulatorCommand back;
+  proto::ssl::TeleportRobot& b0 = *back.mutable_control()->add_teleport_robot();
+  b0.mutable_id()->set_team(proto::ssl::BLUE);
+  b0.mutable_id()->set_id(0);
+  b0.set_present(true);
+  b0.set_x(0.5f);
+  b0.set_y(0.25f);
+  proto::ssl::TeleportBall& high = *back.mutable_control()->mutable_teleport_ball();
+  high.set_z(0.3f);
+  high.set_y(0.75f);
+  proto::ssl::TeleportRobot& pushed = *back.mutable_control()->add_teleport_robot();
+  pushed.mutable_id()->set_team(proto::ssl::YELLOW);
+  pushed.mutable_id()->set_id(0);
+  pushed.set_by_force(true);
+  const field::Pose yellow0_before = world.robot(2).pose_field;
+  requests.clear();
+  peer.send(port->port(), back);
+  port->drain(world, requests);
+  EXPECT_TRUE(world.robot(0).present);
+  EXPECT_NEAR(world.robot(0).pose_field.x_m, 0.5, 1e-6);
+  EXPECT_NEAR(world.ball().position_field.x, 1.25, 1e-6) << "x left out: kept";
+  EXPECT_NEAR(world.ball().position_field.y, 0.75, 1e-6);
+  EXPECT_EQ(world.robot(2).pose_field.x_m, yellow0_before.x_m) << "by_force: not teleported";
+  EXPECT_EQ(codes(peer.replies()), (std::set<std::string>{"BALL_HEIGHT_UNSUPPORTED", "BY_FORCE_UNSUPPORTED"}));
+
+  // Another peer is refused and not answered; garbage is counted.
+  proto::ssl::SimulatorCommand theirs;
+  theirs.mutable_control()->mutable_teleport_ball()->set_x(-3.0f);
+  intruder.send(port->port(), theirs);
+  peer.send(port->port(), theirs);  // the controller's own, to see the intruder's was read first
+  const Peer same_host_other_port;
+  same_host_other_port.send(port->port(), theirs);  // the controller is address and port: refused too
+  port->drain(world, requests);
+  EXPECT_EQ(port->stats().refused_peers, 2u);
+  EXPECT_TRUE(intruder.replies().empty());
+  EXPECT_NEAR(world.ball().position_field.x, -3.0, 1e-6) << "the controller's teleport";
+  EXPECT_EQ(port->stats().commands, 3u);
+}
+
+}  // namespace
+}  // namespace omni::server
