@@ -568,6 +568,16 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
     o.simulation_control.enabled = true;
     o.simulation_control.listen = a.value();
   }
+  o.grsim = {};
+  if (!e.ssl().grsim().empty()) {
+    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().grsim());
+    if (!a || a.value().multicast()) {
+      check.fail({{"ssl"}, {"grsim"}}, a ? e.ssl().grsim() + " is a multicast address; grSim's command port is unicast" : a.error().message);
+      return failed();
+    }
+    o.grsim.enabled = true;
+    o.grsim.listen = a.value();
+  }
   if (!e.ssl().simulation_controller().empty()) {
     Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().simulation_controller());
     if (!a) {
@@ -747,6 +757,7 @@ proto::MatchConfig match_config_of(const MatchRunOptions& o) {
   c.mutable_ssl()->set_blue_controller(o.blue_external.controller ? o.blue_external.controller->text() : "");
   c.mutable_ssl()->set_yellow_controller(o.yellow_external.controller ? o.yellow_external.controller->text() : "");
   c.mutable_ssl()->set_simulation_control(o.simulation_control.enabled ? o.simulation_control.listen.text() : "");
+  c.mutable_ssl()->set_grsim(o.grsim.enabled ? o.grsim.listen.text() : "");
   c.mutable_ssl()->set_simulation_controller(o.simulation_control.controller ? o.simulation_control.controller->text() : "");
   proto::SslRefereeConfig& referee_out = *c.mutable_ssl()->mutable_referee();
   referee_out.set_mode(ssl::to_string(o.referee_output.mode));

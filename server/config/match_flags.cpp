@@ -130,6 +130,8 @@ void MatchFlags::define(CLI::App& app, Program program) {
   on_given(app.add_option("--simulation-control", simulation_control_,
                           "Take the SSL simulation protocol's teleports on this IPv4 address:port (e.g. 127.0.0.1:10300; off)"),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->set_simulation_control(simulation_control_); });
+  on_given(app.add_option("--grsim", grsim_, "Take grSim's command packets on this IPv4 address:port (e.g. 127.0.0.1:20011; off)"),
+           [this](proto::MatchConfig& c) { c.mutable_ssl()->set_grsim(grsim_); });
   on_given(app.add_option("--log", log_, "Write the match log here (.omlog), for omniteam replay"),
            [this](proto::MatchConfig& c) { c.set_log(log_); });
 }

@@ -14,6 +14,7 @@
 #include "server/link/agent_hub.hpp"
 #include "server/match/match.hpp"
 #include "server/ssl/external_team.hpp"
+#include "server/ssl/grsim_port.hpp"
 #include "server/ssl/referee_publisher.hpp"
 #include "server/ssl/simulation_control_port.hpp"
 #include "server/ssl/vision_options.hpp"
@@ -54,6 +55,7 @@ struct MatchRunOptions {
   ssl::ExternalTeamOptions blue_external{ssl::kDefaultBlueControl, std::nullopt};
   ssl::ExternalTeamOptions yellow_external{ssl::kDefaultYellowControl, std::nullopt};
   ssl::SimulationControlOptions simulation_control;  ///< teleports from outside (off)
+  ssl::GrSimOptions grsim;                           ///< grSim's command port (off)
 };
 
 /// A parsed --fault.

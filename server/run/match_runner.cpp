@@ -378,10 +378,17 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
     for (int i = 0; i < setup.world->robot_count(); ++i) robots.push_back({match.team_of(i) == TeamColor::blue, match.number_of(i)});
     simulation_control = ssl::SimulationControlPort::open(options.simulation_control, std::move(robots));
   }
-  if (!vision || !referee_publisher || !simulation_control) {
+  Result<std::unique_ptr<ssl::GrSimPort>> grsim = std::unique_ptr<ssl::GrSimPort>();
+  if (vision && referee_publisher && simulation_control && options.grsim.enabled) {
+    std::vector<ssl::RobotIdentity> robots;
+    for (int i = 0; i < setup.world->robot_count(); ++i) robots.push_back({match.team_of(i) == TeamColor::blue, match.number_of(i)});
+    grsim = ssl::GrSimPort::open(options.grsim, std::move(robots), externals.blue, externals.yellow);
+  }
+  if (!vision || !referee_publisher || !simulation_control || !grsim) {
     const std::string why = !vision              ? vision.error().message
                             : !referee_publisher ? referee_publisher.error().message
-                                                 : simulation_control.error().message;
+                            : !simulation_control ? simulation_control.error().message
+                                                  : grsim.error().message;
     if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + why);
     return Error{why};
   }
@@ -403,6 +410,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   loop.observe(timeouts);
   if (vision.value()) loop.observe(*vision.value());
   if (simulation_control.value()) loop.take_requests_from(*simulation_control.value());
+  if (grsim.value()) loop.take_requests_from(*grsim.value());
   ExternalFeed external_feed(externals, options.match.robots_per_team);
   if (externals.blue || externals.yellow) loop.observe(external_feed);
   std::unique_ptr<RefereeOutput> referee_output;
@@ -435,6 +443,13 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
                                      {"malformed", st.malformed},
                                      {"errors", st.errors},
                                      {"responses", st.responses}};
+  }
+  if (grsim.value()) {
+    const ssl::GrSimStats& g = grsim.value()->stats();
+    summary["grsim"] = {{"port", grsim.value()->port()},         {"packets", g.packets},
+                        {"robot_commands", g.robot_commands},     {"classic_commands", g.classic_commands},
+                        {"replacements", g.replacements},         {"refused_peers", g.refused_peers},
+                        {"malformed", g.malformed},               {"refused_commands", g.refused_commands}};
   }
   if (externals.blue || externals.yellow) {
     nlohmann::json external;

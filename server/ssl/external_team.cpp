@@ -227,22 +227,59 @@ void ExternalTeam::handle(const proto::ssl::RobotControl& control, const strateg
         next.command.kick_speed_mps = std::max(0.0f, rc.kick_speed());
       }
     }
-    if (rc.has_dribbler_speed()) next.command.dribbler_on = rc.dribbler_speed() > 0.0f;
-    const strategy::Command& c = next.command;
-    if (!finite_all({c.vx_robot_mps, c.vy_robot_mps, c.omega_radps, next.vx_field, next.vy_field, c.kick_speed_mps,
-                     rc.dribbler_speed()}) ||
-        std::hypot(next.global ? next.vx_field : c.vx_robot_mps, next.global ? next.vy_field : c.vy_robot_mps) > kMaxSpeedMps ||
-        std::abs(c.omega_radps) > kMaxAngularRadps || c.kick_speed_mps > kMaxSpeedMps * 2 ||
-        std::abs(rc.dribbler_speed()) > kMaxDribblerRpm) {
+    if (rc.has_dribbler_speed()) {
+      if (!std::isfinite(rc.dribbler_speed()) || std::abs(rc.dribbler_speed()) > kMaxDribblerRpm) {
+        add_error(response, "BAD_VALUE", "robot " + std::to_string(n) + ": dribbler speed not finite or over 1e5 rpm; command ignored");
+        continue;
+      }
+      next.command.dribbler_on = rc.dribbler_speed() > 0.0f;
+    }
+    if (!hold(n, next, snapshot.time_s)) {
       add_error(response, "BAD_VALUE", "robot " + std::to_string(n) +
                                            ": a number is not finite or beyond reason (speed ≤ 10 m/s, ω ≤ 60 rad/s, kick ≤ 20 m/s); "
                                            "command ignored");
       continue;
     }
-    next.until_s = snapshot.time_s + kHoldS;
-    held_[n] = next;
-    ++stats_.robot_commands;
   }
+}
+
+bool ExternalTeam::hold(std::size_t n, Held next, double now_s) {
+  const strategy::Command& c = next.command;
+  if (!finite_all({c.vx_robot_mps, c.vy_robot_mps, c.omega_radps, next.vx_field, next.vy_field, c.kick_speed_mps}) ||
+      std::hypot(next.global ? next.vx_field : c.vx_robot_mps, next.global ? next.vy_field : c.vy_robot_mps) > kMaxSpeedMps ||
+      std::abs(c.omega_radps) > kMaxAngularRadps || c.kick_speed_mps > kMaxSpeedMps * 2) {
+    return false;
+  }
+  next.until_s = now_s + kHoldS;
+  held_[n] = next;
+  ++stats_.robot_commands;
+  return true;
+}
+
+Status ExternalTeam::command_robot(int number, const ExternalCommand& command, double now_s) {
+  if (number < 0 || static_cast<std::size_t>(number) >= held_.size()) {
+    return Error{"robot " + std::to_string(number) + ": the team has robots 0 … " + std::to_string(held_.size() - 1)};
+  }
+  Held next;
+  next.command.vx_robot_mps = command.vx_robot_mps;
+  next.command.vy_robot_mps = command.vy_robot_mps;
+  next.command.omega_radps = command.omega_radps;
+  next.command.kick_speed_mps = command.kick_speed_mps;
+  next.command.dribbler_on = command.dribbler_on;
+  if (!hold(static_cast<std::size_t>(number), next, now_s)) {
+    return Error{"robot " + std::to_string(number) + ": a number is not finite or beyond reason"};
+  }
+  return Status::success();
+}
+
+std::optional<std::array<int, 4>> ExternalTeam::quadrant_wheels(int number) const {
+  const kinematics::Kinematics* k = kinematics_of(number);
+  return k ? protocol_wheels(k->layout()) : std::nullopt;
+}
+
+const kinematics::Kinematics* ExternalTeam::kinematics_of(int number) const {
+  if (number < 0 || static_cast<std::size_t>(number) >= robots_.size() || !robots_[static_cast<std::size_t>(number)]) return nullptr;
+  return &*robots_[static_cast<std::size_t>(number)];
 }
 
 void ExternalTeam::reply(const UdpAddress& to, proto::ssl::RobotControlResponse& response) {

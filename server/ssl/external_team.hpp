@@ -24,6 +24,7 @@
 // Tournament safety: the first peer (address and port) whose RobotControl is read controls
 // the port, or the configured one only; datagrams from anyone else are refused and counted.
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -58,6 +59,15 @@ struct ExternalTeamStats {
   std::uint64_t responses = 0;        ///< RobotControlResponse datagrams sent
 };
 
+/// One robot's command from outside, already in frame R (grSim's packets, for example).
+struct ExternalCommand {
+  double vx_robot_mps = 0;
+  double vy_robot_mps = 0;
+  double omega_radps = 0;
+  double kick_speed_mps = 0;
+  bool dribbler_on = false;
+};
+
 class ExternalTeam final : public strategy::Strategy {
  public:
   /// One entry per robot of the team, by number: its wheel layout (for wheel velocities).
@@ -73,6 +83,15 @@ class ExternalTeam final : public strategy::Strategy {
   /// What the feedback reports, from the world and the team's robots' last answers
   /// (world robot index first_robot + number). Called by the run after each tick.
   void observe(const field::World& world, int first_robot, std::span<const proto::WheelOutput> outputs);
+
+  /// A command from another protocol's port (grSim's), held like a RobotControl's from
+  /// now_s. Errors (the command ignored): no such robot, a number not finite or beyond
+  /// reason.
+  Status command_robot(int number, const ExternalCommand& command, double now_s);
+  /// The team's wheel layout for robot `number` if it has one wheel per quadrant of 4 (the
+  /// wheel indices front_right, back_right, back_left, front_left), for wheel speeds.
+  std::optional<std::array<int, 4>> quadrant_wheels(int number) const;
+  const kinematics::Kinematics* kinematics_of(int number) const;
 
   const ExternalTeamStats& stats() const { return stats_; }
   std::uint16_t port() const { return port_; }
@@ -91,6 +110,8 @@ class ExternalTeam final : public strategy::Strategy {
   void handle(const proto::ssl::RobotControl& control, const strategy::WorldSnapshot& snapshot,
               proto::ssl::RobotControlResponse& response);
   void reply(const UdpAddress& to, proto::ssl::RobotControlResponse& response);
+  // Keeps `next` for robot n until now_s + the hold; false (nothing kept) if beyond reason.
+  bool hold(std::size_t n, Held next, double now_s);
 
   int fd_ = -1;
   std::uint16_t port_ = 0;

@@ -1,10 +1,12 @@
-// A team played by outside software (issue #14): this test is the team's AI. It starts a
-// whole realtime match (omniteam, its server and one agent process per robot) with blue
-// external, watches the SSL-Vision packets, and drives blue 0 through the SSL simulation
-// protocol's robot control, closing the loop on what it sees: a global-velocity go-to, a
-// local-velocity run along the heading, wheel velocities, the errors for what omniteam
-// cannot do, another peer refused, and a motor fault reported in the robot's feedback. All
-// messages are read and written with the tests' own schema (tests/server/ssl_wire/).
+// Teams played by outside software (issue #14): this test is both teams' AI. It starts a
+// whole realtime match (omniteam, its server and one agent process per robot) with both
+// teams external, watches the SSL-Vision packets, drives blue 0 through the SSL simulation
+// protocol's robot control, closing the loop on what it sees (a global-velocity go-to, a
+// local-velocity run along the heading, wheel velocities), and yellow 0 through grSim's
+// packets; it teleports the ball through the simulation control, gets the error codes for
+// what omniteam cannot do, sees another peer refused, and hears of a motor fault in blue
+// 0's feedback. All messages are read and written with the tests' own schema
+// (tests/server/ssl_wire/).
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -29,6 +31,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/server/ssl_wire/grsim_wire.pb.h"
 #include "tests/server/ssl_wire/simulation_wire.pb.h"
 #include "tests/server/ssl_wire/vision_wire.pb.h"
 
@@ -110,15 +113,19 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
   ASSERT_TRUE(vision.bound() && client.bound());
   const std::uint16_t control_port = free_udp_port();
   const std::uint16_t simulation_port = free_udp_port();
+  const std::uint16_t grsim_port = free_udp_port();
+  const std::uint16_t yellow_port = free_udp_port();
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("omni_external_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string summary_path = (dir / "summary.json").string();
   const double fault_s = 5.0;
-  std::vector<std::string> args = {OMNITEAM, "match", "--robots-per-team", "1", "--blue", "external", "--yellow", "idle",
+  std::vector<std::string> args = {OMNITEAM, "match", "--robots-per-team", "1", "--blue", "external", "--yellow", "external",
                                    "--clock", "realtime", "--duration-s", "13", "--quiet", "--summary-json", summary_path,
                                    "--vision", "unicast", "--vision-address", "127.0.0.1:" + std::to_string(vision.port()),
                                    "--blue-control", "127.0.0.1:" + std::to_string(control_port),
                                    "--simulation-control", "127.0.0.1:" + std::to_string(simulation_port),
+                                   "--grsim", "127.0.0.1:" + std::to_string(grsim_port),
+                                   "--yellow-control", "127.0.0.1:" + std::to_string(yellow_port),
                                    "--fault", "blue:0:motor1:open@5s"};
   const pid_t match = ::fork();
   ASSERT_GE(match, 0);
@@ -134,6 +141,7 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
   // What the test sees: blue 0's pose and the ball from vision, sim time from the frames'
   // capture times.
   Pose seen;
+  Pose yellow_seen;
   double ball_x = 0, ball_y = 0;
   std::optional<double> first_capture;
   const auto look = [&] {
@@ -145,6 +153,9 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
       if (w.detection().balls_size() > 0) {
         ball_x = w.detection().balls(0).x() / 1000;
         ball_y = w.detection().balls(0).y() / 1000;
+      }
+      for (const ssl_wire::Robot& r : w.detection().robots_yellow()) {
+        if (r.robot_id() == 0) yellow_seen = {r.x() / 1000, r.y() / 1000, r.orientation(), w.detection().t_capture() - *first_capture};
       }
       for (const ssl_wire::Robot& r : w.detection().robots_blue()) {
         if (r.robot_id() == 0) seen = {r.x() / 1000, r.y() / 1000, r.orientation(), w.detection().t_capture() - *first_capture};
@@ -206,6 +217,24 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
 
   // A go-to on global velocities, closed on vision: 0.8 m into the field (blue 0 starts as
   // the keeper, at its goal) and 0.6 m towards +y, turning to face +x.
+  // Meanwhile yellow is played through grSim's packets: yellow 0 forward at 0.5 m/s.
+  Socket grsim_client;
+  const auto grsim_forward = [&](float speed) {
+    ssl_wire::GrPacketCurrent p;
+    p.mutable_commands()->set_timestamp(0);
+    p.mutable_commands()->set_isteamyellow(true);
+    ssl_wire::GrCommandCurrent& c = *p.mutable_commands()->add_robot_commands();
+    c.set_id(0);
+    c.set_kickspeedx(0);
+    c.set_kickspeedz(0);
+    c.set_veltangent(speed);
+    c.set_velnormal(0);
+    c.set_velangular(0);
+    c.set_spinner(false);
+    c.set_wheelsspeed(false);
+    grsim_client.send_to(grsim_port, p.SerializeAsString());
+  };
+  const Pose yellow_before = yellow_seen;
   const Pose start = seen;
   const double tx = start.x_m + 0.8;
   const double ty = start.y_m + 0.6;
@@ -214,10 +243,16 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
     const double ey = ty - seen.y_m;
     const double d = std::hypot(ex, ey);
     const double speed = std::min(1.0, 2.5 * d);
+    grsim_forward(seen.t_s < 2.5 ? 0.5f : 0.0f);
     const double turn = std::clamp(-3.0 * std::remainder(seen.orientation_rad, 2 * M_PI), -3.0, 3.0);
     client.send_to(control_port, d > 1e-6 ? global_velocity(speed * ex / d, speed * ey / d, turn) : global_velocity(0, 0, turn));
   });
   EXPECT_LT(std::abs(std::remainder(seen.orientation_rad, 2 * M_PI)), 0.1) << "it did not turn to face +x";
+  const double ydx = yellow_seen.x_m - yellow_before.x_m;
+  const double ydy = yellow_seen.y_m - yellow_before.y_m;
+  EXPECT_GT(std::hypot(ydx, ydy), 0.4) << "yellow 0 did not drive on grSim's command";
+  EXPECT_LT(std::abs(std::remainder(std::atan2(ydy, ydx) - yellow_before.orientation_rad, 2 * M_PI)), 0.35)
+      << "yellow 0 did not drive along its heading";
   EXPECT_LT(std::hypot(tx - seen.x_m, ty - seen.y_m), 0.1) << "blue 0 at (" << seen.x_m << ", " << seen.y_m << "), target ("
                                                            << tx << ", " << ty << ")";
 
@@ -299,6 +334,8 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
   EXPECT_EQ(blue["controller"].get<std::string>(), "127.0.0.1:" + std::to_string(client.port()));
   EXPECT_GT(blue["robot_commands"].get<int>(), 200);
   EXPECT_GE(blue["errors"].get<int>(), 2);
+  EXPECT_GT(summary["grsim"]["robot_commands"].get<int>(), 50);
+  EXPECT_EQ(summary["simulation_control"]["teleports"].get<int>(), 1);
   std::filesystem::remove_all(dir);
 }
 
