@@ -652,6 +652,27 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
   o.match.referee.free_kick_timeout_s = r.free_kick_timeout_s();
   o.match.referee.no_progress_s = r.no_progress_s();
   o.match.referee.restart_pause_s = r.restart_pause_s();
+  if (r.source() != "builtin" && r.source() != "external") {
+    check.fail({{"referee"}, {"source"}}, "'" + r.source() + "' is not builtin or external");
+    return failed();
+  }
+  o.match.referee.external = r.source() == "external";
+  if (o.match.referee.external && o.clock.waits_for_answers()) {
+    check.fail({{"referee"}, {"source"}}, "external: a game controller keeps the wall clock's pace, so the match needs clock.clock realtime");
+    return failed();
+  }
+  if (o.match.referee.external && o.referee_output.mode != ssl::OutputMode::off) {
+    check.fail({{"ssl"}, {"referee"}, {"mode"}}, "the referee's messages are the outside game controller's: no referee output with referee.source external");
+    return failed();
+  }
+  {
+    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().referee_input());
+    if (!a) {
+      check.fail({{"ssl"}, {"referee_input"}}, a.error().message);
+      return failed();
+    }
+    o.referee_input.listen = a.value();
+  }
   o.match.monitor.unresponsive_s = m.unresponsive_s();
   o.match.monitor.slip_hold_s = m.slip_hold_s();
   o.match.monitor.stuck_s = m.stuck_s();
@@ -777,6 +798,8 @@ proto::MatchConfig match_config_of(const MatchRunOptions& o) {
   r.set_free_kick_timeout_s(o.match.referee.free_kick_timeout_s);
   r.set_no_progress_s(o.match.referee.no_progress_s);
   r.set_restart_pause_s(o.match.referee.restart_pause_s);
+  r.set_source(o.match.referee.external ? "external" : "builtin");
+  c.mutable_ssl()->set_referee_input(o.referee_input.listen.text());
   proto::MonitorConfig& m = *c.mutable_monitor();
   m.set_unresponsive_s(o.match.monitor.unresponsive_s);
   m.set_slip_hold_s(o.match.monitor.slip_hold_s);

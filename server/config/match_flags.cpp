@@ -27,6 +27,7 @@ void MatchFlags::define(CLI::App& app, Program program) {
   register_timeout_s_ = d.clock().register_timeout_s();
   vision_mode_ = d.ssl().vision().mode();
   referee_mode_ = d.ssl().referee().mode();
+  referee_source_ = d.referee().source();
   vision_cameras_ = static_cast<int>(d.ssl().vision().cameras());
   vision_rate_hz_ = d.ssl().vision().rate_hz();
 
@@ -132,6 +133,12 @@ void MatchFlags::define(CLI::App& app, Program program) {
            [this](proto::MatchConfig& c) { c.mutable_ssl()->set_simulation_control(simulation_control_); });
   on_given(app.add_option("--grsim", grsim_, "Take grSim's command packets on this IPv4 address:port (e.g. 127.0.0.1:20011; off)"),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->set_grsim(grsim_); });
+  on_given(app.add_option("--referee", referee_source_, "builtin (omniteam's referee) or external (an outside game controller's messages; realtime)")
+               ->check(CLI::IsMember({"builtin", "external"}))
+               ->capture_default_str(),
+           [this](proto::MatchConfig& c) { c.mutable_referee()->set_source(referee_source_); });
+  on_given(app.add_option("--referee-input", referee_input_, "With --referee external: read the game controller's messages here (127.0.0.1:10003)"),
+           [this](proto::MatchConfig& c) { c.mutable_ssl()->set_referee_input(referee_input_); });
   on_given(app.add_option("--log", log_, "Write the match log here (.omlog), for omniteam replay"),
            [this](proto::MatchConfig& c) { c.set_log(log_); });
 }

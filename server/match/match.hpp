@@ -53,6 +53,8 @@ class Match final : public Scenario {
   bool finished() const override { return referee_.finished(); }
 
   const Referee& referee() const { return referee_; }
+  /// An outside game controller's call (a match whose referee config is external).
+  void follow_referee(const RefereeCall& call, double now_s) { referee_.follow(call, now_s); }
   const HealthMonitor& monitor() const { return monitor_; }
   const std::vector<MatchEvent>& events() const { return events_; }
   TeamColor team_of(int robot) const { return team_[static_cast<std::size_t>(robot)]; }

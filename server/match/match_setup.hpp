@@ -15,6 +15,7 @@
 #include "server/match/match.hpp"
 #include "server/ssl/external_team.hpp"
 #include "server/ssl/grsim_port.hpp"
+#include "server/ssl/referee_input.hpp"
 #include "server/ssl/referee_publisher.hpp"
 #include "server/ssl/simulation_control_port.hpp"
 #include "server/ssl/vision_options.hpp"
@@ -56,6 +57,7 @@ struct MatchRunOptions {
   ssl::ExternalTeamOptions yellow_external{ssl::kDefaultYellowControl, std::nullopt};
   ssl::SimulationControlOptions simulation_control;  ///< teleports from outside (off)
   ssl::GrSimOptions grsim;                           ///< grSim's command port (off)
+  ssl::RefereeInputOptions referee_input;            ///< an outside game controller (match.referee.external)
 };
 
 /// A parsed --fault.

@@ -1,5 +1,6 @@
 #include "server/match/referee.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -81,9 +82,34 @@ void Referee::start_free_kick(const field::World& world, Requests& requests, Tea
   event(world.time_s(), EventKind::free_kick, to_string(team), -1, reason);
 }
 
+void Referee::follow(const RefereeCall& call, double now_s) {
+  if (!config_.external || finished_) return;
+  for (const TeamColor team : {TeamColor::blue, TeamColor::yellow}) {
+    int& goals = team == TeamColor::blue ? blue_goals_ : yellow_goals_;
+    const int called = team == TeamColor::blue ? call.blue_goals : call.yellow_goals;
+    const int target = std::clamp(called, 0, 1000);
+    while (goals < target) {
+      ++goals;
+      event(now_s, EventKind::goal, to_string(team), -1,
+            "called by the game controller; blue " + std::to_string(blue_goals_) + " : " + std::to_string(yellow_goals_) + " yellow");
+    }
+    goals = target;  // a score the game controller corrected downwards is taken as called
+  }
+  if (call.state != state_ || call.kicking != kicking_) state_since_s_ = now_s;
+  state_ = call.state;
+  kicking_ = call.kicking;
+  if (call.finished) {
+    finished_ = true;
+    state_ = strategy::GameState::stopped;
+    event(now_s, EventKind::final_whistle, "", -1,
+          "called by the game controller; blue " + std::to_string(blue_goals_) + " : " + std::to_string(yellow_goals_) + " yellow");
+  }
+}
+
 void Referee::update(const field::World& world, Requests& requests) {
   const double now = world.time_s();
   if (finished_) return;
+  if (config_.external) return;  // the outside game controller decides (follow)
   if (!started_) {
     started_ = true;
     start_kickoff(world, requests, TeamColor::blue);

@@ -25,6 +25,18 @@ struct RefereeConfig {
   double free_kick_timeout_s = 4.0;
   double no_progress_s = 8.0;        ///< ball not moving that long in play: drop it
   double restart_pause_s = 0.5;      ///< stopped before each restart
+  /// Follow an outside game controller (Referee::follow) instead of deciding: no goals,
+  /// restarts, placements or halves of its own.
+  bool external = false;
+};
+
+/// What an outside game controller says, as the match plays it.
+struct RefereeCall {
+  strategy::GameState state = strategy::GameState::stopped;
+  TeamColor kicking = TeamColor::blue;  ///< for kickoff and free_kick
+  int blue_goals = 0;
+  int yellow_goals = 0;
+  bool finished = false;  ///< the game is over (stage POST_GAME)
 };
 
 class Referee {
@@ -47,6 +59,10 @@ class Referee {
   const RefereeConfig& config() const { return config_; }
   int goals(TeamColor team) const { return team == TeamColor::blue ? blue_goals_ : yellow_goals_; }
   bool finished() const { return finished_; }
+  /// With config.external: play as the outside game controller says from now on. A goal
+  /// (a score that went up) and the end are events, as the built-in referee's are.
+  void follow(const RefereeCall& call, double now_s);
+
   /// Events since the last call (moved out).
   std::vector<MatchEvent> take_events();
   const std::vector<MatchEvent>& goals_scored() const { return goal_events_; }

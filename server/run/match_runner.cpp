@@ -326,6 +326,33 @@ class ExternalFeed final : public TickObserver {
   int per_team_;
 };
 
+// Follows an outside game controller: its newest call, drained first in each command phase.
+class RefereeFollower final : public RequestSource {
+ public:
+  RefereeFollower(Match& match, std::unique_ptr<ssl::RefereeInput> input) : match_(match), input_(std::move(input)) {}
+  void drain(const field::World& world, Requests& requests) override {
+    (void)requests;
+    const std::optional<ssl::ExternalCall> call = input_->poll();
+    if (!call) return;
+    using Play = ssl::RefereeSnapshot::Play;
+    RefereeCall c;
+    c.state = call->play == Play::kickoff     ? strategy::GameState::kickoff
+              : call->play == Play::running   ? strategy::GameState::running
+              : call->play == Play::free_kick ? strategy::GameState::free_kick
+                                              : strategy::GameState::stopped;
+    c.kicking = call->blue_kicks ? TeamColor::blue : TeamColor::yellow;
+    c.blue_goals = call->blue_goals;
+    c.yellow_goals = call->yellow_goals;
+    c.finished = call->play == Play::finished;
+    match_.follow_referee(c, world.time_s());
+  }
+  const ssl::RefereeInput& input() const { return *input_; }
+
+ private:
+  Match& match_;
+  std::unique_ptr<ssl::RefereeInput> input_;
+};
+
 nlohmann::json external_summary(const ssl::ExternalTeam& team) {
   const ssl::ExternalTeamStats& s = team.stats();
   return {{"port", team.port()},
@@ -384,11 +411,16 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
     for (int i = 0; i < setup.world->robot_count(); ++i) robots.push_back({match.team_of(i) == TeamColor::blue, match.number_of(i)});
     grsim = ssl::GrSimPort::open(options.grsim, std::move(robots), externals.blue, externals.yellow);
   }
-  if (!vision || !referee_publisher || !simulation_control || !grsim) {
+  Result<std::unique_ptr<ssl::RefereeInput>> referee_input = std::unique_ptr<ssl::RefereeInput>();
+  if (vision && referee_publisher && simulation_control && grsim && options.match.referee.external) {
+    referee_input = ssl::RefereeInput::open(options.referee_input);
+  }
+  if (!vision || !referee_publisher || !simulation_control || !grsim || !referee_input) {
     const std::string why = !vision              ? vision.error().message
                             : !referee_publisher ? referee_publisher.error().message
                             : !simulation_control ? simulation_control.error().message
-                                                  : grsim.error().message;
+                            : !grsim              ? grsim.error().message
+                                                  : referee_input.error().message;
     if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + why);
     return Error{why};
   }
@@ -411,6 +443,11 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   if (vision.value()) loop.observe(*vision.value());
   if (simulation_control.value()) loop.take_requests_from(*simulation_control.value());
   if (grsim.value()) loop.take_requests_from(*grsim.value());
+  std::unique_ptr<RefereeFollower> follower;
+  if (referee_input.value()) {
+    follower = std::make_unique<RefereeFollower>(match, std::move(referee_input).value());
+    loop.take_requests_from(*follower);
+  }
   ExternalFeed external_feed(externals, options.match.robots_per_team);
   if (externals.blue || externals.yellow) loop.observe(external_feed);
   std::unique_ptr<RefereeOutput> referee_output;
@@ -443,6 +480,11 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
                                      {"malformed", st.malformed},
                                      {"errors", st.errors},
                                      {"responses", st.responses}};
+  }
+  if (follower) {
+    const ssl::RefereeInputStats& st = follower->input().stats();
+    summary["referee_input"] = {{"port", follower->input().port()}, {"messages", st.messages},
+                                {"refused_peers", st.refused_peers}, {"malformed", st.malformed}};
   }
   if (grsim.value()) {
     const ssl::GrSimStats& g = grsim.value()->stats();

@@ -32,6 +32,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/server/ssl_wire/grsim_wire.pb.h"
+#include "tests/server/ssl_wire/referee_wire.pb.h"
 #include "tests/server/ssl_wire/simulation_wire.pb.h"
 #include "tests/server/ssl_wire/vision_wire.pb.h"
 
@@ -104,6 +105,153 @@ std::string global_velocity(double vx, double vy, double w) {
     v.set_vel_y(static_cast<float>(vy));
     v.set_vel_angular(static_cast<float>(w));
   });
+}
+
+// Starts `omniteam` with args (stdout to /dev/null); the caller waits for it.
+pid_t start(std::vector<std::string> args) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, 1);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+// Waits up to 40 s for the one process the test started (then terminates it); its exit status.
+int finish(pid_t pid) {
+  int status = 0;
+  const auto deadline = Clock::now() + std::chrono::seconds(40);
+  while (::waitpid(pid, &status, WNOHANG) == 0) {
+    if (Clock::now() > deadline) {
+      ::kill(pid, SIGTERM);
+      ::waitpid(pid, &status, 0);
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// The test is the game controller: FORCE_START lets play run, STOP (with a score) stops
+// every robot, another peer's FORCE_START is refused, POST_GAME ends the match.
+TEST(SslExternalReferee, AGameControllersStopStopsPlayAndItsScoreAndEndAreTheMatchs) {
+  Socket vision;
+  Socket controller;
+  Socket intruder("127.0.0.2");
+  const std::uint16_t input_port = free_udp_port();
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("omni_gc_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string summary_path = (dir / "summary.json").string();
+  const pid_t match = start({OMNITEAM, "match", "--robots-per-team", "2", "--blue", "basic", "--yellow", "basic", "--clock",
+                             "realtime", "--duration-s", "10", "--quiet", "--summary-json", summary_path, "--vision", "unicast",
+                             "--vision-address", "127.0.0.1:" + std::to_string(vision.port()), "--referee", "external",
+                             "--referee-input", "127.0.0.1:" + std::to_string(input_port)});
+  ASSERT_GT(match, 0);
+  // Vision: every robot's position per frame, and the sim time.
+  std::optional<double> first_capture;
+  double now_s = -1;
+  std::vector<std::pair<double, std::vector<std::pair<double, double>>>> frames;  // (t, robot positions)
+  const auto look = [&] {
+    for (const std::string& bytes : vision.drain()) {
+      ssl_wire::Wrapper w;
+      ASSERT_TRUE(w.ParseFromString(bytes));
+      if (!w.has_detection()) continue;
+      if (!first_capture) first_capture = w.detection().t_capture();
+      now_s = w.detection().t_capture() - *first_capture;
+      std::vector<std::pair<double, double>> robots;
+      for (const auto* team : {&w.detection().robots_blue(), &w.detection().robots_yellow()}) {
+        for (const ssl_wire::Robot& r : *team) robots.emplace_back(r.x() / 1000, r.y() / 1000);
+      }
+      frames.emplace_back(now_s, robots);
+    }
+  };
+  // The fastest robot's speed over the last 0.1 s of frames.
+  const auto fastest = [&] {
+    if (frames.size() < 8) return 0.0;
+    const auto& a = frames[frames.size() - 7];
+    const auto& b = frames.back();
+    double top = 0;
+    for (std::size_t k = 0; k < a.second.size() && k < b.second.size(); ++k) {
+      top = std::max(top, std::hypot(b.second[k].first - a.second[k].first, b.second[k].second - a.second[k].second) /
+                              (b.first - a.first));
+    }
+    return top;
+  };
+  std::uint32_t counter = 0;
+  ssl_wire::RefereeMessage::Command command = ssl_wire::RefereeMessage::STOP;
+  int blue_score = 0;
+  auto stage = ssl_wire::RefereeMessage::NORMAL_FIRST_HALF;
+  const auto message = [&](ssl_wire::RefereeMessage::Command c) {
+    ssl_wire::RefereeMessage m;
+    m.set_packet_timestamp(0);
+    m.set_stage(stage);
+    m.set_command(c);
+    m.set_command_counter(counter);
+    m.set_command_timestamp(0);
+    for (auto* team : {m.mutable_blue(), m.mutable_yellow()}) {
+      team->set_name("");
+      team->set_score(team == m.mutable_blue() ? static_cast<std::uint32_t>(blue_score) : 0);
+      team->set_red_cards(0);
+      team->set_yellow_cards(0);
+      team->set_timeouts(4);
+      team->set_timeout_time(0);
+      team->set_goalkeeper(0);
+    }
+    return m.SerializeAsString();
+  };
+  const auto call = [&](ssl_wire::RefereeMessage::Command c) {
+    command = c;
+    ++counter;
+  };
+  const auto run_until = [&](double sim_s, const std::function<void()>& each) {
+    const auto give_up = Clock::now() + std::chrono::seconds(30);
+    auto next_send = Clock::now();
+    while (now_s < sim_s && Clock::now() < give_up) {
+      look();
+      if (Clock::now() >= next_send) {
+        controller.send_to(input_port, message(command));  // 10 Hz, as a game controller
+        next_send += std::chrono::milliseconds(100);
+      }
+      if (each) each();
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  };
+  call(ssl_wire::RefereeMessage::STOP);
+  run_until(1.0, {});
+  ASSERT_GE(now_s, 1.0) << "no vision from the match";
+  EXPECT_LT(fastest(), 0.05) << "stopped before the game controller starts play";
+  call(ssl_wire::RefereeMessage::FORCE_START);
+  double top_running = 0;
+  run_until(3.0, [&] { top_running = std::max(top_running, fastest()); });
+  EXPECT_GT(top_running, 0.5) << "FORCE_START: the robots play";
+  call(ssl_wire::RefereeMessage::STOP);
+  blue_score = 2;
+  const double stopped_at = now_s;
+  run_until(stopped_at + 1.2, {});
+  EXPECT_LT(fastest(), 0.05) << "STOP: every robot stands within 1.2 s (decelerating at the monitor's limit)";
+  // Another peer's FORCE_START is refused: play stays stopped.
+  run_until(now_s + 0.6, [&] { intruder.send_to(input_port, message(ssl_wire::RefereeMessage::FORCE_START)); });
+  EXPECT_LT(fastest(), 0.05) << "another peer's call was followed";
+  stage = ssl_wire::RefereeMessage::POST_GAME;
+  call(ssl_wire::RefereeMessage::HALT);
+  for (int k = 0; k < 5; ++k) {  // the match ends on it: vision stops, so the wall clock paces these
+    controller.send_to(input_port, message(command));
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(finish(match), 0);
+  std::ifstream in(summary_path);
+  const nlohmann::json summary = nlohmann::json::parse(in);
+  EXPECT_EQ(summary["score"]["blue"].get<int>(), 2) << "the game controller's score";
+  EXPECT_TRUE(summary["finished"].get<bool>()) << "POST_GAME ends the match";
+  EXPECT_LT(summary["sim_time_s"].get<double>(), 9.0);
+  EXPECT_GT(summary["referee_input"]["refused_peers"].get<int>(), 0);
+  EXPECT_GT(summary["referee_input"]["messages"].get<int>(), 20);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFault) {

@@ -211,7 +211,13 @@ TEST(SslReferee, TheConfigurationTurnsItOnAndNamesWhatIsWrong) {
   for (const auto& [text, words] : std::vector<std::pair<std::string, std::string>>{
            {"ssl { referee { mode: \"loud\" } }", "ssl.referee.mode: 'loud' is not off, unicast or multicast"},
            {"ssl { referee { mode: \"unicast\" address: \"224.5.23.1:10003\" } }", "ssl.referee.address: 224.5.23.1:10003 is a multicast"},
-           {"ssl { referee { address: \"10003\" } }", "ssl.referee.address: '10003' is not an IPv4 address"}}) {
+           {"ssl { referee { address: \"10003\" } }", "ssl.referee.address: '10003' is not an IPv4 address"},
+           {"referee { source: \"gc\" }", "referee.source: 'gc' is not builtin or external"},
+           {"referee { source: \"external\" }", "referee.source: external: a game controller keeps the wall clock's pace"},
+           {"referee { source: \"external\" } clock { clock: \"realtime\" } ssl { referee { mode: \"unicast\" } }",
+            "ssl.referee.mode: the referee's messages are the outside game controller's"},
+           {"referee { source: \"external\" } clock { clock: \"realtime\" } ssl { referee_input: \"x\" }",
+            "ssl.referee_input: 'x' is not an IPv4 address"}}) {
     Result<MatchRunOptions> r = match_run_options(parse_match_config(text, "m.txtpb").value());
     ASSERT_FALSE(r.ok()) << text;
     EXPECT_NE(r.error().message.find(words), std::string::npos) << r.error().message;
