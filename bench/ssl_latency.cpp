@@ -1,0 +1,198 @@
+// Latency of an external team (issue #14): from the datagram of a RobotControl command to
+// the first SSL-Vision frame that shows the commanded motion, measured by this program as
+// the team's software: it starts a realtime match (omniteam, server, agent processes) with
+// blue external, and repeatedly lets blue 0 stand, sends one local-velocity command (1 m/s
+// to the left or right in turn, along its goal line; held by re-sending it every 10 ms) and times the first vision frame in which the
+// robot has moved more than the threshold from where it stood. grSim's figure in
+// ANCHORS.md: 34 ms from command to motion.
+//
+//   build/release/bin/ssl_latency --trials 20
+//
+// Prints p50 / p90 / max over the trials. What the figure is made of: a command is taken
+// at the next 60 Hz strategy tick (0 … 16.7 ms), the agent's answer drives the wheels a
+// control tick later, the health monitor's acceleration limit (3 m/s² for a healthy robot)
+// takes 37 ms to move 2 mm, and the next 60 Hz vision frame shows it (0 … 16.7 ms).
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "proto/ssl/ssl_referee.pb.h"
+#include "proto/ssl/ssl_simulation_robot.pb.h"
+#include "proto/ssl/ssl_vision.pb.h"
+#include "tools/child_process.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+int udp_socket(std::uint16_t* port) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  const int big = 4 << 20;
+  (void)::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &big, sizeof big);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  (void)::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t size = sizeof a;
+  (void)::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
+  *port = ntohs(a.sin_port);
+  return fd;
+}
+
+std::string sideways(float speed) {
+  omni::proto::ssl::RobotControl c;
+  omni::proto::ssl::RobotCommand& r = *c.add_robot_commands();
+  r.set_id(0);
+  auto& v = *r.mutable_move_command()->mutable_local_velocity();
+  v.set_forward(0);
+  v.set_left(speed);
+  v.set_angular(0);
+  return c.SerializeAsString();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ssl_latency: external command → first vision frame showing the motion"};
+  int trials = 20;
+  double threshold_mm = 2.0;
+  std::string omniteam = OMNITEAM;
+  app.add_option("--trials", trials)->check(CLI::Range(1, 200));
+  app.add_option("--threshold-mm", threshold_mm, "moved this far from where it stood: the motion is seen")->check(CLI::Range(0.5, 50.0));
+  CLI11_PARSE(app, argc, argv);
+
+  std::uint16_t vision_port = 0, client_port = 0, control_port = 0, referee_port = 0;
+  const int vision = udp_socket(&vision_port);
+  const int referee = udp_socket(&referee_port);  // play stopped by the referee (restarts, half time): trial not counted
+  const int client = udp_socket(&client_port);
+  {
+    const int probe = udp_socket(&control_port);  // a free port for the match to bind
+    ::close(probe);
+  }
+  const double duration_s = 4.0 + trials * 2.4;  // room for trials the referee's stops spoil
+  omni::tools::ChildProcess match({omniteam, "match", "--robots-per-team", "1", "--blue", "external", "--yellow", "idle", "--clock",
+                                   "realtime", "--duration-s", std::to_string(duration_s), "--quiet", "--vision", "unicast",
+                                   "--vision-address", "127.0.0.1:" + std::to_string(vision_port), "--blue-control",
+                                   "127.0.0.1:" + std::to_string(control_port), "--referee-output", "unicast", "--referee-address",
+                                   "127.0.0.1:" + std::to_string(referee_port)},
+                                  "ssl_latency_match");
+  if (!match.started()) {
+    std::fprintf(stderr, "cannot start %s: %s\n", omniteam.c_str(), match.start_error().c_str());
+    return 1;
+  }
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  to.sin_port = htons(control_port);
+  const auto send = [&](const std::string& bytes) {
+    (void)::sendto(client, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+  };
+  struct Seen {
+    double x = 0, y = 0;
+    bool valid = false;
+  } seen;
+  double sim_s = 0;
+  std::optional<double> first_capture;
+  bool stopped = true;          // the referee's latest command stops play
+  bool stopped_in_trial = false;
+  const auto listen_referee = [&] {
+    char buffer[65536];
+    for (;;) {
+      const ssize_t n = ::recv(referee, buffer, sizeof buffer, 0);
+      if (n < 0) break;
+      omni::proto::ssl::Referee m;
+      if (!m.ParseFromArray(buffer, static_cast<int>(n))) continue;
+      stopped = m.command() == omni::proto::ssl::Referee::STOP || m.command() == omni::proto::ssl::Referee::HALT;
+      stopped_in_trial = stopped_in_trial || stopped;
+    }
+  };
+  const auto look = [&] {
+    listen_referee();
+    char buffer[65536];
+    bool fresh = false;
+    for (;;) {
+      const ssize_t n = ::recv(vision, buffer, sizeof buffer, 0);
+      if (n < 0) break;
+      omni::proto::ssl::SSL_WrapperPacket p;
+      if (!p.ParseFromArray(buffer, static_cast<int>(n)) || !p.has_detection()) continue;
+      if (!first_capture) first_capture = p.detection().t_capture();
+      sim_s = p.detection().t_capture() - *first_capture;
+      for (const auto& r : p.detection().robots_blue()) {
+        if (r.robot_id() == 0) seen = {r.x(), r.y(), true};
+      }
+      fresh = true;
+    }
+    return fresh;
+  };
+  // Past the kick-off's pause (the referee stops every robot for 0.5 s first).
+  const auto give_up = Clock::now() + std::chrono::seconds(30);
+  while (sim_s < 1.0 && Clock::now() < give_up) {
+    look();
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  if (sim_s < 1.0) {
+    std::fprintf(stderr, "no vision from the match\n");
+    return 1;
+  }
+  std::vector<double> latencies_ms;
+  int skipped = 0;
+  for (int t = 0; t < trials + skipped && skipped < trials; ++t) {
+    // Stand; trials alternate forward and backward, so the robot stays near its spot.
+    const auto stand_until = Clock::now() + std::chrono::milliseconds(600);
+    while (Clock::now() < stand_until) {
+      send(sideways(0));
+      look();
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    look();
+    const Seen rest = seen;
+    stopped_in_trial = stopped;
+    const auto sent = Clock::now();
+    std::optional<double> latency;
+    auto next_send = sent;
+    while (Clock::now() - sent < std::chrono::milliseconds(400)) {
+      if (Clock::now() >= next_send) {
+        send(sideways(t % 2 == 0 ? 1.0f : -1.0f));
+        next_send += std::chrono::milliseconds(10);
+      }
+      if (look() && std::hypot(seen.x - rest.x, seen.y - rest.y) > threshold_mm) {
+        latency = std::chrono::duration<double, std::milli>(Clock::now() - sent).count();
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    if (stopped_in_trial) {
+      ++skipped;  // the referee stood every robot during the trial
+      continue;
+    }
+    if (latency) latencies_ms.push_back(*latency);
+    if (std::getenv("SSL_LATENCY_TRACE")) std::fprintf(stderr, "trial %d at %.2f s: %.1f ms\n", t, sim_s, latency ? *latency : -1.0);
+  }
+  for (int k = 0; k < 10; ++k) send(sideways(0));
+  match.wait(duration_s + 30);
+  if (latencies_ms.empty()) {
+    std::fprintf(stderr, "no motion seen in any trial\n");
+    return 1;
+  }
+  std::sort(latencies_ms.begin(), latencies_ms.end());
+  const auto at = [&](double q) { return latencies_ms[std::min(latencies_ms.size() - 1, static_cast<std::size_t>(q * static_cast<double>(latencies_ms.size())))]; };
+  std::printf("(%d trials during a referee's stop not counted)\n", skipped);
+  std::printf("command → first vision frame showing motion (> %.1f mm), %zu of %d trials: p50 %.1f ms, p90 %.1f ms, max %.1f ms, min %.1f ms\n",
+              threshold_mm, latencies_ms.size(), trials, at(0.5), at(0.9), latencies_ms.back(), latencies_ms.front());
+  std::printf("(vision every 16.7 ms of sim time; a command is taken at the next 60 Hz strategy tick; grSim: 34 ms)\n");
+  return 0;
+}
