@@ -195,3 +195,84 @@ TEST(SslGrSim, BothNumberingsDriveTheExternalTeamAndReplacementsTeleport) {
 
 }  // namespace
 }  // namespace omni::server
+
+namespace omni::server {
+namespace {
+
+// The robot control port takes hostile input without harm: garbage and oversized lists are
+// counted and not answered, numbers not finite or beyond reason are refused with BAD_VALUE
+// and leave the robot's command as it was, an unknown robot is named.
+TEST(SslExternalTeamInput, HostileRobotControlIsRefusedAndCounted) {
+  MatchRunOptions options;
+  options.match.robots_per_team = 2;
+  const field::RobotSpec robot = match_robot(options, TeamColor::blue, 0);
+  auto team = ssl::ExternalTeam::open({{0x7f000001u, 0}, std::nullopt}, true, {robot.layout, robot.layout}).value();
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  sockaddr_in self{};
+  self.sin_family = AF_INET;
+  self.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&self), sizeof self), 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  to.sin_port = htons(team->port());
+  const auto send = [&](const std::string& bytes) {
+    (void)::sendto(fd, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof to);
+  };
+  const auto replies = [&] {
+    std::vector<proto::ssl::RobotControlResponse> got;
+    char buffer[65536];
+    for (;;) {
+      const ssize_t n = ::recv(fd, buffer, sizeof buffer, MSG_DONTWAIT);
+      if (n < 0) break;
+      got.emplace_back();
+      EXPECT_TRUE(got.back().ParseFromArray(buffer, static_cast<int>(n)));
+    }
+    return got;
+  };
+  const auto tick = [&](double t) {
+    strategy::WorldSnapshot snapshot;
+    snapshot.time_s = t;
+    snapshot.ours.resize(2);
+    std::vector<strategy::Command> commands(2);
+    team->tick(snapshot, commands);
+    return commands;
+  };
+  // A good command first.
+  proto::ssl::RobotControl good;
+  auto& g = *good.add_robot_commands();
+  g.set_id(1);
+  g.mutable_move_command()->mutable_local_velocity()->set_forward(0.5f);
+  send(good.SerializeAsString());
+  EXPECT_NEAR(tick(0.0)[1].vy_robot_mps, 0.5, 1e-6);
+  ASSERT_EQ(replies().size(), 1u);
+  // Garbage, and a list longer than a team.
+  send(std::string("\x0a\xff\xff\xff\xff\x0f", 6));
+  proto::ssl::RobotControl many;
+  for (int k = 0; k < 200; ++k) many.add_robot_commands()->set_id(0);
+  send(many.SerializeAsString());
+  // NaN, absurd speed, an unknown robot.
+  proto::ssl::RobotControl bad;
+  auto& nan = *bad.add_robot_commands();
+  nan.set_id(1);
+  nan.mutable_move_command()->mutable_local_velocity()->set_forward(std::nanf(""));
+  auto& fast = *bad.add_robot_commands();
+  fast.set_id(1);
+  fast.mutable_move_command()->mutable_global_velocity()->set_vel_x(1e6f);
+  auto& who = *bad.add_robot_commands();
+  who.set_id(9);
+  send(bad.SerializeAsString());
+  const std::vector<strategy::Command> after = tick(0.05);
+  EXPECT_NEAR(after[1].vy_robot_mps, 0.5, 1e-6) << "the refused commands left the good one in force";
+  EXPECT_EQ(team->stats().malformed, 2u);
+  const std::vector<proto::ssl::RobotControlResponse> r = replies();
+  ASSERT_EQ(r.size(), 1u) << "garbage is not answered";
+  std::vector<std::string> codes;
+  for (const auto& e : r[0].errors()) codes.push_back(e.code());
+  EXPECT_EQ(codes, (std::vector<std::string>{"BAD_VALUE", "BAD_VALUE", "UNKNOWN_ROBOT"}));
+  EXPECT_EQ(r[0].feedback_size(), 2) << "every robot's feedback";
+  ::close(fd);
+}
+
+}  // namespace
+}  // namespace omni::server
