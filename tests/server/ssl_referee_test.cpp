@@ -5,10 +5,13 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <sched.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -19,6 +22,7 @@
 #include "server/harness/inproc_link.hpp"
 #include "server/match/match_setup.hpp"
 #include "server/run/match_runner.hpp"
+#include "server/ssl/referee_input.hpp"
 #include "server/ssl/referee_publisher.hpp"
 #include "tests/server/ssl_wire/referee_wire.pb.h"
 
@@ -195,6 +199,55 @@ TEST(SslReferee, AMatchsGoalsAndRestartsGoOutInTheVisionFrameTheyHappen) {
   EXPECT_EQ(static_cast<int>(got.back().blue().score()), summary.value()["score"]["blue"].get<int>());
   // 10 Hz in between: no gap longer than 0.1 s of sim time (+ a frame).
   for (std::size_t k = 1; k < got.size(); ++k) EXPECT_LE(sim_s(got[k]) - sim_s(got[k - 1]), 0.1 + 1.0 / 60 + 1e-6);
+}
+
+// The referee's messages by multicast, and an outside game controller followed from its
+// group: only inside a network namespace of the test's own, with multicast enabled on its
+// loopback (never from the machine's namespace). The child exits 0 (sent, heard, read as
+// the calls they are), 1 (failed) or 77 (no namespace here: skipped).
+TEST(SslReferee, MulticastOutAndInInsideANetworkNamespace) {
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    if (::unshare(CLONE_NEWNET) != 0 && ::unshare(CLONE_NEWUSER | CLONE_NEWNET) != 0) ::_exit(77);
+    if (std::system("ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo") != 0) ::_exit(77);
+    auto input = ssl::RefereeInput::open({ssl::kDefaultMulticastReferee, "127.0.0.1"});
+    auto output = ssl::RefereePublisher::create({ssl::OutputMode::multicast, ssl::kDefaultMulticastReferee, "127.0.0.1"}, 0);
+    if (!input.ok() || !output.ok()) ::_exit(1);
+    ssl::RefereeSnapshot s;
+    s.play = Play::stopped;
+    s.upcoming = Play::kickoff;
+    s.blue_kicks = false;
+    output.value()->update(s);
+    s.time_s = 0.5;
+    s.play = Play::kickoff;
+    output.value()->update(s);  // PREPARE_KICKOFF_YELLOW, then NORMAL_START
+    const std::optional<ssl::ExternalCall> call = input.value()->poll();
+    if (!call || call->play != Play::kickoff || call->blue_kicks) ::_exit(1);
+    if (input.value()->stats().messages != 3) ::_exit(1);
+    ::_exit(0);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  if (WEXITSTATUS(status) == 77) GTEST_SKIP() << "no network namespace here (unshare -n needs root or user namespaces)";
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "the multicast Referee messages were not heard as the calls they are";
+}
+
+TEST(SslReferee, AGameControllersCommandsAreTheCallsTheyAre) {
+  using C = proto::ssl::Referee;
+  bool blue = true;
+  EXPECT_EQ(ssl::play_of(C::NORMAL_START, C::PREPARE_KICKOFF_YELLOW, &blue), Play::kickoff);
+  EXPECT_FALSE(blue);
+  EXPECT_EQ(ssl::play_of(C::NORMAL_START, C::PREPARE_KICKOFF_BLUE, &blue), Play::kickoff);
+  EXPECT_TRUE(blue);
+  EXPECT_EQ(ssl::play_of(C::NORMAL_START, C::PREPARE_PENALTY_BLUE, &blue), Play::running) << "no penalties: play on";
+  EXPECT_EQ(ssl::play_of(C::FORCE_START, C::STOP, &blue), Play::running);
+  EXPECT_EQ(ssl::play_of(C::INDIRECT_FREE_YELLOW, C::STOP, &blue), Play::free_kick);
+  EXPECT_FALSE(blue);
+  for (const C::Command c : {C::HALT, C::STOP, C::TIMEOUT_BLUE, C::BALL_PLACEMENT_YELLOW, C::PREPARE_KICKOFF_BLUE}) {
+    EXPECT_EQ(ssl::play_of(c, C::NORMAL_START, &blue), Play::stopped) << c;
+  }
 }
 
 TEST(SslReferee, TheConfigurationTurnsItOnAndNamesWhatIsWrong) {
