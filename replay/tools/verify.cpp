@@ -336,6 +336,15 @@ Result<VerifyReport> verify_log(const std::string& path, const VerifyPlugins& pl
                    "cannot be re-simulated"};
     }
   }
+  // Outside inputs are not in the log yet: a match that took them cannot be re-simulated.
+  const server::MatchRunOptions& o = options.value();
+  const char* outside = o.match.referee.external ? "an outside game controller's calls (referee external)"
+                        : o.simulation_control.enabled ? "the simulation control's teleports"
+                        : o.grsim.enabled            ? "grSim's packets"
+                                                     : nullptr;
+  if (outside != nullptr) {
+    return Error{"'" + path + "': the match took " + outside + ", which are not in the log yet, so it cannot be re-simulated"};
+  }
   Result<server::MatchSetup> setup = server::setup_match(options.value());
   if (!setup) return Error{"'" + path + "': the match cannot be rebuilt: " + setup.error().message};
   field::World& world = *setup.value().world;

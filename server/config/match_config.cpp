@@ -539,7 +539,7 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
   }
   for (const auto& [name, text, out] : {std::tuple{"blue_control", &e.ssl().blue_control(), &o.blue_external.listen},
                                         std::tuple{"yellow_control", &e.ssl().yellow_control(), &o.yellow_external.listen}}) {
-    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(*text);
+    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(*text, true);
     if (!a || a.value().multicast()) {
       check.fail({{"ssl"}, {name}}, a ? *text + " is a multicast address; a robot control port is unicast" : a.error().message);
       return failed();
@@ -559,7 +559,7 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
   }
   o.simulation_control = {};
   if (!e.ssl().simulation_control().empty()) {
-    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().simulation_control());
+    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().simulation_control(), true);
     if (!a || a.value().multicast()) {
       check.fail({{"ssl"}, {"simulation_control"}},
                  a ? e.ssl().simulation_control() + " is a multicast address; the control port is unicast" : a.error().message);
@@ -570,7 +570,7 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
   }
   o.grsim = {};
   if (!e.ssl().grsim().empty()) {
-    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().grsim());
+    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().grsim(), true);
     if (!a || a.value().multicast()) {
       check.fail({{"ssl"}, {"grsim"}}, a ? e.ssl().grsim() + " is a multicast address; grSim's command port is unicast" : a.error().message);
       return failed();
@@ -666,7 +666,7 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
     return failed();
   }
   {
-    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().referee_input());
+    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().referee_input(), true);
     if (!a) {
       check.fail({{"ssl"}, {"referee_input"}}, a.error().message);
       return failed();

@@ -24,7 +24,7 @@ sockaddr_in socket_address(std::uint32_t ipv4, std::uint16_t port) {
 
 }  // namespace
 
-Result<UdpAddress> UdpAddress::parse(std::string_view text) {
+Result<UdpAddress> UdpAddress::parse(std::string_view text, bool listen) {
   const auto fail = [&](const std::string& why) {
     return Error{"'" + std::string(text) + "' is not an IPv4 address and port (a.b.c.d:port): " + why};
   };
@@ -39,7 +39,9 @@ Result<UdpAddress> UdpAddress::parse(std::string_view text) {
   if (ec != std::errc() || end != port_text.data() + port_text.size() || port_text.empty()) {
     return fail("'" + std::string(port_text) + "' is not a port number");
   }
-  if (port < 1 || port > 65535) return fail("port " + std::to_string(port) + " is not 1 … 65535");
+  if (port > 65535 || (port < 1 && !listen)) {
+    return fail("port " + std::to_string(port) + (listen ? " is not 0 … 65535" : " is not 1 … 65535"));
+  }
   return UdpAddress{ntohl(address.s_addr), static_cast<std::uint16_t>(port)};
 }
 

@@ -17,8 +17,9 @@ struct UdpAddress {
   std::uint32_t ipv4 = 0;  ///< host byte order
   std::uint16_t port = 0;
 
-  /// Errors: not "a.b.c.d:port", or a port outside 1 … 65535.
-  static Result<UdpAddress> parse(std::string_view text);
+  /// Errors: not "a.b.c.d:port", or a port outside 1 … 65535 — or 0 … 65535 for an
+  /// address to listen on (`listen`), where 0 is any free port.
+  static Result<UdpAddress> parse(std::string_view text, bool listen = false);
   bool multicast() const { return (ipv4 >> 28) == 0xe; }  ///< 224.0.0.0/4
   bool loopback() const { return (ipv4 >> 24) == 127; }
   std::string text() const;

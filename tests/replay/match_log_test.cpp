@@ -24,6 +24,7 @@
 #include "replay/tools/ssl_log.hpp"
 #include "replay/tools/summary.hpp"
 #include "replay/tools/verify.hpp"
+#include "server/harness/inproc_link.hpp"
 #include "server/harness/rig.hpp"
 #include "server/record/match_log.hpp"
 #include "server/record/match_recorder.hpp"
@@ -681,6 +682,31 @@ TEST(MatchLog, ARobotTheLinkGaveUpOnWhileItStillAnsweredReSimulatesFromTheLog) {
   EXPECT_TRUE(report.value().matches) << report.value().divergence;
   EXPECT_EQ(report.value().frames_checked, recording.value().frame_count);
   std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace omni::replay
+
+namespace omni::replay {
+namespace {
+
+// Outside inputs (issue #14) are not in the log yet: verify says so instead of reporting a
+// divergence it would find.
+TEST(MatchLog, AMatchThatTookOutsideInputsIsNotReSimulatedAndVerifySaysWhy) {
+  server::MatchRunOptions options;
+  options.match.robots_per_team = 1;
+  options.match.referee.half_s = 0.25;
+  options.inproc_agents = true;
+  options.progress_interval_s = 0;
+  options.simulation_control.enabled = true;
+  options.simulation_control.listen = {0x7f000001u, 0};
+  options.log_path = temp_path("teleports.omlog");
+  Result<nlohmann::json> summary = server::run_match(options, server::MatchRunHooks::in_process(server::inproc_agents()));
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  Result<VerifyReport> report = verify_log(options.log_path);
+  ASSERT_FALSE(report.ok());
+  EXPECT_NE(report.error().message.find("the simulation control's teleports"), std::string::npos) << report.error().message;
+  EXPECT_NE(report.error().message.find("cannot be re-simulated"), std::string::npos);
 }
 
 }  // namespace

@@ -369,6 +369,8 @@ TEST(SslVision, BadOptionsAreRefusedSayingWhat) {
   for (const char* bad : {"127.0.0.1", "localhost:10020", "127.0.0.1:0", "127.0.0.1:70000", "127.0.0.1:10020x", "1.2.3:5"}) {
     EXPECT_FALSE(ssl::UdpAddress::parse(bad).ok()) << bad;
   }
+  EXPECT_TRUE(ssl::UdpAddress::parse("127.0.0.1:0", true).ok()) << "an address to listen on may ask for any free port";
+  EXPECT_FALSE(ssl::UdpAddress::parse("127.0.0.1:65536", true).ok());
   Result<ssl::UdpAddress> good = ssl::UdpAddress::parse("224.5.23.2:10006");
   ASSERT_TRUE(good.ok());
   EXPECT_TRUE(good.value().multicast());
