@@ -68,14 +68,10 @@ void VisionPublisher::after_tick(const TickRecord& record, const field::World& w
     // The next instant of the rate's grid (a tick longer than a frame skips frames).
     next_frame_ = static_cast<std::uint64_t>(std::floor((now + kTimeSlackS) * options_.rate_hz)) + 1;
   }
-  while (pending_head_ < pending_.size() && pending_[pending_head_].due_s <= now + kTimeSlackS) {
-    sender_.send(pending_[pending_head_].bytes);
+  while (!pending_.empty() && pending_.front().due_s <= now + kTimeSlackS) {
+    sender_.send(pending_.front().bytes);
     ++stats_.detection_packets;
-    ++pending_head_;
-  }
-  if (pending_head_ == pending_.size()) {
-    pending_.clear();
-    pending_head_ = 0;
+    pending_.pop_front();
   }
 }
 

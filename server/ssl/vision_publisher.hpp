@@ -6,6 +6,7 @@
 // match is the same with vision on or off (the pinned state hashes hold).
 
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <random>
 #include <string>
@@ -51,6 +52,8 @@ class VisionPublisher final : public TickObserver {
   VisionStats stats() const;
   const std::vector<CameraView>& cameras() const { return cameras_; }
   std::uint16_t local_port() const { return sender_.local_port(); }
+  /// Packets captured and not yet sent (their latency has not passed).
+  std::size_t in_flight() const { return pending_.size(); }
 
  private:
   VisionPublisher(const VisionOutputOptions& options, const VisionRealism& realism, std::vector<CameraView> cameras,
@@ -72,8 +75,7 @@ class VisionPublisher final : public TickObserver {
     double due_s;
     std::string bytes;
   };
-  std::vector<Pending> pending_;  // in capture order; due times never decrease
-  std::size_t pending_head_ = 0;
+  std::deque<Pending> pending_;  // in flight, in capture order (due times never decrease): bounded by the latency
   std::uint64_t next_frame_ = 0;  // index on the rate's grid of the next capture
   proto::ssl::SSL_WrapperPacket packet_;  // reused
   VisionStats stats_;

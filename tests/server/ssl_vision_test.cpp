@@ -340,6 +340,9 @@ TEST(SslVision, LatencyDelaysTheSendNotTheCapture) {
     }
   }
   EXPECT_GT(checked, 25);
+  // What is in flight is what the latency holds back, however long vision runs.
+  EXPECT_LE(vision->in_flight(), static_cast<std::size_t>(std::ceil(latency_s * 60)) + 1);
+  EXPECT_GE(vision->in_flight(), 1u);
 }
 
 TEST(SslVision, BadOptionsAreRefusedSayingWhat) {
