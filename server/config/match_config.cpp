@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -537,54 +538,48 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
     check.fail(referee_at + Step{m.substr(0, colon)}, colon == std::string::npos ? m : m.substr(colon + 2));
     return failed();
   }
+  // An address from the configuration: a port to listen on (`listen`: port 0 allowed) or
+  // a peer; unicast_only says why a multicast address is refused (null: it is not).
+  const auto address = [&](const Path& at, const std::string& text, bool listen,
+                           const char* unicast_only) -> std::optional<ssl::UdpAddress> {
+    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(text, listen);
+    if (!a || (unicast_only != nullptr && a.value().multicast())) {
+      check.fail(at, a ? text + " is a multicast address; " + unicast_only : a.error().message);
+      return std::nullopt;
+    }
+    return a.value();
+  };
   for (const auto& [name, text, out] : {std::tuple{"blue_control", &e.ssl().blue_control(), &o.blue_external.listen},
                                         std::tuple{"yellow_control", &e.ssl().yellow_control(), &o.yellow_external.listen}}) {
-    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(*text, true);
-    if (!a || a.value().multicast()) {
-      check.fail({{"ssl"}, {name}}, a ? *text + " is a multicast address; a robot control port is unicast" : a.error().message);
-      return failed();
-    }
-    *out = a.value();
+    const std::optional<ssl::UdpAddress> a = address({{"ssl"}, {name}}, *text, true, "a robot control port is unicast");
+    if (!a) return failed();
+    *out = *a;
   }
   for (const auto& [name, text, out] : {std::tuple{"blue_controller", &e.ssl().blue_controller(), &o.blue_external.controller},
                                         std::tuple{"yellow_controller", &e.ssl().yellow_controller(), &o.yellow_external.controller}}) {
     out->reset();
     if (text->empty()) continue;
-    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(*text);
-    if (!a) {
-      check.fail({{"ssl"}, {name}}, a.error().message);
-      return failed();
-    }
-    *out = a.value();
+    *out = address({{"ssl"}, {name}}, *text, false, nullptr);
+    if (!*out) return failed();
   }
   o.simulation_control = {};
   if (!e.ssl().simulation_control().empty()) {
-    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().simulation_control(), true);
-    if (!a || a.value().multicast()) {
-      check.fail({{"ssl"}, {"simulation_control"}},
-                 a ? e.ssl().simulation_control() + " is a multicast address; the control port is unicast" : a.error().message);
-      return failed();
-    }
+    const std::optional<ssl::UdpAddress> a =
+        address({{"ssl"}, {"simulation_control"}}, e.ssl().simulation_control(), true, "the control port is unicast");
+    if (!a) return failed();
     o.simulation_control.enabled = true;
-    o.simulation_control.listen = a.value();
+    o.simulation_control.listen = *a;
   }
   o.grsim = {};
   if (!e.ssl().grsim().empty()) {
-    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().grsim(), true);
-    if (!a || a.value().multicast()) {
-      check.fail({{"ssl"}, {"grsim"}}, a ? e.ssl().grsim() + " is a multicast address; grSim's command port is unicast" : a.error().message);
-      return failed();
-    }
+    const std::optional<ssl::UdpAddress> a = address({{"ssl"}, {"grsim"}}, e.ssl().grsim(), true, "grSim's command port is unicast");
+    if (!a) return failed();
     o.grsim.enabled = true;
-    o.grsim.listen = a.value();
+    o.grsim.listen = *a;
   }
   if (!e.ssl().simulation_controller().empty()) {
-    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().simulation_controller());
-    if (!a) {
-      check.fail({{"ssl"}, {"simulation_controller"}}, a.error().message);
-      return failed();
-    }
-    o.simulation_control.controller = a.value();
+    o.simulation_control.controller = address({{"ssl"}, {"simulation_controller"}}, e.ssl().simulation_controller(), false, nullptr);
+    if (!o.simulation_control.controller) return failed();
   }
   if (o.vision.rate_hz * field::WorldSpec{}.step_s > 1.0 + 1e-9) {
     check.fail(vision_at + Step{"rate_hz"}, number_text(o.vision.rate_hz) + " Hz is faster than the physics");
@@ -666,12 +661,9 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
     return failed();
   }
   {
-    Result<ssl::UdpAddress> a = ssl::UdpAddress::parse(e.ssl().referee_input(), true);
-    if (!a) {
-      check.fail({{"ssl"}, {"referee_input"}}, a.error().message);
-      return failed();
-    }
-    o.referee_input.listen = a.value();
+    const std::optional<ssl::UdpAddress> a = address({{"ssl"}, {"referee_input"}}, e.ssl().referee_input(), true, nullptr);
+    if (!a) return failed();
+    o.referee_input.listen = *a;
   }
   o.match.monitor.unresponsive_s = m.unresponsive_s();
   o.match.monitor.slip_hold_s = m.slip_hold_s();

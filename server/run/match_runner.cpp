@@ -233,12 +233,8 @@ nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& s
 // Live SSL-Vision output, when asked for: the match's noise and latency, its own stream of
 // the seed, t_capture in Unix time from the moment the match starts.
 Result<std::unique_ptr<ssl::VisionPublisher>> open_vision(const MatchRunOptions& options, const MatchSetup& setup,
-                                                          double vision_period_s, double epoch_s) {
-  if (options.vision.mode == ssl::OutputMode::off) return std::unique_ptr<ssl::VisionPublisher>();
-  std::vector<ssl::VisionPublisher::Robot> robots;
-  for (int i = 0; i < setup.world->robot_count(); ++i) {
-    robots.push_back({setup.match->team_of(i) == TeamColor::blue, setup.match->number_of(i)});
-  }
+                                                          std::vector<ssl::RobotIdentity> robots, double vision_period_s,
+                                                          double epoch_s) {
   ssl::VisionRealism realism;
   realism.noise_m = options.match.vision_noise_m;
   realism.noise_rad = options.match.vision_noise_rad;
@@ -375,6 +371,94 @@ nlohmann::json vision_summary(const MatchRunOptions& options, const ssl::VisionP
           {"send_failures", s.udp.failed}};
 }
 
+// The SSL endpoints a run opens, as its options ask (null: not asked for).
+struct SslEndpoints {
+  std::unique_ptr<ssl::VisionPublisher> vision;
+  std::unique_ptr<ssl::RefereePublisher> referee_publisher;
+  std::unique_ptr<ssl::SimulationControlPort> simulation_control;
+  std::unique_ptr<ssl::GrSimPort> grsim;
+  std::unique_ptr<ssl::RefereeInput> referee_input;
+};
+
+// Errors: the first endpoint that cannot be opened (a port in use, say).
+Result<SslEndpoints> open_ssl(const MatchRunOptions& options, const MatchSetup& setup, const ExternalTeams& externals,
+                              double vision_period_s, double epoch_s) {
+  std::vector<ssl::RobotIdentity> robots;
+  for (int i = 0; i < setup.world->robot_count(); ++i) {
+    robots.push_back({setup.match->team_of(i) == TeamColor::blue, setup.match->number_of(i)});
+  }
+  SslEndpoints e;
+  const auto take = [](auto& slot, auto opened) -> Status {
+    if (!opened) return opened.error();
+    slot = std::move(opened).value();
+    return Status::success();
+  };
+  if (options.vision.mode != ssl::OutputMode::off) {
+    if (Status s = take(e.vision, open_vision(options, setup, robots, vision_period_s, epoch_s)); !s) return s.error();
+  }
+  if (options.referee_output.mode != ssl::OutputMode::off) {
+    if (Status s = take(e.referee_publisher, ssl::RefereePublisher::create(options.referee_output, epoch_s)); !s) return s.error();
+  }
+  if (options.simulation_control.enabled) {
+    if (Status s = take(e.simulation_control, ssl::SimulationControlPort::open(options.simulation_control, robots)); !s) {
+      return s.error();
+    }
+  }
+  if (options.grsim.enabled) {
+    if (Status s = take(e.grsim, ssl::GrSimPort::open(options.grsim, robots, externals.blue, externals.yellow)); !s) {
+      return s.error();
+    }
+  }
+  if (options.match.referee.external) {
+    if (Status s = take(e.referee_input, ssl::RefereeInput::open(options.referee_input)); !s) return s.error();
+  }
+  return e;
+}
+
+// What each SSL endpoint did, in the summary.
+void add_ssl_summary(nlohmann::json& summary, const MatchRunOptions& options, const SslEndpoints& ssl,
+                     const ExternalTeams& externals, const RefereeFollower* follower, const RefereeOutput* referee_output) {
+  if (ssl.vision) summary["vision"] = vision_summary(options, *ssl.vision);
+  if (ssl.simulation_control) {
+    const ssl::SimulationControlPort& port = *ssl.simulation_control;
+    const ssl::SimulationControlStats& st = port.stats();
+    summary["simulation_control"] = {{"port", port.port()},
+                                     {"controller", port.controller() ? port.controller()->text() : ""},
+                                     {"commands", st.commands},
+                                     {"teleports", st.teleports},
+                                     {"refused_peers", st.refused_peers},
+                                     {"malformed", st.malformed},
+                                     {"errors", st.errors},
+                                     {"responses", st.responses}};
+  }
+  if (follower) {
+    const ssl::RefereeInputStats& st = follower->input().stats();
+    summary["referee_input"] = {{"port", follower->input().port()}, {"messages", st.messages},
+                                {"refused_peers", st.refused_peers}, {"malformed", st.malformed}};
+  }
+  if (ssl.grsim) {
+    const ssl::GrSimStats& g = ssl.grsim->stats();
+    summary["grsim"] = {{"port", ssl.grsim->port()},         {"packets", g.packets},
+                        {"robot_commands", g.robot_commands},     {"classic_commands", g.classic_commands},
+                        {"replacements", g.replacements},         {"refused_peers", g.refused_peers},
+                        {"malformed", g.malformed},               {"refused_commands", g.refused_commands}};
+  }
+  if (externals.blue || externals.yellow) {
+    nlohmann::json external;
+    if (externals.blue) external["blue"] = external_summary(*externals.blue);
+    if (externals.yellow) external["yellow"] = external_summary(*externals.yellow);
+    summary["external"] = external;
+  }
+  if (referee_output) {
+    const ssl::RefereePublisher& p = referee_output->publisher();
+    summary["referee_output"] = {{"mode", ssl::to_string(options.referee_output.mode)},
+                                 {"address", options.referee_output.address.text()},
+                                 {"messages", p.messages()},
+                                 {"commands", p.command_counter()},
+                                 {"send_failures", p.udp().failed}};
+  }
+}
+
 }  // namespace
 
 Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunHooks& hooks) {
@@ -394,36 +478,12 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   Recording& recording = recording_result.value();
   // SSL outputs stamp their messages with the Unix time the match's sim time 0 stands for.
   const double epoch_s = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-  Result<std::unique_ptr<ssl::VisionPublisher>> vision = open_vision(options, setup, loop_config.vision_period_s, epoch_s);
-  Result<std::unique_ptr<ssl::RefereePublisher>> referee_publisher = std::unique_ptr<ssl::RefereePublisher>();
-  if (vision && options.referee_output.mode != ssl::OutputMode::off) {
-    referee_publisher = ssl::RefereePublisher::create(options.referee_output, epoch_s);
+  Result<SslEndpoints> ssl_result = open_ssl(options, setup, externals, loop_config.vision_period_s, epoch_s);
+  if (!ssl_result) {
+    if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + ssl_result.error().message);
+    return ssl_result.error();
   }
-  Result<std::unique_ptr<ssl::SimulationControlPort>> simulation_control = std::unique_ptr<ssl::SimulationControlPort>();
-  if (vision && referee_publisher && options.simulation_control.enabled) {
-    std::vector<ssl::RobotIdentity> robots;
-    for (int i = 0; i < setup.world->robot_count(); ++i) robots.push_back({match.team_of(i) == TeamColor::blue, match.number_of(i)});
-    simulation_control = ssl::SimulationControlPort::open(options.simulation_control, std::move(robots));
-  }
-  Result<std::unique_ptr<ssl::GrSimPort>> grsim = std::unique_ptr<ssl::GrSimPort>();
-  if (vision && referee_publisher && simulation_control && options.grsim.enabled) {
-    std::vector<ssl::RobotIdentity> robots;
-    for (int i = 0; i < setup.world->robot_count(); ++i) robots.push_back({match.team_of(i) == TeamColor::blue, match.number_of(i)});
-    grsim = ssl::GrSimPort::open(options.grsim, std::move(robots), externals.blue, externals.yellow);
-  }
-  Result<std::unique_ptr<ssl::RefereeInput>> referee_input = std::unique_ptr<ssl::RefereeInput>();
-  if (vision && referee_publisher && simulation_control && grsim && options.match.referee.external) {
-    referee_input = ssl::RefereeInput::open(options.referee_input);
-  }
-  if (!vision || !referee_publisher || !simulation_control || !grsim || !referee_input) {
-    const std::string why = !vision              ? vision.error().message
-                            : !referee_publisher ? referee_publisher.error().message
-                            : !simulation_control ? simulation_control.error().message
-                            : !grsim              ? grsim.error().message
-                                                  : referee_input.error().message;
-    if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + why);
-    return Error{why};
-  }
+  SslEndpoints& ssl = ssl_result.value();
   Result<Agents> agents_result = connect_agents(options, hooks, setup);
   if (!agents_result) {
     if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + agents_result.error().message);
@@ -440,19 +500,19 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   if (recording.recorder) loop.observe(*recording.recorder);
   MotorTimeoutList timeouts(match);
   loop.observe(timeouts);
-  if (vision.value()) loop.observe(*vision.value());
-  if (simulation_control.value()) loop.take_requests_from(*simulation_control.value());
-  if (grsim.value()) loop.take_requests_from(*grsim.value());
+  if (ssl.vision) loop.observe(*ssl.vision);
+  if (ssl.simulation_control) loop.take_requests_from(*ssl.simulation_control);
+  if (ssl.grsim) loop.take_requests_from(*ssl.grsim);
   std::unique_ptr<RefereeFollower> follower;
-  if (referee_input.value()) {
-    follower = std::make_unique<RefereeFollower>(match, std::move(referee_input).value());
+  if (ssl.referee_input) {
+    follower = std::make_unique<RefereeFollower>(match, std::move(ssl.referee_input));
     loop.take_requests_from(*follower);
   }
   ExternalFeed external_feed(externals, options.match.robots_per_team);
   if (externals.blue || externals.yellow) loop.observe(external_feed);
   std::unique_ptr<RefereeOutput> referee_output;
-  if (referee_publisher.value()) {
-    referee_output = std::make_unique<RefereeOutput>(match, std::move(referee_publisher).value());
+  if (ssl.referee_publisher) {
+    referee_output = std::make_unique<RefereeOutput>(match, std::move(ssl.referee_publisher));
     loop.observe(*referee_output);
   }
 
@@ -468,45 +528,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   }
   if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
   nlohmann::json summary = match_summary(options, setup, loop, hub, timeouts, wall_s, stopped);
-  if (vision.value()) summary["vision"] = vision_summary(options, *vision.value());
-  if (simulation_control.value()) {
-    const ssl::SimulationControlPort& port = *simulation_control.value();
-    const ssl::SimulationControlStats& st = port.stats();
-    summary["simulation_control"] = {{"port", port.port()},
-                                     {"controller", port.controller() ? port.controller()->text() : ""},
-                                     {"commands", st.commands},
-                                     {"teleports", st.teleports},
-                                     {"refused_peers", st.refused_peers},
-                                     {"malformed", st.malformed},
-                                     {"errors", st.errors},
-                                     {"responses", st.responses}};
-  }
-  if (follower) {
-    const ssl::RefereeInputStats& st = follower->input().stats();
-    summary["referee_input"] = {{"port", follower->input().port()}, {"messages", st.messages},
-                                {"refused_peers", st.refused_peers}, {"malformed", st.malformed}};
-  }
-  if (grsim.value()) {
-    const ssl::GrSimStats& g = grsim.value()->stats();
-    summary["grsim"] = {{"port", grsim.value()->port()},         {"packets", g.packets},
-                        {"robot_commands", g.robot_commands},     {"classic_commands", g.classic_commands},
-                        {"replacements", g.replacements},         {"refused_peers", g.refused_peers},
-                        {"malformed", g.malformed},               {"refused_commands", g.refused_commands}};
-  }
-  if (externals.blue || externals.yellow) {
-    nlohmann::json external;
-    if (externals.blue) external["blue"] = external_summary(*externals.blue);
-    if (externals.yellow) external["yellow"] = external_summary(*externals.yellow);
-    summary["external"] = external;
-  }
-  if (referee_output) {
-    const ssl::RefereePublisher& p = referee_output->publisher();
-    summary["referee_output"] = {{"mode", ssl::to_string(options.referee_output.mode)},
-                                 {"address", options.referee_output.address.text()},
-                                 {"messages", p.messages()},
-                                 {"commands", p.command_counter()},
-                                 {"send_failures", p.udp().failed}};
-  }
+  add_ssl_summary(summary, options, ssl, externals, follower.get(), referee_output.get());
   if (recording.recorder) {
     MatchRecorder& recorder = *recording.recorder;
     if (Status s = recorder.finish(stopped ? "stopped" : match.finished() ? "final whistle" : "time limit"); !s) {

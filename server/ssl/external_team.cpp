@@ -1,20 +1,12 @@
 #include "server/ssl/external_team.hpp"
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <numbers>
 
 namespace omni::server::ssl {
 namespace {
 
 constexpr double kHoldS = 0.1;              // a command holds this long (sim time)
-constexpr std::size_t kMaxDatagram = 65536;
 constexpr int kMaxDatagramsPerTick = 256;   // bounded work per vision tick
 constexpr int kMaxCommandsPerMessage = 64;
 constexpr double kMaxSpeedMps = 10.0;       // beyond: refused (the host would stop the team)
@@ -76,38 +68,21 @@ Result<std::unique_ptr<ExternalTeam>> ExternalTeam::open(const ExternalTeamOptio
     }
     kinematics.push_back(k);
   }
-  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-  if (fd < 0) return Error{std::string("cannot make a UDP socket: ") + std::strerror(errno)};
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(options.listen.ipv4);
-  a.sin_port = htons(options.listen.port);
-  if (::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
-    const int e = errno;
-    ::close(fd);
-    return Error{std::string(blue ? "blue" : "yellow") + " robot control port " + options.listen.text() +
-                 ": cannot bind: " + std::strerror(e) + (e == EADDRINUSE ? " (another program, or another match, uses it)" : "")};
-  }
-  socklen_t size = sizeof a;
-  (void)::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
-  return std::unique_ptr<ExternalTeam>(new ExternalTeam(fd, ntohs(a.sin_port), blue, std::move(kinematics), options.controller));
+  Result<UdpListener> listener =
+      UdpListener::open(options.listen, std::string(blue ? "blue" : "yellow") + " robot control port");
+  if (!listener) return listener.error();
+  return std::unique_ptr<ExternalTeam>(
+      new ExternalTeam(std::move(listener).value(), blue, std::move(kinematics), options.controller));
 }
 
-ExternalTeam::ExternalTeam(int fd, std::uint16_t port, bool blue, std::vector<std::optional<kinematics::Kinematics>> robots,
+ExternalTeam::ExternalTeam(UdpListener listener, bool blue, std::vector<std::optional<kinematics::Kinematics>> robots,
                            std::optional<UdpAddress> controller)
-    : fd_(fd),
-      port_(port),
+    : listener_(std::move(listener)),
       blue_(blue),
       robots_(std::move(robots)),
       controller_(controller),
-      fixed_controller_(controller.has_value()),
       held_(robots_.size()),
-      seen_(robots_.size()),
-      buffer_(kMaxDatagram, '\0') {}
-
-ExternalTeam::~ExternalTeam() {
-  if (fd_ >= 0) ::close(fd_);
-}
+      seen_(robots_.size()) {}
 
 void ExternalTeam::observe(const field::World& world, int first_robot, std::span<const proto::WheelOutput> outputs) {
   for (std::size_t n = 0; n < seen_.size(); ++n) {
@@ -129,26 +104,23 @@ void ExternalTeam::tick(const strategy::WorldSnapshot& snapshot, std::span<strat
     seen_[n].omnidirectional = snapshot.ours[n].omnidirectional;
   }
   for (int k = 0; k < kMaxDatagramsPerTick; ++k) {
-    sockaddr_in from{};
-    socklen_t from_size = sizeof from;
-    const ssize_t n = ::recvfrom(fd_, buffer_.data(), buffer_.size(), MSG_TRUNC, reinterpret_cast<sockaddr*>(&from), &from_size);
-    if (n < 0) break;
-    const UdpAddress peer{ntohl(from.sin_addr.s_addr), ntohs(from.sin_port)};
-    if (controller_ && (controller_->ipv4 != peer.ipv4 || controller_->port != peer.port)) {
+    const std::optional<Datagram> d = listener_.receive();
+    if (!d) break;
+    if (!controller_.admits(d->from)) {
       ++stats_.refused_peers;
       continue;
     }
     proto::ssl::RobotControl control;
-    if (static_cast<std::size_t>(n) > buffer_.size() || !control.ParseFromArray(buffer_.data(), static_cast<int>(n)) ||
+    if (d->truncated || !control.ParseFromArray(d->bytes.data(), static_cast<int>(d->bytes.size())) ||
         control.robot_commands_size() > kMaxCommandsPerMessage) {
       ++stats_.malformed;
       continue;
     }
-    if (!controller_) controller_ = peer;  // the first peer with a RobotControl controls the team
+    controller_.claim(d->from);  // the first peer with a RobotControl controls the team
     ++stats_.messages;
     proto::ssl::RobotControlResponse response;
     handle(control, snapshot, response);
-    reply(peer, response);
+    reply(d->from, response);
   }
   // The commands in force, global velocities turned into each robot's frame now.
   for (std::size_t n = 0; n < commands.size() && n < held_.size() && n < snapshot.ours.size(); ++n) {
@@ -296,15 +268,7 @@ void ExternalTeam::reply(const UdpAddress& to, proto::ssl::RobotControlResponse&
     for (const std::string& w : seen_[n].wheels) custom.add_wheel_health(w);
     f.mutable_custom()->PackFrom(custom);
   }
-  const std::string bytes = response.SerializeAsString();
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(to.ipv4);
-  a.sin_port = htons(to.port);
-  if (::sendto(fd_, bytes.data(), bytes.size(), MSG_DONTWAIT | MSG_NOSIGNAL, reinterpret_cast<const sockaddr*>(&a), sizeof a) ==
-      static_cast<ssize_t>(bytes.size())) {
-    ++stats_.responses;
-  }
+  if (listener_.send_to(to, response.SerializeAsString())) ++stats_.responses;
 }
 
 }  // namespace omni::server::ssl

@@ -36,7 +36,7 @@
 #include "kinematics/kinematics.hpp"
 #include "proto/agent_link.pb.h"
 #include "proto/ssl/ssl_simulation_robot.pb.h"
-#include "server/ssl/udp_sender.hpp"
+#include "server/ssl/udp_listener.hpp"
 #include "strategy/strategy.hpp"
 
 namespace omni::server::ssl {
@@ -74,7 +74,6 @@ class ExternalTeam final : public strategy::Strategy {
   /// Errors: the port cannot be bound (already in use: say which).
   static Result<std::unique_ptr<ExternalTeam>> open(const ExternalTeamOptions& options, bool blue,
                                                     const std::vector<kinematics::WheelLayout>& robots);
-  ~ExternalTeam() override;
   ExternalTeam(const ExternalTeam&) = delete;
   ExternalTeam& operator=(const ExternalTeam&) = delete;
 
@@ -94,12 +93,12 @@ class ExternalTeam final : public strategy::Strategy {
   const kinematics::Kinematics* kinematics_of(int number) const;
 
   const ExternalTeamStats& stats() const { return stats_; }
-  std::uint16_t port() const { return port_; }
+  std::uint16_t port() const { return listener_.port(); }
   /// The peer that controls the team, once one does.
-  std::optional<UdpAddress> controller() const { return controller_; }
+  std::optional<UdpAddress> controller() const { return controller_.owner(); }
 
  private:
-  ExternalTeam(int fd, std::uint16_t port, bool blue, std::vector<std::optional<kinematics::Kinematics>> robots,
+  ExternalTeam(UdpListener listener, bool blue, std::vector<std::optional<kinematics::Kinematics>> robots,
                std::optional<UdpAddress> controller);
   struct Held {
     strategy::Command command;
@@ -113,12 +112,10 @@ class ExternalTeam final : public strategy::Strategy {
   // Keeps `next` for robot n until now_s + the hold; false (nothing kept) if beyond reason.
   bool hold(std::size_t n, Held next, double now_s);
 
-  int fd_ = -1;
-  std::uint16_t port_ = 0;
+  UdpListener listener_;
   bool blue_ = true;
   std::vector<std::optional<kinematics::Kinematics>> robots_;  // per number; 4-wheel robots only
-  std::optional<UdpAddress> controller_;
-  bool fixed_controller_ = false;
+  PeerLock controller_;
   std::vector<Held> held_;
   struct Seen {
     bool ball_contact = false;
@@ -129,7 +126,6 @@ class ExternalTeam final : public strategy::Strategy {
   };
   std::vector<Seen> seen_;
   ExternalTeamStats stats_;
-  std::string buffer_;
 };
 
 }  // namespace omni::server::ssl

@@ -1,25 +1,18 @@
 #include "server/ssl/grsim_port.hpp"
 
-#include <arpa/inet.h>
 #include <google/protobuf/unknown_field_set.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <numbers>
 
 #include "proto/ssl/grsim.pb.h"
+#include "server/ssl/teleports.hpp"
 
 namespace omni::server::ssl {
 namespace {
 
 constexpr int kMaxDatagramsPerTick = 256;
 constexpr int kMaxEntriesPerPacket = 64;
-
-bool same(const std::optional<UdpAddress>& a, const UdpAddress& b) { return a && a->ipv4 == b.ipv4 && a->port == b.port; }
 
 // The classic numbering has a float (fixed32) at field 4, the current one an enum (varint).
 bool classic_layout(const std::string& bytes) {
@@ -35,41 +28,19 @@ bool classic_layout(const std::string& bytes) {
 
 Result<std::unique_ptr<GrSimPort>> GrSimPort::open(const GrSimOptions& options, std::vector<RobotIdentity> robots,
                                                    ExternalTeam* blue, ExternalTeam* yellow) {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-  if (fd < 0) return Error{std::string("cannot make a UDP socket: ") + std::strerror(errno)};
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(options.listen.ipv4);
-  a.sin_port = htons(options.listen.port);
-  if (::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
-    const int e = errno;
-    ::close(fd);
-    return Error{"grSim port " + options.listen.text() + ": cannot bind: " + std::strerror(e)};
-  }
-  socklen_t size = sizeof a;
-  (void)::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
-  return std::unique_ptr<GrSimPort>(new GrSimPort(fd, ntohs(a.sin_port), std::move(robots), blue, yellow));
-}
-
-GrSimPort::~GrSimPort() {
-  if (fd_ >= 0) ::close(fd_);
+  Result<UdpListener> listener = UdpListener::open(options.listen, "grSim port");
+  if (!listener) return listener.error();
+  return std::unique_ptr<GrSimPort>(new GrSimPort(std::move(listener).value(), std::move(robots), blue, yellow));
 }
 
 void GrSimPort::drain(const field::World& world, Requests& requests) {
   const field::FieldSpec& f = world.field();
-  const double wall_x = f.length_m / 2 + f.boundary_width_m;
-  const double wall_y = f.width_m / 2 + f.boundary_width_m;
-  const auto on_floor = [&](double x, double y) {
-    return std::isfinite(x) && std::isfinite(y) && std::abs(x) < wall_x && std::abs(y) < wall_y;
-  };
   for (int k = 0; k < kMaxDatagramsPerTick; ++k) {
-    sockaddr_in from{};
-    socklen_t from_size = sizeof from;
-    const ssize_t n = ::recvfrom(fd_, buffer_.data(), buffer_.size(), MSG_TRUNC, reinterpret_cast<sockaddr*>(&from), &from_size);
-    if (n < 0) break;
-    const UdpAddress peer{ntohl(from.sin_addr.s_addr), ntohs(from.sin_port)};
+    const std::optional<Datagram> d = listener_.receive();
+    if (!d) break;
+    const UdpAddress peer = d->from;
     proto::ssl::grSim_Packet packet;
-    if (static_cast<std::size_t>(n) > buffer_.size() || !packet.ParseFromArray(buffer_.data(), static_cast<int>(n)) ||
+    if (d->truncated || !packet.ParseFromArray(d->bytes.data(), static_cast<int>(d->bytes.size())) ||
         packet.commands().robot_commands_size() > kMaxEntriesPerPacket ||
         packet.replacement().robots_size() > kMaxEntriesPerPacket) {
       ++stats_.malformed;
@@ -78,20 +49,20 @@ void GrSimPort::drain(const field::World& world, Requests& requests) {
     ++stats_.packets;
     if (packet.has_commands()) {
       const bool yellow = packet.commands().isteamyellow();
-      std::optional<UdpAddress>& owner = yellow ? yellow_peer_ : blue_peer_;
-      if (owner && !same(owner, peer)) {
+      PeerLock& owner = yellow ? yellow_peer_ : blue_peer_;
+      if (!owner.admits(peer)) {
         ++stats_.refused_peers;
       } else {
-        if (!owner) owner = peer;
+        owner.claim(peer);
         for (const std::string& bytes : packet.commands().robot_commands()) command(bytes, yellow, world.time_s());
       }
     }
     if (packet.has_replacement()) {
-      if (replacement_peer_ && !same(replacement_peer_, peer)) {
+      if (!replacement_peer_.admits(peer)) {
         ++stats_.refused_peers;
         continue;
       }
-      if (!replacement_peer_) replacement_peer_ = peer;
+      replacement_peer_.claim(peer);
       const proto::ssl::grSim_Replacement& r = packet.replacement();
       if (r.has_ball()) {
         const field::BallState now = world.ball();
@@ -99,7 +70,7 @@ void GrSimPort::drain(const field::World& world, Requests& requests) {
         const double y = r.ball().has_pos() ? r.ball().pos().y() : now.position_field.y;
         const double vx = r.ball().vel().x();
         const double vy = r.ball().vel().y();
-        if (on_floor(x, y) && std::isfinite(vx) && std::isfinite(vy) && std::hypot(vx, vy) <= 20) {
+        if (on_floor(f, x, y) && std::isfinite(vx) && std::isfinite(vy) && std::hypot(vx, vy) <= 20) {
           requests.place_ball({x, y}, {vx, vy});
           ++stats_.replacements;
         } else {
@@ -107,12 +78,9 @@ void GrSimPort::drain(const field::World& world, Requests& requests) {
         }
       }
       for (const proto::ssl::grSim_RobotReplacement& rr : r.robots()) {
-        int index = -1;
-        for (std::size_t i = 0; i < robots_.size(); ++i) {
-          if (robots_[i].blue == !rr.yellowteam() && robots_[i].number == static_cast<int>(rr.id())) index = static_cast<int>(i);
-        }
+        const int index = robot_index(robots_, !rr.yellowteam(), rr.id());
         const double orientation = rr.dir() * std::numbers::pi / 180.0;
-        if (index < 0 || index >= world.robot_count() || !on_floor(rr.x(), rr.y()) || !std::isfinite(orientation)) {
+        if (index < 0 || index >= world.robot_count() || !on_floor(f, rr.x(), rr.y()) || !std::isfinite(orientation)) {
           ++stats_.refused_commands;
           continue;
         }

@@ -25,7 +25,7 @@
 #include "core/result.hpp"
 #include "server/runtime/tick_record.hpp"
 #include "server/ssl/external_team.hpp"
-#include "server/ssl/udp_sender.hpp"
+#include "server/ssl/udp_listener.hpp"
 #include "server/ssl/vision_packets.hpp"
 
 namespace omni::server::ssl {
@@ -52,28 +52,25 @@ class GrSimPort final : public RequestSource {
   /// robots: who each world robot is; blue, yellow: the external teams (null: not external).
   static Result<std::unique_ptr<GrSimPort>> open(const GrSimOptions& options, std::vector<RobotIdentity> robots,
                                                  ExternalTeam* blue, ExternalTeam* yellow);
-  ~GrSimPort() override;
   GrSimPort(const GrSimPort&) = delete;
   GrSimPort& operator=(const GrSimPort&) = delete;
 
   void drain(const field::World& world, Requests& requests) override;
 
   const GrSimStats& stats() const { return stats_; }
-  std::uint16_t port() const { return port_; }
+  std::uint16_t port() const { return listener_.port(); }
 
  private:
-  GrSimPort(int fd, std::uint16_t port, std::vector<RobotIdentity> robots, ExternalTeam* blue, ExternalTeam* yellow)
-      : fd_(fd), port_(port), robots_(std::move(robots)), blue_(blue), yellow_(yellow), buffer_(65536, '\0') {}
+  GrSimPort(UdpListener listener, std::vector<RobotIdentity> robots, ExternalTeam* blue, ExternalTeam* yellow)
+      : listener_(std::move(listener)), robots_(std::move(robots)), blue_(blue), yellow_(yellow) {}
   void command(const std::string& bytes, bool yellow, double now_s);
 
-  int fd_ = -1;
-  std::uint16_t port_ = 0;
+  UdpListener listener_;
   std::vector<RobotIdentity> robots_;
   ExternalTeam* blue_ = nullptr;
   ExternalTeam* yellow_ = nullptr;
-  std::optional<UdpAddress> blue_peer_, yellow_peer_, replacement_peer_;
+  PeerLock blue_peer_, yellow_peer_, replacement_peer_;
   GrSimStats stats_;
-  std::string buffer_;
 };
 
 }  // namespace omni::server::ssl

@@ -17,7 +17,7 @@
 #include "core/result.hpp"
 #include "proto/ssl/ssl_referee.pb.h"
 #include "server/ssl/referee_publisher.hpp"
-#include "server/ssl/udp_sender.hpp"
+#include "server/ssl/udp_listener.hpp"
 
 namespace omni::server::ssl {
 
@@ -45,7 +45,6 @@ class RefereeInput {
  public:
   /// Errors: the socket cannot be bound, or the group joined.
   static Result<std::unique_ptr<RefereeInput>> open(const RefereeInputOptions& options);
-  ~RefereeInput();
   RefereeInput(const RefereeInput&) = delete;
   RefereeInput& operator=(const RefereeInput&) = delete;
 
@@ -53,20 +52,18 @@ class RefereeInput {
   std::optional<ExternalCall> poll();
 
   const RefereeInputStats& stats() const { return stats_; }
-  std::uint16_t port() const { return port_; }
+  std::uint16_t port() const { return listener_.port(); }
 
  private:
-  RefereeInput(int fd, std::uint16_t port) : fd_(fd), port_(port), buffer_(65536, '\0') {}
+  explicit RefereeInput(UdpListener listener) : listener_(std::move(listener)) {}
 
-  int fd_ = -1;
-  std::uint16_t port_ = 0;
-  std::optional<UdpAddress> source_;
+  UdpListener listener_;
+  PeerLock source_;
   proto::ssl::Referee::Command previous_ = proto::ssl::Referee::HALT;  // the command before the current one
   proto::ssl::Referee::Command current_ = proto::ssl::Referee::HALT;
   std::uint32_t counter_ = 0;
   bool have_ = false;
   RefereeInputStats stats_;
-  std::string buffer_;
 };
 
 /// The call a command makes, given the command before it (for NORMAL_START).

@@ -24,7 +24,7 @@
 #include "core/result.hpp"
 #include "proto/ssl/ssl_simulation_control.pb.h"
 #include "server/runtime/tick_record.hpp"
-#include "server/ssl/udp_sender.hpp"
+#include "server/ssl/udp_listener.hpp"
 #include "server/ssl/vision_packets.hpp"
 
 namespace omni::server::ssl {
@@ -51,28 +51,25 @@ class SimulationControlPort final : public RequestSource {
   /// robots: who each world robot is. Errors: the port cannot be bound.
   static Result<std::unique_ptr<SimulationControlPort>> open(const SimulationControlOptions& options,
                                                              std::vector<RobotIdentity> robots);
-  ~SimulationControlPort() override;
   SimulationControlPort(const SimulationControlPort&) = delete;
   SimulationControlPort& operator=(const SimulationControlPort&) = delete;
 
   void drain(const field::World& world, Requests& requests) override;
 
   const SimulationControlStats& stats() const { return stats_; }
-  std::uint16_t port() const { return port_; }
-  std::optional<UdpAddress> controller() const { return controller_; }
+  std::uint16_t port() const { return listener_.port(); }
+  std::optional<UdpAddress> controller() const { return controller_.owner(); }
 
  private:
-  SimulationControlPort(int fd, std::uint16_t port, std::vector<RobotIdentity> robots, std::optional<UdpAddress> controller)
-      : fd_(fd), port_(port), robots_(std::move(robots)), controller_(controller), buffer_(65536, '\0') {}
+  SimulationControlPort(UdpListener listener, std::vector<RobotIdentity> robots, std::optional<UdpAddress> controller)
+      : listener_(std::move(listener)), robots_(std::move(robots)), controller_(controller) {}
   void handle(const proto::ssl::SimulatorCommand& command, const field::World& world, Requests& requests,
               proto::ssl::SimulatorResponse& response);
 
-  int fd_ = -1;
-  std::uint16_t port_ = 0;
+  UdpListener listener_;
   std::vector<RobotIdentity> robots_;
-  std::optional<UdpAddress> controller_;
+  PeerLock controller_;
   SimulationControlStats stats_;
-  std::string buffer_;
 };
 
 }  // namespace omni::server::ssl

@@ -23,6 +23,7 @@ struct UdpAddress {
   bool multicast() const { return (ipv4 >> 28) == 0xe; }  ///< 224.0.0.0/4
   bool loopback() const { return (ipv4 >> 24) == 127; }
   std::string text() const;
+  friend bool operator==(const UdpAddress&, const UdpAddress&) = default;
 };
 
 /// What a sender has done.

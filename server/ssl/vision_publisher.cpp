@@ -31,26 +31,22 @@ Result<std::unique_ptr<VisionPublisher>> VisionPublisher::create(const VisionOut
   if (!sender) return Error{"vision output: " + sender.error().message};
   double widest = 0;
   for (int i = 0; i < world.robot_count(); ++i) widest = std::max(widest, world.robot_spec(i).chassis_radius_m);
-  return std::unique_ptr<VisionPublisher>(new VisionPublisher(options, realism, std::move(cameras).value(), std::move(robots),
-                                                              epoch_s, std::move(sender).value(),
+  VisionCapture capture(std::move(cameras).value(), std::move(robots), realism, options.drop_probability, epoch_s);
+  return std::unique_ptr<VisionPublisher>(new VisionPublisher(options, std::move(capture), std::move(sender).value(),
                                                               geometry_packet(world.field(), world.ball_spec().radius_m, widest)));
 }
 
-VisionPublisher::VisionPublisher(const VisionOutputOptions& options, const VisionRealism& realism, std::vector<CameraView> cameras,
-                                 std::vector<Robot> robots, double epoch_s, UdpSender sender,
+VisionPublisher::VisionPublisher(const VisionOutputOptions& options, VisionCapture capture, UdpSender sender,
                                  proto::ssl::SSL_WrapperPacket geometry)
     : options_(options),
-      realism_(realism),
-      cameras_(std::move(cameras)),
-      robots_(std::move(robots)),
-      epoch_s_(epoch_s),
+      capture_(std::move(capture)),
       sender_(std::move(sender)),
-      geometry_bytes_(geometry.SerializeAsString()),
-      rng_(realism.seed * 0x9e3779b97f4a7c15ull + 0x55c1),  // its own stream of the match seed
-      frame_numbers_(cameras_.size(), 0) {}
+      geometry_bytes_(geometry.SerializeAsString()) {}
 
 VisionStats VisionPublisher::stats() const {
   VisionStats s = stats_;
+  s.frames = capture_.frames();
+  s.dropped_detections = capture_.dropped();
   s.udp = sender_.stats();
   return s;
 }
@@ -76,35 +72,12 @@ void VisionPublisher::after_tick(const TickRecord& record, const field::World& w
 }
 
 void VisionPublisher::capture(const field::World& world) {
-  ++stats_.frames;
-  const double now = world.time_s();
-  const auto noisy = [&](double value, double sigma) { return sigma > 0 ? value + sigma * gauss_(rng_) : value; };
-  const auto dropped = [&]() {
-    if (options_.drop_probability <= 0 || uniform_(rng_) >= options_.drop_probability) return false;
-    ++stats_.dropped_detections;
-    return true;
-  };
-  const field::BallState ball = world.ball();
-  for (const CameraView& camera : cameras_) {
+  capture_.capture(world, frames_);
+  const double due_s = world.time_s() + capture_.realism().latency_s;
+  for (proto::ssl::SSL_DetectionFrame& frame : frames_) {
     packet_.Clear();
-    proto::ssl::SSL_DetectionFrame& frame = *packet_.mutable_detection();
-    frame.set_frame_number(frame_numbers_[camera.id]++);
-    frame.set_t_capture(epoch_s_ + now);
-    frame.set_t_sent(epoch_s_ + now + realism_.latency_s);
-    frame.set_camera_id(camera.id);
-    if (camera.sees(ball.position_field) && !dropped()) {
-      add_ball(frame, {noisy(ball.position_field.x, realism_.noise_m), noisy(ball.position_field.y, realism_.noise_m)});
-    }
-    for (int i = 0; i < world.robot_count(); ++i) {
-      const field::RobotState& r = world.robot(i);
-      const field::Vec2 at{r.pose_field.x_m, r.pose_field.y_m};
-      if (!r.present || !camera.sees(at) || dropped()) continue;
-      const Robot& who = robots_[static_cast<std::size_t>(i)];
-      add_robot(frame, {who.blue, static_cast<std::uint32_t>(who.number),
-                        {noisy(at.x, realism_.noise_m), noisy(at.y, realism_.noise_m)},
-                        noisy(r.pose_field.orientation_rad, realism_.noise_rad)});
-    }
-    pending_.push_back({now + realism_.latency_s, packet_.SerializeAsString()});
+    packet_.mutable_detection()->Swap(&frame);
+    pending_.push_back({due_s, packet_.SerializeAsString()});
   }
 }
 

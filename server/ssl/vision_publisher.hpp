@@ -8,7 +8,6 @@
 #include <cstdint>
 #include <deque>
 #include <memory>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -17,17 +16,10 @@
 #include "server/runtime/tick_record.hpp"
 #include "server/ssl/udp_sender.hpp"
 #include "server/ssl/vision_options.hpp"
+#include "server/ssl/vision_capture.hpp"
 #include "server/ssl/vision_packets.hpp"
 
 namespace omni::server::ssl {
-
-/// The vision's realism and identity, from the match.
-struct VisionRealism {
-  double noise_m = 0.0;     ///< Gaussian on every detected position, per camera
-  double noise_rad = 0.0;   ///< on every detected orientation
-  double latency_s = 0.0;   ///< capture → send, sim time (rounded up to the ticks that pass)
-  std::uint64_t seed = 1;   ///< the match's seed; vision draws from its own stream of it
-};
 
 struct VisionStats {
   std::uint64_t frames = 0;               ///< capture instants (each gives one packet per camera)
@@ -50,33 +42,27 @@ class VisionPublisher final : public TickObserver {
   void after_tick(const TickRecord& record, const field::World& world) override;
 
   VisionStats stats() const;
-  const std::vector<CameraView>& cameras() const { return cameras_; }
+  const std::vector<CameraView>& cameras() const { return capture_.cameras(); }
   std::uint16_t local_port() const { return sender_.local_port(); }
   /// Packets captured and not yet sent (their latency has not passed).
   std::size_t in_flight() const { return pending_.size(); }
 
  private:
-  VisionPublisher(const VisionOutputOptions& options, const VisionRealism& realism, std::vector<CameraView> cameras,
-                  std::vector<Robot> robots, double epoch_s, UdpSender sender, proto::ssl::SSL_WrapperPacket geometry);
+  VisionPublisher(const VisionOutputOptions& options, VisionCapture capture, UdpSender sender,
+                  proto::ssl::SSL_WrapperPacket geometry);
   void capture(const field::World& world);
 
   VisionOutputOptions options_;
-  VisionRealism realism_;
-  std::vector<CameraView> cameras_;
-  std::vector<Robot> robots_;
-  double epoch_s_;
+  VisionCapture capture_;
   UdpSender sender_;
   std::string geometry_bytes_;
-  std::mt19937_64 rng_;
-  std::normal_distribution<double> gauss_{0.0, 1.0};
-  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
-  std::vector<std::uint32_t> frame_numbers_;  // per camera
   struct Pending {
     double due_s;
     std::string bytes;
   };
   std::deque<Pending> pending_;  // in flight, in capture order (due times never decrease): bounded by the latency
   std::uint64_t next_frame_ = 0;  // index on the rate's grid of the next capture
+  google::protobuf::RepeatedPtrField<proto::ssl::SSL_DetectionFrame> frames_;  // reused
   proto::ssl::SSL_WrapperPacket packet_;  // reused
   VisionStats stats_;
 };
