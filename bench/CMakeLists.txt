@@ -44,3 +44,8 @@ add_executable(ssl_latency ssl_latency.cpp)
 target_link_libraries(ssl_latency PRIVATE omni::proto omni::process CLI11::CLI11 omni::warnings)
 target_compile_definitions(ssl_latency PRIVATE OMNITEAM="$<TARGET_FILE:omniteam>")
 add_dependencies(ssl_latency omniteam)
+
+add_executable(ssl_sync_bench ssl_sync_bench.cpp)
+target_link_libraries(ssl_sync_bench PRIVATE omni::proto omni::process CLI11::CLI11 omni::warnings)
+target_compile_definitions(ssl_sync_bench PRIVATE OMNITEAM="$<TARGET_FILE:omniteam>")
+add_dependencies(ssl_sync_bench omniteam)

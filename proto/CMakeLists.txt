@@ -1,6 +1,6 @@
 # Protobuf schemas. protoc runs at build time; generated code stays in the build tree.
 # Imports are written from the repository root ("proto/agent_link.proto").
-set(omni_proto_files agent_link.proto match_log.proto match_config.proto ssl/ssl_vision.proto ssl/ssl_referee.proto ssl/ssl_gc_common.proto ssl/ssl_simulation_robot.proto ssl/ssl_simulation_control.proto ssl/grsim.proto)
+set(omni_proto_files agent_link.proto match_log.proto match_config.proto ssl/ssl_vision.proto ssl/ssl_referee.proto ssl/ssl_gc_common.proto ssl/ssl_simulation_robot.proto ssl/ssl_simulation_control.proto ssl/ssl_simulation_synchronous.proto ssl/grsim.proto)
 set(omni_proto_sources)
 set(omni_proto_headers)
 foreach(file ${omni_proto_files})

@@ -22,7 +22,7 @@ omni_include_root(omni_server_link server/link)
 target_link_libraries(omni_server_link PUBLIC omni::server_runtime nlohmann_json::nlohmann_json PRIVATE omni::warnings)
 
 # ssl/: the Small Size League's protocols (live vision and referee messages out); below match/, whose options hold its settings.
-add_library(omni_server_ssl ssl/udp_sender.cpp ssl/udp_listener.cpp ssl/vision_options.cpp ssl/vision_packets.cpp ssl/vision_capture.cpp ssl/vision_publisher.cpp ssl/referee_publisher.cpp ssl/external_team.cpp ssl/simulation_control_port.cpp ssl/grsim_port.cpp ssl/referee_input.cpp)
+add_library(omni_server_ssl ssl/udp_sender.cpp ssl/udp_listener.cpp ssl/vision_options.cpp ssl/vision_packets.cpp ssl/vision_capture.cpp ssl/vision_publisher.cpp ssl/referee_publisher.cpp ssl/external_team.cpp ssl/simulation_control_port.cpp ssl/grsim_port.cpp ssl/referee_input.cpp ssl/synchronous_simulation.cpp)
 add_library(omni::server_ssl ALIAS omni_server_ssl)
 omni_include_root(omni_server_ssl server/ssl)
 target_link_libraries(omni_server_ssl PUBLIC omni::server_runtime omni::kinematics omni::strategy PRIVATE omni::warnings)

@@ -341,6 +341,7 @@ Result<VerifyReport> verify_log(const std::string& path, const VerifyPlugins& pl
   const char* outside = o.match.referee.external ? "an outside game controller's calls (referee external)"
                         : o.simulation_control.enabled ? "the simulation control's teleports"
                         : o.grsim.enabled            ? "grSim's packets"
+                        : o.synchronous.enabled      ? "a synchronous client's steps and commands"
                                                      : nullptr;
   if (outside != nullptr) {
     return Error{"'" + path + "': the match took " + outside + ", which are not in the log yet, so it cannot be re-simulated"};

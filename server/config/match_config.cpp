@@ -581,6 +581,23 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
     o.simulation_control.controller = address({{"ssl"}, {"simulation_controller"}}, e.ssl().simulation_controller(), false, nullptr);
     if (!o.simulation_control.controller) return failed();
   }
+  o.synchronous = {};
+  if (!e.ssl().synchronous().empty()) {
+    const std::optional<ssl::UdpAddress> a =
+        address({{"ssl"}, {"synchronous"}}, e.ssl().synchronous(), true, "the synchronous port is unicast");
+    if (!a) return failed();
+    o.synchronous.enabled = true;
+    o.synchronous.listen = *a;
+  }
+  if (!e.ssl().synchronous_controller().empty()) {
+    o.synchronous.controller = address({{"ssl"}, {"synchronous_controller"}}, e.ssl().synchronous_controller(), false, nullptr);
+    if (!o.synchronous.controller) return failed();
+  }
+  o.synchronous.idle_limit_s = e.ssl().synchronous_idle_s();
+  if (Status s = o.synchronous.check(); !s) {
+    check.fail({{"ssl"}, {"synchronous_idle_s"}}, s.error().message);
+    return failed();
+  }
   if (o.vision.rate_hz * field::WorldSpec{}.step_s > 1.0 + 1e-9) {
     check.fail(vision_at + Step{"rate_hz"}, number_text(o.vision.rate_hz) + " Hz is faster than the physics");
     return failed();
@@ -678,10 +695,27 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
     return failed();
   }
   o.inproc_agents = e.agents() == "inproc";
+  if (o.synchronous.enabled) {
+    // The client steps the match: lockstep, one external team at most, no other outside input.
+    if (!o.clock.waits_for_answers()) {
+      check.fail({{"ssl"}, {"synchronous"}}, "the synchronous client steps the clock, so the match needs clock.clock lockstep");
+      return failed();
+    }
+    if (o.match.blue == kExternalStrategy && o.match.yellow == kExternalStrategy) {
+      check.fail({{"ssl"}, {"synchronous"}}, "a synchronous request commands one team: at most one of blue and yellow may be external");
+      return failed();
+    }
+    if (o.simulation_control.enabled || o.grsim.enabled) {
+      check.fail({{"ssl"}, {o.grsim.enabled ? "grsim" : "simulation_control"}},
+                 "in synchronous mode every outside input comes with the client's requests (so that a match replays): "
+                 "teleport through their simulator_command");
+      return failed();
+    }
+  }
   for (const auto& [team, strategy] : {std::pair{"blue", &o.match.blue}, std::pair{"yellow", &o.match.yellow}}) {
-    if (*strategy == kExternalStrategy && o.clock.waits_for_answers()) {
+    if (*strategy == kExternalStrategy && o.clock.waits_for_answers() && !o.synchronous.enabled) {
       check.fail({{team}, {"strategy"}}, std::string("external: outside software keeps the wall clock's pace, so the match needs "
-                                                     "clock.clock realtime (synchronous mode is not built yet)"));
+                                                     "clock.clock realtime, or ssl.synchronous (the client steps the match)"));
       return failed();
     }
   }
@@ -772,6 +806,9 @@ proto::MatchConfig match_config_of(const MatchRunOptions& o) {
   c.mutable_ssl()->set_simulation_control(o.simulation_control.enabled ? o.simulation_control.listen.text() : "");
   c.mutable_ssl()->set_grsim(o.grsim.enabled ? o.grsim.listen.text() : "");
   c.mutable_ssl()->set_simulation_controller(o.simulation_control.controller ? o.simulation_control.controller->text() : "");
+  c.mutable_ssl()->set_synchronous(o.synchronous.enabled ? o.synchronous.listen.text() : "");
+  c.mutable_ssl()->set_synchronous_controller(o.synchronous.controller ? o.synchronous.controller->text() : "");
+  c.mutable_ssl()->set_synchronous_idle_s(o.synchronous.idle_limit_s);
   proto::SslRefereeConfig& referee_out = *c.mutable_ssl()->mutable_referee();
   referee_out.set_mode(ssl::to_string(o.referee_output.mode));
   referee_out.set_address(o.referee_output.address.text());

@@ -131,6 +131,10 @@ void MatchFlags::define(CLI::App& app, Program program) {
   on_given(app.add_option("--simulation-control", simulation_control_,
                           "Take the SSL simulation protocol's teleports on this IPv4 address:port (e.g. 127.0.0.1:10300; off)"),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->set_simulation_control(simulation_control_); });
+  on_given(app.add_option("--synchronous", synchronous_,
+                          "Let an SSL simulation protocol client step the match: its SimulationSyncRequests on this IPv4 "
+                          "address:port (e.g. 127.0.0.1:10310; off; lockstep)"),
+           [this](proto::MatchConfig& c) { c.mutable_ssl()->set_synchronous(synchronous_); });
   on_given(app.add_option("--grsim", grsim_, "Take grSim's command packets on this IPv4 address:port (e.g. 127.0.0.1:20011; off)"),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->set_grsim(grsim_); });
   on_given(app.add_option("--referee", referee_source_, "builtin (omniteam's referee) or external (an outside game controller's messages; realtime)")

@@ -44,7 +44,7 @@ class MatchFlags {
 
   std::string config_path_;
   int robots_per_team_ = 6;
-  std::string blue_, yellow_, division_, agents_, clock_, log_, vision_mode_, vision_address_, referee_mode_, referee_address_, blue_control_, yellow_control_, simulation_control_, grsim_, referee_source_, referee_input_;
+  std::string blue_, yellow_, division_, agents_, clock_, log_, vision_mode_, vision_address_, referee_mode_, referee_address_, blue_control_, yellow_control_, simulation_control_, synchronous_, grsim_, referee_source_, referee_input_;
   int vision_cameras_ = 1;
   double vision_rate_hz_ = 60, vision_drop_ = 0;
   std::uint64_t seed_ = 1;

@@ -350,6 +350,7 @@ void AgentHub::handle(const sockaddr_in& from, const char* data, std::size_t siz
         std::chrono::duration<float>(std::chrono::steady_clock::now() - sent_at_[tick % sent_at_.size()] - waited).count());
   };
   if (config_.clock.waits_for_answers()) {
+    if (holding_ && tick == current_tick_) return;  // a repeat of the answer already used: keeps the agent alive
     if (outputs_.empty() || !given_up_[r].empty()) {
       ++counters.late;  // between exchanges (while waiting for agents), or no longer waited for
       return;
@@ -560,6 +561,33 @@ void AgentHub::send_ticks(std::span<const std::size_t> robots) {
   }
 }
 
+void AgentHub::keep_alive() {
+  if (!config_.clock.waits_for_answers()) return;
+  // A fifth of the agents' 1 s silence limit: a lost repeat or two is no harm.
+  constexpr auto kEvery = std::chrono::milliseconds(200);
+  holding_ = true;
+  pump(0, current_tick_);  // the repeats' answers that came: taken in, not used
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_sent_ >= kEvery) {
+    // The last tick again, sealed anew (a fresh sequence number): the agents answer it
+    // with the answer they gave, and hear the server.
+    to_send_.clear();
+    for (std::size_t r : waiting_for_) {
+      if (!bound_[r] || !given_up_[r].empty() || send_buffers_[r].size() < proto::link_auth::kTrailerBytes) continue;
+      std::string& datagram = send_buffers_[r];
+      datagram.resize(datagram.size() - proto::link_auth::kTrailerBytes);
+      Session& session = sessions_[r];
+      proto::link_auth::seal(session.key, proto::link_auth::Direction::server_to_agent, session.id, ++session.sent_sequence,
+                             &datagram);
+      ++robot_counters_[r].held;
+      to_send_.push_back(r);
+    }
+    send_ticks(to_send_);
+    last_sent_ = now;
+  }
+  holding_ = false;
+}
+
 void AgentHub::exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
                         std::span<bool> received) {
   const std::uint64_t tick = ticks.empty() ? 0 : ticks[0].tick();
@@ -584,6 +612,7 @@ void AgentHub::exchange(std::span<const proto::ControlTick> ticks, std::span<pro
 
   // Send tick k to every bound agent, in batches.
   sent_at_[tick % sent_at_.size()] = std::chrono::steady_clock::now();
+  last_sent_ = sent_at_[tick % sent_at_.size()];
   waiting_for_.clear();
   for (std::size_t r = 0; r < robots_.size() && r < ticks.size(); ++r) {
     if (!bound_[r] || !given_up_[r].empty()) continue;

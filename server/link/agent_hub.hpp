@@ -84,6 +84,7 @@ struct RobotLinkCounters {
   std::uint64_t stale = 0;      ///< realtime: older than an answer already used; or from the future
   std::uint64_t malformed = 0;  ///< authentic, but not a valid answer
   std::uint64_t replayed = 0;   ///< authentic, but its sequence number is not newer than the last
+  std::uint64_t held = 0;       ///< lockstep held from outside: the last tick sent again to keep the agent alive
 };
 
 /// Counters of datagrams that belong to no robot.
@@ -117,6 +118,7 @@ class AgentHub final : public AgentLink {
     (void)tick;
     return given_up_;
   }
+  void keep_alive() override;
   /// Tells every registered agent the match is over (a few times: UDP may drop one).
   void send_match_over(const std::string& reason);
   /// Round-trip times [s] from sending a tick to taking in its answer, if recorded.
@@ -187,6 +189,8 @@ class AgentHub final : public AgentLink {
   std::vector<float> latencies_s_;
   std::chrono::system_clock::time_point arrival_{};  // the datagram being handled: the kernel's arrival stamp
   std::size_t answered_this_tick_ = 0;
+  bool holding_ = false;  // in keep_alive: answers to the last tick are the agents' repeats
+  std::chrono::steady_clock::time_point last_sent_{};  // the last tick datagrams (or keep-alive) went out
   // Lockstep rules for agents that do not keep up (per robot).
   std::vector<std::uint64_t> consecutive_missed_;
   std::vector<double> fastest_answer_s_;  // this window, the fastest answer taken in

@@ -13,6 +13,7 @@ nlohmann::json robot_link_report(const RobotLinkCounters& c) {
           {"stale", c.stale},
           {"malformed", c.malformed},
           {"replayed", c.replayed},
+          {"held", c.held},
           {"authentic", c.authentic},
           {"sequence_high", c.sequence_high},
           {"sent", c.sent},

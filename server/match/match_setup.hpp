@@ -18,6 +18,7 @@
 #include "server/ssl/referee_input.hpp"
 #include "server/ssl/referee_publisher.hpp"
 #include "server/ssl/simulation_control_port.hpp"
+#include "server/ssl/synchronous_simulation.hpp"
 #include "server/ssl/vision_options.hpp"
 
 namespace omni::server {
@@ -58,6 +59,7 @@ struct MatchRunOptions {
   ssl::SimulationControlOptions simulation_control;  ///< teleports from outside (off)
   ssl::GrSimOptions grsim;                           ///< grSim's command port (off)
   ssl::RefereeInputOptions referee_input;            ///< an outside game controller (match.referee.external)
+  ssl::SynchronousOptions synchronous;               ///< the client steps the match (off)
 };
 
 /// A parsed --fault.

@@ -230,17 +230,23 @@ nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& s
   return summary;
 }
 
-// Live SSL-Vision output, when asked for: the match's noise and latency, its own stream of
-// the seed, t_capture in Unix time from the moment the match starts.
-Result<std::unique_ptr<ssl::VisionPublisher>> open_vision(const MatchRunOptions& options, const MatchSetup& setup,
-                                                          std::vector<ssl::RobotIdentity> robots, double vision_period_s,
-                                                          double epoch_s) {
+// The match's vision realism, for the SSL outputs.
+ssl::VisionRealism vision_realism(const MatchRunOptions& options, double vision_period_s) {
   ssl::VisionRealism realism;
   realism.noise_m = options.match.vision_noise_m;
   realism.noise_rad = options.match.vision_noise_rad;
   realism.latency_s = options.match.vision_latency_frames * vision_period_s;
   realism.seed = options.match.seed;
-  return ssl::VisionPublisher::create(options.vision, realism, *setup.world, std::move(robots), epoch_s);
+  return realism;
+}
+
+// Live SSL-Vision output, when asked for: the match's noise and latency, its own stream of
+// the seed, t_capture in Unix time from the moment the match starts.
+Result<std::unique_ptr<ssl::VisionPublisher>> open_vision(const MatchRunOptions& options, const MatchSetup& setup,
+                                                          std::vector<ssl::RobotIdentity> robots, double vision_period_s,
+                                                          double epoch_s) {
+  return ssl::VisionPublisher::create(options.vision, vision_realism(options, vision_period_s), *setup.world, std::move(robots),
+                                      epoch_s);
 }
 
 // The referee's state, as Referee messages, read at each vision tick right after the
@@ -299,6 +305,12 @@ struct ExternalTeams {
       std::vector<kinematics::WheelLayout> layouts;
       for (int n = 0; n < options.match.robots_per_team; ++n) layouts.push_back(match_robot(options, team, n).layout);
       const bool is_blue = team == TeamColor::blue;
+      if (options.synchronous.enabled) {
+        // Commanded through the synchronous simulation's requests: no port of its own.
+        std::unique_ptr<ssl::ExternalTeam> made = ssl::ExternalTeam::synchronous(is_blue, layouts);
+        (is_blue ? blue : yellow) = made.get();
+        return std::unique_ptr<strategy::Strategy>(std::move(made));
+      }
       Result<std::unique_ptr<ssl::ExternalTeam>> opened =
           ssl::ExternalTeam::open(is_blue ? options.blue_external : options.yellow_external, is_blue, layouts);
       if (!opened) return opened.error();
@@ -378,6 +390,7 @@ struct SslEndpoints {
   std::unique_ptr<ssl::SimulationControlPort> simulation_control;
   std::unique_ptr<ssl::GrSimPort> grsim;
   std::unique_ptr<ssl::RefereeInput> referee_input;
+  std::unique_ptr<ssl::SynchronousSimulation> synchronous;
 };
 
 // Errors: the first endpoint that cannot be opened (a port in use, say).
@@ -411,6 +424,19 @@ Result<SslEndpoints> open_ssl(const MatchRunOptions& options, const MatchSetup& 
   }
   if (options.match.referee.external) {
     if (Status s = take(e.referee_input, ssl::RefereeInput::open(options.referee_input)); !s) return s.error();
+  }
+  if (options.synchronous.enabled) {
+    // The responses' detections: the match's vision (cameras, noise, drops), stamped in sim
+    // time (t_capture from 0), so that the same requests get the same bytes back.
+    Result<std::vector<ssl::CameraView>> cameras =
+        ssl::camera_layout(setup.world->field(), options.vision.cameras, options.vision.camera_overlap_m);
+    if (!cameras) return Error{"synchronous simulation: " + cameras.error().message};
+    ssl::VisionCapture capture(std::move(cameras).value(), robots, vision_realism(options, vision_period_s),
+                               options.vision.drop_probability, 0.0);
+    ssl::ExternalTeam* team = externals.blue != nullptr ? externals.blue : externals.yellow;
+    if (Status s = take(e.synchronous, ssl::SynchronousSimulation::open(options.synchronous, robots, std::move(capture), team)); !s) {
+      return s.error();
+    }
   }
   return e;
 }
@@ -448,6 +474,21 @@ void add_ssl_summary(nlohmann::json& summary, const MatchRunOptions& options, co
     if (externals.blue) external["blue"] = external_summary(*externals.blue);
     if (externals.yellow) external["yellow"] = external_summary(*externals.yellow);
     summary["external"] = external;
+  }
+  if (ssl.synchronous) {
+    const ssl::SynchronousSimulation& sync = *ssl.synchronous;
+    const ssl::SynchronousStats& st = sync.stats();
+    summary["synchronous"] = {{"port", sync.port()},
+                              {"controller", sync.controller() ? sync.controller()->text() : ""},
+                              {"requests", st.requests},
+                              {"ticks", st.ticks},
+                              {"teleports", st.teleports},
+                              {"refused_peers", st.refused_peers},
+                              {"malformed", st.malformed},
+                              {"errors", st.errors},
+                              {"responses", st.responses},
+                              {"waiting_s", st.waiting_s},
+                              {"went_quiet", st.went_quiet}};
   }
   if (referee_output) {
     const ssl::RefereePublisher& p = referee_output->publisher();
@@ -517,7 +558,9 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   }
 
   const double max_s = 2 * options.match.referee.half_s + 1.0;
-  const double wall_s = run_clock(loop, options.clock, max_s, hooks.stop);
+  if (ssl.synchronous) loop.take_requests_from(*ssl.synchronous);
+  const double wall_s =
+      ssl.synchronous ? ssl.synchronous->serve(loop, world, max_s, hooks.stop) : run_clock(loop, options.clock, max_s, hooks.stop);
   const bool stopped = hooks.stop != nullptr && *hooks.stop;
   if (recording.recorder && recording.recorder->halted()) {
     if (hub) hub->send_match_over("the match log could not be written");
@@ -531,7 +574,12 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   add_ssl_summary(summary, options, ssl, externals, follower.get(), referee_output.get());
   if (recording.recorder) {
     MatchRecorder& recorder = *recording.recorder;
-    if (Status s = recorder.finish(stopped ? "stopped" : match.finished() ? "final whistle" : "time limit"); !s) {
+    const bool went_quiet = ssl.synchronous && ssl.synchronous->stats().went_quiet;
+    if (Status s = recorder.finish(stopped      ? "stopped"
+                                   : went_quiet ? "the synchronous client went quiet"
+                                   : match.finished() ? "final whistle"
+                                                      : "time limit");
+        !s) {
       return s.error();
     }
     const replay::LogWriterStats stats = recording.log->stats();

@@ -1,5 +1,6 @@
 #include "server/ssl/external_team.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -56,10 +57,8 @@ std::optional<std::array<int, 4>> protocol_wheels(const kinematics::WheelLayout&
   return std::array<int, 4>{by_quadrant[0], by_quadrant[3], by_quadrant[2], by_quadrant[1]};
 }
 
-}  // namespace
-
-Result<std::unique_ptr<ExternalTeam>> ExternalTeam::open(const ExternalTeamOptions& options, bool blue,
-                                                         const std::vector<kinematics::WheelLayout>& robots) {
+// Per robot, its kinematics if its wheels are one per quadrant of 4 (wheel velocities).
+std::vector<std::optional<kinematics::Kinematics>> quadrant_kinematics(const std::vector<kinematics::WheelLayout>& robots) {
   std::vector<std::optional<kinematics::Kinematics>> kinematics;
   for (const kinematics::WheelLayout& layout : robots) {
     std::optional<kinematics::Kinematics> k;
@@ -68,14 +67,25 @@ Result<std::unique_ptr<ExternalTeam>> ExternalTeam::open(const ExternalTeamOptio
     }
     kinematics.push_back(k);
   }
+  return kinematics;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<ExternalTeam>> ExternalTeam::open(const ExternalTeamOptions& options, bool blue,
+                                                         const std::vector<kinematics::WheelLayout>& robots) {
   Result<UdpListener> listener =
       UdpListener::open(options.listen, std::string(blue ? "blue" : "yellow") + " robot control port");
   if (!listener) return listener.error();
   return std::unique_ptr<ExternalTeam>(
-      new ExternalTeam(std::move(listener).value(), blue, std::move(kinematics), options.controller));
+      new ExternalTeam(std::move(listener).value(), blue, quadrant_kinematics(robots), options.controller));
 }
 
-ExternalTeam::ExternalTeam(UdpListener listener, bool blue, std::vector<std::optional<kinematics::Kinematics>> robots,
+std::unique_ptr<ExternalTeam> ExternalTeam::synchronous(bool blue, const std::vector<kinematics::WheelLayout>& robots) {
+  return std::unique_ptr<ExternalTeam>(new ExternalTeam(std::nullopt, blue, quadrant_kinematics(robots), std::nullopt));
+}
+
+ExternalTeam::ExternalTeam(std::optional<UdpListener> listener, bool blue, std::vector<std::optional<kinematics::Kinematics>> robots,
                            std::optional<UdpAddress> controller)
     : listener_(std::move(listener)),
       blue_(blue),
@@ -103,8 +113,8 @@ void ExternalTeam::tick(const strategy::WorldSnapshot& snapshot, std::span<strat
     seen_[n].speed_scale = snapshot.ours[n].speed_scale;
     seen_[n].omnidirectional = snapshot.ours[n].omnidirectional;
   }
-  for (int k = 0; k < kMaxDatagramsPerTick; ++k) {
-    const std::optional<Datagram> d = listener_.receive();
+  for (int k = 0; listener_ && k < kMaxDatagramsPerTick; ++k) {
+    const std::optional<Datagram> d = listener_->receive();
     if (!d) break;
     if (!controller_.admits(d->from)) {
       ++stats_.refused_peers;
@@ -119,7 +129,7 @@ void ExternalTeam::tick(const strategy::WorldSnapshot& snapshot, std::span<strat
     controller_.claim(d->from);  // the first peer with a RobotControl controls the team
     ++stats_.messages;
     proto::ssl::RobotControlResponse response;
-    handle(control, snapshot, response);
+    handle(control, snapshot.time_s, kHoldS, response);
     reply(d->from, response);
   }
   // The commands in force, global velocities turned into each robot's frame now.
@@ -142,7 +152,20 @@ void ExternalTeam::tick(const strategy::WorldSnapshot& snapshot, std::span<strat
   }
 }
 
-void ExternalTeam::handle(const proto::ssl::RobotControl& control, const strategy::WorldSnapshot& snapshot,
+void ExternalTeam::apply(const proto::ssl::RobotControl& control, double now_s, double hold_s,
+                         proto::ssl::RobotControlResponse& response) {
+  ++stats_.messages;
+  const int errors_before = response.errors_size();
+  if (control.robot_commands_size() > kMaxCommandsPerMessage) {
+    add_error(response, "BAD_VALUE", std::to_string(control.robot_commands_size()) + " robot commands in one message: at most " +
+                                         std::to_string(kMaxCommandsPerMessage) + "; none applied");
+  } else {
+    handle(control, now_s, std::max(kHoldS, hold_s), response);
+  }
+  stats_.errors += static_cast<std::uint64_t>(response.errors_size() - errors_before);
+}
+
+void ExternalTeam::handle(const proto::ssl::RobotControl& control, double now_s, double hold_s,
                           proto::ssl::RobotControlResponse& response) {
   for (const proto::ssl::RobotCommand& rc : control.robot_commands()) {
     if (!rc.has_id() || rc.id() >= held_.size()) {
@@ -152,7 +175,7 @@ void ExternalTeam::handle(const proto::ssl::RobotControl& control, const strateg
     }
     const std::size_t n = rc.id();
     Held next = held_[n];
-    if (next.until_s < snapshot.time_s) next = Held{};  // an expired command is not kept
+    if (next.until_s < now_s) next = Held{};  // an expired command is not kept
     if (rc.has_move_command()) {
       const proto::ssl::RobotMoveCommand& move = rc.move_command();
       next.global = false;
@@ -206,7 +229,7 @@ void ExternalTeam::handle(const proto::ssl::RobotControl& control, const strateg
       }
       next.command.dribbler_on = rc.dribbler_speed() > 0.0f;
     }
-    if (!hold(n, next, snapshot.time_s)) {
+    if (!hold(n, next, now_s, hold_s)) {
       add_error(response, "BAD_VALUE", "robot " + std::to_string(n) +
                                            ": a number is not finite or beyond reason (speed ≤ 10 m/s, ω ≤ 60 rad/s, kick ≤ 20 m/s); "
                                            "command ignored");
@@ -215,14 +238,14 @@ void ExternalTeam::handle(const proto::ssl::RobotControl& control, const strateg
   }
 }
 
-bool ExternalTeam::hold(std::size_t n, Held next, double now_s) {
+bool ExternalTeam::hold(std::size_t n, Held next, double now_s, double hold_s) {
   const strategy::Command& c = next.command;
   if (!finite_all({c.vx_robot_mps, c.vy_robot_mps, c.omega_radps, next.vx_field, next.vy_field, c.kick_speed_mps}) ||
       std::hypot(next.global ? next.vx_field : c.vx_robot_mps, next.global ? next.vy_field : c.vy_robot_mps) > kMaxSpeedMps ||
       std::abs(c.omega_radps) > kMaxAngularRadps || c.kick_speed_mps > kMaxSpeedMps * 2) {
     return false;
   }
-  next.until_s = now_s + kHoldS;
+  next.until_s = now_s + hold_s;
   held_[n] = next;
   ++stats_.robot_commands;
   return true;
@@ -238,7 +261,7 @@ Status ExternalTeam::command_robot(int number, const ExternalCommand& command, d
   next.command.omega_radps = command.omega_radps;
   next.command.kick_speed_mps = command.kick_speed_mps;
   next.command.dribbler_on = command.dribbler_on;
-  if (!hold(static_cast<std::size_t>(number), next, now_s)) {
+  if (!hold(static_cast<std::size_t>(number), next, now_s, kHoldS)) {
     return Error{"robot " + std::to_string(number) + ": a number is not finite or beyond reason"};
   }
   return Status::success();
@@ -256,6 +279,11 @@ const kinematics::Kinematics* ExternalTeam::kinematics_of(int number) const {
 
 void ExternalTeam::reply(const UdpAddress& to, proto::ssl::RobotControlResponse& response) {
   stats_.errors += static_cast<std::uint64_t>(response.errors_size());
+  add_feedback(response);
+  if (listener_->send_to(to, response.SerializeAsString())) ++stats_.responses;
+}
+
+void ExternalTeam::add_feedback(proto::ssl::RobotControlResponse& response) const {
   for (std::size_t n = 0; n < seen_.size(); ++n) {
     proto::ssl::RobotFeedback& f = *response.add_feedback();
     f.mutable_id()->set_id(static_cast<std::uint32_t>(n));
@@ -268,7 +296,6 @@ void ExternalTeam::reply(const UdpAddress& to, proto::ssl::RobotControlResponse&
     for (const std::string& w : seen_[n].wheels) custom.add_wheel_health(w);
     f.mutable_custom()->PackFrom(custom);
   }
-  if (listener_.send_to(to, response.SerializeAsString())) ++stats_.responses;
 }
 
 }  // namespace omni::server::ssl

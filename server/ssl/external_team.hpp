@@ -74,6 +74,8 @@ class ExternalTeam final : public strategy::Strategy {
   /// Errors: the port cannot be bound (already in use: say which).
   static Result<std::unique_ptr<ExternalTeam>> open(const ExternalTeamOptions& options, bool blue,
                                                     const std::vector<kinematics::WheelLayout>& robots);
+  /// A team commanded through the synchronous simulation (apply()), with no port of its own.
+  static std::unique_ptr<ExternalTeam> synchronous(bool blue, const std::vector<kinematics::WheelLayout>& robots);
   ExternalTeam(const ExternalTeam&) = delete;
   ExternalTeam& operator=(const ExternalTeam&) = delete;
 
@@ -87,18 +89,24 @@ class ExternalTeam final : public strategy::Strategy {
   /// now_s. Errors (the command ignored): no such robot, a number not finite or beyond
   /// reason.
   Status command_robot(int number, const ExternalCommand& command, double now_s);
+  /// A RobotControl from the synchronous simulation, at sim time now_s: its commands hold
+  /// for hold_s (at least the usual 0.1 s); what is refused goes into response.errors.
+  void apply(const proto::ssl::RobotControl& control, double now_s, double hold_s, proto::ssl::RobotControlResponse& response);
+  /// Every robot's feedback, as a RobotControlResponse carries it.
+  void add_feedback(proto::ssl::RobotControlResponse& response) const;
   /// The team's wheel layout for robot `number` if it has one wheel per quadrant of 4 (the
   /// wheel indices front_right, back_right, back_left, front_left), for wheel speeds.
   std::optional<std::array<int, 4>> quadrant_wheels(int number) const;
   const kinematics::Kinematics* kinematics_of(int number) const;
 
   const ExternalTeamStats& stats() const { return stats_; }
-  std::uint16_t port() const { return listener_.port(); }
+  /// The robot control port (0: a synchronous team has none).
+  std::uint16_t port() const { return listener_ ? listener_->port() : 0; }
   /// The peer that controls the team, once one does.
   std::optional<UdpAddress> controller() const { return controller_.owner(); }
 
  private:
-  ExternalTeam(UdpListener listener, bool blue, std::vector<std::optional<kinematics::Kinematics>> robots,
+  ExternalTeam(std::optional<UdpListener> listener, bool blue, std::vector<std::optional<kinematics::Kinematics>> robots,
                std::optional<UdpAddress> controller);
   struct Held {
     strategy::Command command;
@@ -106,13 +114,12 @@ class ExternalTeam final : public strategy::Strategy {
     double vx_field = 0, vy_field = 0;
     double until_s = -1;           // sim time the command holds until
   };
-  void handle(const proto::ssl::RobotControl& control, const strategy::WorldSnapshot& snapshot,
-              proto::ssl::RobotControlResponse& response);
+  void handle(const proto::ssl::RobotControl& control, double now_s, double hold_s, proto::ssl::RobotControlResponse& response);
   void reply(const UdpAddress& to, proto::ssl::RobotControlResponse& response);
-  // Keeps `next` for robot n until now_s + the hold; false (nothing kept) if beyond reason.
-  bool hold(std::size_t n, Held next, double now_s);
+  // Keeps `next` for robot n until now_s + hold_s; false (nothing kept) if beyond reason.
+  bool hold(std::size_t n, Held next, double now_s, double hold_s);
 
-  UdpListener listener_;
+  std::optional<UdpListener> listener_;  // none: commanded through apply()
   bool blue_ = true;
   std::vector<std::optional<kinematics::Kinematics>> robots_;  // per number; 4-wheel robots only
   PeerLock controller_;

@@ -8,10 +8,11 @@ namespace omni::server::ssl {
 namespace {
 
 constexpr int kMaxDatagramsPerTick = 64;
-constexpr int kMaxTeleportsPerMessage = 64;
 
-void add_error(proto::ssl::SimulatorResponse& response, const std::string& code, const std::string& message) {
-  proto::ssl::SimulatorError& e = *response.add_errors();
+using Errors = google::protobuf::RepeatedPtrField<proto::ssl::SimulatorError>;
+
+void add_error(Errors& errors, const std::string& code, const std::string& message) {
+  proto::ssl::SimulatorError& e = *errors.Add();
   e.set_code(code);
   e.set_message(message);
 }
@@ -43,14 +44,16 @@ void SimulationControlPort::drain(const field::World& world, Requests& requests)
     controller_.claim(d->from);
     ++stats_.commands;
     proto::ssl::SimulatorResponse response;
-    handle(command, world, requests, response);
+    stats_.teleports += static_cast<std::uint64_t>(
+        apply_simulator_command(command, world, robots_, requests, *response.mutable_errors()));
     stats_.errors += static_cast<std::uint64_t>(response.errors_size());
     if (listener_.send_to(d->from, response.SerializeAsString())) ++stats_.responses;
   }
 }
 
-void SimulationControlPort::handle(const proto::ssl::SimulatorCommand& command, const field::World& world, Requests& requests,
-                                   proto::ssl::SimulatorResponse& response) {
+int apply_simulator_command(const proto::ssl::SimulatorCommand& command, const field::World& world,
+                            std::span<const RobotIdentity> robots, Requests& requests, Errors& response) {
+  int teleports = 0;
   const field::FieldSpec& f = world.field();
   const double wall_x = f.length_m / 2 + f.boundary_width_m;
   const double wall_y = f.width_m / 2 + f.boundary_width_m;
@@ -75,13 +78,13 @@ void SimulationControlPort::handle(const proto::ssl::SimulatorCommand& command, 
                                            std::to_string(wall_y) + " m) or a speed not finite or over 20 m/s: not moved");
     } else {
       requests.place_ball({x, y}, {b.vx(), b.vy()}, b.roll());
-      ++stats_.teleports;
+      ++teleports;
     }
   }
   for (const proto::ssl::TeleportRobot& t : control.teleport_robot()) {
     const bool blue = t.id().team() == proto::ssl::BLUE;
     const int index = t.id().team() == proto::ssl::BLUE || t.id().team() == proto::ssl::YELLOW
-                          ? robot_index(robots_, blue, t.id().id())
+                          ? robot_index(robots, blue, t.id().id())
                           : -1;
     const std::string who = std::string(t.id().team() == proto::ssl::YELLOW ? "yellow " : blue ? "blue " : "(no team) ") +
                             std::to_string(t.id().id());
@@ -102,7 +105,7 @@ void SimulationControlPort::handle(const proto::ssl::SimulatorCommand& command, 
     if (t.has_present() && !t.present()) {
       if (r.present) {
         requests.take_out(index, false);  // its agent stays connected: it may come back
-        ++stats_.teleports;
+        ++teleports;
       }
       continue;
     }
@@ -115,8 +118,9 @@ void SimulationControlPort::handle(const proto::ssl::SimulatorCommand& command, 
     } else {
       requests.place_robot(index, pose);
     }
-    ++stats_.teleports;
+    ++teleports;
   }
+  return teleports;
 }
 
 }  // namespace omni::server::ssl

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,16 @@ struct SimulationControlStats {
   std::uint64_t responses = 0;
 };
 
+/// More robot teleports than this in one command: refused as malformed.
+inline constexpr int kMaxTeleportsPerMessage = 64;
+
+/// Applies a SimulatorCommand's teleports through `requests` (robots: who each world robot
+/// is); what omniteam cannot do is added to `errors`. Returns the teleports requested.
+/// The simulation control port and the synchronous simulation both use it.
+int apply_simulator_command(const proto::ssl::SimulatorCommand& command, const field::World& world,
+                            std::span<const RobotIdentity> robots, Requests& requests,
+                            google::protobuf::RepeatedPtrField<proto::ssl::SimulatorError>& errors);
+
 class SimulationControlPort final : public RequestSource {
  public:
   /// robots: who each world robot is. Errors: the port cannot be bound.
@@ -63,8 +74,6 @@ class SimulationControlPort final : public RequestSource {
  private:
   SimulationControlPort(UdpListener listener, std::vector<RobotIdentity> robots, std::optional<UdpAddress> controller)
       : listener_(std::move(listener)), robots_(std::move(robots)), controller_(controller) {}
-  void handle(const proto::ssl::SimulatorCommand& command, const field::World& world, Requests& requests,
-              proto::ssl::SimulatorResponse& response);
 
   UdpListener listener_;
   std::vector<RobotIdentity> robots_;

@@ -709,5 +709,23 @@ TEST(MatchLog, AMatchThatTookOutsideInputsIsNotReSimulatedAndVerifySaysWhy) {
   EXPECT_NE(report.error().message.find("cannot be re-simulated"), std::string::npos);
 }
 
+TEST(MatchLog, AMatchSteppedByASynchronousClientIsNotReSimulatedAndVerifySaysWhy) {
+  server::MatchRunOptions options;
+  options.match.robots_per_team = 1;
+  options.inproc_agents = true;
+  options.progress_interval_s = 0;
+  options.synchronous.enabled = true;
+  options.synchronous.listen = {0x7f000001u, 0};
+  options.synchronous.idle_limit_s = 1;  // no client comes: the match ends after a second
+  options.log_path = temp_path("synchronous.omlog");
+  Result<nlohmann::json> summary = server::run_match(options, server::MatchRunHooks::in_process(server::inproc_agents()));
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  EXPECT_TRUE(summary.value()["synchronous"]["went_quiet"].get<bool>());
+  EXPECT_EQ(summary.value()["synchronous"]["requests"].get<int>(), 0);
+  Result<VerifyReport> report = verify_log(options.log_path);
+  ASSERT_FALSE(report.ok());
+  EXPECT_NE(report.error().message.find("a synchronous client's steps and commands"), std::string::npos) << report.error().message;
+}
+
 }  // namespace
 }  // namespace omni::replay

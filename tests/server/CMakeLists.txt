@@ -12,7 +12,7 @@ gtest_discover_tests(server_no_allocation_tests)
 # here, so that what omniteam sends is read without omniteam's proto/ssl/ definitions.
 set(ssl_wire_out ${PROJECT_BINARY_DIR}/generated/tests/server/ssl_wire)
 set(ssl_wire_sources)
-foreach(stem vision_wire referee_wire simulation_wire grsim_wire)
+foreach(stem vision_wire referee_wire simulation_wire grsim_wire sync_wire)
   add_custom_command(
     OUTPUT ${ssl_wire_out}/${stem}.pb.cc ${ssl_wire_out}/${stem}.pb.h
     COMMAND protobuf::protoc --cpp_out=${PROJECT_BINARY_DIR}/generated -I ${PROJECT_SOURCE_DIR}
@@ -25,10 +25,11 @@ endforeach()
 add_library(ssl_wire_test_schema STATIC ${ssl_wire_sources})
 target_include_directories(ssl_wire_test_schema PUBLIC ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(ssl_wire_test_schema PUBLIC protobuf::libprotobuf)
-add_executable(ssl_tests ssl_vision_test.cpp ssl_referee_test.cpp ssl_external_team_test.cpp ssl_simulation_control_test.cpp ssl_grsim_test.cpp)
+add_executable(ssl_tests ssl_vision_test.cpp ssl_referee_test.cpp ssl_external_team_test.cpp ssl_simulation_control_test.cpp ssl_grsim_test.cpp ssl_synchronous_test.cpp)
 target_link_libraries(ssl_tests PRIVATE omni::server omni::server_config omni::harness ssl_wire_test_schema GTest::gtest_main
                                         omni::warnings)
 # The external team's test runs a whole match (omniteam, its server and agents) as the team's outside software would.
 target_compile_definitions(ssl_tests PRIVATE OMNITEAM="$<TARGET_FILE:omniteam>")
 add_dependencies(ssl_tests omniteam omniteam-server omniteam-agent)
+omni_include_root(ssl_tests tests/server/ssl_test_peer.hpp)
 gtest_discover_tests(ssl_tests)

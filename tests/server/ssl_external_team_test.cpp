@@ -31,6 +31,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/server/ssl_test_peer.hpp"
 #include "tests/server/ssl_wire/grsim_wire.pb.h"
 #include "tests/server/ssl_wire/referee_wire.pb.h"
 #include "tests/server/ssl_wire/simulation_wire.pb.h"
@@ -40,51 +41,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-class Socket {
- public:
-  explicit Socket(const char* address = "127.0.0.1") {
-    fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-    const int big = 4 << 20;
-    (void)::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &big, sizeof big);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    ::inet_pton(AF_INET, address, &a.sin_addr);
-    bound_ = ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
-    socklen_t size = sizeof a;
-    ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &size);
-    port_ = ntohs(a.sin_port);
-  }
-  ~Socket() { ::close(fd_); }
-  bool bound() const { return bound_; }
-  std::uint16_t port() const { return port_; }
-  void send_to(std::uint16_t port, const std::string& bytes) const {
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    a.sin_port = htons(port);
-    (void)::sendto(fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  }
-  std::vector<std::string> drain() const {
-    std::vector<std::string> got;
-    char buffer[65536];
-    for (;;) {
-      const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
-      if (n < 0) break;
-      got.emplace_back(buffer, static_cast<std::size_t>(n));
-    }
-    return got;
-  }
-
- private:
-  int fd_ = -1;
-  bool bound_ = false;
-  std::uint16_t port_ = 0;
-};
-
-std::uint16_t free_udp_port() {
-  Socket s;
-  return s.port();  // closed again when s goes: free for the match to bind (a small race, on loopback only)
-}
+using Socket = omni::test::UdpPeer;
+using omni::test::finish;
+using omni::test::free_udp_port;
+using omni::test::start;
 
 struct Pose {
   double x_m = 0, y_m = 0, orientation_rad = 0, t_s = -1;
@@ -105,36 +65,6 @@ std::string global_velocity(double vx, double vy, double w) {
     v.set_vel_y(static_cast<float>(vy));
     v.set_vel_angular(static_cast<float>(w));
   });
-}
-
-// Starts `omniteam` with args (stdout to /dev/null); the caller waits for it.
-pid_t start(std::vector<std::string> args) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int null = ::open("/dev/null", O_WRONLY);
-    ::dup2(null, 1);
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
-// Waits up to 40 s for the one process the test started (then terminates it); its exit status.
-int finish(pid_t pid) {
-  int status = 0;
-  const auto deadline = Clock::now() + std::chrono::seconds(40);
-  while (::waitpid(pid, &status, WNOHANG) == 0) {
-    if (Clock::now() > deadline) {
-      ::kill(pid, SIGTERM);
-      ::waitpid(pid, &status, 0);
-      return -1;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 // The test is the game controller: FORCE_START lets play run, STOP (with a score) stops
@@ -275,17 +205,8 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
                                    "--grsim", "127.0.0.1:" + std::to_string(grsim_port),
                                    "--yellow-control", "127.0.0.1:" + std::to_string(yellow_port),
                                    "--fault", "blue:0:motor1:open@5s"};
-  const pid_t match = ::fork();
+  const pid_t match = start(args);
   ASSERT_GE(match, 0);
-  if (match == 0) {
-    const int null = ::open("/dev/null", O_WRONLY);
-    ::dup2(null, 1);
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
   // What the test sees: blue 0's pose and the ball from vision, sim time from the frames'
   // capture times.
   Pose seen;
