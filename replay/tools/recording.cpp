@@ -45,7 +45,9 @@ void Recording::note_frame(const WorldFrame& frame, bool keep_all) {
 }
 
 void Recording::note_event(proto::log::Event event) {
-  if (events.size() < kMaxEventsKept) {
+  if (event.kind() == "outside_order") {
+    ++outside_orders;
+  } else if (events.size() < kMaxEventsKept) {
     events.push_back(std::move(event));
   } else {
     ++events_not_kept;

@@ -33,8 +33,11 @@ struct Recording {
   std::optional<WorldFrame> last_frame;
   /// Every frame, only when read with KeepFrames::yes (tests, small logs); the tools stream.
   std::vector<WorldFrame> frames;
-  std::vector<proto::log::Event> events;  ///< the first kMaxEventsKept
+  std::vector<proto::log::Event> events;  ///< the first kMaxEventsKept (outside orders not among them)
   std::uint64_t events_not_kept = 0;
+  /// outside_order events: an external team's orders, each time one changed (up to 60 a
+  /// second per robot) — inputs for `--verify`, counted here, not kept with the match's events.
+  std::uint64_t outside_orders = 0;
   std::optional<proto::log::LogEnd> end;  ///< a closed log's ending
   ReadStop stop;                          ///< where and why reading ended
   std::uint64_t records = 0;              ///< records read, the header's included (as the writer counts them); SSL: messages
@@ -43,7 +46,7 @@ struct Recording {
 
   /// Takes one more frame: counts it, keeps the first and the last (and all, if asked).
   void note_frame(const WorldFrame& frame, bool keep_all);
-  /// Takes one more event, or counts it once kMaxEventsKept are kept.
+  /// Takes one more event, or counts it once kMaxEventsKept are kept (an outside order: counted).
   void note_event(proto::log::Event event);
 };
 

@@ -84,6 +84,7 @@ nlohmann::json summary_json(const Recording& r) {
   }
   j["events"] = events;
   if (r.events_not_kept > 0) j["events_not_kept"] = r.events_not_kept;
+  if (r.outside_orders > 0) j["outside_orders"] = r.outside_orders;
   j["goals"] = goals;
   nlohmann::json robots = nlohmann::json::array();
   for (int i = 0; i < r.header.robots_size(); ++i) {

@@ -59,6 +59,11 @@ class LogStream {
         }
         for (const proto::log::Event& e : events.events()) {
           if (e.kind() == "link_given_up" || e.kind() == "link_restored") link_events_.push_back(e);
+          if (e.kind() == server::to_string(server::EventKind::outside_order) ||
+              e.kind() == server::to_string(server::EventKind::outside_placement) ||
+              e.kind() == server::to_string(server::EventKind::referee_call)) {
+            outside_events_.push_back(e);
+          }
         }
       } else if (record.type == RecordType::control) {
         if (frames_read_ > 0) control_after_frame_ = true;
@@ -83,6 +88,8 @@ class LogStream {
   }
   /// The link's give-ups and restorations read so far, oldest first (taken by the caller).
   std::deque<proto::log::Event>& link_events() { return link_events_; }
+  /// The outside inputs read so far, in the order the live run made them (taken by the caller).
+  std::deque<proto::log::Event>& outside_events() { return outside_events_; }
   ControlBlockDecoder& control() { return control_; }
   std::deque<WorldFrame>& frames() { return pending_frames_; }
   bool ended() const { return ended_; }
@@ -95,6 +102,7 @@ class LogStream {
   ControlBlockDecoder control_;
   std::deque<WorldFrame> pending_frames_;
   std::deque<proto::log::Event> link_events_;
+  std::deque<proto::log::Event> outside_events_;
   std::uint64_t newest_frame_tick_ = 0;
   bool control_after_frame_ = false;
   bool ended_ = false;
@@ -187,6 +195,66 @@ class ReplayLink final : public server::AgentLink {
   std::uint64_t exhausted_at_ = 0;
 };
 
+// What outside software did to the live match — an external team's orders, teleports, an
+// outside game controller's calls — as the log recorded it, made again at the same command
+// phase (a request source: drained first, as the live sources were). The link has read the
+// log through the vision tick by then (given_up_at comes first).
+class LoggedInputs final : public server::RequestSource {
+ public:
+  LoggedInputs(LogStream& stream, server::Match& match, ControlPeriod period) : stream_(stream), match_(match), period_(period) {}
+
+  void drain(const field::World& world, server::Requests& requests) override {
+    const std::uint64_t tick = period_.tick_at(world.time_s());
+    auto& events = stream_.outside_events();
+    while (!events.empty() && events.front().tick() <= tick && problem_.empty()) {
+      const proto::log::Event& logged = events.front();
+      server::MatchEvent e;
+      e.time_s = world.time_s();
+      e.team = logged.team();
+      e.robot = logged.robot();
+      e.detail = logged.detail();
+      e.values.assign(logged.values().begin(), logged.values().end());
+      Status applied = Status::success();
+      if (logged.kind() == server::to_string(server::EventKind::outside_placement)) {
+        e.kind = server::EventKind::outside_placement;
+        applied = server::apply_outside_placement(e, requests);
+      } else if (logged.kind() == server::to_string(server::EventKind::referee_call)) {
+        e.kind = server::EventKind::referee_call;
+        Result<server::RefereeCall> call = server::referee_call_of(e);
+        if (call) {
+          match_.follow_referee(call.value(), world.time_s());
+          requests.report(std::move(e));
+        } else {
+          applied = call.error();
+        }
+      } else {
+        const server::TeamColor team = logged.team() == "yellow" ? server::TeamColor::yellow : server::TeamColor::blue;
+        if (e.values.size() != 5 || (logged.team() != "blue" && logged.team() != "yellow")) {
+          applied = Error{"an outside order needs a team and vx, vy, ω, kick, dribbler"};
+        } else {
+          applied = match_.set_replayed_order(team, logged.robot(),
+                                              {e.values[0], e.values[1], e.values[2], e.values[3], e.values[4] != 0.0});
+        }
+      }
+      if (!applied) {
+        char at[96];
+        std::snprintf(at, sizeof at, "t = %.3f s (tick %llu): the recorded %s ", world.time_s(),
+                      static_cast<unsigned long long>(logged.tick()), logged.kind().c_str());
+        problem_ = at + std::string("cannot be made again: ") + applied.error().message;
+      }
+      events.pop_front();
+    }
+  }
+  /// Why a recorded input could not be made again ("" if every one could).
+  const std::string& problem() const { return problem_; }
+
+ private:
+  LogStream& stream_;
+  server::Match& match_;
+  ControlPeriod period_;
+  std::string problem_;
+};
+
 std::string describe_difference(const WorldFrame& recorded, const WorldFrame& now, const proto::log::LogHeader& header) {
   // The body whose position differs most (then velocity), in the log's resolution.
   double worst = -1;
@@ -241,6 +309,34 @@ std::string describe_difference(const WorldFrame& recorded, const WorldFrame& no
   return text;
 }
 
+// What the server decided that differs between a recorded and a re-simulated frame of the
+// same world ("" if nothing does), at the log's resolution.
+std::string describe_decisions(const WorldFrame& recorded, const WorldFrame& now, const proto::log::LogHeader& header) {
+  char line[300];
+  if (recorded.blue_goals != now.blue_goals || recorded.yellow_goals != now.yellow_goals) {
+    std::snprintf(line, sizeof line, "the score: recorded %d:%d, re-simulated %d:%d", recorded.blue_goals, recorded.yellow_goals,
+                  now.blue_goals, now.yellow_goals);
+    return line;
+  }
+  for (std::size_t r = 0; r < recorded.robots.size() && r < now.robots.size(); ++r) {
+    const RobotFrame& a = recorded.robots[r];
+    const RobotFrame& b = now.robots[r];
+    if (a.cmd_vx_mps != b.cmd_vx_mps || a.cmd_vy_mps != b.cmd_vy_mps || a.cmd_omega_radps != b.cmd_omega_radps) {
+      std::snprintf(line, sizeof line, "robot %s's command: recorded (%.3f, %.3f m/s, %.3f rad/s), re-simulated (%.3f, %.3f m/s, %.3f rad/s)",
+                    robot_name(header, r).c_str(), a.cmd_vx_mps, a.cmd_vy_mps, a.cmd_omega_radps, b.cmd_vx_mps, b.cmd_vy_mps,
+                    b.cmd_omega_radps);
+      return line;
+    }
+    if (a.health != b.health) {
+      std::snprintf(line, sizeof line, "robot %s's health: recorded %s, re-simulated %s", robot_name(header, r).c_str(),
+                    strategy::to_string(static_cast<strategy::RobotHealth>(a.health)),
+                    strategy::to_string(static_cast<strategy::RobotHealth>(b.health)));
+      return line;
+    }
+  }
+  return "";
+}
+
 // Checks each frame the re-simulation reaches against the log (an observer of the loop).
 class FrameChecker final : public server::TickObserver {
  public:
@@ -266,10 +362,22 @@ class FrameChecker final : public server::TickObserver {
     }
     ++checked_;
     last_time_s_ = world.time_s();
-    if (recorded.state_hash == world.state_hash()) return;
-    diverged_ = true;
     const WorldFrame now =
         quantised(server::capture_frame(world, match_, record.outputs, record.commands, tick, period_));
+    if (recorded.state_hash == world.state_hash()) {
+      // The world is the same; so must be what the server decided: each robot's command
+      // (the strategies', an outside team's recorded orders, the monitor's adaptation), its
+      // health, the score.
+      const std::string decided = describe_decisions(recorded, now, header_);
+      if (decided.empty()) return;
+      diverged_ = true;
+      char head[120];
+      std::snprintf(head, sizeof head, "t = %.3f s (tick %llu): the same world, but ", world.time_s(),
+                    static_cast<unsigned long long>(tick));
+      divergence_ = head + decided;
+      return;
+    }
+    diverged_ = true;
     char head[160];
     std::snprintf(head, sizeof head, "t = %.3f s (tick %llu): state hash %016llx recorded, %016llx re-simulated; ",
                   world.time_s(), static_cast<unsigned long long>(tick), static_cast<unsigned long long>(recorded.state_hash),
@@ -329,24 +437,26 @@ Result<VerifyReport> verify_log(const std::string& path, const VerifyPlugins& pl
   if (Status s = choose_strategy("yellow", plugins.yellow, &options.value().match.yellow); !s) {
     return Error{"'" + path + "': " + s.error().message};
   }
-  for (const auto& [team, name] : {std::pair{"blue", options.value().match.blue}, std::pair{"yellow", options.value().match.yellow}}) {
-    if (name == server::kExternalStrategy) {
-      return Error{"'" + path + "': " + team +
-                   " was played by outside software (external): its commands are not in the log yet, so the match "
-                   "cannot be re-simulated"};
-    }
-  }
-  // Outside inputs are not in the log yet: a match that took them cannot be re-simulated.
+  // Outside inputs are in the log (as events) since outside_inputs_recorded; an older log
+  // of a match that took them cannot be re-simulated.
   const server::MatchRunOptions& o = options.value();
-  const char* outside = o.match.referee.external ? "an outside game controller's calls (referee external)"
+  const char* outside = o.match.blue == server::kExternalStrategy || o.match.yellow == server::kExternalStrategy
+                            ? "outside software's commands (an external team)"
+                        : o.match.referee.external     ? "an outside game controller's calls (referee external)"
                         : o.simulation_control.enabled ? "the simulation control's teleports"
-                        : o.grsim.enabled            ? "grSim's packets"
-                        : o.synchronous.enabled      ? "a synchronous client's steps and commands"
-                                                     : nullptr;
-  if (outside != nullptr) {
-    return Error{"'" + path + "': the match took " + outside + ", which are not in the log yet, so it cannot be re-simulated"};
+                        : o.grsim.enabled              ? "grSim's packets"
+                        : o.synchronous.enabled        ? "a synchronous client's steps and commands"
+                                                       : nullptr;
+  if (outside != nullptr && !reader.header().outside_inputs_recorded()) {
+    return Error{"'" + path + "': the match took " + outside + ", and the omniteam that wrote this log (" +
+                 reader.header().software() + ") did not record them, so it cannot be re-simulated"};
   }
-  Result<server::MatchSetup> setup = server::setup_match(options.value());
+  // A team played from outside is re-simulated from its recorded orders: its strategy,
+  // here, only stands in (it is not run).
+  const server::StrategyFactory factory = [](const std::string& name, server::TeamColor) {
+    return strategy::make_strategy(name == server::kExternalStrategy ? std::string("idle") : name);
+  };
+  Result<server::MatchSetup> setup = server::setup_match(options.value(), factory);
   if (!setup) return Error{"'" + path + "': the match cannot be rebuilt: " + setup.error().message};
   field::World& world = *setup.value().world;
   if (static_cast<int>(reader.header().robots_size()) != world.robot_count()) {
@@ -355,7 +465,11 @@ Result<VerifyReport> verify_log(const std::string& path, const VerifyPlugins& pl
   }
   LogStream stream(reader);
   server::Match& match = *setup.value().match;
+  for (const server::TeamColor team : {server::TeamColor::blue, server::TeamColor::yellow}) {
+    if (match.strategy_name(team) == server::kExternalStrategy) match.replay_orders_of(team);
+  }
   ReplayLink link(stream, world, match);
+  LoggedInputs inputs(stream, match, options.value().control_period);
   FrameChecker checker(match, stream, reader.header(), options.value().control_period);
   server::TickLoopConfig config;
   config.control_period = options.value().control_period;
@@ -363,6 +477,7 @@ Result<VerifyReport> verify_log(const std::string& path, const VerifyPlugins& pl
   Result<server::TickLoop> loop = server::TickLoop::create(world, link, match, config);
   if (!loop) return Error{"'" + path + "': " + loop.error().message};
   loop.value().observe(checker);
+  loop.value().take_requests_from(inputs);
   const double max_s = 2 * options.value().match.referee.half_s + 1.0;
   const std::uint64_t max_ticks = config.control_period.ticks_in(max_s);
   while (loop.value().control_tick() < max_ticks && !loop.value().finished() && !link.exhausted()) loop.value().tick();
@@ -373,6 +488,10 @@ Result<VerifyReport> verify_log(const std::string& path, const VerifyPlugins& pl
   report.sim_time_s = checker.last_time_s();
   report.matches = !checker.diverged() && checker.checked() > 0;
   report.divergence = checker.diverged() ? checker.divergence() : checker.checked() == 0 ? "the log holds no frame" : "";
+  if (!inputs.problem().empty()) {
+    report.matches = false;
+    report.divergence = inputs.problem() + (report.divergence.empty() ? "" : "; then " + report.divergence);
+  }
   if (!stream.problem().empty()) {
     report.note = "the log ends early: " + stream.problem();
   } else if (!reader.index()) {

@@ -99,6 +99,41 @@ void Match::record(std::vector<MatchEvent> events, Requests& requests) {
   }
 }
 
+void Match::record_outside_orders(TeamColor team, const std::vector<strategy::RobotOrder>& orders, double now_s,
+                                  Requests& requests) {
+  std::vector<std::optional<strategy::RobotOrder>>& recorded = recorded_orders_[team == TeamColor::blue ? 0 : 1];
+  recorded.resize(orders.size());
+  for (std::size_t k = 0; k < orders.size(); ++k) {
+    const strategy::RobotOrder& o = orders[k];
+    const std::optional<strategy::RobotOrder>& r = recorded[k];
+    if (r && r->vx_mps == o.vx_mps && r->vy_mps == o.vy_mps && r->omega_radps == o.omega_radps &&
+        r->kick_speed_mps == o.kick_speed_mps && r->dribbler_on == o.dribbler_on) {
+      continue;
+    }
+    recorded[k] = o;
+    // Straight into the tick's record (the log), not the match's own history: a closed-loop
+    // AI changes its orders at every vision tick.
+    MatchEvent e;
+    e.time_s = now_s;
+    e.kind = EventKind::outside_order;
+    e.team = to_string(team);
+    e.robot = static_cast<int>(k);
+    e.values = {o.vx_mps, o.vy_mps, o.omega_radps, o.kick_speed_mps, o.dribbler_on ? 1.0 : 0.0};
+    requests.report(std::move(e));
+  }
+}
+
+Status Match::set_replayed_order(TeamColor team, int number, const strategy::RobotOrder& order) {
+  if (number < 0 || number >= config_.robots_per_team) {
+    return Error{"robot " + std::to_string(number) + ": the " + to_string(team) + " team has robots 0 … " +
+                 std::to_string(config_.robots_per_team - 1)};
+  }
+  std::vector<strategy::RobotOrder>& orders = replayed_orders_[team == TeamColor::blue ? 0 : 1];
+  orders.resize(static_cast<std::size_t>(config_.robots_per_team));
+  orders[static_cast<std::size_t>(number)] = order;
+  return Status::success();
+}
+
 const strategy::WorldSnapshot& Match::snapshot(const field::World& world, TeamColor team) {
   strategy::WorldSnapshot& s = snapshots_[team == TeamColor::blue ? 0 : 1];
   s.ours.clear();
@@ -152,10 +187,13 @@ void Match::command(const field::World& world, const ScenarioContext& context, R
   capture(world);
   for (strategy::StrategyHost* host : {blue_.get(), yellow_.get()}) {
     const TeamColor team = host == blue_.get() ? TeamColor::blue : TeamColor::yellow;
-    const std::vector<strategy::RobotOrder>& orders = host->tick(snapshot(world, team), context.vision_period_s);
+    const int side = team == TeamColor::blue ? 0 : 1;
+    const std::vector<strategy::RobotOrder>& orders =
+        replayed_[side] ? replayed_orders_[side] : host->tick(snapshot(world, team), context.vision_period_s);
     for (const strategy::StrategyError& error : host->take_new_errors()) {
       record({{error.time_s, EventKind::strategy_error, to_string(team), -1, error.message}}, requests);
     }
+    if (replayed_[side] || strategy_name(team) == kExternalStrategy) record_outside_orders(team, orders, world.time_s(), requests);
     int k = 0;
     for (std::size_t i = 0; i < team_.size(); ++i) {
       if (team_[i] != team) continue;

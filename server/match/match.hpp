@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -17,6 +18,9 @@
 #include "strategy/host.hpp"
 
 namespace omni::server {
+
+/// The strategy name of a team played by outside software.
+inline constexpr const char* kExternalStrategy = "external";
 
 struct MatchConfig {
   int robots_per_team = 6;
@@ -61,12 +65,22 @@ class Match final : public Scenario {
   int number_of(int robot) const { return number_[static_cast<std::size_t>(robot)]; }
   const std::string& strategy_name(TeamColor team) const { return team == TeamColor::blue ? config_.blue : config_.yellow; }
 
+  /// Re-simulating a log: the team's orders are the log's (set_replayed_order), its strategy
+  /// is not run. A team played by outside software has its orders recorded, as
+  /// outside_order events each time one changes, so that its match can be re-simulated.
+  void replay_orders_of(TeamColor team) { replayed_[team == TeamColor::blue ? 0 : 1] = true; }
+  /// The order for the team's robot `number` from now on (an outside_order event's).
+  /// Errors: no such robot.
+  Status set_replayed_order(TeamColor team, int number, const strategy::RobotOrder& order);
+
  private:
   Match(const MatchConfig& config, std::vector<TeamColor> team, std::vector<int> number,
         std::unique_ptr<strategy::StrategyHost> blue, std::unique_ptr<strategy::StrategyHost> yellow);
   // The team's view of the world, built in storage kept from one vision tick to the next.
   const strategy::WorldSnapshot& snapshot(const field::World& world, TeamColor team);
   void record(std::vector<MatchEvent> events, Requests& requests);
+  // An outside_order event for each of the team's orders that changed.
+  void record_outside_orders(TeamColor team, const std::vector<strategy::RobotOrder>& orders, double now_s, Requests& requests);
 
   MatchConfig config_;
   std::vector<TeamColor> team_;
@@ -89,6 +103,9 @@ class Match final : public Scenario {
   std::mt19937_64 vision_rng_;
   std::vector<MatchEvent> events_;
   strategy::WorldSnapshot snapshots_[2];  // blue's, yellow's
+  bool replayed_[2] = {false, false};     // blue's, yellow's orders come from a log
+  std::vector<strategy::RobotOrder> replayed_orders_[2];
+  std::vector<std::optional<strategy::RobotOrder>> recorded_orders_[2];  // an outside team's, as last recorded
   double robot_radius_m_ = 0.0;           // the widest chassis on the field, as the strategies see robots
 };
 

@@ -23,9 +23,6 @@
 
 namespace omni::server {
 
-/// The strategy name of a team played by outside software.
-inline constexpr const char* kExternalStrategy = "external";
-
 struct MatchRunOptions {
   MatchConfig match{};
   bool division_a = false;

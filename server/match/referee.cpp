@@ -224,4 +224,36 @@ void Referee::update(const field::World& world, Requests& requests) {
   }
 }
 
+MatchEvent referee_call_event(const RefereeCall& call, double time_s) {
+  MatchEvent e;
+  e.time_s = time_s;
+  e.kind = EventKind::referee_call;
+  switch (call.state) {
+    case strategy::GameState::stopped: e.detail = "stopped"; break;
+    case strategy::GameState::kickoff: e.detail = "kickoff"; break;
+    case strategy::GameState::running: e.detail = "running"; break;
+    case strategy::GameState::free_kick: e.detail = "free_kick"; break;
+  }
+  if (call.finished) e.detail = "finished";
+  e.values = {static_cast<double>(call.state), call.kicking == TeamColor::blue ? 0.0 : 1.0, static_cast<double>(call.blue_goals),
+              static_cast<double>(call.yellow_goals), call.finished ? 1.0 : 0.0};
+  return e;
+}
+
+Result<RefereeCall> referee_call_of(const MatchEvent& e) {
+  const std::vector<double>& v = e.values;
+  const auto whole = [](double x, double lo, double hi) { return x >= lo && x <= hi && x == static_cast<double>(static_cast<int>(x)); };
+  if (e.kind != EventKind::referee_call || v.size() != 5 || !whole(v[0], 0, static_cast<double>(strategy::GameState::free_kick)) ||
+      !whole(v[1], 0, 1) || !whole(v[2], 0, 1000) || !whole(v[3], 0, 1000) || !whole(v[4], 0, 1)) {
+    return Error{"a referee call needs a game state, the kicking team, both scores (0 … 1000) and whether the game is over"};
+  }
+  RefereeCall c;
+  c.state = static_cast<strategy::GameState>(static_cast<int>(v[0]));
+  c.kicking = v[1] == 0 ? TeamColor::blue : TeamColor::yellow;
+  c.blue_goals = static_cast<int>(v[2]);
+  c.yellow_goals = static_cast<int>(v[3]);
+  c.finished = v[4] != 0;
+  return c;
+}
+
 }  // namespace omni::server

@@ -39,6 +39,11 @@ struct RefereeCall {
   bool finished = false;  ///< the game is over (stage POST_GAME)
 };
 
+/// The event that records an outside game controller's call (EventKind::referee_call).
+MatchEvent referee_call_event(const RefereeCall& call, double time_s);
+/// The call such an event records. Errors: not a referee_call, or values out of range.
+Result<RefereeCall> referee_call_of(const MatchEvent& event);
+
 class Referee {
  public:
   /// robot_team[i], robot_number[i]: who robot i of the world is. Blue defends −x.

@@ -29,6 +29,7 @@ proto::log::LogHeader make_log_header(const MatchRunOptions& options, const Matc
   header.set_software(std::string("omniteam ") + OMNITEAM_VERSION);
   header.set_created_utc(utc_now());
   header.set_source("omniteam");
+  header.set_outside_inputs_recorded(true);
   proto::log::MatchSettings& s = *header.mutable_settings();
   const MatchConfig& c = setup.config;
   s.set_robots_per_team(static_cast<std::uint32_t>(c.robots_per_team));

@@ -143,6 +143,7 @@ void MatchRecorder::write_events(std::span<const MatchEvent> events, bool final)
     e.set_team(m.team);
     e.set_robot(m.robot);
     e.set_detail(m.detail);
+    for (double v : m.values) e.add_values(v);
     pending_events_.push_back(std::move(e));
   }
   if (final) {

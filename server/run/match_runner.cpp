@@ -339,7 +339,6 @@ class RefereeFollower final : public RequestSource {
  public:
   RefereeFollower(Match& match, std::unique_ptr<ssl::RefereeInput> input) : match_(match), input_(std::move(input)) {}
   void drain(const field::World& world, Requests& requests) override {
-    (void)requests;
     const std::optional<ssl::ExternalCall> call = input_->poll();
     if (!call) return;
     using Play = ssl::RefereeSnapshot::Play;
@@ -353,6 +352,7 @@ class RefereeFollower final : public RequestSource {
     c.yellow_goals = call->yellow_goals;
     c.finished = call->play == Play::finished;
     match_.follow_referee(c, world.time_s());
+    requests.report(referee_call_event(c, world.time_s()));  // recorded: the match re-simulates
   }
   const ssl::RefereeInput& input() const { return *input_; }
 
@@ -395,7 +395,7 @@ struct SslEndpoints {
 
 // Errors: the first endpoint that cannot be opened (a port in use, say).
 Result<SslEndpoints> open_ssl(const MatchRunOptions& options, const MatchSetup& setup, const ExternalTeams& externals,
-                              double vision_period_s, double epoch_s) {
+                              double vision_period_s, double epoch_s, ClockPace* pace) {
   std::vector<ssl::RobotIdentity> robots;
   for (int i = 0; i < setup.world->robot_count(); ++i) {
     robots.push_back({setup.match->team_of(i) == TeamColor::blue, setup.match->number_of(i)});
@@ -413,7 +413,8 @@ Result<SslEndpoints> open_ssl(const MatchRunOptions& options, const MatchSetup& 
     if (Status s = take(e.referee_publisher, ssl::RefereePublisher::create(options.referee_output, epoch_s)); !s) return s.error();
   }
   if (options.simulation_control.enabled) {
-    if (Status s = take(e.simulation_control, ssl::SimulationControlPort::open(options.simulation_control, robots)); !s) {
+    ClockPace* settable = options.clock.clock == Clock::realtime ? pace : nullptr;
+    if (Status s = take(e.simulation_control, ssl::SimulationControlPort::open(options.simulation_control, robots, settable)); !s) {
       return s.error();
     }
   }
@@ -443,7 +444,8 @@ Result<SslEndpoints> open_ssl(const MatchRunOptions& options, const MatchSetup& 
 
 // What each SSL endpoint did, in the summary.
 void add_ssl_summary(nlohmann::json& summary, const MatchRunOptions& options, const SslEndpoints& ssl,
-                     const ExternalTeams& externals, const RefereeFollower* follower, const RefereeOutput* referee_output) {
+                     const ExternalTeams& externals, const RefereeFollower* follower, const RefereeOutput* referee_output,
+                     const ClockPace& pace) {
   if (ssl.vision) summary["vision"] = vision_summary(options, *ssl.vision);
   if (ssl.simulation_control) {
     const ssl::SimulationControlPort& port = *ssl.simulation_control;
@@ -455,7 +457,8 @@ void add_ssl_summary(nlohmann::json& summary, const MatchRunOptions& options, co
                                      {"refused_peers", st.refused_peers},
                                      {"malformed", st.malformed},
                                      {"errors", st.errors},
-                                     {"responses", st.responses}};
+                                     {"responses", st.responses},
+                                     {"speed", pace.speed}};
   }
   if (follower) {
     const ssl::RefereeInputStats& st = follower->input().stats();
@@ -519,7 +522,8 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   Recording& recording = recording_result.value();
   // SSL outputs stamp their messages with the Unix time the match's sim time 0 stands for.
   const double epoch_s = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-  Result<SslEndpoints> ssl_result = open_ssl(options, setup, externals, loop_config.vision_period_s, epoch_s);
+  ClockPace pace;  // realtime: the simulation control may change it
+  Result<SslEndpoints> ssl_result = open_ssl(options, setup, externals, loop_config.vision_period_s, epoch_s, &pace);
   if (!ssl_result) {
     if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + ssl_result.error().message);
     return ssl_result.error();
@@ -560,7 +564,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   const double max_s = 2 * options.match.referee.half_s + 1.0;
   if (ssl.synchronous) loop.take_requests_from(*ssl.synchronous);
   const double wall_s =
-      ssl.synchronous ? ssl.synchronous->serve(loop, world, max_s, hooks.stop) : run_clock(loop, options.clock, max_s, hooks.stop);
+      ssl.synchronous ? ssl.synchronous->serve(loop, world, max_s, hooks.stop) : run_clock(loop, options.clock, max_s, hooks.stop, &pace);
   const bool stopped = hooks.stop != nullptr && *hooks.stop;
   if (recording.recorder && recording.recorder->halted()) {
     if (hub) hub->send_match_over("the match log could not be written");
@@ -571,7 +575,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   }
   if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
   nlohmann::json summary = match_summary(options, setup, loop, hub, timeouts, wall_s, stopped);
-  add_ssl_summary(summary, options, ssl, externals, follower.get(), referee_output.get());
+  add_ssl_summary(summary, options, ssl, externals, follower.get(), referee_output.get(), pace);
   if (recording.recorder) {
     MatchRecorder& recorder = *recording.recorder;
     const bool went_quiet = ssl.synchronous && ssl.synchronous->stats().went_quiet;

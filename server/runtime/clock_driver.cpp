@@ -2,6 +2,7 @@
 
 #include "core/checks.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -23,12 +24,14 @@ void run_lockstep(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop
   while (loop.control_tick() < ticks && !loop.finished() && !(stop != nullptr && *stop)) loop.tick();
 }
 
-void run_realtime(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop) {
-  const auto period = std::chrono::duration_cast<SteadyClock::duration>(
-      std::chrono::duration<double>(loop.config().control_period.seconds()));
+void run_realtime(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop, const ClockPace* pace) {
+  const double period_s = loop.config().control_period.seconds();
   auto deadline = SteadyClock::now();
   while (loop.control_tick() < ticks && !loop.finished() && !(stop != nullptr && *stop)) {
     loop.tick();
+    // The pace as it is now (the tick may have changed it), within its bounds.
+    const double speed = pace == nullptr ? 1.0 : std::clamp(pace->speed, ClockPace::kMin, ClockPace::kMax);
+    const auto period = std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(period_s / speed));
     deadline += period;
     // If we fell behind by more than a few ticks, skip ahead rather than burst.
     if (SteadyClock::now() - deadline > 5 * period) deadline = SteadyClock::now();
@@ -56,13 +59,14 @@ Status ClockPolicy::check() const {
   return {};
 }
 
-double run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop) {
+double run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop,
+                 const ClockPace* pace) {
   const auto start = SteadyClock::now();
   const std::uint64_t ticks = loop.config().control_period.ticks_in(max_sim_s);
   if (policy.clock == Clock::lockstep) {
     run_lockstep(loop, ticks, stop);
   } else {
-    run_realtime(loop, ticks, stop);
+    run_realtime(loop, ticks, stop, pace);
   }
   return seconds_since(start);
 }

@@ -55,13 +55,23 @@ struct ClockPolicy {
   Status check() const;
 };
 
+/// How fast a realtime run goes: sim seconds per wall second (the simulation protocol's
+/// simulation_speed), read at every tick; it may change while the run goes (on the tick
+/// thread). Lockstep runs as fast as the agents answer and ignores it.
+struct ClockPace {
+  static constexpr double kMin = 0.05;
+  static constexpr double kMax = 10.0;
+  double speed = 1.0;
+};
+
 /// Runs ticks under `policy` until max_sim_s, the loop finishes (its scenario, or an
 /// observer halts), or *stop becomes true. Lockstep: back to back. Realtime: one tick per
 /// control period of wall time; deadlines advance from the previous deadline, never from
 /// "now", so a slow tick does not shift the schedule, and between ticks the loop's link
 /// waits in AgentLink::idle_until (a sleep: the hub takes in the answers that came
 /// meanwhile at the next tick).
-/// Returns the wall time it took [s].
-double run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop);
+/// Returns the wall time it took [s]. pace (realtime; null: 1): how fast.
+double run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop,
+                 const ClockPace* pace = nullptr);
 
 }  // namespace omni::server

@@ -20,6 +20,9 @@ const char* to_string(EventKind kind) {
     case EventKind::link_restored: return "link_restored";
     case EventKind::lost_packets: return "lost_packets";
     case EventKind::motor_timeout: return "motor_timeout";
+    case EventKind::outside_order: return "outside_order";
+    case EventKind::outside_placement: return "outside_placement";
+    case EventKind::referee_call: return "referee_call";
   }
   return "unknown";
 }

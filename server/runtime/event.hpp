@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "strategy/strategy.hpp"
 
@@ -27,6 +28,11 @@ enum class EventKind : std::uint8_t {
   link_restored,   ///< a fresh agent registered for a robot the link had given up on
   lost_packets,    ///< a run of control ticks without an answer
   motor_timeout,   ///< the robot's motor drivers cut its motors: no fresh command within their timeout
+  // Outside inputs, recorded so that a match played with outside software re-simulates
+  // (values, exactly as used):
+  outside_order,      ///< an external team's order for a robot changed: vx, vy [m/s], ω [rad/s], kick [m/s], dribbler (0/1)
+  outside_placement,  ///< a teleport by outside software (detail: robot, ball, take_out, put_back): see Placement's values
+  referee_call,       ///< an outside game controller's call: game state, kicking team (0 blue), blue goals, yellow goals, finished (0/1)
 };
 
 /// The detail a motor_timeout event carries, in the log and the summaries alike.
@@ -42,11 +48,16 @@ struct MatchEvent {
   int robot = -1;    ///< robot number in its team, or −1
   std::string detail;
   strategy::RobotHealth health = strategy::RobotHealth::healthy;  ///< for EventKind::health: the new state
+  std::vector<double> values = {};  ///< an outside input's numbers
 
   /// A slip episode or the return to healthy after one: counted, not listed, in summaries.
   bool routine() const {
     return kind == EventKind::health &&
            (health == strategy::RobotHealth::slipping || health == strategy::RobotHealth::healthy);
+  }
+  /// An outside input (outside_order, outside_placement, referee_call).
+  bool outside_input() const {
+    return kind == EventKind::outside_order || kind == EventKind::outside_placement || kind == EventKind::referee_call;
   }
 };
 

@@ -58,7 +58,12 @@ void TickLoop::tick() {
     requests_->clear();
     const ScenarioContext context{outputs_, last_answer_time_s_, consecutive_missed_, given_up_,
                                   ticks_per_vision_ * config_.control_period.seconds()};
-    for (RequestSource* source : sources_) source->drain(world_, *requests_);
+    for (RequestSource* source : sources_) {
+      // What each outside source placed is reported as it came, so that the log holds it.
+      const std::size_t first = requests_->placements().size();
+      source->drain(world_, *requests_);
+      requests_->report_outside_placements(first);
+    }
     scenario_.command(world_, context, *requests_, commands_);
     command_issued_tick_ = tick_;
     record.vision = true;

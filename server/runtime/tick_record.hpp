@@ -43,10 +43,21 @@ struct Placement {
   field::Pose pose{};
   field::Vec2 ball{};
   field::Vec2 ball_velocity{};
+  bool rolling = true;        ///< ball: rolling (else sliding)
+  bool release_agent = true;  ///< take_out: the link stopped expecting its agent
   bool applied = true;  ///< false: the world refused it (a pose not finite, no such robot)
 };
 
 class AgentLink;
+class Requests;
+
+/// An outside source's placement as the event that records it (EventKind::outside_placement;
+/// detail the kind; values: robot and put_back: world index, x, y [m], orientation [rad];
+/// ball: x, y [m], vx, vy [m/s], rolling (0/1); take_out: world index, release_agent (0/1)).
+MatchEvent outside_placement_event(const Placement& placement, double time_s);
+/// Makes the placement such an event records, through `requests` (a re-simulation).
+/// Errors: not an outside_placement, or values that do not fit its kind.
+Status apply_outside_placement(const MatchEvent& event, Requests& requests);
 
 /// The request path: the only way a command source changes the world. Each request is
 /// applied at once, in the order made, so an official sees what it asked for (the
@@ -69,6 +80,9 @@ class Requests {
 
   std::span<const Placement> placements() const { return placements_; }
   std::span<const MatchEvent> events() const { return events_; }
+  /// Reports an outside_placement event for each placement from index `first` on (the ones
+  /// an outside source just made), so that the log records them.
+  void report_outside_placements(std::size_t first);
   /// Forgets the previous vision tick's requests (storage is kept).
   void clear() {
     placements_.clear();

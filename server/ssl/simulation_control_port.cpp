@@ -20,11 +20,11 @@ void add_error(Errors& errors, const std::string& code, const std::string& messa
 }  // namespace
 
 Result<std::unique_ptr<SimulationControlPort>> SimulationControlPort::open(const SimulationControlOptions& options,
-                                                                           std::vector<RobotIdentity> robots) {
+                                                                           std::vector<RobotIdentity> robots, ClockPace* pace) {
   Result<UdpListener> listener = UdpListener::open(options.listen, "simulation control port");
   if (!listener) return listener.error();
   return std::unique_ptr<SimulationControlPort>(
-      new SimulationControlPort(std::move(listener).value(), std::move(robots), options.controller));
+      new SimulationControlPort(std::move(listener).value(), std::move(robots), options.controller, pace));
 }
 
 void SimulationControlPort::drain(const field::World& world, Requests& requests) {
@@ -45,14 +45,16 @@ void SimulationControlPort::drain(const field::World& world, Requests& requests)
     ++stats_.commands;
     proto::ssl::SimulatorResponse response;
     stats_.teleports += static_cast<std::uint64_t>(
-        apply_simulator_command(command, world, robots_, requests, *response.mutable_errors()));
+        apply_simulator_command(command, world, robots_, requests, *response.mutable_errors(), pace_,
+                                "a lockstep match runs as fast as its agents answer: the speed is a realtime match's"));
     stats_.errors += static_cast<std::uint64_t>(response.errors_size());
     if (listener_.send_to(d->from, response.SerializeAsString())) ++stats_.responses;
   }
 }
 
 int apply_simulator_command(const proto::ssl::SimulatorCommand& command, const field::World& world,
-                            std::span<const RobotIdentity> robots, Requests& requests, Errors& response) {
+                            std::span<const RobotIdentity> robots, Requests& requests, Errors& response, ClockPace* pace,
+                            const char* no_pace) {
   int teleports = 0;
   const field::FieldSpec& f = world.field();
   const double wall_x = f.length_m / 2 + f.boundary_width_m;
@@ -60,7 +62,14 @@ int apply_simulator_command(const proto::ssl::SimulatorCommand& command, const f
   if (command.has_config()) add_error(response, "CONFIG_UNSUPPORTED", "simulator configuration: set it in the match configuration");
   const proto::ssl::SimulatorControl& control = command.control();
   if (control.has_simulation_speed()) {
-    add_error(response, "SIMULATION_SPEED_UNSUPPORTED", "the simulation speed is the match's clock (lockstep or realtime)");
+    const float speed = control.simulation_speed();
+    if (pace == nullptr) {
+      add_error(response, "SIMULATION_SPEED_UNSUPPORTED", no_pace);
+    } else if (!(speed >= ClockPace::kMin && speed <= ClockPace::kMax)) {
+      add_error(response, "BAD_VALUE", "simulation speed " + std::to_string(speed) + " is not 0.05 … 10 (sim seconds per wall second)");
+    } else {
+      pace->speed = speed;
+    }
   }
   if (control.has_teleport_ball()) {
     const proto::ssl::TeleportBall& b = control.teleport_ball();

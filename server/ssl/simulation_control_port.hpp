@@ -11,8 +11,10 @@
 //     present false takes the robot off the field (its agent stays connected), true puts
 //     it back; velocities ≠ 0 and by_force are answered with errors (robots are placed at
 //     rest; by_force is not teleported).
-//   simulation_speed and config are answered with SIMULATION_SPEED_UNSUPPORTED and
-//   CONFIG_UNSUPPORTED.
+//   simulation_speed: a realtime match's pace, 0.05 … 10 sim seconds per wall second (the
+//     agents keep up as far as the machine lets them; the summary's link counts say how
+//     well); in a lockstep match (as fast as the agents answer) SIMULATION_SPEED_UNSUPPORTED.
+//   config is answered with CONFIG_UNSUPPORTED (the configuration is the match's).
 // Only the first peer (or the configured one) may use it; anyone else is refused, counted.
 
 #include <cstdint>
@@ -24,6 +26,7 @@
 
 #include "core/result.hpp"
 #include "proto/ssl/ssl_simulation_control.pb.h"
+#include "server/runtime/clock_driver.hpp"
 #include "server/runtime/tick_record.hpp"
 #include "server/ssl/udp_listener.hpp"
 #include "server/ssl/vision_packets.hpp"
@@ -53,15 +56,19 @@ inline constexpr int kMaxTeleportsPerMessage = 64;
 /// Applies a SimulatorCommand's teleports through `requests` (robots: who each world robot
 /// is); what omniteam cannot do is added to `errors`. Returns the teleports requested.
 /// The simulation control port and the synchronous simulation both use it.
+/// simulation_speed sets `pace` (0.05 … 10 sim seconds per wall second); without one (a
+/// lockstep or synchronous match) it is an error saying why (`no_pace`).
 int apply_simulator_command(const proto::ssl::SimulatorCommand& command, const field::World& world,
                             std::span<const RobotIdentity> robots, Requests& requests,
-                            google::protobuf::RepeatedPtrField<proto::ssl::SimulatorError>& errors);
+                            google::protobuf::RepeatedPtrField<proto::ssl::SimulatorError>& errors, ClockPace* pace,
+                            const char* no_pace);
 
 class SimulationControlPort final : public RequestSource {
  public:
-  /// robots: who each world robot is. Errors: the port cannot be bound.
+  /// robots: who each world robot is; pace: the realtime clock's (null: a lockstep match,
+  /// whose speed cannot be set). Errors: the port cannot be bound.
   static Result<std::unique_ptr<SimulationControlPort>> open(const SimulationControlOptions& options,
-                                                             std::vector<RobotIdentity> robots);
+                                                             std::vector<RobotIdentity> robots, ClockPace* pace = nullptr);
   SimulationControlPort(const SimulationControlPort&) = delete;
   SimulationControlPort& operator=(const SimulationControlPort&) = delete;
 
@@ -72,12 +79,14 @@ class SimulationControlPort final : public RequestSource {
   std::optional<UdpAddress> controller() const { return controller_.owner(); }
 
  private:
-  SimulationControlPort(UdpListener listener, std::vector<RobotIdentity> robots, std::optional<UdpAddress> controller)
-      : listener_(std::move(listener)), robots_(std::move(robots)), controller_(controller) {}
+  SimulationControlPort(UdpListener listener, std::vector<RobotIdentity> robots, std::optional<UdpAddress> controller,
+                        ClockPace* pace)
+      : listener_(std::move(listener)), robots_(std::move(robots)), controller_(controller), pace_(pace) {}
 
   UdpListener listener_;
   std::vector<RobotIdentity> robots_;
   PeerLock controller_;
+  ClockPace* pace_ = nullptr;
   SimulationControlStats stats_;
 };
 

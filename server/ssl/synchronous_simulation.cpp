@@ -42,7 +42,8 @@ Result<std::unique_ptr<SynchronousSimulation>> SynchronousSimulation::open(const
 void SynchronousSimulation::drain(const field::World& world, Requests& requests) {
   for (const proto::ssl::SimulatorCommand& command : pending_) {
     stats_.teleports += static_cast<std::uint64_t>(
-        apply_simulator_command(command, world, robots_, requests, *errors_.mutable_errors()));
+        apply_simulator_command(command, world, robots_, requests, *errors_.mutable_errors(), nullptr,
+                                "in synchronous mode the client's steps are the pace"));
   }
   pending_.clear();
 }

@@ -1,20 +1,27 @@
 // Recorded matches (in-process agents, the real match runtime and the real log files):
 // round trip, seeking, re-simulation, the SSL log format, the viewer page.
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <numbers>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "proto/ssl/ssl_referee.pb.h"
+#include "proto/ssl/ssl_simulation_synchronous.pb.h"
 #include "proto/ssl/ssl_vision.pb.h"
 #include "replay/format/log_reader.hpp"
 #include "replay/format/log_writer.hpp"
@@ -692,7 +699,181 @@ namespace {
 
 // Outside inputs (issue #14) are not in the log yet: verify says so instead of reporting a
 // divergence it would find.
-TEST(MatchLog, AMatchThatTookOutsideInputsIsNotReSimulatedAndVerifySaysWhy) {
+// Copies a log record by record through `edit` (which may change a record's payload),
+// with the header as `edit_header` leaves it; keyframes stay keyframes.
+void copy_log(const std::string& from, const std::string& to, const std::function<void(proto::log::LogHeader&)>& edit_header,
+              const std::function<void(LogRecord&)>& edit) {
+  Result<LogReader> reader = LogReader::open(from);
+  ASSERT_TRUE(reader.ok());
+  proto::log::LogHeader header = reader.value().header();
+  if (edit_header) edit_header(header);
+  auto writer = LogWriter::open(to, header);
+  ASSERT_TRUE(writer.ok());
+  LogRecord record;
+  while (reader.value().next(&record)) {
+    if (edit) edit(record);
+    std::optional<std::uint64_t> keyframe;
+    if (record.type == RecordType::frame) {
+      proto::log::Frame frame;
+      ASSERT_TRUE(frame.ParseFromString(record.payload));
+      if (frame.keyframe()) keyframe = frame.tick();
+    }
+    ASSERT_TRUE(writer.value()->append(record.type, record.payload, keyframe).ok());
+  }
+  ASSERT_TRUE(writer.value()->close(reader.value().index()->end()).ok());
+}
+
+// A port free now, for the match to bind (closed at once: a small race, on loopback only).
+std::uint16_t free_udp_port() {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  (void)::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t size = sizeof a;
+  (void)::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+// Steps a synchronous match as its client: every step commands both blue robots (one by
+// local, one by global velocity, turning), and a few steps teleport the ball and robots
+// (one taken off the field and put back). Stops when the match stops answering.
+void synchronous_client(std::uint16_t port, int* answered) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  to.sin_port = htons(port);
+  char buffer[65536];
+  for (int k = 0;; ++k) {
+    proto::ssl::SimulationSyncRequest request;
+    request.set_sim_step(1.0f / 60);
+    proto::ssl::RobotCommand& a = *request.mutable_robot_control()->add_robot_commands();
+    a.set_id(0);
+    a.mutable_move_command()->mutable_local_velocity()->set_forward(0.6f + 0.01f * static_cast<float>(k % 7));
+    a.mutable_move_command()->mutable_local_velocity()->set_left(0.1f);
+    a.mutable_move_command()->mutable_local_velocity()->set_angular(0.5f);
+    proto::ssl::RobotCommand& b = *request.mutable_robot_control()->add_robot_commands();
+    b.set_id(1);
+    b.mutable_move_command()->mutable_global_velocity()->set_vel_x(0.3f);
+    b.mutable_move_command()->mutable_global_velocity()->set_vel_y(k % 40 < 20 ? 0.4f : -0.4f);
+    b.mutable_move_command()->mutable_global_velocity()->set_vel_angular(-0.8f);
+    b.set_kick_speed(k % 30 == 0 ? 4.0f : 0.0f);
+    b.set_dribbler_speed(k % 50 < 25 ? 1000.0f : 0.0f);
+    proto::ssl::SimulatorControl& control = *request.mutable_simulator_command()->mutable_control();
+    if (k == 40) {
+      control.mutable_teleport_ball()->set_x(0.5f);
+      control.mutable_teleport_ball()->set_y(-0.5f);
+      control.mutable_teleport_ball()->set_vx(1.0f);
+      proto::ssl::TeleportRobot& t = *control.add_teleport_robot();
+      t.mutable_id()->set_id(1);
+      t.mutable_id()->set_team(proto::ssl::YELLOW);
+      t.set_x(1.0f);
+      t.set_y(1.0f);
+      t.set_orientation(0.5f);
+    } else if (k == 60 || k == 80) {
+      proto::ssl::TeleportRobot& t = *control.add_teleport_robot();
+      t.mutable_id()->set_id(1);
+      t.mutable_id()->set_team(proto::ssl::BLUE);
+      t.set_present(k == 80);
+      t.set_x(-1.0f);
+      t.set_y(0.0f);
+    } else {
+      request.clear_simulator_command();
+    }
+    const std::string bytes = request.SerializeAsString();
+    bool got = false;
+    for (int attempt = 0; attempt < (k == 0 ? 100 : 1) && !got; ++attempt) {
+      (void)::sendto(fd, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+      pollfd p{fd, POLLIN, 0};
+      got = ::poll(&p, 1, k == 0 ? 100 : 2000) > 0 && ::recv(fd, buffer, sizeof buffer, 0) > 0;
+    }
+    if (!got) break;
+    ++*answered;
+  }
+  ::close(fd);
+}
+
+TEST(MatchLog, AMatchPlayedByOutsideSoftwareReSimulatesFromItsRecordedInputs) {
+  server::MatchRunOptions options;
+  options.match.robots_per_team = 2;
+  options.match.blue = server::kExternalStrategy;
+  options.match.yellow = "basic";
+  options.match.referee.half_s = 1.0;
+  options.inproc_agents = true;
+  options.progress_interval_s = 0;
+  options.synchronous.enabled = true;
+  options.synchronous.listen = {0x7f000001u, free_udp_port()};
+  options.synchronous.idle_limit_s = 2;
+  options.log_path = temp_path("outside.omlog");
+  int answered = 0;
+  std::thread client(synchronous_client, options.synchronous.listen.port, &answered);
+  Result<nlohmann::json> summary = server::run_match(options, server::MatchRunHooks::in_process(server::inproc_agents()));
+  client.join();
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  ASSERT_GT(answered, 100) << "the client stepped too little of the match";
+  EXPECT_EQ(summary.value()["synchronous"]["teleports"].get<int>(), 4) << "ball, yellow 1, blue 1 out and back";
+
+  // The log holds what outside software did.
+  int orders = 0, placements = 0;
+  {
+    Result<LogReader> reader = LogReader::open(options.log_path);
+    ASSERT_TRUE(reader.ok());
+    EXPECT_TRUE(reader.value().header().outside_inputs_recorded());
+    LogRecord record;
+    while (reader.value().next(&record)) {
+      if (record.type != RecordType::events) continue;
+      proto::log::Events events;
+      ASSERT_TRUE(events.ParseFromString(record.payload));
+      for (const proto::log::Event& e : events.events()) {
+        orders += e.kind() == "outside_order";
+        placements += e.kind() == "outside_placement";
+      }
+    }
+  }
+  EXPECT_GT(orders, 50);
+  EXPECT_EQ(placements, 4);
+
+  // Re-simulated from them, every frame matches.
+  Result<VerifyReport> report = verify_log(options.log_path);
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  EXPECT_TRUE(report.value().matches) << report.value().divergence;
+  EXPECT_EQ(report.value().frames_checked, report.value().frames_in_log);
+
+  // Without the recorded teleports, or the recorded orders, the re-simulation is another
+  // match: verify says where.
+  const std::string stripped = temp_path("outside_stripped.omlog");
+  const auto strip = [&](const std::string& kind, std::uint64_t from_tick) {
+    copy_log(options.log_path, stripped, {}, [&](LogRecord& record) {
+      if (record.type != RecordType::events) return;
+      proto::log::Events events;
+      ASSERT_TRUE(events.ParseFromString(record.payload));
+      proto::log::Events kept;
+      for (const proto::log::Event& e : events.events()) {
+        if (e.kind() != kind || e.tick() < from_tick) *kept.add_events() = e;
+      }
+      record.payload = kept.SerializeAsString();
+    });
+  };
+  strip("outside_placement", 0);
+  Result<VerifyReport> without = verify_log(stripped);
+  ASSERT_TRUE(without.ok()) << without.error().message;
+  EXPECT_FALSE(without.value().matches);
+  EXPECT_THAT(without.value().divergence, HasSubstr("state hash"));
+  EXPECT_THAT(without.value().divergence, HasSubstr("t = 0.680 s")) << "the first teleport's command phase (step 40 × 17 ticks)";
+  // The orders tell the agents what to do (their recorded answers drive the re-simulated
+  // wheels): without them the world is the same, the commands are not.
+  strip("outside_order", 17 * 30);
+  Result<VerifyReport> no_orders = verify_log(stripped);
+  ASSERT_TRUE(no_orders.ok()) << no_orders.error().message;
+  EXPECT_FALSE(no_orders.value().matches);
+  EXPECT_THAT(no_orders.value().divergence, HasSubstr("the same world, but robot blue 0's command")) << no_orders.value().divergence;
+  std::remove(options.log_path.c_str());
+  std::remove(stripped.c_str());
+}
+
+TEST(MatchLog, ALogOfOutsideInputsFromBeforeTheyWereRecordedIsNotReSimulatedAndVerifySaysWhy) {
   server::MatchRunOptions options;
   options.match.robots_per_team = 1;
   options.match.referee.half_s = 0.25;
@@ -703,28 +884,22 @@ TEST(MatchLog, AMatchThatTookOutsideInputsIsNotReSimulatedAndVerifySaysWhy) {
   options.log_path = temp_path("teleports.omlog");
   Result<nlohmann::json> summary = server::run_match(options, server::MatchRunHooks::in_process(server::inproc_agents()));
   ASSERT_TRUE(summary.ok()) << summary.error().message;
-  Result<VerifyReport> report = verify_log(options.log_path);
+  ASSERT_TRUE(verify_log(options.log_path).ok()) << "a log that records its outside inputs re-simulates";
+  // The same log as an older omniteam wrote it: no outside_inputs_recorded.
+  const std::string older = temp_path("teleports_older.omlog");
+  copy_log(options.log_path, older,
+           [](proto::log::LogHeader& header) {
+             header.set_outside_inputs_recorded(false);
+             header.set_software("omniteam 0.0.9");
+           },
+           {});
+  Result<VerifyReport> report = verify_log(older);
   ASSERT_FALSE(report.ok());
-  EXPECT_NE(report.error().message.find("the simulation control's teleports"), std::string::npos) << report.error().message;
-  EXPECT_NE(report.error().message.find("cannot be re-simulated"), std::string::npos);
-}
-
-TEST(MatchLog, AMatchSteppedByASynchronousClientIsNotReSimulatedAndVerifySaysWhy) {
-  server::MatchRunOptions options;
-  options.match.robots_per_team = 1;
-  options.inproc_agents = true;
-  options.progress_interval_s = 0;
-  options.synchronous.enabled = true;
-  options.synchronous.listen = {0x7f000001u, 0};
-  options.synchronous.idle_limit_s = 1;  // no client comes: the match ends after a second
-  options.log_path = temp_path("synchronous.omlog");
-  Result<nlohmann::json> summary = server::run_match(options, server::MatchRunHooks::in_process(server::inproc_agents()));
-  ASSERT_TRUE(summary.ok()) << summary.error().message;
-  EXPECT_TRUE(summary.value()["synchronous"]["went_quiet"].get<bool>());
-  EXPECT_EQ(summary.value()["synchronous"]["requests"].get<int>(), 0);
-  Result<VerifyReport> report = verify_log(options.log_path);
-  ASSERT_FALSE(report.ok());
-  EXPECT_NE(report.error().message.find("a synchronous client's steps and commands"), std::string::npos) << report.error().message;
+  EXPECT_THAT(report.error().message, HasSubstr("the simulation control's teleports"));
+  EXPECT_THAT(report.error().message, HasSubstr("omniteam 0.0.9"));
+  EXPECT_THAT(report.error().message, HasSubstr("cannot be re-simulated"));
+  std::remove(options.log_path.c_str());
+  std::remove(older.c_str());
 }
 
 }  // namespace

@@ -58,6 +58,26 @@ std::string control(std::uint32_t id, const std::function<void(ssl_wire::SimRobo
   return c.SerializeAsString();
 }
 
+// `omniteam replay LOG --verify`: its exit code and what it printed.
+std::pair<int, std::string> verify(const std::string& log) {
+  const std::string out = log + ".verify.txt";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    std::vector<std::string> args = {OMNITEAM, "replay", log, "--verify"};
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  const int code = finish(pid);
+  std::ifstream in(out);
+  return {code, std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>())};
+}
+
 std::string global_velocity(double vx, double vy, double w) {
   return control(0, [&](ssl_wire::SimRobotCommand& r) {
     auto& v = *r.mutable_move_command()->mutable_global_velocity();
@@ -80,7 +100,7 @@ TEST(SslExternalReferee, AGameControllersStopStopsPlayAndItsScoreAndEndAreTheMat
   const pid_t match = start({OMNITEAM, "match", "--robots-per-team", "2", "--blue", "basic", "--yellow", "basic", "--clock",
                              "realtime", "--duration-s", "10", "--quiet", "--summary-json", summary_path, "--vision", "unicast",
                              "--vision-address", "127.0.0.1:" + std::to_string(vision.port()), "--referee", "external",
-                             "--referee-input", "127.0.0.1:" + std::to_string(input_port)});
+                             "--referee-input", "127.0.0.1:" + std::to_string(input_port), "--log", (dir / "gc.omlog").string()});
   ASSERT_GT(match, 0);
   // Vision: every robot's position per frame, and the sim time.
   std::optional<double> first_capture;
@@ -181,6 +201,10 @@ TEST(SslExternalReferee, AGameControllersStopStopsPlayAndItsScoreAndEndAreTheMat
   EXPECT_LT(summary["sim_time_s"].get<double>(), 9.0);
   EXPECT_GT(summary["referee_input"]["refused_peers"].get<int>(), 0);
   EXPECT_GT(summary["referee_input"]["messages"].get<int>(), 20);
+  // Its calls are in the log: the match re-simulates, the game controller's score and end included.
+  const auto [code, said] = verify((dir / "gc.omlog").string());
+  EXPECT_EQ(code, 0) << said;
+  EXPECT_NE(said.find("verify: OK"), std::string::npos) << said;
   std::filesystem::remove_all(dir);
 }
 
@@ -204,7 +228,7 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
                                    "--simulation-control", "127.0.0.1:" + std::to_string(simulation_port),
                                    "--grsim", "127.0.0.1:" + std::to_string(grsim_port),
                                    "--yellow-control", "127.0.0.1:" + std::to_string(yellow_port),
-                                   "--fault", "blue:0:motor1:open@5s"};
+                                   "--fault", "blue:0:motor1:open@5s", "--log", (dir / "external.omlog").string()};
   const pid_t match = start(args);
   ASSERT_GE(match, 0);
   // What the test sees: blue 0's pose and the ball from vision, sim time from the frames'
@@ -405,6 +429,11 @@ TEST(SslExternalTeam, OutsideSoftwareDrivesARobotThroughItsAgentAndHearsOfItsFau
   EXPECT_GE(blue["errors"].get<int>(), 2);
   EXPECT_GT(summary["grsim"]["robot_commands"].get<int>(), 50);
   EXPECT_EQ(summary["simulation_control"]["teleports"].get<int>(), 1);
+  // Played by outside software, it re-simulates from its log: the recorded orders, teleports
+  // and grSim's commands as they came.
+  const auto [code, said] = verify((dir / "external.omlog").string());
+  EXPECT_EQ(code, 0) << said;
+  EXPECT_NE(said.find("verify: OK"), std::string::npos) << said;
   std::filesystem::remove_all(dir);
 }
 

@@ -9,16 +9,22 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "server/match/match_setup.hpp"
 #include "server/runtime/agent_link.hpp"
 #include "server/ssl/simulation_control_port.hpp"
+#include "tests/server/ssl_test_peer.hpp"
 
 namespace omni::server {
 namespace {
@@ -161,6 +167,71 @@ TEST(SslSimulationControl, TeleportsGoThroughTheRequestsAndWhatIsNotDoneIsAnErro
   EXPECT_TRUE(intruder.replies().empty());
   EXPECT_NEAR(world.ball().position_field.x, -3.0, 1e-6) << "the controller's teleport";
   EXPECT_EQ(port->stats().commands, 3u);
+}
+
+TEST(SslSimulationControl, TheSimulationSpeedIsARealtimeMatchsPace) {
+  MatchRunOptions options;
+  options.match.robots_per_team = 1;
+  field::World world = field::World::create(match_world(options)).value();
+  IdleLink link;
+  Requests requests(world, link);
+  ssl::SimulationControlOptions o;
+  o.enabled = true;
+  o.listen = {0x7f000001u, 0};
+  ClockPace pace;
+  auto port = ssl::SimulationControlPort::open(o, {{true, 0}, {false, 0}}, &pace).value();
+  Peer peer;
+  const auto ask = [&](float speed) {
+    proto::ssl::SimulatorCommand c;
+    c.mutable_control()->set_simulation_speed(speed);
+    peer.send(port->port(), c);
+    port->drain(world, requests);
+    return codes(peer.replies());
+  };
+  EXPECT_TRUE(ask(2.5f).empty());
+  EXPECT_DOUBLE_EQ(pace.speed, 2.5);
+  for (const float bad : {0.0f, -1.0f, 50.0f, std::nanf("")}) {
+    EXPECT_EQ(ask(bad), std::set<std::string>{"BAD_VALUE"}) << bad;
+    EXPECT_DOUBLE_EQ(pace.speed, 2.5) << "a bad speed leaves the pace as it was";
+  }
+  EXPECT_TRUE(ask(0.5f).empty());
+  EXPECT_DOUBLE_EQ(pace.speed, 0.5);
+}
+
+TEST(SslSimulationControl, ARealtimeMatchRunsAtTheSpeedAsked) {
+  // A whole realtime match (agent processes), asked through the simulation control to run
+  // at 3 times the wall clock: it does (within what pacing allows), and says so.
+  const std::uint16_t port = test::free_udp_port();
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("omni_speed_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string summary_path = (dir / "summary.json").string();
+  const double asked = 3.0;
+  const pid_t match = test::start({OMNITEAM, "match", "--robots-per-team", "1", "--blue", "idle", "--yellow", "idle", "--clock",
+                                   "realtime", "--duration-s", "6", "--quiet", "--summary-json", summary_path,
+                                   "--simulation-control", "127.0.0.1:" + std::to_string(port)});
+  ASSERT_GT(match, 0);
+  Peer client;
+  proto::ssl::SimulatorCommand c;
+  c.mutable_control()->set_simulation_speed(static_cast<float>(asked));
+  bool answered = false;
+  for (int k = 0; k < 200 && !answered; ++k) {  // until the match is up and answers
+    client.send(port, c);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    const std::vector<proto::ssl::SimulatorResponse> replies = client.replies();
+    answered = !replies.empty();
+    if (answered) {
+      EXPECT_EQ(replies[0].errors_size(), 0);
+    }
+  }
+  ASSERT_TRUE(answered) << "the simulation control did not answer";
+  ASSERT_EQ(test::finish(match), 0);
+  std::ifstream in(summary_path);
+  const nlohmann::json summary = nlohmann::json::parse(in);
+  EXPECT_DOUBLE_EQ(summary["simulation_control"]["speed"].get<double>(), asked);
+  // 6 s of sim time, the first part at 1× until the request came: faster than 1×, not faster than asked.
+  EXPECT_GT(summary["real_time_factor"].get<double>(), asked / 2);
+  EXPECT_LT(summary["real_time_factor"].get<double>(), asked * 1.05);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
