@@ -41,7 +41,7 @@ add_executable(ssl_bench ssl_bench.cpp)
 target_link_libraries(ssl_bench PRIVATE omni::server benchmark::benchmark omni::warnings)
 
 add_executable(ssl_latency ssl_latency.cpp)
-target_link_libraries(ssl_latency PRIVATE omni::proto omni::process CLI11::CLI11 omni::warnings)
+target_link_libraries(ssl_latency PRIVATE omni::proto omni::process omni::replay CLI11::CLI11 omni::warnings)
 target_compile_definitions(ssl_latency PRIVATE OMNITEAM="$<TARGET_FILE:omniteam>")
 add_dependencies(ssl_latency omniteam)
 

@@ -1,6 +1,6 @@
 // Latency of an external team (issue #14): from the datagram of a RobotControl command to
-// the first SSL-Vision frame that shows the commanded motion, measured by this program as
-// the team's software: it starts a realtime match (omniteam, server, agent processes) with
+// the first changed wheel voltage, and to the first SSL-Vision frame that shows the
+// commanded motion, measured by this program as the team's software: it starts a realtime match (omniteam, server, agent processes) with
 // blue external, and repeatedly lets blue 0 stand, sends one local-velocity command (1 m/s
 // to the left or right in turn, along its goal line; held by re-sending it every 10 ms) and times the first vision frame in which the
 // robot has moved more than the threshold from where it stood. grSim's figure in
@@ -8,7 +8,15 @@
 //
 //   build/release/bin/ssl_latency --trials 20
 //
-// Prints p50 / p90 / max over the trials. What the figure is made of: a command is taken
+// The wheel voltages are read from the match's log afterwards: each trial's send time is
+// put on the sim clock by the vision frames' arrival (sim time of a frame = its t_capture
+// − the first frame's; the offset to the wall clock: the smallest arrival − sim time over
+// the frames of the trial's standing phase), and the first control tick after it whose
+// answer from blue 0 drives a wheel harder, by more than 1 % of full scale (41 of 4096 PWM
+// steps), than any wheel was driven in the 0.3 s of standing before it (a standing robot's
+// controller dithers by about ±1 %) is the first changed voltage.
+//
+// Prints p50 / p90 / max over the trials. What the vision figure is made of: a command is taken
 // at the next 60 Hz strategy tick (0 … 16.7 ms), the agent's answer drives the wheels a
 // control tick later, the health monitor's acceleration limit (3 m/s² for a healthy robot)
 // takes 37 ms to move 2 mm, and the next 60 Hz vision frame shows it (0 … 16.7 ms).
@@ -23,6 +31,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <thread>
@@ -33,6 +43,9 @@
 #include "proto/ssl/ssl_referee.pb.h"
 #include "proto/ssl/ssl_simulation_robot.pb.h"
 #include "proto/ssl/ssl_vision.pb.h"
+#include "replay/format/control_codec.hpp"
+#include "replay/format/log_reader.hpp"
+#include "replay/tools/recording.hpp"
 #include "tools/child_process.hpp"
 
 namespace {
@@ -84,11 +97,13 @@ int main(int argc, char** argv) {
     ::close(probe);
   }
   const double duration_s = 4.0 + trials * 2.4;  // room for trials the referee's stops spoil
+  const std::string log_path =
+      (std::filesystem::temp_directory_path() / ("ssl_latency_" + std::to_string(::getpid()) + ".omlog")).string();
   omni::tools::ChildProcess match({omniteam, "match", "--robots-per-team", "1", "--blue", "external", "--yellow", "idle", "--clock",
                                    "realtime", "--duration-s", std::to_string(duration_s), "--quiet", "--vision", "unicast",
                                    "--vision-address", "127.0.0.1:" + std::to_string(vision_port), "--blue-control",
                                    "127.0.0.1:" + std::to_string(control_port), "--referee-output", "unicast", "--referee-address",
-                                   "127.0.0.1:" + std::to_string(referee_port)},
+                                   "127.0.0.1:" + std::to_string(referee_port), "--log", log_path},
                                   "ssl_latency_match");
   if (!match.started()) {
     std::fprintf(stderr, "cannot start %s: %s\n", omniteam.c_str(), match.start_error().c_str());
@@ -107,6 +122,9 @@ int main(int argc, char** argv) {
   } seen;
   double sim_s = 0;
   std::optional<double> first_capture;
+  const auto origin = Clock::now();
+  const auto wall_s = [&] { return std::chrono::duration<double>(Clock::now() - origin).count(); };
+  double offset_s = std::numeric_limits<double>::infinity();  // wall − sim, smallest seen since reset
   bool stopped = true;          // the referee's latest command stops play
   bool stopped_in_trial = false;
   const auto listen_referee = [&] {
@@ -131,6 +149,7 @@ int main(int argc, char** argv) {
       if (!p.ParseFromArray(buffer, static_cast<int>(n)) || !p.has_detection()) continue;
       if (!first_capture) first_capture = p.detection().t_capture();
       sim_s = p.detection().t_capture() - *first_capture;
+      offset_s = std::min(offset_s, wall_s() - sim_s);
       for (const auto& r : p.detection().robots_blue()) {
         if (r.robot_id() == 0) seen = {r.x(), r.y(), true};
       }
@@ -149,19 +168,29 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::vector<double> latencies_ms;
+  struct Sent {
+    double sim_s;  // the command's send time on the sim clock
+  };
+  std::vector<Sent> sends;
   int skipped = 0;
   for (int t = 0; t < trials + skipped && skipped < trials; ++t) {
     // Stand; trials alternate forward and backward, so the robot stays near its spot.
     const auto stand_until = Clock::now() + std::chrono::milliseconds(600);
+    offset_s = std::numeric_limits<double>::infinity();
+    auto next_stand = Clock::now();
     while (Clock::now() < stand_until) {
-      send(sideways(0));
+      if (Clock::now() >= next_stand) {
+        send(sideways(0));
+        next_stand += std::chrono::milliseconds(10);
+      }
       look();
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
     look();
     const Seen rest = seen;
     stopped_in_trial = stopped;
     const auto sent = Clock::now();
+    const double sent_sim_s = wall_s() - offset_s;
     std::optional<double> latency;
     auto next_send = sent;
     while (Clock::now() - sent < std::chrono::milliseconds(400)) {
@@ -180,6 +209,7 @@ int main(int argc, char** argv) {
       continue;
     }
     if (latency) latencies_ms.push_back(*latency);
+    if (latency) sends.push_back({sent_sim_s});
     if (std::getenv("SSL_LATENCY_TRACE")) std::fprintf(stderr, "trial %d at %.2f s: %.1f ms\n", t, sim_s, latency ? *latency : -1.0);
   }
   for (int k = 0; k < 10; ++k) send(sideways(0));
@@ -188,9 +218,61 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "no motion seen in any trial\n");
     return 1;
   }
+  // The first changed wheel voltage after each send, from the log.
+  std::vector<double> voltage_ms;
+  {
+    omni::Result<omni::replay::LogReader> reader = omni::replay::LogReader::open(log_path);
+    if (!reader) {
+      std::fprintf(stderr, "the match's log: %s\n", reader.error().message.c_str());
+      return 1;
+    }
+    const double period_s = reader.value().header().settings().control_period_s();
+    omni::replay::ControlBlockDecoder control(omni::replay::wheel_counts(reader.value().header()));
+    omni::replay::LogRecord record;
+    std::size_t trial = 0;
+    std::vector<std::int32_t> duty;
+    std::int32_t rest_max = 0;  // the largest |duty| while standing (its controller dithers ±1 %)
+    while (trial < sends.size() && reader.value().next(&record)) {
+      if (record.type != omni::replay::RecordType::control) continue;
+      omni::proto::log::ControlBlock block;
+      if (!block.ParseFromString(record.payload) || !control.load(block)) break;
+      while (control.has_tick() && trial < sends.size()) {
+        const double t_s = static_cast<double>(control.tick()) * period_s;
+        control.advance();
+        if (!control.received(0)) continue;
+        const auto& d = control.answer(0).duty;
+        duty.assign(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(omni::replay::wheel_counts(reader.value().header())[0]));
+        std::int32_t largest = 0;
+        for (const std::int32_t v : duty) largest = std::max(largest, std::abs(v));
+        if (t_s < sends[trial].sim_s) {
+          if (sends[trial].sim_s - t_s < 0.3) rest_max = std::max(rest_max, largest);  // standing, before the command
+          continue;
+        }
+        if (largest > rest_max + 41) {
+          if (std::getenv("SSL_LATENCY_TRACE")) {
+            std::fprintf(stderr, "trial %zu: sent at %.4f s, first changed at %.4f s: largest duty %d (standing: %d)\n", trial,
+                         sends[trial].sim_s, t_s, largest, rest_max);
+          }
+          voltage_ms.push_back((t_s - sends[trial].sim_s) * 1000);
+          ++trial;
+          rest_max = 0;
+        } else if (t_s - sends[trial].sim_s > 0.4) {
+          ++trial;  // no change within the trial
+          rest_max = 0;
+        }
+      }
+    }
+  }
+  std::filesystem::remove(log_path);
   std::sort(latencies_ms.begin(), latencies_ms.end());
+  std::sort(voltage_ms.begin(), voltage_ms.end());
   const auto at = [&](double q) { return latencies_ms[std::min(latencies_ms.size() - 1, static_cast<std::size_t>(q * static_cast<double>(latencies_ms.size())))]; };
+  const auto vat = [&](double q) { return voltage_ms[std::min(voltage_ms.size() - 1, static_cast<std::size_t>(q * static_cast<double>(voltage_ms.size())))]; };
   std::printf("(%d trials during a referee's stop not counted)\n", skipped);
+  if (!voltage_ms.empty()) {
+    std::printf("command → first changed wheel voltage, %zu of %zu trials: p50 %.1f ms, p90 %.1f ms, max %.1f ms, min %.1f ms\n",
+                voltage_ms.size(), sends.size(), vat(0.5), vat(0.9), voltage_ms.back(), voltage_ms.front());
+  }
   std::printf("command → first vision frame showing motion (> %.1f mm), %zu of %d trials: p50 %.1f ms, p90 %.1f ms, max %.1f ms, min %.1f ms\n",
               threshold_mm, latencies_ms.size(), trials, at(0.5), at(0.9), latencies_ms.back(), latencies_ms.front());
   std::printf("(vision every 16.7 ms of sim time; a command is taken at the next 60 Hz strategy tick; grSim: 34 ms)\n");
