@@ -413,8 +413,10 @@ Result<SslEndpoints> open_ssl(const MatchRunOptions& options, const MatchSetup& 
     if (Status s = take(e.referee_publisher, ssl::RefereePublisher::create(options.referee_output, epoch_s)); !s) return s.error();
   }
   if (options.simulation_control.enabled) {
-    ClockPace* settable = options.clock.clock == Clock::realtime ? pace : nullptr;
-    if (Status s = take(e.simulation_control, ssl::SimulationControlPort::open(options.simulation_control, robots, settable)); !s) {
+    ssl::SimulatorTargets targets;
+    targets.pace = options.clock.clock == Clock::realtime ? pace : nullptr;
+    targets.vision = e.vision.get();
+    if (Status s = take(e.simulation_control, ssl::SimulationControlPort::open(options.simulation_control, robots, targets)); !s) {
       return s.error();
     }
   }
@@ -435,7 +437,9 @@ Result<SslEndpoints> open_ssl(const MatchRunOptions& options, const MatchSetup& 
     ssl::VisionCapture capture(std::move(cameras).value(), robots, vision_realism(options, vision_period_s),
                                options.vision.drop_probability, 0.0);
     ssl::ExternalTeam* team = externals.blue != nullptr ? externals.blue : externals.yellow;
-    if (Status s = take(e.synchronous, ssl::SynchronousSimulation::open(options.synchronous, robots, std::move(capture), team)); !s) {
+    if (Status s = take(e.synchronous, ssl::SynchronousSimulation::open(options.synchronous, robots, std::move(capture), team,
+                                                                        e.vision.get()));
+        !s) {
       return s.error();
     }
   }

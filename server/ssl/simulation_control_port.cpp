@@ -20,11 +20,11 @@ void add_error(Errors& errors, const std::string& code, const std::string& messa
 }  // namespace
 
 Result<std::unique_ptr<SimulationControlPort>> SimulationControlPort::open(const SimulationControlOptions& options,
-                                                                           std::vector<RobotIdentity> robots, ClockPace* pace) {
+                                                                           std::vector<RobotIdentity> robots, SimulatorTargets targets) {
   Result<UdpListener> listener = UdpListener::open(options.listen, "simulation control port");
   if (!listener) return listener.error();
   return std::unique_ptr<SimulationControlPort>(
-      new SimulationControlPort(std::move(listener).value(), std::move(robots), options.controller, pace));
+      new SimulationControlPort(std::move(listener).value(), std::move(robots), options.controller, targets));
 }
 
 void SimulationControlPort::drain(const field::World& world, Requests& requests) {
@@ -45,26 +45,44 @@ void SimulationControlPort::drain(const field::World& world, Requests& requests)
     ++stats_.commands;
     proto::ssl::SimulatorResponse response;
     stats_.teleports += static_cast<std::uint64_t>(
-        apply_simulator_command(command, world, robots_, requests, *response.mutable_errors(), pace_,
-                                "a lockstep match runs as fast as its agents answer: the speed is a realtime match's"));
+        apply_simulator_command(command, world, robots_, requests, *response.mutable_errors(), targets_));
     stats_.errors += static_cast<std::uint64_t>(response.errors_size());
     if (listener_.send_to(d->from, response.SerializeAsString())) ++stats_.responses;
   }
 }
 
 int apply_simulator_command(const proto::ssl::SimulatorCommand& command, const field::World& world,
-                            std::span<const RobotIdentity> robots, Requests& requests, Errors& response, ClockPace* pace,
-                            const char* no_pace) {
+                            std::span<const RobotIdentity> robots, Requests& requests, Errors& response,
+                            const SimulatorTargets& targets) {
+  ClockPace* pace = targets.pace;
   int teleports = 0;
   const field::FieldSpec& f = world.field();
   const double wall_x = f.length_m / 2 + f.boundary_width_m;
   const double wall_y = f.width_m / 2 + f.boundary_width_m;
-  if (command.has_config()) add_error(response, "CONFIG_UNSUPPORTED", "simulator configuration: set it in the match configuration");
+  if (command.has_config()) {
+    const proto::ssl::SimulatorConfig& config = command.config();
+    const char* fixed = ": the match configuration's, fixed when the match starts";
+    if (config.has_geometry()) add_error(response, "CONFIG_GEOMETRY_UNSUPPORTED", std::string("the field") + fixed + " (field.*)");
+    if (config.robot_specs_size() > 0) {
+      add_error(response, "CONFIG_ROBOT_SPECS_UNSUPPORTED", std::string("the robots") + fixed + " (blue.robot, yellow.robot)");
+    }
+    if (config.has_realism_config()) {
+      add_error(response, "CONFIG_REALISM_UNSUPPORTED",
+                std::string("the realism") + fixed + " (realism.*: one vision, whoever looks at it)");
+    }
+    if (config.has_vision_port()) {
+      if (targets.vision == nullptr) {
+        add_error(response, "VISION_OFF", "vision output is off (--vision unicast or multicast turns it on): no vision port to set");
+      } else if (Status s = targets.vision->set_port(config.vision_port()); !s) {
+        add_error(response, "BAD_VALUE", s.error().message);
+      }
+    }
+  }
   const proto::ssl::SimulatorControl& control = command.control();
   if (control.has_simulation_speed()) {
     const float speed = control.simulation_speed();
     if (pace == nullptr) {
-      add_error(response, "SIMULATION_SPEED_UNSUPPORTED", no_pace);
+      add_error(response, "SIMULATION_SPEED_UNSUPPORTED", targets.no_pace);
     } else if (!(speed >= ClockPace::kMin && speed <= ClockPace::kMax)) {
       add_error(response, "BAD_VALUE", "simulation speed " + std::to_string(speed) + " is not 0.05 … 10 (sim seconds per wall second)");
     } else {

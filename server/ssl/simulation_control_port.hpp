@@ -14,7 +14,10 @@
 //   simulation_speed: a realtime match's pace, 0.05 … 10 sim seconds per wall second (the
 //     agents keep up as far as the machine lets them; the summary's link counts say how
 //     well); in a lockstep match (as fast as the agents answer) SIMULATION_SPEED_UNSUPPORTED.
-//   config is answered with CONFIG_UNSUPPORTED (the configuration is the match's).
+//   config: vision_port moves the live vision output to that port of its address; the
+//     geometry, robot specs and realism are the match configuration's, fixed when it
+//     starts: CONFIG_GEOMETRY_UNSUPPORTED, CONFIG_ROBOT_SPECS_UNSUPPORTED,
+//     CONFIG_REALISM_UNSUPPORTED.
 // Only the first peer (or the configured one) may use it; anyone else is refused, counted.
 
 #include <cstdint>
@@ -30,6 +33,7 @@
 #include "server/runtime/tick_record.hpp"
 #include "server/ssl/udp_listener.hpp"
 #include "server/ssl/vision_packets.hpp"
+#include "server/ssl/vision_publisher.hpp"
 
 namespace omni::server::ssl {
 
@@ -56,19 +60,26 @@ inline constexpr int kMaxTeleportsPerMessage = 64;
 /// Applies a SimulatorCommand's teleports through `requests` (robots: who each world robot
 /// is); what omniteam cannot do is added to `errors`. Returns the teleports requested.
 /// The simulation control port and the synchronous simulation both use it.
-/// simulation_speed sets `pace` (0.05 … 10 sim seconds per wall second); without one (a
-/// lockstep or synchronous match) it is an error saying why (`no_pace`).
+/// What a SimulatorCommand may change besides the world: the realtime clock's pace
+/// (simulation_speed, 0.05 … 10 sim seconds per wall second; null: the match's speed
+/// cannot be set, and no_pace says why) and the live vision output (config.vision_port;
+/// null: vision output is off).
+struct SimulatorTargets {
+  ClockPace* pace = nullptr;
+  const char* no_pace = "a lockstep match runs as fast as its agents answer: the speed is a realtime match's";
+  VisionPublisher* vision = nullptr;
+};
+
 int apply_simulator_command(const proto::ssl::SimulatorCommand& command, const field::World& world,
                             std::span<const RobotIdentity> robots, Requests& requests,
-                            google::protobuf::RepeatedPtrField<proto::ssl::SimulatorError>& errors, ClockPace* pace,
-                            const char* no_pace);
+                            google::protobuf::RepeatedPtrField<proto::ssl::SimulatorError>& errors,
+                            const SimulatorTargets& targets);
 
 class SimulationControlPort final : public RequestSource {
  public:
-  /// robots: who each world robot is; pace: the realtime clock's (null: a lockstep match,
-  /// whose speed cannot be set). Errors: the port cannot be bound.
+  /// robots: who each world robot is. Errors: the port cannot be bound.
   static Result<std::unique_ptr<SimulationControlPort>> open(const SimulationControlOptions& options,
-                                                             std::vector<RobotIdentity> robots, ClockPace* pace = nullptr);
+                                                             std::vector<RobotIdentity> robots, SimulatorTargets targets = {});
   SimulationControlPort(const SimulationControlPort&) = delete;
   SimulationControlPort& operator=(const SimulationControlPort&) = delete;
 
@@ -80,13 +91,13 @@ class SimulationControlPort final : public RequestSource {
 
  private:
   SimulationControlPort(UdpListener listener, std::vector<RobotIdentity> robots, std::optional<UdpAddress> controller,
-                        ClockPace* pace)
-      : listener_(std::move(listener)), robots_(std::move(robots)), controller_(controller), pace_(pace) {}
+                        SimulatorTargets targets)
+      : listener_(std::move(listener)), robots_(std::move(robots)), controller_(controller), targets_(targets) {}
 
   UdpListener listener_;
   std::vector<RobotIdentity> robots_;
   PeerLock controller_;
-  ClockPace* pace_ = nullptr;
+  SimulatorTargets targets_;
   SimulationControlStats stats_;
 };
 

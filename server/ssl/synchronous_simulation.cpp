@@ -31,19 +31,20 @@ Status SynchronousOptions::check() const {
 
 Result<std::unique_ptr<SynchronousSimulation>> SynchronousSimulation::open(const SynchronousOptions& options,
                                                                            std::vector<RobotIdentity> robots,
-                                                                           VisionCapture capture, ExternalTeam* team) {
+                                                                           VisionCapture capture, ExternalTeam* team,
+                                                                           VisionPublisher* vision) {
   if (Status s = options.check(); !s) return s.error();
   Result<UdpListener> listener = UdpListener::open(options.listen, "synchronous simulation port");
   if (!listener) return listener.error();
   return std::unique_ptr<SynchronousSimulation>(
-      new SynchronousSimulation(options, std::move(listener).value(), std::move(robots), std::move(capture), team));
+      new SynchronousSimulation(options, std::move(listener).value(), std::move(robots), std::move(capture), team, vision));
 }
 
 void SynchronousSimulation::drain(const field::World& world, Requests& requests) {
   for (const proto::ssl::SimulatorCommand& command : pending_) {
     stats_.teleports += static_cast<std::uint64_t>(
-        apply_simulator_command(command, world, robots_, requests, *errors_.mutable_errors(), nullptr,
-                                "in synchronous mode the client's steps are the pace"));
+        apply_simulator_command(command, world, robots_, requests, *errors_.mutable_errors(),
+                                {nullptr, "in synchronous mode the client's steps are the pace", vision_}));
   }
   pending_.clear();
 }

@@ -37,6 +37,7 @@
 #include "server/ssl/external_team.hpp"
 #include "server/ssl/udp_listener.hpp"
 #include "server/ssl/vision_capture.hpp"
+#include "server/ssl/vision_publisher.hpp"
 
 namespace omni::server::ssl {
 
@@ -66,10 +67,11 @@ struct SynchronousStats {
 class SynchronousSimulation final : public RequestSource {
  public:
   /// robots: who each world robot is; team: the external team (null: none, and a
-  /// robot_control is answered with an error). Errors: the port cannot be bound.
+  /// robot_control is answered with an error); vision: the live vision output, if on (a
+  /// config's vision_port moves it). Errors: the port cannot be bound.
   static Result<std::unique_ptr<SynchronousSimulation>> open(const SynchronousOptions& options,
                                                              std::vector<RobotIdentity> robots, VisionCapture capture,
-                                                             ExternalTeam* team);
+                                                             ExternalTeam* team, VisionPublisher* vision = nullptr);
   SynchronousSimulation(const SynchronousSimulation&) = delete;
   SynchronousSimulation& operator=(const SynchronousSimulation&) = delete;
 
@@ -86,12 +88,13 @@ class SynchronousSimulation final : public RequestSource {
 
  private:
   SynchronousSimulation(const SynchronousOptions& options, UdpListener listener, std::vector<RobotIdentity> robots,
-                        VisionCapture capture, ExternalTeam* team)
+                        VisionCapture capture, ExternalTeam* team, VisionPublisher* vision)
       : options_(options),
         listener_(std::move(listener)),
         robots_(std::move(robots)),
         capture_(std::move(capture)),
         team_(team),
+        vision_(vision),
         controller_(options.controller) {}
   // Runs one request's step and answers it.
   void step(const proto::ssl::SimulationSyncRequest& request, const UdpAddress& from, TickLoop& loop,
@@ -102,6 +105,7 @@ class SynchronousSimulation final : public RequestSource {
   std::vector<RobotIdentity> robots_;
   VisionCapture capture_;
   ExternalTeam* team_ = nullptr;
+  VisionPublisher* vision_ = nullptr;
   PeerLock controller_;
   std::vector<proto::ssl::SimulatorCommand> pending_;  // applied at the next command phase
   proto::ssl::RobotControlResponse errors_;            // of the step in progress

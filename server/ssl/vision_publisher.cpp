@@ -48,16 +48,36 @@ VisionStats VisionPublisher::stats() const {
   s.frames = capture_.frames();
   s.dropped_detections = capture_.dropped();
   s.udp = sender_.stats();
+  s.udp.datagrams += sent_before_.datagrams;
+  s.udp.bytes += sent_before_.bytes;
+  s.udp.failed += sent_before_.failed;
   return s;
+}
+
+Status VisionPublisher::set_port(std::uint32_t port) {
+  if (port < 1 || port > 65535) return Error{"vision port " + std::to_string(port) + " is not 1 … 65535"};
+  UdpAddress to = options_.address;
+  to.port = static_cast<std::uint16_t>(port);
+  Result<UdpSender> sender = UdpSender::open(to, options_.multicast_interface);
+  if (!sender) return Error{"vision output to " + to.text() + ": " + sender.error().message};
+  const UdpSenderStats& old = sender_.stats();
+  sent_before_.datagrams += old.datagrams;
+  sent_before_.bytes += old.bytes;
+  sent_before_.failed += old.failed;
+  sender_ = std::move(sender).value();
+  options_.address = to;
+  geometry_due_s_ = 0;  // the new receiver gets the geometry first
+  return Status::success();
 }
 
 void VisionPublisher::after_tick(const TickRecord& record, const field::World& world) {
   (void)record;
   const double now = world.time_s();
   // The geometry first, then once a second of sim time.
-  if (static_cast<double>(stats_.geometry_packets) <= now + kTimeSlackS) {
+  if (geometry_due_s_ <= now + kTimeSlackS) {
     sender_.send(geometry_bytes_);
     ++stats_.geometry_packets;
+    geometry_due_s_ = std::floor(now + kTimeSlackS) + 1.0;  // the next whole second
   }
   if (static_cast<double>(next_frame_) / options_.rate_hz <= now + kTimeSlackS) {
     capture(world);

@@ -42,6 +42,11 @@ class VisionPublisher final : public TickObserver {
   void after_tick(const TickRecord& record, const field::World& world) override;
 
   VisionStats stats() const;
+  /// Sends to another port of the same address from now on (the simulation protocol's
+  /// SimulatorConfig.vision_port). Errors: port 0, or the socket cannot be opened (the old
+  /// one is kept).
+  Status set_port(std::uint32_t port);
+  const UdpAddress& address() const { return options_.address; }
   const std::vector<CameraView>& cameras() const { return capture_.cameras(); }
   std::uint16_t local_port() const { return sender_.local_port(); }
   /// Packets captured and not yet sent (their latency has not passed).
@@ -55,6 +60,7 @@ class VisionPublisher final : public TickObserver {
   VisionOutputOptions options_;
   VisionCapture capture_;
   UdpSender sender_;
+  UdpSenderStats sent_before_;  // by the senders set_port replaced
   std::string geometry_bytes_;
   struct Pending {
     double due_s;
@@ -62,6 +68,7 @@ class VisionPublisher final : public TickObserver {
   };
   std::deque<Pending> pending_;  // in flight, in capture order (due times never decrease): bounded by the latency
   std::uint64_t next_frame_ = 0;  // index on the rate's grid of the next capture
+  double geometry_due_s_ = 0;     // sim time the geometry is next sent at
   google::protobuf::RepeatedPtrField<proto::ssl::SSL_DetectionFrame> frames_;  // reused
   proto::ssl::SSL_WrapperPacket packet_;  // reused
   VisionStats stats_;

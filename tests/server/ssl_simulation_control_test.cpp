@@ -24,6 +24,7 @@
 #include "server/match/match_setup.hpp"
 #include "server/runtime/agent_link.hpp"
 #include "server/ssl/simulation_control_port.hpp"
+#include "server/ssl/vision_publisher.hpp"
 #include "tests/server/ssl_test_peer.hpp"
 
 namespace omni::server {
@@ -179,7 +180,9 @@ TEST(SslSimulationControl, TheSimulationSpeedIsARealtimeMatchsPace) {
   o.enabled = true;
   o.listen = {0x7f000001u, 0};
   ClockPace pace;
-  auto port = ssl::SimulationControlPort::open(o, {{true, 0}, {false, 0}}, &pace).value();
+  ssl::SimulatorTargets targets;
+  targets.pace = &pace;
+  auto port = ssl::SimulationControlPort::open(o, {{true, 0}, {false, 0}}, targets).value();
   Peer peer;
   const auto ask = [&](float speed) {
     proto::ssl::SimulatorCommand c;
@@ -196,6 +199,55 @@ TEST(SslSimulationControl, TheSimulationSpeedIsARealtimeMatchsPace) {
   }
   EXPECT_TRUE(ask(0.5f).empty());
   EXPECT_DOUBLE_EQ(pace.speed, 0.5);
+}
+
+TEST(SslSimulationControl, TheVisionPortIsSetAndTheRestOfTheConfigurationIsTheMatchs) {
+  MatchRunOptions options;
+  options.match.robots_per_team = 1;
+  field::World world = field::World::create(match_world(options)).value();
+  IdleLink link;
+  Requests requests(world, link);
+  test::UdpPeer first, second;
+  ssl::VisionOutputOptions vo;
+  vo.mode = ssl::OutputMode::unicast;
+  vo.address = {0x7f000001u, first.port()};
+  auto vision = ssl::VisionPublisher::create(vo, {}, world, {{true, 0}, {false, 0}}, 0.0).value();
+  ssl::SimulationControlOptions o;
+  o.enabled = true;
+  o.listen = {0x7f000001u, 0};
+  ssl::SimulatorTargets targets;
+  targets.vision = vision.get();
+  auto port = ssl::SimulationControlPort::open(o, {{true, 0}, {false, 0}}, targets).value();
+  Peer peer;
+  vision->after_tick(TickRecord{}, world);
+  EXPECT_FALSE(first.drain().empty()) << "vision goes to its configured port first";
+
+  proto::ssl::SimulatorCommand c;
+  c.mutable_config()->set_vision_port(second.port());
+  c.mutable_config()->set_geometry(std::string("\x0a\x00", 2));
+  c.mutable_config()->add_robot_specs(std::string("\x0a\x00", 2));
+  c.mutable_config()->set_realism_config(std::string());
+  peer.send(port->port(), c);
+  port->drain(world, requests);
+  EXPECT_EQ(codes(peer.replies()), (std::set<std::string>{"CONFIG_GEOMETRY_UNSUPPORTED", "CONFIG_ROBOT_SPECS_UNSUPPORTED",
+                                                          "CONFIG_REALISM_UNSUPPORTED"}));
+  EXPECT_EQ(vision->address().port, second.port());
+  vision->after_tick(TickRecord{}, world);
+  EXPECT_FALSE(second.drain().empty()) << "the geometry, then detections, to the new port";
+  EXPECT_TRUE(first.drain().empty()) << "nothing more to the old one";
+
+  proto::ssl::SimulatorCommand zero;
+  zero.mutable_config()->set_vision_port(0);
+  peer.send(port->port(), zero);
+  port->drain(world, requests);
+  EXPECT_EQ(codes(peer.replies()), std::set<std::string>{"BAD_VALUE"});
+  EXPECT_EQ(vision->address().port, second.port()) << "a bad port leaves the output where it was";
+
+  // With vision off there is no port to set: said so.
+  auto without = ssl::SimulationControlPort::open(o, {{true, 0}, {false, 0}}).value();
+  peer.send(without->port(), c);
+  without->drain(world, requests);
+  EXPECT_EQ(codes(peer.replies()).count("VISION_OFF"), 1u);
 }
 
 TEST(SslSimulationControl, ARealtimeMatchRunsAtTheSpeedAsked) {
