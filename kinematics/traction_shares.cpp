@@ -120,7 +120,8 @@ void even_out_shares(const WheelBasis& kernel, const WheelVector& limits, WheelV
   // Minimises max |fᵢ + (K t)ᵢ| / Lᵢ over t: one kernel coordinate at a time (two rounds;
   // exact with one kernel dimension), then, with more, down the directions that lower
   // every largest share at once until none does.
-  for (int round = 0; round < 2; ++round) {
+  const int rounds = kernel.cols() < 2 ? 1 : 2;  // one kernel dimension: the first search is exact
+  for (int round = 0; round < rounds; ++round) {
     for (int c = 0; c < kernel.cols(); ++c) search_along(kernel.col(c), limits, forces);
   }
   if (kernel.cols() < 2) return;
