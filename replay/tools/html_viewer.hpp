@@ -1,9 +1,10 @@
 #pragma once
-// The match viewer: one self-contained HTML file (no network access, no external
-// script) with the recording embedded. The field to scale, robots with number, heading
+// The match viewer as a file: one self-contained HTML page (no network access, no external
+// script) with the recording embedded (the page itself: replay/viewer/viewer_page.hpp,
+// shared with the server's live view). The field to scale, robots with number, heading
 // and a health colour, the ball with a short trail, a time slider, play/pause and speed,
-// a clickable event list, and for a selected robot plots of its wheel speeds, slip
-// residual and health over the match.
+// a clickable event list, and for a selected robot plots of its wheel speeds, motor
+// voltages and currents, slip residual and health over the match.
 //
 // The page opens at the moment in its URL fragment (viewer.html#t=41.5&robot=blue:3)
 // and keeps a machine-readable account of what it drew in <pre id="probe"> (for the
@@ -12,19 +13,15 @@
 #include <cstdint>
 #include <ostream>
 #include <string>
-#include <vector>
 
 #include "core/result.hpp"
 #include "replay/tools/recording.hpp"
+#include "replay/viewer/viewer_page.hpp"
 
 namespace omni::replay {
 
-/// Canvas geometry: pixels per metre and the margin, the same in the page and its test.
-inline constexpr double kViewerPixelsPerMetre = 100.0;
-inline constexpr double kViewerMarginPx = 10.0;
-
 /// The viewer holds at most this many numbers of frame data (more would make a page no
-/// browser opens; 16 million is about 40 minutes of 11 v 11 at 30 frames per second).
+/// browser opens; 16 million is about 25 minutes of 11 v 11 at 30 frames per second).
 inline constexpr std::size_t kViewerMaxNumbers = 16'000'000;
 
 /// The viewer's data, gathered frame by frame as a log streams past (30 frames per second
@@ -39,10 +36,7 @@ class ViewerBuilder {
   bool truncated() const { return truncated_; }
 
  private:
-  std::vector<double> t_;
-  std::vector<std::int32_t> ball_, state_, score_, robot_ints_;
-  std::vector<std::vector<std::int32_t>> wheel_ints_;
-  std::size_t numbers_ = 0;
+  ViewerColumns columns_;
   double last_s_ = -1e9;
   bool truncated_ = false;
 };

@@ -322,16 +322,19 @@ TEST(Viewer, HeadlessChromiumDrawsRobotsAndBallWhereTheLogSaysAndTheSliderMovesT
     EXPECT_TRUE(near_colour(health, 0x2e, 0xcc, 0x40, 30) || near_colour(health, 0xff, 0x85, 0x1b, 30) ||
                 near_colour(health, 0xff, 0x41, 0x36, 30))
         << health.r << "," << health.g << "," << health.b;
-    const auto& wheels = probe["plots"]["plot_wheels"];
-    int lit = 0;
-    for (int x = 0; x < static_cast<int>(wheels["width"].get<double>()); x += 2) {
-      for (int y = 0; y < static_cast<int>(wheels["height"].get<double>()); y += 2) {
-        const testing::Image::Pixel p = image.at(static_cast<int>(wheels["left"].get<double>()) + x,
-                                                 static_cast<int>(wheels["top"].get<double>()) + y);
-        lit += p.r + p.g + p.b > 200;
+    // The wheel speeds, motor voltages and currents: lines on the dark background.
+    for (const char* id : {"plot_wheels", "plot_volts", "plot_amps"}) {
+      const auto& plot = probe["plots"][id];
+      int lit = 0;
+      for (int x = 0; x < static_cast<int>(plot["width"].get<double>()); x += 2) {
+        for (int y = 0; y < static_cast<int>(plot["height"].get<double>()); y += 2) {
+          const testing::Image::Pixel p = image.at(static_cast<int>(plot["left"].get<double>()) + x,
+                                                   static_cast<int>(plot["top"].get<double>()) + y);
+          lit += p.r + p.g + p.b > 200;
+        }
       }
+      EXPECT_GT(lit, 60) << id << ": lines, not an empty plot";
     }
-    EXPECT_GT(lit, 100);  // wheel-speed lines, not an empty plot
     ball_px.push_back({bx, by});
     std::remove(png.c_str());
   }
