@@ -6,6 +6,7 @@
 #   config/   the match configuration file: read, defaults, checks, to and from options
 #   ssl/      the Small Size League's protocols: live SSL-Vision output, Referee messages
 #   record/   the match log: header, frame capture, the recorder
+#   view/     the live view: the viewer page served, its stream of frames, steering
 #   run/      a whole run assembled (world, link, loop, recorder, summary) for the mains
 #   harness/  the in-process link: links the runtime and the firmware on purpose, so no
 #             server library does
@@ -44,10 +45,16 @@ omni_include_root(omni_server_record server/record)
 target_compile_definitions(omni_server_record PRIVATE OMNITEAM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(omni_server_record PUBLIC omni::server_match omni::server_config omni::replay_format PRIVATE omni::warnings)
 
+# view/: the live view in a browser (the page, its stream, steering); above record/, whose frame capture it streams.
+add_library(omni_server_view view/http_server.cpp view/steering.cpp view/live_view.cpp)
+add_library(omni::server_view ALIAS omni_server_view)
+omni_include_root(omni_server_view server/view)
+target_link_libraries(omni_server_view PUBLIC omni::server_record omni::replay_viewer omni::server_ssl PRIVATE omni::asio omni::warnings)
+
 add_library(omni_server run/match_runner.cpp run/scenario_runner.cpp run/scenario_setup.cpp)
 add_library(omni::server ALIAS omni_server)
 omni_include_root(omni_server server/run)
-target_link_libraries(omni_server PUBLIC omni::server_record omni::server_match omni::server_link omni::server_runtime
+target_link_libraries(omni_server PUBLIC omni::server_record omni::server_view omni::server_match omni::server_link omni::server_runtime
                                          nlohmann_json::nlohmann_json PRIVATE omni::warnings)
 
 add_library(omni_harness harness/inproc_link.cpp harness/rig.cpp)

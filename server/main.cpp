@@ -183,6 +183,10 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     };
     hooks.inproc = omni::server::inproc_agents();
+    hooks.view_ready = [](const std::string& steering, const std::string& watching) {
+      std::printf("omniteam-server: live view: %s (steer: %s)\n", watching.c_str(), steering.c_str());
+      std::fflush(stdout);
+    };
     const omni::Result<nlohmann::json> summary = omni::server::run_match(options.value(), hooks);
     if (!summary) {
       std::fprintf(stderr, "omniteam-server: %s\n", summary.error().message.c_str());

@@ -61,7 +61,8 @@ class LogStream {
           if (e.kind() == "link_given_up" || e.kind() == "link_restored") link_events_.push_back(e);
           if (e.kind() == server::to_string(server::EventKind::outside_order) ||
               e.kind() == server::to_string(server::EventKind::outside_placement) ||
-              e.kind() == server::to_string(server::EventKind::referee_call)) {
+              e.kind() == server::to_string(server::EventKind::referee_call) ||
+              e.kind() == server::to_string(server::EventKind::outside_fault)) {
             outside_events_.push_back(e);
           }
         }
@@ -196,9 +197,10 @@ class ReplayLink final : public server::AgentLink {
 };
 
 // What outside software did to the live match — an external team's orders, teleports, an
-// outside game controller's calls — as the log recorded it, made again at the same command
-// phase (a request source: drained first, as the live sources were). The link has read the
-// log through the vision tick by then (given_up_at comes first).
+// outside game controller's calls, the live view's drags and faults — as the log recorded
+// it, made again at the same command phase (a request source: drained first, as the live
+// sources were). The link has read the log through the vision tick by then (given_up_at
+// comes first).
 class LoggedInputs final : public server::RequestSource {
  public:
   LoggedInputs(LogStream& stream, server::Match& match, ControlPeriod period) : stream_(stream), match_(match), period_(period) {}
@@ -218,6 +220,9 @@ class LoggedInputs final : public server::RequestSource {
       if (logged.kind() == server::to_string(server::EventKind::outside_placement)) {
         e.kind = server::EventKind::outside_placement;
         applied = server::apply_outside_placement(e, requests);
+      } else if (logged.kind() == server::to_string(server::EventKind::outside_fault)) {
+        e.kind = server::EventKind::outside_fault;
+        applied = server::apply_outside_fault(e, requests);
       } else if (logged.kind() == server::to_string(server::EventKind::referee_call)) {
         e.kind = server::EventKind::referee_call;
         Result<server::RefereeCall> call = server::referee_call_of(e);
@@ -446,6 +451,7 @@ Result<VerifyReport> verify_log(const std::string& path, const VerifyPlugins& pl
                         : o.simulation_control.enabled ? "the simulation control's teleports"
                         : o.grsim.enabled              ? "grSim's packets"
                         : o.synchronous.enabled        ? "a synchronous client's steps and commands"
+                        : o.view.enabled               ? "the live view's drags and faults"
                                                        : nullptr;
   if (outside != nullptr && !reader.header().outside_inputs_recorded()) {
     return Error{"'" + path + "': the match took " + outside + ", and the omniteam that wrote this log (" +

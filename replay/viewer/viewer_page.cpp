@@ -472,18 +472,32 @@ function note(text) {
   if (live.notes.length > 20) live.notes.shift();
   status.textContent = text;
 }
+// The stream: "frame" (the newest world frame; a slow page skips some), "clock" (the
+// clock's state), "events" (every event and steering note, in order), "missed" (how many
+// of those this page fell too far behind for).
 const stream = new EventSource("stream");
 stream.addEventListener("open", () => { live.connected = true; writeProbe(); });
 stream.addEventListener("frame", (message) => {
-  const m = JSON.parse(message.data);
-  append(m.frames);
-  live.frames_received += m.frames.t.length;
-  live.clock = m.clock.clock; live.paused = m.clock.paused; live.speed = m.clock.speed; live.rtf = m.clock.rtf;
-  live.ended = m.clock.ended;
-  if (m.events.length) addEvents(m.events);
-  for (const text of m.notes) note(text);
-  draw(NF - 1);
+  const columns = JSON.parse(message.data);
+  append(columns);
+  live.frames_received += columns.t.length;
+  if (!live.dragging) draw(NF - 1);
 });
+stream.addEventListener("clock", (message) => {
+  const c = JSON.parse(message.data);
+  live.clock = c.clock; live.paused = c.paused; live.speed = c.speed; live.rtf = c.rtf; live.ended = c.ended;
+  const speeds = document.getElementById("live_speed");
+  if ([...speeds.options].some((o) => o.value === c.speed)) speeds.value = c.speed;
+  draw(NF ? NF - 1 : 0);
+});
+stream.addEventListener("events", (message) => {
+  const batch = JSON.parse(message.data);
+  if (batch.events.length) addEvents(batch.events);
+  for (const text of batch.notes) note(text);
+  followEvents();
+  writeProbe();
+});
+stream.addEventListener("missed", (message) => note(`${message.data} events missed (the page fell behind)`));
 stream.addEventListener("error", () => { live.connected = false; if (live.ended) stream.close(); writeProbe(); });
 // One steering action; the server's answer is shown, and kept in the probe.
 function steer(action) {

@@ -688,6 +688,20 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
   o.match.monitor.max_speed_mps = m.max_speed_mps();
   o.match.monitor.max_acceleration_mps2 = m.max_acceleration_mps2();
 
+  o.view = {};
+  if (!e.view().listen().empty()) {
+    const std::optional<ssl::UdpAddress> a = address({{"view"}, {"listen"}}, e.view().listen(), true, "the live view is served on one address");
+    if (!a) return failed();
+    o.view.enabled = true;
+    o.view.listen = *a;
+  }
+  o.view.frame_rate_hz = e.view().frame_rate_hz();
+  o.view.start_paused = e.view().start_paused();
+  if (Status s = o.view.check(); !s) {
+    check.fail({{"view"}, {"frame_rate_hz"}}, s.error().message);
+    return failed();
+  }
+
   // Log and agents.
   o.log_path = e.log();
   if (e.agents() != "process" && e.agents() != "inproc") {
@@ -703,6 +717,10 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
     }
     if (o.match.blue == kExternalStrategy && o.match.yellow == kExternalStrategy) {
       check.fail({{"ssl"}, {"synchronous"}}, "a synchronous request commands one team: at most one of blue and yellow may be external");
+      return failed();
+    }
+    if (o.view.enabled) {
+      check.fail({{"view"}, {"listen"}}, "in synchronous mode the client steps the clock: the live view's pause and steps would race it");
       return failed();
     }
     if (o.simulation_control.enabled || o.grsim.enabled) {
@@ -809,6 +827,9 @@ proto::MatchConfig match_config_of(const MatchRunOptions& o) {
   c.mutable_ssl()->set_synchronous(o.synchronous.enabled ? o.synchronous.listen.text() : "");
   c.mutable_ssl()->set_synchronous_controller(o.synchronous.controller ? o.synchronous.controller->text() : "");
   c.mutable_ssl()->set_synchronous_idle_s(o.synchronous.idle_limit_s);
+  c.mutable_view()->set_listen(o.view.enabled ? o.view.listen.text() : "");
+  c.mutable_view()->set_frame_rate_hz(o.view.frame_rate_hz);
+  c.mutable_view()->set_start_paused(o.view.start_paused);
   proto::SslRefereeConfig& referee_out = *c.mutable_ssl()->mutable_referee();
   referee_out.set_mode(ssl::to_string(o.referee_output.mode));
   referee_out.set_address(o.referee_output.address.text());

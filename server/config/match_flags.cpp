@@ -143,6 +143,14 @@ void MatchFlags::define(CLI::App& app, Program program) {
            [this](proto::MatchConfig& c) { c.mutable_referee()->set_source(referee_source_); });
   on_given(app.add_option("--referee-input", referee_input_, "With --referee external: read the game controller's messages here (127.0.0.1:10003)"),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->set_referee_input(referee_input_); });
+  on_given(app.add_option("--view", view_port_,
+                          "Serve the live view on 127.0.0.1:PORT (0: any free port); the link printed at the start steers")
+               ->check(CLI::Range(0, 65535)),
+           [this](proto::MatchConfig& c) { c.mutable_view()->set_listen("127.0.0.1:" + std::to_string(view_port_)); });
+  on_given(app.add_option("--view-address", view_address_, "Serve the live view on this IPv4 address:port instead (e.g. 0.0.0.0:8090)"),
+           [this](proto::MatchConfig& c) { c.mutable_view()->set_listen(view_address_); });
+  on_given(app.add_flag("--view-paused", view_paused_, "With --view: hold the clock from the start until the page resumes it"),
+           [this](proto::MatchConfig& c) { c.mutable_view()->set_start_paused(view_paused_); });
   on_given(app.add_option("--log", log_, "Write the match log here (.omlog), for omniteam replay"),
            [this](proto::MatchConfig& c) { c.set_log(log_); });
 }

@@ -375,6 +375,7 @@ void AgentHub::handle(const sockaddr_in& from, const char* data, std::size_t siz
   }
   // Realtime: the newest answer wins, whichever tick it answers; it waits in latest_
   // until the next exchange hands it out.
+  if (holding_ && tick + 1 == newest_answer_[r]) return;  // a held tick's repeat answered again: keeps the agent alive
   if (tick > current_tick_) {
     ++counters.stale;
   } else if (tick + 1 > newest_answer_[r]) {
@@ -562,7 +563,6 @@ void AgentHub::send_ticks(std::span<const std::size_t> robots) {
 }
 
 void AgentHub::keep_alive() {
-  if (!config_.clock.waits_for_answers()) return;
   // A fifth of the agents' 1 s silence limit: a lost repeat or two is no harm.
   constexpr auto kEvery = std::chrono::milliseconds(200);
   holding_ = true;

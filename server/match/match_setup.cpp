@@ -1,5 +1,7 @@
 #include "server/match/match_setup.hpp"
 
+#include "core/checks.hpp"
+
 #include <cmath>
 
 namespace omni::server {
@@ -21,6 +23,13 @@ std::vector<std::string> split(const std::string& text, char separator) {
 }
 
 }  // namespace
+
+Status ViewOptions::check() const {
+  if (!(frame_rate_hz >= 1.0 && frame_rate_hz <= 60.0)) {
+    return Error{"the live view's frame rate must be 1 … 60 frames per second, not " + number_text(frame_rate_hz)};
+  }
+  return Status::success();
+}
 
 Result<ScheduledFault> parse_fault(const std::string& text, int robots_per_team) {
   const auto at = text.find('@');

@@ -23,6 +23,17 @@
 
 namespace omni::server {
 
+/// The live view (server/view), opt-in: a page served on `listen` that shows the match as
+/// it runs, and lets whoever holds the match's steering token steer it.
+struct ViewOptions {
+  bool enabled = false;
+  ssl::UdpAddress listen{0x7f000001u, 8090};  ///< an IPv4 address and TCP port (port 0: any free one)
+  double frame_rate_hz = 30;                  ///< frames streamed per second of wall time, at most (1 … 60)
+  bool start_paused = false;                  ///< the clock held from the start, until the page resumes it
+  /// Errors: a frame rate outside 1 … 60.
+  Status check() const;
+};
+
 struct MatchRunOptions {
   MatchConfig match{};
   bool division_a = false;
@@ -57,6 +68,7 @@ struct MatchRunOptions {
   ssl::GrSimOptions grsim;                           ///< grSim's command port (off)
   ssl::RefereeInputOptions referee_input;            ///< an outside game controller (match.referee.external)
   ssl::SynchronousOptions synchronous;               ///< the client steps the match (off)
+  ViewOptions view;                                  ///< the live view in a browser (off)
 };
 
 /// A parsed --fault.

@@ -15,6 +15,7 @@
 #include "strategy/plugin_loader.hpp"
 #include "server/ssl/referee_publisher.hpp"
 #include "server/ssl/vision_publisher.hpp"
+#include "server/view/live_view.hpp"
 
 namespace omni::server {
 namespace {
@@ -507,6 +508,38 @@ void add_ssl_summary(nlohmann::json& summary, const MatchRunOptions& options, co
   }
 }
 
+// The live view, when asked for: opened before the agents connect, so that its address
+// being taken stops the match before it starts, and the link is printed early.
+Result<std::unique_ptr<view::LiveView>> open_view(const MatchRunOptions& options, const MatchSetup& setup,
+                                                  const TickLoopConfig& loop_config) {
+  view::LiveView::Setup s;
+  s.options = options.view;
+  s.header = make_log_header(options, setup, loop_config.vision_period_s);
+  s.match = setup.match.get();
+  for (int i = 0; i < setup.world->robot_count(); ++i) {
+    s.robots.push_back({setup.match->team_of(i) == TeamColor::blue, setup.match->number_of(i)});
+    s.wheel_counts.push_back(setup.world->robot(i).wheel_count);
+  }
+  s.field = setup.world->field();
+  s.clock = options.clock.clock;
+  s.control_period = options.control_period;
+  s.ticks_per_vision =
+      std::max(1, static_cast<int>(std::lround(loop_config.vision_period_s / options.control_period.seconds())));
+  return view::LiveView::open(std::move(s));
+}
+
+nlohmann::json view_summary(const view::LiveView& live) {
+  const view::LiveViewStats s = live.stats();
+  const view::HttpStats h = live.http_stats();
+  return {{"address", live.watching_link()},
+          {"frames", s.frames},
+          {"steering", {{"accepted", s.accepted}, {"forbidden", s.forbidden}, {"invalid", s.invalid}, {"busy", s.busy},
+                        {"placements", s.placements}, {"faults", s.faults}, {"clock_changes", s.clock_changes}}},
+          {"http", {{"connections", h.connections}, {"pages", h.pages}, {"streams", h.streams},
+                    {"messages_sent", h.messages_sent}, {"frames_skipped", h.latest_skipped},
+                    {"refused_busy", h.refused_busy}, {"bad_requests", h.bad_requests}}}};
+}
+
 }  // namespace
 
 Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunHooks& hooks) {
@@ -533,6 +566,16 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
     return ssl_result.error();
   }
   SslEndpoints& ssl = ssl_result.value();
+  std::unique_ptr<view::LiveView> live;
+  if (options.view.enabled) {
+    Result<std::unique_ptr<view::LiveView>> opened = open_view(options, setup, loop_config);
+    if (!opened) {
+      if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + opened.error().message);
+      return opened.error();
+    }
+    live = std::move(opened).value();
+    if (hooks.view_ready) hooks.view_ready(live->steering_link(), live->watching_link());
+  }
   Result<Agents> agents_result = connect_agents(options, hooks, setup);
   if (!agents_result) {
     if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + agents_result.error().message);
@@ -565,11 +608,17 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
     loop.observe(*referee_output);
   }
 
+  if (live) {
+    loop.observe(*live);
+    loop.take_requests_from(*live);
+  }
+
   const double max_s = 2 * options.match.referee.half_s + 1.0;
   if (ssl.synchronous) loop.take_requests_from(*ssl.synchronous);
-  const double wall_s =
-      ssl.synchronous ? ssl.synchronous->serve(loop, world, max_s, hooks.stop) : run_clock(loop, options.clock, max_s, hooks.stop, &pace);
+  const double wall_s = ssl.synchronous ? ssl.synchronous->serve(loop, world, max_s, hooks.stop)
+                                        : run_clock(loop, options.clock, max_s, hooks.stop, &pace, live.get());
   const bool stopped = hooks.stop != nullptr && *hooks.stop;
+  if (live) live->finish(world, stopped ? "stopped" : match.finished() ? "final whistle" : "time limit");
   if (recording.recorder && recording.recorder->halted()) {
     if (hub) hub->send_match_over("the match log could not be written");
     char when[64];
@@ -580,6 +629,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
   nlohmann::json summary = match_summary(options, setup, loop, hub, timeouts, wall_s, stopped);
   add_ssl_summary(summary, options, ssl, externals, follower.get(), referee_output.get(), pace);
+  if (live) summary["view"] = view_summary(*live);
   if (recording.recorder) {
     MatchRecorder& recorder = *recording.recorder;
     const bool went_quiet = ssl.synchronous && ssl.synchronous->stats().went_quiet;

@@ -20,6 +20,9 @@ struct MatchRunHooks {
   std::function<void(std::uint16_t)> listening;            ///< the port, once agents can connect (process agents)
   std::function<void(const std::string&)> progress;        ///< one line per progress interval
   InprocLinkFactory inproc;                                ///< needed for options.inproc_agents: server::inproc_agents()
+  /// The live view is served (options.view): the link that steers (it holds the match's
+  /// steering token) and the one that only watches.
+  std::function<void(const std::string& steering_link, const std::string& watching_link)> view_ready;
 
   /// No stop, no listening or progress: in-process agents from `factory`.
   static MatchRunHooks in_process(InprocLinkFactory factory) {

@@ -41,9 +41,9 @@ class AgentLink {
   /// Realtime, between ticks: waits until `deadline` (one wake-up per tick; the UDP hub
   /// takes in the answers that came meanwhile at the next exchange).
   virtual void idle_until(std::chrono::steady_clock::time_point deadline) { std::this_thread::sleep_until(deadline); }
-  /// Lockstep, while the clock is held from outside (the synchronous simulation waiting
-  /// for its client's next request), called every few tens of milliseconds: keeps the
-  /// agents from hearing silence, never blocking. The UDP hub sends the last tick again
+  /// While the clock is held from outside (the synchronous simulation waiting for its
+  /// client's next request, the live view's pause), called every few tens of
+  /// milliseconds: keeps the agents from hearing silence, never blocking. The UDP hub sends the last tick again
   /// once 200 ms have passed since it last sent one (an agent answers a repeated tick
   /// with the answer it gave, which is not used again); links without a silence limit do
   /// nothing.

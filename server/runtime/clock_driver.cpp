@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <thread>
 
 namespace omni::server {
 namespace {
@@ -20,18 +21,48 @@ bool positive(double value) { return std::isfinite(value) && value > 0.0; }
 
 std::string ms(double seconds) { return number_text(seconds * 1000) + " ms"; }
 
-void run_lockstep(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop) {
-  while (loop.control_tick() < ticks && !loop.finished() && !(stop != nullptr && *stop)) loop.tick();
+bool stopped(const volatile bool* stop) { return stop != nullptr && *stop; }
+
+// The plain lockstep run: nothing can change its pace.
+void run_flat_out(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop) {
+  while (loop.control_tick() < ticks && !loop.finished() && !stopped(stop)) loop.tick();
 }
 
-void run_realtime(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop, const ClockPace* pace) {
+// Held until the control lets go (or asks for a step), keeping the agents alive.
+void hold(TickLoop& loop, ClockPace& pace, PaceControl& control, const volatile bool* stop) {
+  const auto poll = std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(PaceControl::kHoldPollS));
+  while (pace.paused && pace.step_ticks == 0 && !stopped(stop)) {
+    loop.link().keep_alive();
+    std::this_thread::sleep_for(poll);
+    control.update(pace);
+  }
+}
+
+void run_paced(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop, bool lockstep, ClockPace& pace,
+               PaceControl* control) {
   const double period_s = loop.config().control_period.seconds();
   auto deadline = SteadyClock::now();
-  while (loop.control_tick() < ticks && !loop.finished() && !(stop != nullptr && *stop)) {
+  bool was_paced = false;
+  while (loop.control_tick() < ticks && !loop.finished() && !stopped(stop)) {
+    if (control != nullptr) {
+      control->update(pace);
+      if (pace.paused && pace.step_ticks == 0) {
+        hold(loop, pace, *control, stop);
+        was_paced = false;  // the schedule starts again from now
+        continue;
+      }
+    }
     loop.tick();
+    if (pace.paused && pace.step_ticks > 0) --pace.step_ticks;
+    if (lockstep && pace.flat_out) {
+      was_paced = false;
+      continue;
+    }
     // The pace as it is now (the tick may have changed it), within its bounds.
-    const double speed = pace == nullptr ? 1.0 : std::clamp(pace->speed, ClockPace::kMin, ClockPace::kMax);
+    const double speed = std::clamp(pace.speed, ClockPace::kMin, ClockPace::kMax);
     const auto period = std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(period_s / speed));
+    if (!was_paced) deadline = SteadyClock::now();
+    was_paced = true;
     deadline += period;
     // If we fell behind by more than a few ticks, skip ahead rather than burst.
     if (SteadyClock::now() - deadline > 5 * period) deadline = SteadyClock::now();
@@ -59,14 +90,16 @@ Status ClockPolicy::check() const {
   return {};
 }
 
-double run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop,
-                 const ClockPace* pace) {
+double run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop, ClockPace* pace,
+                 PaceControl* control) {
   const auto start = SteadyClock::now();
   const std::uint64_t ticks = loop.config().control_period.ticks_in(max_sim_s);
-  if (policy.clock == Clock::lockstep) {
-    run_lockstep(loop, ticks, stop);
+  const bool lockstep = policy.clock == Clock::lockstep;
+  ClockPace fixed;
+  if (lockstep && control == nullptr && (pace == nullptr || pace->flat_out)) {
+    run_flat_out(loop, ticks, stop);
   } else {
-    run_realtime(loop, ticks, stop, pace);
+    run_paced(loop, ticks, stop, lockstep, pace != nullptr ? *pace : fixed, control);
   }
   return seconds_since(start);
 }

@@ -55,23 +55,45 @@ struct ClockPolicy {
   Status check() const;
 };
 
-/// How fast a realtime run goes: sim seconds per wall second (the simulation protocol's
-/// simulation_speed), read at every tick; it may change while the run goes (on the tick
-/// thread). Lockstep runs as fast as the agents answer and ignores it.
+/// How fast a run goes, read before every tick; it may change while the run goes (on the
+/// tick thread: the simulation protocol's simulation_speed, the live view's controls).
+/// None of it changes what the run computes — only when, in wall time.
 struct ClockPace {
   static constexpr double kMin = 0.05;
   static constexpr double kMax = 10.0;
+  /// Sim seconds per wall second (kMin … kMax) of a paced run: realtime always; lockstep
+  /// only when not flat_out.
   double speed = 1.0;
+  /// Lockstep: ticks back to back, as fast as the agents answer (the default); false: paced
+  /// by the wall clock at `speed`, as realtime is (the live view's 1× and ¼×). Realtime
+  /// ignores it.
+  bool flat_out = true;
+  /// Held: no tick runs (the live view's pause); the agents are kept from hearing silence
+  /// (AgentLink::keep_alive). Only a run with a PaceControl can be held.
+  bool paused = false;
+  /// While paused: ticks still to run (a single step), then held again.
+  std::uint64_t step_ticks = 0;
+};
+
+/// What changes a run's pace while it goes (the live view), on the tick thread: asked
+/// before every tick and, while the run is held, every kHoldPollS.
+class PaceControl {
+ public:
+  static constexpr double kHoldPollS = 0.02;
+  virtual ~PaceControl() = default;
+  virtual void update(ClockPace& pace) = 0;
 };
 
 /// Runs ticks under `policy` until max_sim_s, the loop finishes (its scenario, or an
-/// observer halts), or *stop becomes true. Lockstep: back to back. Realtime: one tick per
-/// control period of wall time; deadlines advance from the previous deadline, never from
-/// "now", so a slow tick does not shift the schedule, and between ticks the loop's link
-/// waits in AgentLink::idle_until (a sleep: the hub takes in the answers that came
-/// meanwhile at the next tick).
-/// Returns the wall time it took [s]. pace (realtime; null: 1): how fast.
+/// observer halts), or *stop becomes true. Lockstep: back to back (or paced, see
+/// ClockPace::flat_out). Realtime: one tick per control period of wall time (divided by
+/// the pace's speed); deadlines advance from the previous deadline, never from "now", so a
+/// slow tick does not shift the schedule, and between ticks the loop's link waits in
+/// AgentLink::idle_until (a sleep: the hub takes in the answers that came meanwhile at the
+/// next tick). After a hold the schedule starts again from the moment it ends.
+/// Returns the wall time it took [s]. pace (null: realtime at 1, lockstep flat out):
+/// how fast; control (null: none) may change it.
 double run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop,
-                 const ClockPace* pace = nullptr);
+                 ClockPace* pace = nullptr, PaceControl* control = nullptr);
 
 }  // namespace omni::server

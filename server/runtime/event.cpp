@@ -23,6 +23,8 @@ const char* to_string(EventKind kind) {
     case EventKind::outside_order: return "outside_order";
     case EventKind::outside_placement: return "outside_placement";
     case EventKind::referee_call: return "referee_call";
+    case EventKind::outside_fault: return "outside_fault";
+    case EventKind::steering: return "steering";
   }
   return "unknown";
 }

@@ -33,6 +33,9 @@ enum class EventKind : std::uint8_t {
   outside_order,      ///< an external team's order for a robot changed: vx, vy [m/s], ω [rad/s], kick [m/s], dribbler (0/1)
   outside_placement,  ///< a teleport by outside software (detail: robot, ball, take_out, put_back): see Placement's values
   referee_call,       ///< an outside game controller's call: game state, kicking team (0 blue), blue goals, yellow goals, finished (0/1)
+  outside_fault,      ///< a fault injected from outside (the live view): world index, wheel (0-based), field::FaultKind, torque scale
+  // Not an input (the world does not change): what a live view did to the clock.
+  steering,           ///< the live view paused, resumed, stepped or changed the speed (detail: which)
 };
 
 /// The detail a motor_timeout event carries, in the log and the summaries alike.
@@ -55,9 +58,10 @@ struct MatchEvent {
     return kind == EventKind::health &&
            (health == strategy::RobotHealth::slipping || health == strategy::RobotHealth::healthy);
   }
-  /// An outside input (outside_order, outside_placement, referee_call).
+  /// An outside input (outside_order, outside_placement, referee_call, outside_fault).
   bool outside_input() const {
-    return kind == EventKind::outside_order || kind == EventKind::outside_placement || kind == EventKind::referee_call;
+    return kind == EventKind::outside_order || kind == EventKind::outside_placement || kind == EventKind::referee_call ||
+           kind == EventKind::outside_fault;
   }
 };
 

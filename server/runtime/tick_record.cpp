@@ -1,6 +1,7 @@
 #include "server/runtime/tick_record.hpp"
 
 #include "server/runtime/agent_link.hpp"
+#include "core/checks.hpp"
 
 namespace omni::server {
 
@@ -106,6 +107,40 @@ Status apply_outside_placement(const MatchEvent& e, Requests& requests) {
   } else {
     return Error{"'" + e.detail + "' is not an outside placement's kind (robot, ball, take_out, put_back)"};
   }
+  return Status::success();
+}
+
+MatchEvent outside_fault_event(const field::Fault& fault, std::string team, int number, double time_s) {
+  MatchEvent e;
+  e.time_s = time_s;
+  e.kind = EventKind::outside_fault;
+  e.team = std::move(team);
+  e.robot = number;
+  e.detail = "wheel " + std::to_string(fault.wheel + 1) + ": " + field::to_string(fault.kind);
+  if (fault.kind == field::FaultKind::motor_weak) e.detail += " (torque × " + number_text(fault.torque_scale) + ")";
+  e.values = {static_cast<double>(fault.robot), static_cast<double>(fault.wheel), static_cast<double>(fault.kind),
+              fault.torque_scale};
+  return e;
+}
+
+Status apply_outside_fault(const MatchEvent& e, Requests& requests) {
+  if (e.kind != EventKind::outside_fault) return Error{"not an outside fault"};
+  const std::vector<double>& v = e.values;
+  const auto whole = [](double x, double most) { return x >= 0 && x <= most && x == static_cast<double>(static_cast<int>(x)); };
+  if (v.size() != 4 || !whole(v[0], 4095) || !whole(v[1], 63) || !whole(v[2], static_cast<double>(field::FaultKind::clear))) {
+    return Error{"an outside fault needs a robot index, a wheel, a fault kind and a torque scale"};
+  }
+  field::Fault fault;
+  fault.robot = static_cast<int>(v[0]);
+  fault.wheel = static_cast<int>(v[1]);
+  fault.kind = static_cast<field::FaultKind>(static_cast<int>(v[2]));
+  fault.torque_scale = v[3];
+  return requests.inject_fault(fault, e.team, e.robot);
+}
+
+Status Requests::inject_fault(const field::Fault& fault, const std::string& team, int number) {
+  if (Status s = world_.apply_fault(fault); !s) return s;
+  report(outside_fault_event(fault, team, number, world_.time_s()));
   return Status::success();
 }
 

@@ -59,6 +59,14 @@ MatchEvent outside_placement_event(const Placement& placement, double time_s);
 /// Errors: not an outside_placement, or values that do not fit its kind.
 Status apply_outside_placement(const MatchEvent& event, Requests& requests);
 
+/// An outside source's fault as the event that records it (EventKind::outside_fault; team
+/// and robot: who it is; detail "wheel W: kind"; values: world index, wheel (0-based),
+/// field::FaultKind, torque scale).
+MatchEvent outside_fault_event(const field::Fault& fault, std::string team, int number, double time_s);
+/// Injects the fault such an event records, through `requests` (a re-simulation).
+/// Errors: not an outside_fault, values that do not fit, or a fault the world refuses.
+Status apply_outside_fault(const MatchEvent& event, Requests& requests);
+
 /// The request path: the only way a command source changes the world. Each request is
 /// applied at once, in the order made, so an official sees what it asked for (the
 /// referee the robots it placed; the monitor, which runs after it, the placed robots),
@@ -75,6 +83,10 @@ class Requests {
   void take_out(int robot, bool release_agent = true);
   /// Brings a robot that was taken out back onto the field at `pose`.
   void put_back(int robot, const field::Pose& pose);
+  /// Injects a fault now (outside software: the live view), reporting the outside_fault
+  /// event that records it (team and number name the robot in it). Errors: the world
+  /// refuses the fault (no such robot or wheel, a torque scale outside [0, 1]).
+  Status inject_fault(const field::Fault& fault, const std::string& team, int number);
   /// An event of this tick (kept in the record; the match keeps its own history).
   void report(MatchEvent event) { events_.push_back(std::move(event)); }
 
