@@ -1,5 +1,5 @@
 # Integration tests over real processes and real UDP on loopback.
-add_executable(integration_tests agent_processes_test.cpp chaos_test.cpp config_match_test.cpp hostile_files_test.cpp launcher_safety_test.cpp match_test.cpp replay_test.cpp soak_test.cpp)
+add_executable(integration_tests agent_processes_test.cpp chaos_test.cpp config_match_test.cpp hostile_files_test.cpp launcher_safety_test.cpp live_view_test.cpp match_test.cpp replay_test.cpp soak_test.cpp)
 target_link_libraries(integration_tests PRIVATE omni::server omni::harness omni::replay omni::process ZLIB::ZLIB GTest::gtest_main GTest::gmock nlohmann_json::nlohmann_json omni::warnings)
 target_compile_definitions(integration_tests PRIVATE OMNI_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                      OMNITEAM_SERVER="$<TARGET_FILE:omniteam-server>"
