@@ -212,7 +212,7 @@ int run_match(const MatchOptions& o) {
     }
     std::smatch match;
     const std::string first = server.output();
-    std::regex_search(first, match, std::regex("127\\.0\\.0\\.1:([0-9]+)"));
+    std::regex_search(first, match, std::regex("listening on 127\\.0\\.0\\.1:([0-9]+)"));
     const std::string endpoint = "127.0.0.1:" + match[1].str();
     for (const char* team : {"blue", "yellow"}) {
       for (int n = 0; n < robots_per_team; ++n) {
@@ -236,8 +236,19 @@ int run_match(const MatchOptions& o) {
   int exit_code = -1;
   std::string shown;
   std::string refused;  // an agent the server refused: the match is not the one asked for
+  bool view_shown = false;
   for (;;) {
-    if (server.poll(&exit_code)) break;
+    const bool ended = server.poll(&exit_code);
+    if (!view_shown) {
+      // The live view's links, once: the steering one holds the match's token.
+      const std::string said = server.output();
+      const auto at = said.find("live view: ");
+      if (at != std::string::npos && said.find('\n', at) != std::string::npos) {
+        std::fprintf(stderr, "omniteam match: %s\n", said.substr(at, said.find('\n', at) - at).c_str());
+        view_shown = true;
+      }
+    }
+    if (ended) break;
     for (std::size_t a = 0; a < agents.size() && refused.empty(); ++a) {
       int agent_code = 0;
       // Exit code 2: refused at registration (wrong token, robot taken by another process).

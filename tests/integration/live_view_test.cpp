@@ -4,10 +4,14 @@
 // and a second browser without the steering token watches and is refused. What the page
 // drew is checked against the match's log, and the log re-simulates (--verify).
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <regex>
 #include <string>
 #include <thread>
@@ -40,6 +44,63 @@ const Json& robot_named(const Json& probe, const std::string& name) {
 }
 
 void sleep_s(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
+
+// POST /steer to the view at `link` (http://127.0.0.1:PORT/#token=…) with its token; the
+// reply's first line ("" if none came within 3 s).
+std::string steer(const std::string& link, const std::string& body) {
+  std::smatch m;
+  if (!std::regex_search(link, m, std::regex(":([0-9]+)/#token=([0-9a-f]+)"))) return "";
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<std::uint16_t>(std::stoi(m[1])));
+  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  std::string reply;
+  if (::connect(fd, reinterpret_cast<const sockaddr*>(&to), sizeof to) == 0) {
+    timeval timeout{3, 0};
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    const std::string request = "POST /steer HTTP/1.1\r\nX-Omniteam-Token: " + m[2].str() +
+                                "\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+    (void)::send(fd, request.data(), request.size(), MSG_NOSIGNAL);
+    char chunk[1024];
+    const ssize_t n = ::recv(fd, chunk, sizeof chunk, 0);
+    if (n > 0) reply.assign(chunk, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  return reply.substr(0, reply.find("\r\n"));
+}
+
+// Agent processes outlive a pause longer than their 1 s server-silence limit, in either
+// clock: while the clock is held, the hub keeps repeating the last tick to them.
+TEST(LiveView, AgentProcessesSurviveAPauseLongerThanTheirSilenceLimitInBothClocks) {
+  for (const std::string clock : {"lockstep", "realtime"}) {
+    const std::string summary = temp_path("paused_" + clock + ".json");
+    ChildProcess match({OMNITEAM, "match", "--robots-per-team", "2", "--duration-s", "2", "--clock", clock, "--view", "0",
+                        "--view-paused", "--quiet", "--summary-json", summary},
+                       "paused_match_" + clock);
+    std::string link;
+    for (int k = 0; k < 600 && link.empty(); ++k) {
+      std::smatch m;
+      const std::string said = match.errors();
+      if (std::regex_search(said, m, std::regex("\\(steer: (\\S+)\\)"))) link = m[1];
+      sleep_s(0.05);
+    }
+    ASSERT_FALSE(link.empty()) << match.errors();
+    sleep_s(2.5);  // held, well past the agents' 1 s silence limit
+    EXPECT_EQ(steer(link, R"({"action":"resume"})"), "HTTP/1.1 200 OK") << clock;
+    ASSERT_EQ(match.wait(60.0), 0) << clock << ": " << match.errors();
+    std::ifstream in(summary);
+    const Json s = Json::parse(in, nullptr, false);
+    ASSERT_TRUE(s.is_object()) << clock;
+    EXPECT_EQ(s["stopped"], false) << clock;
+    for (const Json& robot : s["robots"]) {
+      EXPECT_EQ(robot["taken_out"], "") << clock << ": " << robot["team"] << " " << robot["number"] << " was given up";
+      EXPECT_GT(robot["packets"]["held"].get<int>(), 0) << clock << ": the last tick was repeated while held";
+      EXPECT_GT(robot["answered"].get<int>(), 1000) << clock;
+    }
+    std::filesystem::remove(summary);
+  }
+}
 
 TEST(LiveView, HeadlessChromiumWatchesAndSteersALiveMatchAndTheLogReSimulates) {
   ASSERT_EQ(::access("/usr/bin/chromium", X_OK), 0) << "chromium is missing: ./setup.sh installs it";

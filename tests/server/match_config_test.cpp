@@ -87,6 +87,10 @@ TEST(MatchConfig, OptionsSurviveTheRoundTripThroughTheConfigurationExactly) {
   cases[3].match.referee.half_s = 17.5;
   cases[3].match.monitor.stuck_s = 1.5;
   cases[3].inproc_agents = true;
+  cases[3].view.enabled = true;
+  cases[3].view.listen = {0x7f000001u, 8099};
+  cases[3].view.frame_rate_hz = 12;
+  cases[3].view.start_paused = true;
   for (std::size_t k = 0; k < cases.size(); ++k) {
     const proto::MatchConfig config = match_config_of(cases[k]);
     const Result<MatchRunOptions> back = match_run_options(config);
@@ -102,6 +106,10 @@ TEST(MatchConfig, OptionsSurviveTheRoundTripThroughTheConfigurationExactly) {
     EXPECT_EQ(back.value().faults, cases[k].faults);
     EXPECT_EQ(back.value().match.vision_latency_frames, cases[k].match.vision_latency_frames);
     EXPECT_EQ(back.value().control_period.seconds(), cases[k].control_period.seconds());
+    EXPECT_EQ(back.value().view.enabled, cases[k].view.enabled) << "case " << k;
+    EXPECT_EQ(back.value().view.listen, cases[k].view.listen) << "case " << k;
+    EXPECT_EQ(back.value().view.frame_rate_hz, cases[k].view.frame_rate_hz) << "case " << k;
+    EXPECT_EQ(back.value().view.start_paused, cases[k].view.start_paused) << "case " << k;
   }
 }
 
@@ -172,6 +180,10 @@ TEST(MatchConfig, EachConfigurationThatCannotBeMetIsOneLineNamingFileLineFieldAn
       {"physics {\n  motor_timeout_ms: 0\n}\n", "bad.txtpb:2:", "physics.motor_timeout_ms", "0 must be 1"},
       {"field { division: \"c\" }\n", "bad.txtpb:1:", "field.division", "'c'"},
       {"agents: \"inproc\"\nclock { clock: \"realtime\" }\n", "bad.txtpb:1:", "agents", "lockstep only"},
+      {"view {\n  listen: \"127.0.0.1:8090\"\n  frame_rate_hz: 100\n}\n", "bad.txtpb:3:", "view.frame_rate_hz", "1 … 60"},
+      {"view { listen: \"localhost:8090\" }\n", "bad.txtpb:1:", "view.listen", "localhost"},
+      {"view {\n  listen: \"127.0.0.1:0\"\n}\nssl { synchronous: \"127.0.0.1:0\" }\n", "bad.txtpb:2:", "view.listen",
+       "would race it"},
   };
   for (const Case& c : cases) {
     const Result<LoadedConfig> loaded = parse_match_config(c.text, "bad.txtpb");

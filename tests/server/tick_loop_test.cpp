@@ -47,6 +47,8 @@ class ScriptedLink final : public AgentLink {
     ++idles;
     std::this_thread::sleep_until(deadline);
   }
+  void keep_alive() override { ++keep_alives; }
+  int keep_alives = 0;
 
   bool refuse_upstream = false;
   std::uint64_t robot0_silent_from = std::numeric_limits<std::uint64_t>::max();
@@ -246,6 +248,73 @@ TEST(ClockDrivers, RunToTheTimeLimitInWholeTicksOrUntilStopped) {
   volatile bool stop = true;
   (void)run_clock(stopped, lockstep, 1.0, &stop);
   EXPECT_EQ(stopped.control_tick(), 0u);
+}
+
+// The live view's controls as a script: at tick `pause_at` it holds the clock; after
+// `polls_held` polls while held it asks for a step of `step` ticks; once that step is
+// done and the clock is held again, it lets go.
+class ScriptedPace final : public PaceControl {
+ public:
+  explicit ScriptedPace(const TickLoop& loop) : loop_(loop) {}
+  void update(ClockPace& pace) override {
+    ++updates;
+    if (phase == 0 && loop_.control_tick() == pause_at) {
+      pace.paused = true;
+      phase = 1;
+    } else if (phase == 1 && ++held_polls == polls_held) {
+      ticks_at_step = loop_.control_tick();
+      pace.step_ticks = step;
+      phase = 2;
+    } else if (phase == 2 && pace.step_ticks == 0) {
+      ticks_after_step = loop_.control_tick();
+      pace.paused = false;
+      phase = 3;
+    }
+  }
+  std::uint64_t pause_at = 10, step = 5;
+  int polls_held = 4, held_polls = 0, phase = 0, updates = 0;
+  std::uint64_t ticks_at_step = 0, ticks_after_step = 0;
+
+ private:
+  const TickLoop& loop_;
+};
+
+TEST(ClockDrivers, APaceControlHoldsTheClockKeepingTheAgentsAliveStepsExactlyAndLetsGo) {
+  for (const Clock clock : {Clock::lockstep, Clock::realtime}) {
+    Rig rig;
+    TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
+    ScriptedPace control(loop);
+    ClockPolicy policy;
+    policy.clock = clock;
+    ClockPace pace;
+    (void)run_clock(loop, policy, 0.03, nullptr, &pace, &control);
+    EXPECT_EQ(control.phase, 3) << to_string(clock);
+    EXPECT_EQ(control.ticks_at_step, control.pause_at) << to_string(clock) << ": no tick while held";
+    EXPECT_EQ(control.ticks_after_step, control.pause_at + control.step) << to_string(clock) << ": a step runs its ticks exactly";
+    EXPECT_GE(rig.link.keep_alives, control.polls_held) << to_string(clock) << ": the agents are kept alive while held";
+    EXPECT_EQ(loop.control_tick(), 30u) << to_string(clock) << ": let go, the run goes on to its end";
+    EXPECT_EQ(rig.link.exchanges, 30);
+  }
+}
+
+TEST(ClockDrivers, ALockstepRunPacedByTheWallClockWaitsBetweenTicksAndWithoutAControlIsNeverHeld) {
+  Rig rig;
+  TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
+  ClockPolicy lockstep;
+  ClockPace pace;
+  pace.flat_out = false;
+  pace.speed = 2.0;
+  const double wall_s = run_clock(loop, lockstep, 0.02, nullptr, &pace);
+  EXPECT_EQ(loop.control_tick(), 20u);
+  EXPECT_EQ(rig.link.idles, 20) << "paced: it waits in the link between ticks";
+  EXPECT_GE(wall_s, 0.0095) << "20 ticks of 1 ms at 2×: at least 10 ms";
+  Rig second;
+  TickLoop unheld = TickLoop::create(second.world, second.link, second.scenario, {}).value();
+  ClockPace paused;
+  paused.paused = true;  // only a PaceControl can hold a run: without one this is ignored
+  (void)run_clock(unheld, lockstep, 0.01, nullptr, &paused);
+  EXPECT_EQ(unheld.control_tick(), 10u);
+  EXPECT_EQ(second.link.keep_alives, 0);
 }
 
 TEST(ClockPolicy, EachWaitingRuleIsCheckedAndTheErrorSaysWhichAndItsLimit) {
