@@ -19,11 +19,22 @@
 //   build/release/bin/match_bench --robots-per-team 11 --duration-s 120 --agents process --log-compare 3
 // runs the match 3 times without and 3 times with a match log, alternating, and reports
 // both medians, the overhead and the log's bytes per minute of play.
+//
+// The live view's cost (issue #15, goal ≤ 5 % at 11 v 11):
+//   build/release/bin/match_bench --robots-per-team 11 --duration-s 60 --agents inproc --view-compare 3
+// alternates matches without the view and with it served and one viewer reading its
+// stream as a browser's EventSource does, and reports both medians and the slowdown.
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <regex>
+#include <thread>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -52,8 +63,37 @@ double children_cpu_s() {
          1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
 }
 
+// One viewer: reads the live view's stream (GET /stream) until the server closes it.
+struct StreamReader {
+  std::uint64_t bytes = 0, frames = 0;
+  void read(std::uint16_t port) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in to{};
+    to.sin_family = AF_INET;
+    to.sin_port = htons(port);
+    to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (::connect(fd, reinterpret_cast<const sockaddr*>(&to), sizeof to) == 0) {
+      const std::string request = "GET /stream HTTP/1.1\r\nHost: 127.0.0.1\r\nAccept: text/event-stream\r\n\r\n";
+      (void)::send(fd, request.data(), request.size(), MSG_NOSIGNAL);
+      timeval timeout{600, 0};
+      ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+      char chunk[65536];
+      std::string tail;
+      for (;;) {
+        const ssize_t n = ::recv(fd, chunk, sizeof chunk, 0);
+        if (n <= 0) break;
+        bytes += static_cast<std::uint64_t>(n);
+        tail.append(chunk, static_cast<std::size_t>(n));
+        for (auto at = tail.find("event: frame\n"); at != std::string::npos; at = tail.find("event: frame\n", at + 1)) ++frames;
+        if (tail.size() > 16) tail.erase(0, tail.size() - 16);
+      }
+    }
+    ::close(fd);
+  }
+};
+
 bool run_once(int per_team, double duration_s, const std::string& agents, const std::string& log, Run* run,
-              int period_ms = 1, const std::string& clock = "lockstep") {
+              int period_ms = 1, const std::string& clock = "lockstep", StreamReader* viewer = nullptr) {
   const std::string summary_path = "/tmp/omniteam_match_bench_" + std::to_string(::getpid()) + ".json";
   std::vector<std::string> args = {OMNITEAM, "match", "--robots-per-team", std::to_string(per_team), "--duration-s",
                                    std::to_string(duration_s), "--agents", agents, "--blue", "basic", "--yellow",
@@ -63,9 +103,33 @@ bool run_once(int per_team, double duration_s, const std::string& agents, const 
     args.push_back("--log");
     args.push_back(log);
   }
+  if (viewer != nullptr) {
+    args.push_back("--view");
+    args.push_back("0");
+  }
   const double cpu_before = children_cpu_s();
   omni::tools::ChildProcess match(args, "match_bench");
-  if (match.wait(duration_s * 2 + 120) != 0) {
+  std::thread reading;
+  if (viewer != nullptr) {
+    // The viewer connects as soon as the view's link is printed (before the agents connect).
+    std::smatch m;
+    for (int k = 0; k < 6000; ++k) {
+      const std::string said = match.errors();
+      if (std::regex_search(said, m, std::regex("live view: http://127\\.0\\.0\\.1:([0-9]+)/"))) break;
+      int code = 0;
+      if (match.poll(&code)) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (m.empty()) {
+      std::fprintf(stderr, "match_bench: the live view's link never came: %s\n", match.errors().c_str());
+      return false;
+    }
+    const auto port = static_cast<std::uint16_t>(std::stoi(m[1].str()));
+    reading = std::thread([viewer, port] { viewer->read(port); });
+  }
+  const int code = match.wait(duration_s * 2 + 120);
+  if (reading.joinable()) reading.join();
+  if (code != 0) {
     std::fprintf(stderr, "match failed: %s\n", match.errors().c_str());
     return false;
   }
@@ -117,7 +181,33 @@ int main(int argc, char** argv) {
   app.add_option("--duration-s", duration_s);
   app.add_option("--agents", agents)->check(CLI::IsMember({"process", "inproc"}));
   app.add_option("--log-compare", log_compare, "Pairs of runs without and with a match log (0: one run, no log)");
+  int view_compare = 0;
+  app.add_option("--view-compare", view_compare,
+                 "Pairs of runs without the live view and with it and one viewer reading its stream (0: none)");
   CLI11_PARSE(app, argc, argv);
+  if (view_compare > 0) {
+    std::vector<double> plain, viewed, cpu_plain, cpu_viewed;
+    for (int k = 0; k < view_compare; ++k) {
+      Run a, b;
+      StreamReader viewer;
+      if (!run_once(per_team, duration_s, agents, "", &a, period_ms, clock) ||
+          !run_once(per_team, duration_s, agents, "", &b, period_ms, clock, &viewer)) {
+        return 1;
+      }
+      plain.push_back(a.sim_s / a.wall_s);
+      viewed.push_back(b.sim_s / b.wall_s);
+      cpu_plain.push_back(a.cpu_s / a.sim_s);
+      cpu_viewed.push_back(b.cpu_s / b.sim_s);
+      std::printf("pair %d: real-time factor %.2f without the view, %.2f with one viewer (%llu frames, %.1f MB read)\n", k + 1,
+                  plain.back(), viewed.back(), static_cast<unsigned long long>(viewer.frames), static_cast<double>(viewer.bytes) / 1e6);
+    }
+    const double p = median(plain), v = median(viewed);
+    std::printf("%d v %d, %s agents, %s: median real-time factor %.2f without the live view, %.2f with one viewer: "
+                "slowdown %.1f %%; CPU-s per sim-s %.4f and %.4f\n",
+                per_team, per_team, agents.c_str(), clock.c_str(), p, v, 100.0 * (p - v) / p, median(cpu_plain),
+                median(cpu_viewed));
+    return 0;
+  }
   if (log_compare > 0) {
     const std::string log = "/tmp/omniteam_match_bench_" + std::to_string(::getpid()) + ".omlog";
     std::vector<double> plain, logged, bytes, share, writer;
