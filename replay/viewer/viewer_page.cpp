@@ -122,7 +122,17 @@ function robotAt(i, r) {
   return { present: a[o] === 1, x: a[o + 1] / 1000, y: a[o + 2] / 1000, heading: a[o + 3] / 1000,
            health: a[o + 4], slip: a[o + 5] / 1000 };
 }
+// The carpet, its lines and patches: drawn once per canvas size, then copied.
+let fieldImage = null;
 function drawField() {
+  if (!fieldImage || fieldImage.width !== canvas.width || fieldImage.height !== canvas.height || fieldImage.ppm !== PPM) {
+    fieldImage = document.createElement("canvas");
+    fieldImage.width = canvas.width; fieldImage.height = canvas.height; fieldImage.ppm = PPM;
+    paintField(fieldImage.getContext("2d"));
+  }
+  ctx.drawImage(fieldImage, 0, 0);
+}
+function paintField(ctx) {
   ctx.fillStyle = "#0b6b2a";
   ctx.fillRect(0, 0, canvas.width, canvas.height);
   // Floor patches (less grip): pale blue over the carpet.
@@ -208,13 +218,15 @@ function draw(i) {
   showTime();
   const s = robotAt(i, selected);
   probe.selected_health = N ? s.health : null;
-  document.getElementById("robotstate").textContent = N ? `${HEALTH_NAMES[s.health] || ""}, slip ${s.slip.toFixed(3)} m/s` : "";
+  setText("robotstate", N ? `${HEALTH_NAMES[s.health] || ""}, slip ${s.slip.toFixed(3)} m/s` : "");
   drawPlots();
   followEvents();
   writeProbe();
 }
 // The selected robot's plots over the frames first … last.
 const WHEEL_COLOURS = ["#ff6b6b", "#6bff8e", "#6bb5ff", "#ffd36b", "#d36bff", "#6bfff2", "#ff9f6b", "#ffffff"];
+// Sets an element's text only when it changes (a change costs the page a layout).
+function setText(id, text) { const e = document.getElementById(id); if (e.textContent !== text) e.textContent = text; }
 function series(canvasId, values, colours, lo, hi, first, last) {
   const c = document.createElement("canvas"), p = document.getElementById(canvasId);
   c.width = p.width; c.height = p.height;
@@ -273,11 +285,11 @@ function labelPlots(cache) {
   }
   for (const [id, digits] of [["wheels", 0], ["volts", 1], ["amps", 2]]) {
     const range = cache.ranges[id];
-    document.getElementById("range_" + id).textContent = `${range.lo.toFixed(digits)} … ${range.hi.toFixed(digits)}`;
+    setText("range_" + id, `${range.lo.toFixed(digits)} … ${range.hi.toFixed(digits)}`);
   }
-  document.getElementById("range_slip").textContent = `0 … ${cache.smax.toFixed(2)}`;
-  document.getElementById("axis_t0").textContent = FR.t[cache.first].toFixed(LIVE ? 1 : 0);
-  document.getElementById("axis_t1").textContent = FR.t[cache.last].toFixed(LIVE ? 1 : 0);
+  setText("range_slip", `0 … ${cache.smax.toFixed(2)}`);
+  setText("axis_t0", FR.t[cache.first].toFixed(LIVE ? 1 : 0));
+  setText("axis_t1", FR.t[cache.last].toFixed(LIVE ? 1 : 0));
   probe.legend = cache.wheel_count;
 }
 function drawPlots() {
@@ -287,7 +299,7 @@ function drawPlots() {
   for (const id of ["wheels", "volts", "amps", "slip", "health"]) {
     const p = document.getElementById("plot_" + id), g = p.getContext("2d");
     g.clearRect(0, 0, p.width, p.height); g.drawImage(cache[id], 0, 0);
-    const x = (FR.t[current] - t0) / (t1 - t0) * (p.width - 1);
+    const x = Math.min(p.width - 1, (FR.t[current] - t0) / (t1 - t0) * (p.width - 1));
     g.strokeStyle = "#ffffff"; g.beginPath(); g.moveTo(x, 0); g.lineTo(x, p.height); g.stroke();
   }
   // The selected robot's wheels at this frame, in numbers.
@@ -298,7 +310,7 @@ function drawPlots() {
     text += `wheel ${w + 1}: ${((FR.wheels[selected][at] || 0) / 100).toFixed(1)} rad/s  ${((FR.volts[selected][at] || 0) / 100).toFixed(2)} V  ` +
             `${((FR.amps[selected][at] || 0) / 100).toFixed(2)} A\n`;
   }
-  document.getElementById("now").textContent = text;
+  setText("now", text);
 }
 const robotSelect = document.getElementById("robot");
 D.robots.forEach((info, r) => { const o = document.createElement("option"); o.value = r; o.textContent = `${info.team} ${info.number}`; robotSelect.appendChild(o); });
@@ -424,16 +436,26 @@ probe.live = live;
 const status = document.getElementById("steer_status");
 status.textContent = TOKEN ? "steering" : "watching (to steer, open the link the server printed)";
 if (D.clock !== "lockstep") document.querySelector("#live_speed option[value=max]").remove();
+// The plots of the last PLOT_WINDOW_S, rebuilt at most PLOT_HZ times a second (the field is
+// drawn at every frame): a watching browser costs the machine the match runs on little.
+const PLOT_HZ = 4;
+let livePlots = null;
 function plotsFor(r) {
-  let first = NF - 1;
-  while (first > 0 && FR.t[NF - 1] - FR.t[first - 1] <= PLOT_WINDOW_S) first--;
-  return buildPlots(r, first, NF - 1);
+  const now = performance.now();
+  const stale = !livePlots || livePlots.robot !== r || now - livePlots.built > 1000 / PLOT_HZ ||
+                livePlots.last >= NF || FR.t[livePlots.last] !== livePlots.t_last;
+  if (stale) {
+    let first = NF - 1;
+    while (first > 0 && FR.t[NF - 1] - FR.t[first - 1] <= PLOT_WINDOW_S) first--;
+    livePlots = buildPlots(r, first, NF - 1);
+    livePlots.robot = r; livePlots.built = now; livePlots.t_last = FR.t[NF - 1];
+  }
+  return livePlots;
 }
 function sceneNote() { return `   ${live.rtf.toFixed(1)}× real time${live.paused ? "   PAUSED" : ""}${live.ended ? "   match over" : ""}`; }
 function showTime() {
-  document.getElementById("live_clock").textContent =
-    `${NF ? FR.t[current].toFixed(2) : "0.00"} s  ${live.clock}${live.paused ? ", paused" : ""}  ${live.rtf.toFixed(1)}× real time`;
-  document.getElementById("pause").textContent = live.paused ? "resume" : "pause";
+  setText("live_clock", `${NF ? FR.t[current].toFixed(2) : "0.00"} s  ${live.clock}${live.paused ? ", paused" : ""}  ${live.rtf.toFixed(1)}× real time`);
+  setText("pause", live.paused ? "resume" : "pause");
 }
 function jumpTo(t) {}
 function robotChanged() {
@@ -481,14 +503,21 @@ stream.addEventListener("frame", (message) => {
   const columns = JSON.parse(message.data);
   append(columns);
   live.frames_received += columns.t.length;
-  if (!live.dragging) draw(NF - 1);
+  redraw();
 });
+// Messages come faster than a page needs to draw: one draw per animation frame at most.
+let drawPending = false;
+function redraw() {
+  if (drawPending) return;
+  drawPending = true;
+  requestAnimationFrame(() => { drawPending = false; if (!live.dragging) draw(NF ? NF - 1 : 0); });
+}
 stream.addEventListener("clock", (message) => {
   const c = JSON.parse(message.data);
   live.clock = c.clock; live.paused = c.paused; live.speed = c.speed; live.rtf = c.rtf; live.ended = c.ended;
   const speeds = document.getElementById("live_speed");
   if ([...speeds.options].some((o) => o.value === c.speed)) speeds.value = c.speed;
-  draw(NF ? NF - 1 : 0);
+  redraw();
 });
 stream.addEventListener("events", (message) => {
   const batch = JSON.parse(message.data);

@@ -8,6 +8,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <string>
 #include <thread>
@@ -185,16 +186,19 @@ TEST(LiveViewMatch, SteeringOverHttpNeedsTheTokenAndReachesTheMatch) {
   options.view.start_paused = true;
   MatchRunHooks hooks = MatchRunHooks::in_process(inproc_agents());
   std::string steering_link;
-  std::uint16_t port = 0;
+  std::atomic<std::uint16_t> ready_port{0};  // set once the link is written
   hooks.view_ready = [&](const std::string& steer, const std::string& watch) {
     steering_link = steer;
-    port = static_cast<std::uint16_t>(std::stoi(watch.substr(watch.rfind(':') + 1)));
+    ready_port = static_cast<std::uint16_t>(std::stoi(watch.substr(watch.rfind(':') + 1)));
   };
   std::thread steer([&] {
-    for (int k = 0; k < 200 && port == 0; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    for (int k = 0; k < 500 && ready_port == 0; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    const std::uint16_t port = ready_port;
     const std::string token = steering_link.substr(steering_link.find("#token=") + 7);
     EXPECT_THAT(post(port, R"({"action":"resume"})", ""), HasSubstr("403"));
-    EXPECT_THAT(post(port, R"({"action":"resume"})", "0" + token.substr(1)), HasSubstr("403"));
+    std::string wrong = token;
+    wrong[0] = wrong[0] == '0' ? '1' : '0';  // one character off
+    EXPECT_THAT(post(port, R"({"action":"resume"})", wrong), HasSubstr("403"));
     EXPECT_THAT(post(port, R"({"action":"place_ball","x_m":0.5,"y_m":0.5})", token), HasSubstr("200"));
     EXPECT_THAT(post(port, R"({"action":"fault","team":"yellow","number":1,"wheel":2,"kind":"encoder_dead"})", token), HasSubstr("200"));
     EXPECT_THAT(post(port, R"({"action":"fault","team":"yellow","number":1,"wheel":9,"kind":"encoder_dead"})", token), HasSubstr("400"));
