@@ -200,6 +200,8 @@ TEST(LiveViewMatch, SteeringOverHttpNeedsTheTokenAndReachesTheMatch) {
     wrong[0] = wrong[0] == '0' ? '1' : '0';  // one character off
     EXPECT_THAT(post(port, R"({"action":"resume"})", wrong), HasSubstr("403"));
     EXPECT_THAT(post(port, R"({"action":"place_ball","x_m":0.5,"y_m":0.5})", token), HasSubstr("200"));
+    EXPECT_THAT(post(port, R"({"action":"place_robot","team":"blue","number":0,"x_m":-2,"y_m":1.5,"orientation_rad":1})", token),
+                HasSubstr("200"));
     EXPECT_THAT(post(port, R"({"action":"fault","team":"yellow","number":1,"wheel":2,"kind":"encoder_dead"})", token), HasSubstr("200"));
     EXPECT_THAT(post(port, R"({"action":"fault","team":"yellow","number":1,"wheel":9,"kind":"encoder_dead"})", token), HasSubstr("400"));
     EXPECT_THAT(post(port, R"({"action":"resume"})", token), HasSubstr("200"));
@@ -210,8 +212,8 @@ TEST(LiveViewMatch, SteeringOverHttpNeedsTheTokenAndReachesTheMatch) {
   const nlohmann::json& view = summary.value()["view"];
   EXPECT_EQ(view["steering"]["forbidden"], 2);
   EXPECT_EQ(view["steering"]["invalid"], 1);
-  EXPECT_EQ(view["steering"]["accepted"], 3);
-  EXPECT_EQ(view["steering"]["placements"], 1);
+  EXPECT_EQ(view["steering"]["accepted"], 4);
+  EXPECT_EQ(view["steering"]["placements"], 2);
   EXPECT_EQ(view["steering"]["faults"], 1);
   EXPECT_TRUE(summary.value()["finished"].get<bool>()) << "resumed, the match ran to its end";
   EXPECT_GT(view["frames"].get<int>(), 0);
