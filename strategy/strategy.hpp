@@ -29,6 +29,7 @@ struct RobotOrder {
   double omega_radps = 0.0;
   double kick_speed_mps = 0.0;
   bool dribbler_on = false;
+  bool operator==(const RobotOrder&) const = default;
 };
 
 /// What the health monitor knows about a robot of the team (DESIGN.md "Health monitor").

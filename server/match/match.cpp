@@ -105,11 +105,7 @@ void Match::record_outside_orders(TeamColor team, const std::vector<strategy::Ro
   recorded.resize(orders.size());
   for (std::size_t k = 0; k < orders.size(); ++k) {
     const strategy::RobotOrder& o = orders[k];
-    const std::optional<strategy::RobotOrder>& r = recorded[k];
-    if (r && r->vx_mps == o.vx_mps && r->vy_mps == o.vy_mps && r->omega_radps == o.omega_radps &&
-        r->kick_speed_mps == o.kick_speed_mps && r->dribbler_on == o.dribbler_on) {
-      continue;
-    }
+    if (recorded[k] == o) continue;  // unchanged (exactly: the log holds every change)
     recorded[k] = o;
     // Straight into the tick's record (the log), not the match's own history: a closed-loop
     // AI changes its orders at every vision tick.

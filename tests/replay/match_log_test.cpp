@@ -177,24 +177,19 @@ TEST_F(RecordedMatch, VerifyReSimulatesEveryFrameWithIdenticalStateHashes) {
 
 // Copies the log record by record, changing one agent output (one wheel's duty of one
 // robot in the control block that holds `tick`).
-void alter_one_output(const std::string& from, const std::string& to, std::uint64_t tick) {
+// Copies a log record by record through `edit` (which may change a record's payload),
+// with the header as `edit_header` leaves it; keyframes stay keyframes.
+void copy_log(const std::string& from, const std::string& to, const std::function<void(proto::log::LogHeader&)>& edit_header,
+              const std::function<void(LogRecord&)>& edit) {
   Result<LogReader> reader = LogReader::open(from);
   ASSERT_TRUE(reader.ok());
-  auto writer = LogWriter::open(to, reader.value().header());
+  proto::log::LogHeader header = reader.value().header();
+  if (edit_header) edit_header(header);
+  auto writer = LogWriter::open(to, header);
   ASSERT_TRUE(writer.ok());
   LogRecord record;
-  bool altered = false;
   while (reader.value().next(&record)) {
-    if (record.type == RecordType::control && !altered) {
-      proto::log::ControlBlock block;
-      ASSERT_TRUE(block.ParseFromString(record.payload));
-      if (block.first_tick() <= tick && tick < block.first_tick() + block.ticks()) {
-        // The first duty of the block: robot 0's (or the first answering robot's) wheel 1.
-        block.set_duty_delta(0, block.duty_delta(0) + 400);
-        record.payload = block.SerializeAsString();
-        altered = true;
-      }
-    }
+    if (edit) edit(record);
     std::optional<std::uint64_t> keyframe;
     if (record.type == RecordType::frame) {
       proto::log::Frame frame;
@@ -203,8 +198,23 @@ void alter_one_output(const std::string& from, const std::string& to, std::uint6
     }
     ASSERT_TRUE(writer.value()->append(record.type, record.payload, keyframe).ok());
   }
-  ASSERT_TRUE(altered);
   ASSERT_TRUE(writer.value()->close(reader.value().index()->end()).ok());
+}
+
+void alter_one_output(const std::string& from, const std::string& to, std::uint64_t tick) {
+  bool altered = false;
+  copy_log(from, to, {}, [&](LogRecord& record) {
+    if (record.type != RecordType::control || altered) return;
+    proto::log::ControlBlock block;
+    ASSERT_TRUE(block.ParseFromString(record.payload));
+    if (block.first_tick() <= tick && tick < block.first_tick() + block.ticks()) {
+      // The first duty of the block: robot 0's (or the first answering robot's) wheel 1.
+      block.set_duty_delta(0, block.duty_delta(0) + 400);
+      record.payload = block.SerializeAsString();
+      altered = true;
+    }
+  });
+  ASSERT_TRUE(altered);
 }
 
 TEST_F(RecordedMatch, VerifyFailsAtTheFirstDivergenceWhenOneRecordedOutputIsAltered) {
@@ -696,32 +706,6 @@ TEST(MatchLog, ARobotTheLinkGaveUpOnWhileItStillAnsweredReSimulatesFromTheLog) {
 
 namespace omni::replay {
 namespace {
-
-// Outside inputs (issue #14) are not in the log yet: verify says so instead of reporting a
-// divergence it would find.
-// Copies a log record by record through `edit` (which may change a record's payload),
-// with the header as `edit_header` leaves it; keyframes stay keyframes.
-void copy_log(const std::string& from, const std::string& to, const std::function<void(proto::log::LogHeader&)>& edit_header,
-              const std::function<void(LogRecord&)>& edit) {
-  Result<LogReader> reader = LogReader::open(from);
-  ASSERT_TRUE(reader.ok());
-  proto::log::LogHeader header = reader.value().header();
-  if (edit_header) edit_header(header);
-  auto writer = LogWriter::open(to, header);
-  ASSERT_TRUE(writer.ok());
-  LogRecord record;
-  while (reader.value().next(&record)) {
-    if (edit) edit(record);
-    std::optional<std::uint64_t> keyframe;
-    if (record.type == RecordType::frame) {
-      proto::log::Frame frame;
-      ASSERT_TRUE(frame.ParseFromString(record.payload));
-      if (frame.keyframe()) keyframe = frame.tick();
-    }
-    ASSERT_TRUE(writer.value()->append(record.type, record.payload, keyframe).ok());
-  }
-  ASSERT_TRUE(writer.value()->close(reader.value().index()->end()).ok());
-}
 
 // A port free now, for the match to bind (closed at once: a small race, on loopback only).
 std::uint16_t free_udp_port() {
