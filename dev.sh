@@ -49,7 +49,7 @@ case "$1" in
     # Fuzzing (issue #10): each libFuzzer target for a bounded time on its seed corpus, with
     # ASan and UBSan; any crash fails the run and leaves the input in build/fuzz/.
     configure_and_build fuzz
-    for target in agent_datagram server_datagram omlog ssl_log cli_values; do
+    for target in agent_datagram server_datagram omlog ssl_log cli_values view_request; do
       work=$(mktemp -d)
       if ! (cd build/fuzz && "bin/${target}_fuzz" -max_total_time="${OMNI_FUZZ_SECONDS:-20}" -rss_limit_mb=2048 \
               -print_final_stats=1 "$work" "../../tests/fuzz/corpus/$target" >"fuzz-$target.log" 2>&1); then
