@@ -61,19 +61,7 @@ std::string control(std::uint32_t id, const std::function<void(ssl_wire::SimRobo
 // `omniteam replay LOG --verify`: its exit code and what it printed.
 std::pair<int, std::string> verify(const std::string& log) {
   const std::string out = log + ".verify.txt";
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    ::dup2(fd, 1);
-    ::dup2(fd, 2);
-    std::vector<std::string> args = {OMNITEAM, "replay", log, "--verify"};
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  const int code = finish(pid);
+  const int code = finish(start({OMNITEAM, "replay", log, "--verify"}, out));
   std::ifstream in(out);
   return {code, std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>())};
 }

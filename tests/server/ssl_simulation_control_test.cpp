@@ -71,6 +71,25 @@ class IdleLink final : public AgentLink {
   std::vector<int> released;
 };
 
+// A match's world with robots_per_team a side, an idle link, the requests over both, and
+// the options of a simulation control port on a free loopback port.
+struct ControlRig {
+  static MatchRunOptions with(int robots_per_team) {
+    MatchRunOptions options;
+    options.match.robots_per_team = robots_per_team;
+    return options;
+  }
+  explicit ControlRig(int robots_per_team)
+      : world(field::World::create(match_world(with(robots_per_team))).value()), requests(world, link) {
+    port_options.enabled = true;
+    port_options.listen = {0x7f000001u, 0};
+  }
+  field::World world;
+  IdleLink link;
+  Requests requests;
+  ssl::SimulationControlOptions port_options;
+};
+
 std::set<std::string> codes(const std::vector<proto::ssl::SimulatorResponse>& replies) {
   std::set<std::string> c;
   for (const auto& r : replies) {
@@ -80,14 +99,11 @@ std::set<std::string> codes(const std::vector<proto::ssl::SimulatorResponse>& re
 }
 
 TEST(SslSimulationControl, TeleportsGoThroughTheRequestsAndWhatIsNotDoneIsAnError) {
-  MatchRunOptions options;
-  options.match.robots_per_team = 2;
-  field::World world = field::World::create(match_world(options)).value();
-  IdleLink link;
-  Requests requests(world, link);
-  ssl::SimulationControlOptions o;
-  o.enabled = true;
-  o.listen = {0x7f000001u, 0};
+  ControlRig rig(2);
+  field::World& world = rig.world;
+  IdleLink& link = rig.link;
+  Requests& requests = rig.requests;
+  const ssl::SimulationControlOptions& o = rig.port_options;
   auto port = ssl::SimulationControlPort::open(o, {{true, 0}, {true, 1}, {false, 0}, {false, 1}}).value();
   Peer peer;
   Peer intruder("127.0.0.2");
@@ -171,14 +187,10 @@ TEST(SslSimulationControl, TeleportsGoThroughTheRequestsAndWhatIsNotDoneIsAnErro
 }
 
 TEST(SslSimulationControl, TheSimulationSpeedIsARealtimeMatchsPace) {
-  MatchRunOptions options;
-  options.match.robots_per_team = 1;
-  field::World world = field::World::create(match_world(options)).value();
-  IdleLink link;
-  Requests requests(world, link);
-  ssl::SimulationControlOptions o;
-  o.enabled = true;
-  o.listen = {0x7f000001u, 0};
+  ControlRig rig(1);
+  field::World& world = rig.world;
+  Requests& requests = rig.requests;
+  const ssl::SimulationControlOptions& o = rig.port_options;
   ClockPace pace;
   ssl::SimulatorTargets targets;
   targets.pace = &pace;
@@ -202,19 +214,15 @@ TEST(SslSimulationControl, TheSimulationSpeedIsARealtimeMatchsPace) {
 }
 
 TEST(SslSimulationControl, TheVisionPortIsSetAndTheRestOfTheConfigurationIsTheMatchs) {
-  MatchRunOptions options;
-  options.match.robots_per_team = 1;
-  field::World world = field::World::create(match_world(options)).value();
-  IdleLink link;
-  Requests requests(world, link);
+  ControlRig rig(1);
+  field::World& world = rig.world;
+  Requests& requests = rig.requests;
   test::UdpPeer first, second;
   ssl::VisionOutputOptions vo;
   vo.mode = ssl::OutputMode::unicast;
   vo.address = {0x7f000001u, first.port()};
   auto vision = ssl::VisionPublisher::create(vo, {}, world, {{true, 0}, {false, 0}}, 0.0).value();
-  ssl::SimulationControlOptions o;
-  o.enabled = true;
-  o.listen = {0x7f000001u, 0};
+  const ssl::SimulationControlOptions& o = rig.port_options;
   ssl::SimulatorTargets targets;
   targets.vision = vision.get();
   auto port = ssl::SimulationControlPort::open(o, {{true, 0}, {false, 0}}, targets).value();

@@ -79,12 +79,14 @@ inline std::uint16_t free_udp_port() {
   return s.port();
 }
 
-/// Starts args[0] with args (stdout to /dev/null); the caller waits for it with finish().
-inline pid_t start(std::vector<std::string> args) {
+/// Starts args[0] with args, its stdout to /dev/null (or, with `output`, its stdout and
+/// stderr to that file); the caller waits for it with finish().
+inline pid_t start(std::vector<std::string> args, const std::string& output = "") {
   const pid_t pid = ::fork();
   if (pid == 0) {
-    const int null = ::open("/dev/null", O_WRONLY);
-    ::dup2(null, 1);
+    const int fd = output.empty() ? ::open("/dev/null", O_WRONLY) : ::open(output.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    ::dup2(fd, 1);
+    if (!output.empty()) ::dup2(fd, 2);
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
