@@ -96,7 +96,9 @@ TEST(Match, OpenMotorMakesTheRobotDegradedQuicklyAndItsCommandsRespectTheReduced
 
 TEST(Match, KilledAgentIsMarkedUnresponsiveAndTakenOutWhileTheMatchCompletes) {
   const std::vector<std::string> token = {"OMNITEAM_TOKEN=kill-test"};
-  ChildProcess server({OMNITEAM_SERVER, "--match", "--robots-per-team", "2", "--half-s", "8"}, "match_kill_server", token);
+  // Halves long enough that the first progress line (after 1 s of wall time) comes while
+  // the match still runs: 2 v 2 in lockstep can play 16 s in under a second.
+  ChildProcess server({OMNITEAM_SERVER, "--match", "--robots-per-team", "2", "--half-s", "30"}, "match_kill_server", token);
   ASSERT_TRUE(server.wait_for_output("listening on", 10.0)) << server.errors();
   std::smatch match;
   const std::string first = server.output();
