@@ -614,16 +614,24 @@ std::int32_t whole(double value, double scale) {
   return static_cast<std::int32_t>(std::clamp(v, -2.0e9, 2.0e9));
 }
 
-template <class Number>
-void write_numbers(std::ostream& out, const std::vector<Number>& numbers) {
+std::int16_t whole16(double value, double scale) {
+  const double v = std::round(value * scale);
+  if (!std::isfinite(v)) return 0;
+  return static_cast<std::int16_t>(std::clamp(v, -32767.0, 32767.0));
+}
+
+template <class Numbers>
+void write_numbers(std::ostream& out, const Numbers& numbers) {
   out << '[';
   char text[32];
-  for (std::size_t i = 0; i < numbers.size(); ++i) {
-    if constexpr (std::is_floating_point_v<Number>) {
-      std::snprintf(text, sizeof text, "%s%.3f", i == 0 ? "" : ",", numbers[i]);
+  bool first = true;
+  for (const auto number : numbers) {
+    if constexpr (std::is_floating_point_v<std::decay_t<decltype(number)>>) {
+      std::snprintf(text, sizeof text, "%s%.3f", first ? "" : ",", number);
     } else {
-      std::snprintf(text, sizeof text, "%s%lld", i == 0 ? "" : ",", static_cast<long long>(numbers[i]));
+      std::snprintf(text, sizeof text, "%s%lld", first ? "" : ",", static_cast<long long>(number));
     }
+    first = false;
     out << text;
   }
   out << ']';
@@ -670,9 +678,9 @@ void ViewerColumns::add(const WorldFrame& frame) {
                                            whole(robot.orientation_rad, 1000), robot.health, whole(robot.slip_residual_mps, 1000)});
     for (int w = 0; w < wheels_of(robot); ++w) {
       const auto k = static_cast<std::size_t>(w);
-      speeds_[r].push_back(whole(robot.wheel_speed_radps[k], 100));
-      volts_[r].push_back(whole(robot.voltage_v[k], 100));
-      amps_[r].push_back(whole(robot.current_a[k], 100));
+      speeds_[r].push_back(whole16(robot.wheel_speed_radps[k], 100));
+      volts_[r].push_back(whole16(robot.voltage_v[k], 100));
+      amps_[r].push_back(whole16(robot.current_a[k], 100));
     }
   }
 }
@@ -700,8 +708,8 @@ void ViewerColumns::write_json(std::ostream& out, int robots) const {
   write_numbers(out, score_);
   out << ",\"robots\":";
   write_numbers(out, robot_ints_);
-  const std::vector<std::int32_t> none;
-  for (const auto& [name, columns] : {std::pair<const char*, const std::vector<std::vector<std::int32_t>>*>{"wheels", &speeds_},
+  const std::deque<std::int16_t> none;
+  for (const auto& [name, columns] : {std::pair<const char*, const std::vector<std::deque<std::int16_t>>*>{"wheels", &speeds_},
                                       {"volts", &volts_}, {"amps", &amps_}}) {
     out << ",\"" << name << "\":[";
     for (int r = 0; r < robots; ++r) {

@@ -11,6 +11,7 @@
 // viewer's tests and for scripts).
 
 #include <cstdint>
+#include <deque>
 #include <ostream>
 #include <vector>
 
@@ -29,7 +30,9 @@ inline constexpr double kViewerMarginPx = 10.0;
 /// The page's frames, column by column, in whole numbers: t [s, 3 decimals], tick, ball x,
 /// y [mm], game state, score (blue, yellow); per frame and robot: present, x, y [mm],
 /// heading [mrad], health, slip residual [mm/s]; per robot, frame after frame, each wheel's
-/// speed [0.01 rad/s], voltage [10 mV] and current [10 mA].
+/// speed [0.01 rad/s], voltage [10 mV] and current [10 mA], each within ±327.67 (16 bits:
+/// a wheel turns at most ≈ 200 rad/s, a motor sees at most its 24 V and 9 A). Stored in
+/// chunks (no vector's doubling slack): a long recording costs what it holds.
 class ViewerColumns {
  public:
   /// Numbers `frame` adds (what a page's size is counted in).
@@ -45,10 +48,10 @@ class ViewerColumns {
   void write_json(std::ostream& out, int robots) const;
 
  private:
-  std::vector<double> t_;
-  std::vector<std::uint64_t> tick_;
-  std::vector<std::int32_t> ball_, state_, score_, robot_ints_;
-  std::vector<std::vector<std::int32_t>> speeds_, volts_, amps_;
+  std::deque<double> t_;
+  std::deque<std::uint64_t> tick_;
+  std::deque<std::int32_t> ball_, state_, score_, robot_ints_;
+  std::vector<std::deque<std::int16_t>> speeds_, volts_, amps_;
   std::size_t numbers_ = 0;
 };
 
