@@ -632,14 +632,17 @@ void Controller::learn_floor_grip(std::uint64_t tick) {
   //   pushed, or has run into something;
   // - one of a robot with a failed motor or encoder: that is its reason;
   // - the same wheel slipping again: a patch under it, or a fault of its own (§10 cuts
-  //   its torque). So after the first slip the floor is learnt only from another wheel
-  //   (three wheels name it with the accelerometer: the other two and the gyro agree with it).
+  //   its torque) — whether or not its first slip was news. So after the first slip the
+  //   floor is learnt only from another wheel (three wheels name it with the
+  //   accelerometer: the other two and the gyro agree with it). A lifted wheel slips again
+  //   each time its torque comes back, at whatever use the others have then; read as the
+  //   floor, that once cut a 5-wheel robot's grip to a fifth and sent it 0.7 m past a corner.
   // A slip that starts while braking says little: braking asks its force at once, above
   // what a slippery floor holds, so the force of the slip's onset is not known.
   const int look_back = std::min(tuning_.slip_persistence_ticks + tuning_.speed_window_ticks + 2,
                                  static_cast<int>(force_history_.size()) - 1);
   const int blamed = slipping_wheel_;
-  const bool same_wheel_again = floor_grip_ < 1.0 && blamed == last_slip_wheel_;
+  const bool same_wheel_again = blamed == last_slip_wheel_;
   last_slip_wheel_ = blamed;
   if (blamed < 0 || same_wheel_again || failed_.any() || encoder_failed_.any()) return;
   const auto b = static_cast<std::size_t>(blamed);
