@@ -14,10 +14,13 @@ using Shares = std::array<double, kMaxWheels>;
 using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxWheels, kMaxWheels>;
 using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWheels, 1>;
 
-// The largest |aᵢ + t bᵢ| over the n wheels.
-double worst_at(const Shares& a, const Shares& b, int n, double t) {
+// The largest |aᵢ + t bᵢ| over the n wheels; once it reaches `enough` the rest is not
+// looked at (the value returned is then ≥ enough, not the largest).
+double worst_at(const Shares& a, const Shares& b, int n, double t, double enough = INFINITY) {
   double w = 0.0;
-  for (int i = 0; i < n; ++i) w = std::max(w, std::abs(a[static_cast<std::size_t>(i)] + t * b[static_cast<std::size_t>(i)]));
+  for (int i = 0; i < n && w < enough; ++i) {
+    w = std::max(w, std::abs(a[static_cast<std::size_t>(i)] + t * b[static_cast<std::size_t>(i)]));
+  }
   return w;
 }
 
@@ -29,7 +32,7 @@ double line_minimum(const Shares& a, const Shares& b, int n) {
   double best = worst_at(a, b, n, 0.0);
   auto consider = [&](double t) {
     if (!std::isfinite(t)) return;
-    const double w = worst_at(a, b, n, t);
+    const double w = worst_at(a, b, n, t, best);  // only a better one matters
     if (w < best) {
       best = w;
       best_t = t;

@@ -349,6 +349,8 @@ void Controller::detect_failures(const ControllerInput& input) {
   const std::uint64_t applied = input.applied_output_tick_plus_one;
   const std::size_t slot = applied > 0 ? static_cast<std::size_t>((applied - 1) % sent_ticks_.size()) : 0;
   const bool known = applied > 0 && sent_ticks_[slot] == applied;
+  const bool moving = std::hypot(velocity_estimate_.x(), velocity_estimate_.y()) > kMovingSpeed_mps ||
+                      std::abs(input.gyro_radps) > kMovingYawRate_radps;
   for (int i = 0; i < n_; ++i) {
     const auto w = static_cast<std::size_t>(i);
     const double voltage = known ? sent_voltages_v_[slot][w] : 0.0;
@@ -373,8 +375,6 @@ void Controller::detect_failures(const ControllerInput& input) {
 
     // A locked motor draws the current it is asked for, but its wheel does not turn
     // while the rest of the robot moves — nor when pulsed above its grip (see tuning).
-    const bool moving = std::hypot(velocity_estimate_.x(), velocity_estimate_.y()) > kMovingSpeed_mps ||
-                        std::abs(input.gyro_radps) > kMovingYawRate_radps;
     const bool still = std::abs(encoder_speed_radps_(i)) < kLockedWheelSpeed_radps &&
                        (std::isnan(motor_speed_radps_[w]) || std::abs(motor_speed_radps_[w]) < 2.0 * kLockedWheelSpeed_radps);
     bool locked = false;
@@ -843,8 +843,19 @@ void Controller::control(const ControllerInput& input) {
   auto consistent_scale = [&] {
     double value = scale_for(kinematics::BodyVector::Zero());
     const double static_value = value;
-    for (int iteration = 0; iteration < 4; ++iteration) value = 0.5 * (value + scale_for(value * demanded));
-    value = std::min(value, scale_for(value * demanded));
+    // The steps often repeat a scale (1 when no wheel is at its grip): the same scale
+    // gives the same answer, so each is worked out once.
+    double asked = std::nan("");
+    double answer = 0.0;
+    auto at = [&](double s) {
+      if (s != asked) {
+        asked = s;
+        answer = scale_for(s * demanded);
+      }
+      return answer;
+    };
+    for (int iteration = 0; iteration < 4; ++iteration) value = 0.5 * (value + at(value));
+    value = std::min(value, at(value));
     return std::max(value, 0.3 * static_value);
   };
   double scale = consistent_scale();
