@@ -28,6 +28,8 @@ constexpr double kMovingSpeed_mps = 0.15;
 // A wheel the other wheels say should turn this fast while it does not is dragged.
 constexpr double kDraggedSpeed_radps = 4.0;
 constexpr double kMovingYawRate_radps = 0.5;
+// The rotation PI integrates while the traction limit cuts the forces by less than this.
+constexpr double kIntegrateTurnAboveScale = 0.98;
 // A slipping wheel the others cannot stand in for keeps this share of its grip limit.
 constexpr double kIrreplaceableGrip = 0.4;
 // The gyro is trusted this much in the fused yaw rate: it does not slip.
@@ -872,11 +874,17 @@ void Controller::control(const ControllerInput& input) {
   // The integral holds what the field resists the motion with (drag against the velocity,
   // fixed in the field while the robot turns): it turns in R at −ω like the velocity.
   integral_.head<2>() = Eigen::Rotation2Dd(-omega * h) * Eigen::Vector2d(integral_.head<2>());
-  // Anti-windup: integrate only while the output is not limited.
+  // Anti-windup: integrate only while the output is not limited. The turn rate also while
+  // it is limited by a trifle: a robot circling at the edge of its grip (vy 1 m/s with
+  // ω 3 rad/s on 4 wheels: the forces cut by 0.8 %) would otherwise never integrate, and
+  // keep a 2.3 % error in ω (the translation keeps the strict rule: on a slippery floor
+  // its integral would push into the grip).
   if (scale >= 1.0) {
     integral_ += error * h;
-    integral_ = integral_.cwiseMax(-0.5).cwiseMin(0.5);
+  } else if (scale >= kIntegrateTurnAboveScale) {
+    integral_.z() += error.z() * h;
   }
+  integral_ = integral_.cwiseMax(-0.5).cwiseMin(0.5);
 
   // Forces to voltages through the motor model (§8): the torque each wheel needs (its
   // traction plus its own inertia's share of the acceleration) as current, plus the

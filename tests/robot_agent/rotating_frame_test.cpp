@@ -88,23 +88,28 @@ TEST(RotatingFrame, ThreeAndFiveWheelRobotsDriveStraightWhileTurningToo) {
 }
 
 // vy = 1 m/s with ω = 3 rad/s in frame R, held by the firmware: the velocity in the
-// robot's frame (what the robot is told) must settle within 2 % of the command.
+// robot's frame (what the robot is told) and the turn rate must settle within 2 % of the
+// command. (The circle needs ω·v = 3 m/s² of centripetal force, at the edge of the grip
+// the firmware allows itself: ω once stayed 2.3 % low there.)
 TEST(RotatingFrame, ARobotFrameVelocityWithTurningSettlesWithinTwoPercent) {
   const server::RigRobot robots[] = {{field::RobotSpec{}, {0.0, 0.0, 0.0}, {}}};
   server::AgentRig r = server::make_agent_rig(robots).value();
   server::ConstantScenario scenario({0.0, 1.0, 3.0, 0.0, false});
   server::TickLoop loop = server::TickLoop::create(r.world, r.link, scenario, {}).value();
-  double worst_speed = 0.0, worst_sideways = 0.0;
+  double worst_speed = 0.0, worst_sideways = 0.0, worst_turn = 0.0;
   while (r.world.time_s() < 2.0) {
     loop.tick();
     if (r.world.time_s() < 1.0) continue;  // settling
     const field::RobotState& s = r.world.robot(0);
     worst_speed = std::max(worst_speed, std::abs(s.velocity_robot.y - 1.0));
     worst_sideways = std::max(worst_sideways, std::abs(s.velocity_robot.x));
+    worst_turn = std::max(worst_turn, std::abs(s.omega_radps - 3.0) / 3.0);
   }
-  std::printf("vy 1 m/s with ω 3 rad/s after 1 s: forward error %.3f m/s, sideways %.3f m/s\n", worst_speed, worst_sideways);
+  std::printf("vy 1 m/s with ω 3 rad/s after 1 s: forward error %.3f m/s, sideways %.3f m/s, turn rate %.2f %%\n",
+              worst_speed, worst_sideways, 100.0 * worst_turn);
   EXPECT_LE(worst_speed, 0.02);
   EXPECT_LE(worst_sideways, 0.02);
+  EXPECT_LE(worst_turn, 0.02);
 }
 
 }  // namespace
