@@ -896,10 +896,15 @@ void Controller::control(const ControllerInput& input) {
   // The back-EMF to cancel is that of the coming step: the measured speeds are half a
   // window old, and in a turning frame each wheel's speed changes quickly (a wheel of a
   // robot crossing the field while it turns runs through a sine at ω). Each measured
-  // speed gets the change the body velocity's turn implies, to the middle of the step.
+  // speed gets the change the body velocity makes in R to the middle of the step,
+  // v_R' = a_R − ω × v_R: the turn, and what the accelerometer measures (braking at
+  // 5 m/s², the wheels are 0.4 rad/s slower than the window says, and without it each
+  // motor got a current that drove against the braking).
+  const double ahead_s = window_age_s() + 0.5 * period_s_;
   kinematics::BodyVector ahead = window_velocity_;
-  ahead.head<2>() = Eigen::Rotation2Dd(-velocity_estimate_.z() / radius * (window_age_s() + 0.5 * period_s_)) *
-                    Eigen::Vector2d(window_velocity_.head<2>());
+  ahead.head<2>() = Eigen::Rotation2Dd(-velocity_estimate_.z() / radius * ahead_s) *
+                        Eigen::Vector2d(window_velocity_.head<2>()) +
+                    ahead_s * acceleration_;
   const kinematics::WheelVector speed_change =
       (kinematics_.wheel_speeds(ahead) - kinematics_.wheel_speeds(window_velocity_)) / model_.layout.wheel_radius_m;
   for (int i = 0; i < n_; ++i) {

@@ -6,6 +6,7 @@
 // And a velocity held in R while turning (a circle) must be followed in R.
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <numbers>
 
@@ -126,9 +127,11 @@ struct BrakingRun {
 
 // Drives forward at 2 m/s, then is told to stop; the deceleration between 90 % and 10 % of
 // the start speed (the PI's last approach to standstill is not braking).
-BrakingRun brake_from_two_metres_per_second(const field::RobotSpec& spec) {
+BrakingRun brake_from_two_metres_per_second(const field::RobotSpec& spec, std::uint64_t seed = 1) {
   const server::RigRobot robots[] = {{spec, {-3.5, 1.0, 0.0}, {}}};
-  server::AgentRig rig = server::make_agent_rig(robots).value();
+  server::RigOptions options;
+  options.seed = seed;
+  server::AgentRig rig = server::make_agent_rig(robots, options).value();
   server::DriveThenStop scenario(2.0, 2.0);
   server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
   loop.run(2.0);
@@ -155,13 +158,16 @@ BrakingRun brake_from_two_metres_per_second(const field::RobotSpec& spec) {
 
 // §7 carried through: braking from 2 m/s harder than the driving ramp (3 m/s²), without a
 // wheel slipping — the asymmetric robot's forces evened out over its wheels' μNᵢ at the
-// loads of the deceleration the grip allows. Issue #13's goal is 5.5 m/s²; this firmware
-// reaches ≈ 5.4 with 0.9 of the grip (the traction limit, not the ramp, caps it: a steeper
-// ramp brakes less), so the test guards 5.2 until that is closed.
+// loads of the deceleration the grip allows. Issue #13's goal: 5.5 m/s². (It braked at
+// 5.41 while each motor's back-EMF was cancelled at the window's speed, 0.4 rad/s faster
+// than the wheel by then: a current that drove against the braking.)
 TEST(Braking, FromTwoMetresPerSecondTheRobotBrakesHarderThanItsDrivingRampWithoutSlip) {
-  const BrakingRun run = brake_from_two_metres_per_second(field::RobotSpec{});
-  EXPECT_GE(run.deceleration_mps2, 5.2);
-  EXPECT_LT(run.worst_slip_mps, 0.05) << "no wheel slips (a rolling wheel's contact creeps a few cm/s at most)";
+  for (std::uint64_t seed : {1u, 2u, 3u}) {  // the sensors' noise
+    SCOPED_TRACE(seed);
+    const BrakingRun run = brake_from_two_metres_per_second(field::RobotSpec{}, seed);
+    EXPECT_GE(run.deceleration_mps2, 5.5);
+    EXPECT_LT(run.worst_slip_mps, 0.05) << "no wheel slips (a rolling wheel's contact creeps a few cm/s at most)";
+  }
 }
 
 // A kernel of two dimensions: the regular 5-wheel robot braked at 2.8 m/s² while the
