@@ -11,7 +11,8 @@
 //     0.2, the firmware told only the carpet's μ: worst corner;
 //   - slip isolation: the square with one wheel lifted from 0.3 s (each wheel in turn):
 //     the ticks whose status names a slipping wheel, the share of them naming the lifted
-//     one, the largest real slip of any wheel, and the worst corner.
+//     one, the largest real slip of any wheel, and the worst corner — over all the wheels
+//     and for each (marked when the robot cannot stand on the others and tips onto two).
 //
 //   build/release/bin/motion_bench [--json FILE] [--control-period-ms 1]
 //
@@ -21,6 +22,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -173,13 +175,43 @@ struct Isolation {
   int right_ticks = 0;    ///< … naming the lifted one
   double worst_slip_mps = 0.0;  ///< largest contact slip of any wheel on the floor
   double worst_corner_m = 0.0;
+  void add(const Isolation& o) {
+    report_ticks += o.report_ticks;
+    right_ticks += o.right_ticks;
+    worst_slip_mps = std::max(worst_slip_mps, o.worst_slip_mps);
+    worst_corner_m = std::isnan(o.worst_corner_m) ? NAN : std::max(worst_corner_m, o.worst_corner_m);
+  }
 };
 
-// The square with each wheel lifted in turn (from 0.3 s), summed over the wheels.
-Isolation lifted_wheel_isolation(const field::RobotSpec& spec) {
-  Isolation total;
+// Whether the robot still stands on the other wheels with `lifted` off the floor: its
+// centre of mass (R's origin) inside the other contacts' polygon, i.e. no gap between
+// neighbouring contact directions of π or more. If not, the world leaves it on two
+// wheels (the edge it would tip over), and it cannot drive every direction.
+bool stands_without(const kinematics::WheelLayout& layout, int lifted) {
+  std::vector<double> angles;
+  for (int i = 0; i < layout.wheel_count(); ++i) {
+    if (i != lifted) angles.push_back(std::remainder(layout.axis_angles_rad[static_cast<std::size_t>(i)], 2.0 * std::numbers::pi));
+  }
+  if (angles.size() < 3) return false;
+  std::sort(angles.begin(), angles.end());
+  for (std::size_t i = 0; i < angles.size(); ++i) {
+    const double next = i + 1 < angles.size() ? angles[i + 1] : angles[0] + 2.0 * std::numbers::pi;
+    if (next - angles[i] >= std::numbers::pi - 1e-9) return false;
+  }
+  return true;
+}
+
+struct LiftedWheels {
+  std::vector<Isolation> per_wheel;
+  std::vector<bool> stands;  ///< per wheel: stands_without
+};
+
+// The square with each wheel lifted in turn (from 0.3 s).
+LiftedWheels lifted_wheel_isolation(const field::RobotSpec& spec) {
+  LiftedWheels result;
   const int wheels = static_cast<int>(spec.layout.axis_angles_rad.size());
   for (int lifted = 0; lifted < wheels; ++lifted) {
+    Isolation total;
     server::AgentRig rig = rig_with(spec, {0.0, 0.0, 0.0});
     (void)rig.world.schedule_fault(0.3, {field::FaultKind::wheel_lifted, 0, lifted});
     auto square = server::WaypointScenario::square(rig.world);
@@ -200,8 +232,25 @@ Isolation lifted_wheel_isolation(const field::RobotSpec& spec) {
     }
     for (const auto& arrival : square->arrivals()) total.worst_corner_m = std::max(total.worst_corner_m, arrival.position_error_m);
     if (!square->finished()) total.worst_corner_m = NAN;
+    result.per_wheel.push_back(total);
+    result.stands.push_back(stands_without(spec.layout, lifted));
   }
-  return total;
+  return result;
+}
+
+nlohmann::json isolation_json(const Isolation& isolation) {
+  return {{"report_ticks", isolation.report_ticks},
+          {"right_share", isolation.report_ticks > 0 ? nlohmann::json(static_cast<double>(isolation.right_ticks) / isolation.report_ticks)
+                                                     : nlohmann::json()},
+          {"worst_slip_mps", isolation.worst_slip_mps},
+          {"worst_corner_m", std::isnan(isolation.worst_corner_m) ? nlohmann::json() : nlohmann::json(isolation.worst_corner_m)}};
+}
+
+void print_isolation(const std::string& label, const nlohmann::json& l) {
+  std::printf("%-40s %8d ticks %8s %9.2f m/s %10s\n", label.c_str(), l["report_ticks"].get<int>(),
+              l["right_share"].is_number() ? (std::to_string(static_cast<int>(std::lround(l["right_share"].get<double>() * 100))) + " %").c_str() : "-",
+              l["worst_slip_mps"].get<double>(),
+              l["worst_corner_m"].is_number() ? (std::to_string(static_cast<int>(std::lround(l["worst_corner_m"].get<double>() * 1000))) + " mm").c_str() : "-");
 }
 
 std::string ms(double s) { return std::isnan(s) ? "-" : std::to_string(static_cast<int>(std::lround(s * 1000))); }
@@ -261,14 +310,20 @@ int main(int argc, char** argv) {
       std::snprintf(key, sizeof key, "square_mu_%.1f_m", layout.spec.drive_friction * scale);
       entry[key] = square_error(layout.spec, scale);
     }
-    const Isolation isolation = lifted_wheel_isolation(layout.spec);
-    entry["lifted_wheel"] = {{"report_ticks", isolation.report_ticks},
-                             {"right_share", isolation.report_ticks > 0
-                                                 ? nlohmann::json(static_cast<double>(isolation.right_ticks) / isolation.report_ticks)
-                                                 : nlohmann::json()},
-                             {"worst_slip_mps", isolation.worst_slip_mps},
-                             {"worst_corner_m", std::isnan(isolation.worst_corner_m) ? nlohmann::json()
-                                                                                     : nlohmann::json(isolation.worst_corner_m)}};
+    const LiftedWheels lifted = lifted_wheel_isolation(layout.spec);
+    Isolation all, standing;
+    nlohmann::json wheels = nlohmann::json::array();
+    for (std::size_t w = 0; w < lifted.per_wheel.size(); ++w) {
+      all.add(lifted.per_wheel[w]);
+      if (lifted.stands[w]) standing.add(lifted.per_wheel[w]);
+      nlohmann::json one = isolation_json(lifted.per_wheel[w]);
+      one["stands_on_the_others"] = static_cast<bool>(lifted.stands[w]);
+      wheels.push_back(one);
+    }
+    entry["lifted_wheel"] = isolation_json(all);
+    const bool any_stands = std::find(lifted.stands.begin(), lifted.stands.end(), true) != lifted.stands.end();
+    entry["lifted_wheel_it_stands_without"] = any_stands ? isolation_json(standing) : nlohmann::json();
+    entry["lifted_wheel_each"] = wheels;
     out.push_back(entry);
   }
   std::printf("\n%-9s %12s %12s %10s %13s %13s %13s\n", "layout", "drift ω=3", "drift ω=6", "braking", "square μ0.8",
@@ -283,12 +338,20 @@ int main(int argc, char** argv) {
                 mm("square_mu_0.4_m").c_str(), mm("square_mu_0.2_m").c_str());
   }
   std::printf("\nlifted wheel (each wheel in turn, the square): slip reports, naming the lifted wheel, largest slip of the others, worst corner\n");
+  for (const nlohmann::json& e : out) print_isolation(e["layout"].get<std::string>(), e["lifted_wheel"]);
   for (const nlohmann::json& e : out) {
-    const nlohmann::json& l = e["lifted_wheel"];
-    std::printf("%-9s %8d ticks %8s %9.2f m/s %10s\n", e["layout"].get<std::string>().c_str(), l["report_ticks"].get<int>(),
-                l["right_share"].is_number() ? (std::to_string(static_cast<int>(std::lround(l["right_share"].get<double>() * 100))) + " %").c_str() : "-",
-                l["worst_slip_mps"].get<double>(),
-                l["worst_corner_m"].is_number() ? (std::to_string(static_cast<int>(std::lround(l["worst_corner_m"].get<double>() * 1000))) + " mm").c_str() : "-");
+    if (!e["lifted_wheel_it_stands_without"].is_null()) {
+      print_isolation(e["layout"].get<std::string>() + ", the wheels it stands without", e["lifted_wheel_it_stands_without"]);
+    }
+  }
+  std::printf("\nthe same, each wheel (\"tips\": the centre of mass is outside the other contacts, the robot stands on two wheels)\n");
+  for (const nlohmann::json& e : out) {
+    const nlohmann::json& each = e["lifted_wheel_each"];
+    for (std::size_t w = 0; w < each.size(); ++w) {
+      print_isolation(e["layout"].get<std::string>() + ", wheel " + std::to_string(w + 1) +
+                          (each[w]["stands_on_the_others"].get<bool>() ? "" : " (tips)"),
+                      each[w]);
+    }
   }
   if (!json_path.empty()) {
     std::ofstream file(json_path);
