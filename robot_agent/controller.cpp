@@ -28,6 +28,10 @@ constexpr double kMovingSpeed_mps = 0.15;
 // A wheel the other wheels say should turn this fast while it does not is dragged.
 constexpr double kDraggedSpeed_radps = 4.0;
 constexpr double kMovingYawRate_radps = 0.5;
+// A wheel driven with at least this share of its static grip's current, whose speed rises
+// at more than the second share of what that torque gives its own inertia, carries no load.
+constexpr double kFreeSpinCurrentShare = 0.2;
+constexpr double kFreeSpinShare = 0.7;
 // The rotation PI integrates while the traction limit cuts the forces by less than this.
 constexpr double kIntegrateTurnAboveScale = 0.98;
 // A slipping wheel the others cannot stand in for keeps this share of its grip limit.
@@ -212,6 +216,17 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
   }
 
   load_distribution_ = kinematics::static_load_distribution(model_.layout);
+  for (int i = 0; i < n_ && n_ >= 4; ++i) {
+    const auto w = static_cast<std::size_t>(i);
+    kinematics::WheelMask lifted;
+    lifted.set(w);
+    load_distribution_without_[w] = kinematics::static_load_distribution(model_.layout, lifted);
+    const kinematics::WheelVector standing = load_distribution_without_[w].col(0);
+    stands_without_[w] = true;
+    for (int j = 0; j < n_; ++j) {
+      if (j != i && standing(j) <= 0.0) stands_without_[w] = false;
+    }
+  }
 
   // The excitation's current step 2V/R must stand 8 current-noise deviations of a
   // difference (√2 σ) clear of zero; raise the tuned amplitude if the sensor needs it.
@@ -424,10 +439,12 @@ void Controller::detect_failures(const ControllerInput& input) {
   last_applied_known_ = known;
 }
 
-kinematics::WheelVector Controller::loads_at(const Eigen::Vector2d& acceleration) const {
+kinematics::WheelVector Controller::loads_at(const Eigen::Vector2d& acceleration, int unloaded) const {
   const double mass = model_.layout.mass_kg;
-  return load_distribution_ * Eigen::Vector3d(mass * 9.81, -mass * model_.centre_of_mass_height_m * acceleration.x(),
-                                              -mass * model_.centre_of_mass_height_m * acceleration.y());
+  const Eigen::Vector3d load(mass * 9.81, -mass * model_.centre_of_mass_height_m * acceleration.x(),
+                             -mass * model_.centre_of_mass_height_m * acceleration.y());
+  if (unloaded < 0) return load_distribution_ * load;
+  return (load_distribution_ * load).cwiseMin(load_distribution_without_[static_cast<std::size_t>(unloaded)] * load);
 }
 
 double Controller::dragged_speed(int wheel) const {
@@ -530,12 +547,40 @@ void Controller::correct_inertial(const ControllerInput& input) {
   }
 }
 
+void Controller::watch_free_spin(const ControllerInput& input) {
+  // The wheel's acceleration from two consecutive speed windows, against the acceleration
+  // its torque would give its inertia alone (k_t I / J): a wheel on the floor turns with
+  // the chassis, far slower; one that slips on a slippery floor keeps the floor's μN
+  // against it; one without load takes all of it.
+  const int window = tuning_.speed_window_ticks;
+  const int capacity = static_cast<int>(count_history_.size());
+  if (history_size_ <= 2 * window) return;
+  const auto now = static_cast<std::size_t>(history_head_);
+  const auto middle = static_cast<std::size_t>((history_head_ - window + capacity) % capacity);
+  const auto before = static_cast<std::size_t>((history_head_ - 2 * window + capacity) % capacity);
+  if (tick_history_[now] <= tick_history_[middle] || tick_history_[middle] <= tick_history_[before]) return;
+  const double late_s = static_cast<double>(tick_history_[now] - tick_history_[middle]) * period_s_;
+  const double early_s = static_cast<double>(tick_history_[middle] - tick_history_[before]) * period_s_;
+  for (int i = 0; i < n_; ++i) {
+    const auto w = static_cast<std::size_t>(i);
+    if (failed_.test(w) || encoder_failed_.test(w)) continue;
+    const double current = last_commanded_current_a_[w];
+    if (std::abs(current) < kFreeSpinCurrentShare * static_grip_current_a_(i)) continue;
+    const double late = static_cast<double>(count_history_[now][w] - count_history_[middle][w]) / counts_per_wheel_rad_ / late_s;
+    const double early = static_cast<double>(count_history_[middle][w] - count_history_[before][w]) / counts_per_wheel_rad_ / early_s;
+    const double acceleration = (late - early) / (0.5 * (late_s + early_s));
+    const double free = wheel_torque_constant_ * current / model_.wheel_inertia_kg_m2;
+    if (acceleration * free > 0.0 && std::abs(acceleration) > kFreeSpinShare * std::abs(free)) free_spin_tick_ = input.tick;
+  }
+}
+
 void Controller::detect_slip(const ControllerInput& input) {
   // §9: consistent speeds satisfy (I − D D⁺) m = 0; a residual above the noise, for a few
   // ticks in a row, says a wheel slips. With 4 wheels it cannot say which (one residual
   // direction): the gyro and the accelerometer can — the wheel whose removal makes the
   // rest agree with them.
   propagate_inertial(input);
+  watch_free_spin(input);
   const double radius = model_.layout.contact_radius_m;
   const double gyro_rim = radius * input.gyro_radps;
   const bool warm = history_size_ > tuning_.speed_window_ticks;
@@ -647,6 +692,9 @@ void Controller::learn_floor_grip(std::uint64_t tick) {
   const bool same_wheel_again = blamed == last_slip_wheel_;
   last_slip_wheel_ = blamed;
   if (blamed < 0 || same_wheel_again || failed_.any() || encoder_failed_.any()) return;
+  // A wheel spun up as if it carried nothing while the slip built up: it is lifted (and
+  // on four wheels not always the one blamed at first).
+  if (free_spin_tick_ > 0 && tick - free_spin_tick_ <= static_cast<std::uint64_t>(look_back)) return;
   const auto b = static_cast<std::size_t>(blamed);
   const Eigen::Vector2d now = (estimate_without_[b] * rim_speed_mps_).head<2>();
   const Eigen::Vector2d then =
@@ -803,8 +851,15 @@ void Controller::control(const ControllerInput& input) {
   // Each wheel's usable grip [N] while the robot accelerates at `acceleration`: its
   // critical force μ·Nᵢ times the margin, the floor's estimated grip and its own grip
   // scale (less on a wheel that slipped), with Nᵢ shifted onto the wheels behind it.
+  // While a wheel is isolated as slipping it may have lost its load (lifted): the others
+  // are held to the lesser of their loads with and without it, if the robot can stand on
+  // them (and has every motor: a degraded robot keeps what grip it has, or goes limp).
+  const int unloaded = n_ >= 4 && failed_.none() && slip_detected_ && slipping_wheel_ >= 0 &&
+                               stands_without_[static_cast<std::size_t>(slipping_wheel_)]
+                           ? slipping_wheel_
+                           : -1;
   auto grip_limits = [&](const kinematics::BodyVector& acceleration) {
-    const kinematics::WheelVector loads = loads_at(acceleration.head<2>());
+    const kinematics::WheelVector loads = loads_at(acceleration.head<2>(), unloaded);
     kinematics::WheelVector limits(n_);
     for (int i = 0; i < n_; ++i) {
       const double critical = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(loads(i), 0.0)

@@ -175,8 +175,12 @@ class Controller {
   double dragged_speed(int wheel) const;
   /// Each wheel's normal load [N] while the chassis accelerates at `acceleration` (R):
   /// the static loads shifted onto the wheels behind the acceleration.
-  kinematics::WheelVector loads_at(const Eigen::Vector2d& acceleration) const;
+  /// With `unloaded` ≥ 0: the loads if that wheel carried nothing, where they are less.
+  kinematics::WheelVector loads_at(const Eigen::Vector2d& acceleration, int unloaded = -1) const;
   void learn_floor_grip(std::uint64_t tick);
+  // A wheel whose speed rises as fast as its torque turns its own inertia carries no load
+  // (lifted): remembered by tick, so its slips are not taken for the floor's.
+  void watch_free_spin(const ControllerInput& input);
   /// μ of the carpet the firmware was told of (0.8 when it was told a critical force instead).
   double nominal_friction() const { return model_.floor_friction > 0.0 ? model_.floor_friction : 0.8; }
   void detect_failures(const ControllerInput& input);
@@ -217,6 +221,10 @@ class Controller {
   std::array<bool, kMaxWheels> two_wheel_ok_{};
   // Wheel loads [N] from (M g, −M h a_x, −M h a_y): the minimum-norm statics, as the field has them.
   kinematics::WheelFromBody load_distribution_;
+  // The same with each wheel lifted in turn, and whether the robot stands on the others
+  // then (its centre of mass inside their contacts: every load positive).
+  std::array<kinematics::WheelFromBody, kMaxWheels> load_distribution_without_;
+  std::array<bool, kMaxWheels> stands_without_{};
 
   double excitation_v_;
   double excitation_gate_a_;       // |ΔV| / R below this says nothing (current-sensor noise)
@@ -278,7 +286,8 @@ class Controller {
   std::array<Eigen::Vector2d, 16> velocity_history_{};  // (vx, vy) estimated, by tick % 16
   double floor_grip_ = 1.0;
   double since_slip_s_ = 0.0;
-  int last_slip_wheel_ = -1;  // the wheel blamed for the last slip declared (−1: none, or not known)
+  int last_slip_wheel_ = -1;
+  std::uint64_t free_spin_tick_ = 0;  // the last tick a wheel spun up without load (0: never)  // the wheel blamed for the last slip declared (−1: none, or not known)
   std::array<double, kMaxWheels> isolation_score_{};  // smoothed, so one noisy tick cannot move the blame
   Eigen::Vector2d inertial_velocity_ = Eigen::Vector2d::Zero();  // (vx, vy) now, from the accelerometer
   Eigen::Vector2d accelerometer_bias_ = Eigen::Vector2d::Zero();  // its estimate

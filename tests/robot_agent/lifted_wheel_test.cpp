@@ -4,6 +4,9 @@
 // once cut a 5-wheel robot's grip to a fifth and sent it 0.7 m past a corner.
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
 #include <cstdio>
 #include <string>
 
@@ -63,6 +66,42 @@ TEST(LiftedWheel, AFiveWheelRobotKeepsItsSquareWithinFiftyMillimetresWhicheverWh
     ASSERT_GT(outcome.report_ticks, 0) << "the lifted wheel spins free: it must be reported";
     EXPECT_GE(outcome.right_ticks, 0.9 * outcome.report_ticks) << "and named";
   }
+}
+
+// Whether the robot stands on its other wheels with `lifted` off the floor: no gap of π or
+// more between neighbouring contact directions (its centre of mass inside their polygon).
+bool stands_without(const kinematics::WheelLayout& layout, int lifted) {
+  std::vector<double> angles;
+  for (int i = 0; i < layout.wheel_count(); ++i) {
+    if (i != lifted) angles.push_back(std::remainder(layout.axis_angles_rad[static_cast<std::size_t>(i)], 2.0 * std::numbers::pi));
+  }
+  std::sort(angles.begin(), angles.end());
+  for (std::size_t i = 0; i < angles.size(); ++i) {
+    const double next = i + 1 < angles.size() ? angles[i + 1] : angles[0] + 2.0 * std::numbers::pi;
+    if (next - angles[i] >= std::numbers::pi) return false;
+  }
+  return angles.size() >= 3;
+}
+
+// The asymmetric 4-wheel robot stands on three wheels only with a rear wheel lifted (with
+// a front one its centre of mass is outside the other contacts and it tips onto two).
+// With a rear wheel lifted the front wheel on that side carries less than half the load
+// the firmware believes; held to the lesser load while the lifted wheel is isolated, it
+// does not slip in its place, and the square keeps within the 50 mm.
+TEST(LiftedWheel, TheDefaultRobotKeepsItsSquareWithinFiftyMillimetresWithAWheelItStandsWithout) {
+  const field::RobotSpec spec;
+  int standing = 0;
+  for (int lifted = 0; lifted < spec.layout.wheel_count(); ++lifted) {
+    if (!stands_without(spec.layout, lifted)) continue;
+    ++standing;
+    SCOPED_TRACE("wheel " + std::to_string(lifted + 1));
+    const LiftedSquare outcome = square_with_lifted(spec, lifted);
+    ASSERT_TRUE(outcome.finished);
+    EXPECT_LE(outcome.worst_corner_m, 0.050);
+    ASSERT_GT(outcome.report_ticks, 0);
+    EXPECT_GE(outcome.right_ticks, 0.9 * outcome.report_ticks);
+  }
+  EXPECT_GT(standing, 0) << "the default robot stands without some wheel";
 }
 
 }  // namespace

@@ -42,7 +42,7 @@ TEST(StateHashPin, SixAgainstSixWithAnOpenMotorAndNoisyLateVision) {
   options.match.vision_latency_frames = 2;
   options.faults = {"blue:2:motor1:open@3s", "yellow:1:motor3:weak=0.4@5s"};
   const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "4efbd00c5c6e14b9");
+  EXPECT_EQ(summary.value("state_hash", ""), "3963b0f7f0cf188c");
   EXPECT_EQ(summary["score"].dump(), R"({"blue":0,"yellow":0})");
 }
 
@@ -57,7 +57,7 @@ TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
   options.control_period = ControlPeriod::from_seconds(0.002).value();
   options.faults = {"yellow:0:motor2:encoder_dead@2s"};
   const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "b1d0153afa8de407");
+  EXPECT_EQ(summary.value("state_hash", ""), "164071634c1ff87d");
 }
 
 TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) {
@@ -68,7 +68,7 @@ TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) {
   ASSERT_TRUE(loop.ok()) << loop.error().message;
   loop.value().run(20.0);
   EXPECT_EQ(square->arrivals().size(), 4u) << "the square has four corners";
-  EXPECT_EQ(hex16(rig.value().world.state_hash()), "45c4a73e908e7963");
+  EXPECT_EQ(hex16(rig.value().world.state_hash()), "c7f873e2a6d42fbf");
 }
 
 }  // namespace
