@@ -30,6 +30,7 @@
 #include <nlohmann/json.hpp>
 
 #include "field/world.hpp"
+#include "kinematics/static_loads.hpp"
 #include "kinematics/wheel_layout.hpp"
 #include "server/harness/rig.hpp"
 #include "server/runtime/scenario.hpp"
@@ -183,24 +184,6 @@ struct Isolation {
   }
 };
 
-// Whether the robot still stands on the other wheels with `lifted` off the floor: its
-// centre of mass (R's origin) inside the other contacts' polygon, i.e. no gap between
-// neighbouring contact directions of π or more. If not, the world leaves it on two
-// wheels (the edge it would tip over), and it cannot drive every direction.
-bool stands_without(const kinematics::WheelLayout& layout, int lifted) {
-  std::vector<double> angles;
-  for (int i = 0; i < layout.wheel_count(); ++i) {
-    if (i != lifted) angles.push_back(std::remainder(layout.axis_angles_rad[static_cast<std::size_t>(i)], 2.0 * std::numbers::pi));
-  }
-  if (angles.size() < 3) return false;
-  std::sort(angles.begin(), angles.end());
-  for (std::size_t i = 0; i < angles.size(); ++i) {
-    const double next = i + 1 < angles.size() ? angles[i + 1] : angles[0] + 2.0 * std::numbers::pi;
-    if (next - angles[i] >= std::numbers::pi - 1e-9) return false;
-  }
-  return true;
-}
-
 struct LiftedWheels {
   std::vector<Isolation> per_wheel;
   std::vector<bool> stands;  ///< per wheel: stands_without
@@ -209,31 +192,15 @@ struct LiftedWheels {
 // The square with each wheel lifted in turn (from 0.3 s).
 LiftedWheels lifted_wheel_isolation(const field::RobotSpec& spec) {
   LiftedWheels result;
-  const int wheels = static_cast<int>(spec.layout.axis_angles_rad.size());
-  for (int lifted = 0; lifted < wheels; ++lifted) {
-    Isolation total;
-    server::AgentRig rig = rig_with(spec, {0.0, 0.0, 0.0});
-    (void)rig.world.schedule_fault(0.3, {field::FaultKind::wheel_lifted, 0, lifted});
-    auto square = server::WaypointScenario::square(rig.world);
-    server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, *square, loop_config()).value();
-    while (!square->finished() && rig.world.time_s() < 40.0) {
-      loop.tick();
-      const proto::AgentStatus& status = loop.outputs()[0].status();
-      int named = -1;
-      for (int w = 0; w < status.wheel_health_size(); ++w) {
-        if (status.wheel_health(w) == proto::WHEEL_HEALTH_SLIPPING) named = w;
-      }
-      total.report_ticks += named >= 0;
-      total.right_ticks += named == lifted;
-      const field::RobotState& s = rig.world.robot(0);
-      for (int w = 0; w < s.wheel_count; ++w) {
-        if (w != lifted) total.worst_slip_mps = std::max(total.worst_slip_mps, std::abs(s.wheels[static_cast<std::size_t>(w)].slip_mps));
-      }
-    }
-    for (const auto& arrival : square->arrivals()) total.worst_corner_m = std::max(total.worst_corner_m, arrival.position_error_m);
-    if (!square->finished()) total.worst_corner_m = NAN;
-    result.per_wheel.push_back(total);
-    result.stands.push_back(stands_without(spec.layout, lifted));
+  for (int lifted = 0; lifted < spec.layout.wheel_count(); ++lifted) {
+    const server::LiftedWheelSquare run = server::lifted_wheel_square(spec, lifted, g_control_period).value();
+    Isolation one;
+    one.report_ticks = run.report_ticks;
+    one.right_ticks = run.right_ticks;
+    one.worst_slip_mps = run.worst_other_slip_mps;
+    one.worst_corner_m = run.finished ? run.worst_corner_m : NAN;
+    result.per_wheel.push_back(one);
+    result.stands.push_back(kinematics::stands_without(spec.layout, lifted));
   }
   return result;
 }

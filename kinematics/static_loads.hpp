@@ -15,4 +15,12 @@ namespace omni::kinematics {
 /// nothing (rows of zero); with every wheel lifted L is zero.
 WheelFromBody static_load_distribution(const WheelLayout& layout, const WheelMask& lifted = {});
 
+/// Whether the robot still stands on its other wheels with wheel `lifted` off the floor:
+/// its centre of mass (R's origin) inside the other contacts' polygon, i.e. at least three
+/// contacts and no gap of π or more between neighbouring contact directions. If not, it
+/// tips onto the two wheels of the edge it would fall over and cannot drive every
+/// direction. (For 4 wheels this agrees with every load of static_load_distribution
+/// without the wheel being positive; for 5 or more it asks less.)
+bool stands_without(const WheelLayout& layout, int lifted);
+
 }  // namespace omni::kinematics

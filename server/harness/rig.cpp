@@ -1,7 +1,11 @@
 #include "server/harness/rig.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "kinematics/wheel_layout.hpp"
 #include "server/runtime/robot_description.hpp"
+#include "server/runtime/tick_loop.hpp"
 
 namespace omni::server {
 
@@ -66,6 +70,39 @@ std::vector<NamedRobot> benchmark_robots() {
   five.spec.layout = kinematics::regular_layout(5, kinematics::deg_to_rad(18));
   five.spec.layout.mass_kg = 2.8;
   return {three, four, five};
+}
+
+Result<LiftedWheelSquare> lifted_wheel_square(const field::RobotSpec& spec, int lifted, ControlPeriod control_period,
+                                              double time_limit_s) {
+  const RigRobot robots[] = {{spec, {0.0, 0.0, 0.0}, {}}};
+  RigOptions options;
+  options.control_period = control_period;
+  Result<AgentRig> made = make_agent_rig(robots, options);
+  if (!made) return made.error();
+  AgentRig& rig = made.value();
+  if (Status lift = rig.world.schedule_fault(0.3, {field::FaultKind::wheel_lifted, 0, lifted}); !lift.ok()) return lift.error();
+  auto square = WaypointScenario::square(rig.world);
+  TickLoopConfig config;
+  config.control_period = control_period;
+  TickLoop loop = TickLoop::create(rig.world, rig.link, *square, config).value();
+  LiftedWheelSquare outcome;
+  while (!square->finished() && rig.world.time_s() < time_limit_s) {
+    loop.tick();
+    const proto::AgentStatus& status = loop.outputs()[0].status();
+    int named = -1;
+    for (int w = 0; w < status.wheel_health_size(); ++w) {
+      if (status.wheel_health(w) == proto::WHEEL_HEALTH_SLIPPING) named = w;
+    }
+    outcome.report_ticks += named >= 0;
+    outcome.right_ticks += named == lifted;
+    const field::RobotState& s = rig.world.robot(0);
+    for (int w = 0; w < s.wheel_count; ++w) {
+      if (w != lifted) outcome.worst_other_slip_mps = std::max(outcome.worst_other_slip_mps, std::abs(s.wheels[static_cast<std::size_t>(w)].slip_mps));
+    }
+  }
+  outcome.finished = square->finished();
+  for (const auto& arrival : square->arrivals()) outcome.worst_corner_m = std::max(outcome.worst_corner_m, arrival.position_error_m);
+  return outcome;
 }
 
 void ConstantScenario::command(const field::World& world, const ScenarioContext& context, Requests& requests,

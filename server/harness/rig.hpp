@@ -77,6 +77,22 @@ struct NamedRobot {
 /// motion benchmark's robots.
 std::vector<NamedRobot> benchmark_robots();
 
+/// What WaypointScenario::square gave one robot of `spec` (starting at the origin) with
+/// wheel `lifted` off the floor from 0.3 s: the slip-isolation run of the lifted-wheel
+/// test and of motion_bench.
+struct LiftedWheelSquare {
+  bool finished = false;        ///< every corner reached within the time limit
+  double worst_corner_m = 0.0;  ///< over the corners reached
+  int report_ticks = 0;         ///< ticks whose status names a slipping wheel
+  int right_ticks = 0;          ///< … naming the lifted one
+  double worst_other_slip_mps = 0.0;  ///< largest contact slip of a wheel on the floor
+};
+
+/// Errors: a spec the world refuses, no wheel `lifted`.
+Result<LiftedWheelSquare> lifted_wheel_square(const field::RobotSpec& spec, int lifted,
+                                              ControlPeriod control_period = ControlPeriod::one_millisecond(),
+                                              double time_limit_s = 40.0);
+
 /// Every robot gets the same command, in its frame R, for ever.
 class ConstantScenario final : public Scenario {
  public:
