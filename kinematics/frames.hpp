@@ -4,6 +4,7 @@
 // along ψ − π/2.
 
 #include <cmath>
+#include <numbers>
 
 namespace omni::kinematics {
 
@@ -19,5 +20,8 @@ inline PlanarVector field_to_robot(double x_field, double y_field, double orient
   const double c = std::cos(orientation_rad);
   return {s * x_field - c * y_field, c * x_field + s * y_field};
 }
+
+/// An angle brought into [−π, π].
+inline double wrap_angle(double angle_rad) { return std::remainder(angle_rad, 2.0 * std::numbers::pi); }
 
 }  // namespace omni::kinematics

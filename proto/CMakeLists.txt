@@ -19,6 +19,8 @@ foreach(file ${omni_proto_files})
     COMMENT "protoc ${file}"
     VERBATIM)
 endforeach()
+# Each generated file defines the same file-local tables: never merged into a unity batch.
+set_source_files_properties(${omni_proto_sources} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # agent_link_checks: what a received message may hold, checked once per message type.
 add_library(omni_proto ${omni_proto_sources} ${omni_proto_headers} agent_link_checks.cc protobuf_log.cc link_auth.cc)
 add_library(omni::proto ALIAS omni_proto)

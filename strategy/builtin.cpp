@@ -3,16 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
+#include "kinematics/frames.hpp"
 #include "strategy/registry.hpp"
 
 namespace omni::strategy {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
-double wrap(double angle) { return std::remainder(angle, 2.0 * kPi); }
 double angle_to(double fx, double fy, double tx, double ty) { return std::atan2(ty - fy, tx - fx); }
 
 // ---- idle: stands still ------------------------------------------------------------
@@ -183,7 +180,7 @@ class Basic final : public Strategy {
     const double ry = r.y_m - b.y_m;
     const double along = rx * ux + ry * uy;
     const double across = -rx * uy + ry * ux;
-    const double heading_error = std::abs(wrap(a - r.orientation_rad));
+    const double heading_error = std::abs(kinematics::wrap_angle(a - r.orientation_rad));
     const double contact = contact_m_;
     if (along < -0.05 && std::abs(across) < 0.04 && heading_error < 0.15) {
       // Lined up: drive through the ball, dribbler on, kicker armed.

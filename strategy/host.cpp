@@ -11,11 +11,8 @@
 namespace omni::strategy {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 constexpr double kHeadingGain_per_s = 6.0;
 constexpr double kPositionGain_per_s = 4.0;
-
-double wrap(double angle) { return std::remainder(angle, 2.0 * kPi); }
 
 bool finite(std::initializer_list<double> values) {
   for (double v : values) {
@@ -29,7 +26,7 @@ void mirror(RobotView& r) {
   r.y_m = -r.y_m;
   r.vx_team_mps = -r.vx_team_mps;
   r.vy_team_mps = -r.vy_team_mps;
-  r.orientation_rad = wrap(r.orientation_rad + kPi);
+  r.orientation_rad = kinematics::wrap_angle(r.orientation_rad + std::numbers::pi);
 }
 
 }  // namespace
@@ -138,7 +135,7 @@ RobotOrder StrategyHost::order_for(const Command& c, const OwnRobotView& r, std:
     vy = last.second + dvy * max_dv / dv;
   }
   last = {vx, vy};
-  const double omega = std::clamp(kHeadingGain_per_s * wrap(c.target_orientation_rad - r.orientation_rad),
+  const double omega = std::clamp(kHeadingGain_per_s * kinematics::wrap_angle(c.target_orientation_rad - r.orientation_rad),
                                   -limits_.max_angular_speed_radps, limits_.max_angular_speed_radps);
   // Team frame → frame R: R's x axis points along ψ − π/2, its y axis along ψ (both in the
   // team frame, so mirroring does not matter here).

@@ -2,22 +2,18 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 #include "kinematics/frames.hpp"
 
 namespace omni::server {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 // Position controller of the scenarios: braking at 2 m/s² (well inside what the agents
 // allow), a proportional gain near the target, and heading held with its own gain.
 constexpr double kBraking_mps2 = 2.0;
 constexpr double kPositionGain_per_s = 4.0;
 constexpr double kHeadingGain_per_s = 6.0;
 constexpr double kMaxTurn_radps = 4.0;
-
-double wrap(double angle) { return std::remainder(angle, 2.0 * kPi); }
 
 class IdleScenario final : public Scenario {
  public:
@@ -38,7 +34,7 @@ HighLevelCommand go_to(const field::RobotState& robot, const field::Pose& target
       std::min({speed_mps, std::sqrt(2.0 * kBraking_mps2 * distance), kPositionGain_per_s * distance});
   const double vx = distance > 1e-9 ? ex / distance * speed : 0.0;
   const double vy = distance > 1e-9 ? ey / distance * speed : 0.0;
-  const double omega = std::clamp(kHeadingGain_per_s * wrap(target.orientation_rad - robot.pose_field.orientation_rad),
+  const double omega = std::clamp(kHeadingGain_per_s * kinematics::wrap_angle(target.orientation_rad - robot.pose_field.orientation_rad),
                                   -kMaxTurn_radps, kMaxTurn_radps);
   return to_robot_frame(vx, vy, omega, robot.pose_field.orientation_rad);
 }
@@ -121,7 +117,7 @@ void WaypointScenario::command(const field::World& world, const ScenarioContext&
       leg_arrived_s_[r] = -1.0;
       arrival.position_error_m =
           std::hypot(leg.target.x_m - robot.pose_field.x_m, leg.target.y_m - robot.pose_field.y_m);
-      arrival.heading_error_rad = std::abs(wrap(leg.target.orientation_rad - robot.pose_field.orientation_rad));
+      arrival.heading_error_rad = std::abs(kinematics::wrap_angle(leg.target.orientation_rad - robot.pose_field.orientation_rad));
       arrivals_.push_back(arrival);
       ++current_[r];
       leg_started_s_[r] = now;

@@ -4,23 +4,17 @@
 #include <cmath>
 #include <numbers>
 
+#include "server/ssl/simulator_error.hpp"
+
 namespace omni::server::ssl {
 namespace {
 
 constexpr double kHoldS = 0.1;              // a command holds this long (sim time)
-constexpr int kMaxDatagramsPerTick = 256;   // bounded work per vision tick
+constexpr int kMaxTeamDatagramsPerTick = 256;  // bounded work per vision tick
 constexpr int kMaxCommandsPerMessage = 64;
 constexpr double kMaxSpeedMps = 10.0;       // beyond: refused (the host would stop the team)
 constexpr double kMaxAngularRadps = 60.0;
 constexpr double kMaxDribblerRpm = 1e5;
-
-void add_error(proto::ssl::RobotControlResponse& response, const std::string& code, const std::string& message,
-               std::optional<proto::ssl::SimulatorCapability> capability = std::nullopt) {
-  proto::ssl::SimulatorError& e = *response.add_errors();
-  e.set_code(code);
-  e.set_message(message);
-  if (capability) e.set_unsupported_capability(*capability);
-}
 
 bool finite_all(std::initializer_list<double> values) {
   for (double v : values) {
@@ -113,7 +107,7 @@ void ExternalTeam::tick(const strategy::WorldSnapshot& snapshot, std::span<strat
     seen_[n].speed_scale = snapshot.ours[n].speed_scale;
     seen_[n].omnidirectional = snapshot.ours[n].omnidirectional;
   }
-  for (int k = 0; listener_ && k < kMaxDatagramsPerTick; ++k) {
+  for (int k = 0; listener_ && k < kMaxTeamDatagramsPerTick; ++k) {
     const std::optional<Datagram> d = listener_->receive();
     if (!d) break;
     if (!controller_.admits(d->from)) {
@@ -157,7 +151,7 @@ void ExternalTeam::apply(const proto::ssl::RobotControl& control, double now_s, 
   ++stats_.messages;
   const int errors_before = response.errors_size();
   if (control.robot_commands_size() > kMaxCommandsPerMessage) {
-    add_error(response, "BAD_VALUE", std::to_string(control.robot_commands_size()) + " robot commands in one message: at most " +
+    add_simulator_error(response, "BAD_VALUE", std::to_string(control.robot_commands_size()) + " robot commands in one message: at most " +
                                          std::to_string(kMaxCommandsPerMessage) + "; none applied");
   } else {
     handle(control, now_s, std::max(kHoldS, hold_s), response);
@@ -169,7 +163,7 @@ void ExternalTeam::handle(const proto::ssl::RobotControl& control, double now_s,
                           proto::ssl::RobotControlResponse& response) {
   for (const proto::ssl::RobotCommand& rc : control.robot_commands()) {
     if (!rc.has_id() || rc.id() >= held_.size()) {
-      add_error(response, "UNKNOWN_ROBOT", "robot id " + (rc.has_id() ? std::to_string(rc.id()) : std::string("missing")) +
+      add_simulator_error(response, "UNKNOWN_ROBOT", "robot id " + (rc.has_id() ? std::to_string(rc.id()) : std::string("missing")) +
                                                ": the team has robots 0 … " + std::to_string(held_.size() - 1));
       continue;
     }
@@ -193,7 +187,7 @@ void ExternalTeam::handle(const proto::ssl::RobotControl& control, double now_s,
       } else if (move.has_wheel_velocity()) {
         const auto& k = robots_[n];
         if (!k) {
-          add_error(response, "WHEEL_VELOCITY_UNSUPPORTED",
+          add_simulator_error(response, "WHEEL_VELOCITY_UNSUPPORTED",
                     "robot " + std::to_string(n) + " has not one wheel per quadrant of 4: command its body velocity",
                     proto::ssl::SIMULATOR_CAPABILITY_MOVE_WHEEL_VELOCITY);
           continue;
@@ -208,13 +202,13 @@ void ExternalTeam::handle(const proto::ssl::RobotControl& control, double now_s,
         next.command.vy_robot_mps = body.y();
         next.command.omega_radps = k->omega_radps(body);
       } else {
-        add_error(response, "EMPTY_MOVE_COMMAND", "robot " + std::to_string(n) + ": a move command with no velocity");
+        add_simulator_error(response, "EMPTY_MOVE_COMMAND", "robot " + std::to_string(n) + ": a move command with no velocity");
         continue;
       }
     }
     if (rc.has_kick_speed()) {
       if (rc.kick_angle() != 0.0f && rc.kick_speed() > 0.0f) {
-        add_error(response, "CHIP_KICK_UNSUPPORTED",
+        add_simulator_error(response, "CHIP_KICK_UNSUPPORTED",
                   "robot " + std::to_string(n) + ": kick angle " + std::to_string(rc.kick_angle()) +
                       "°: omniteam's robots kick straight (chip kicks do not exist yet); not kicked");
         next.command.kick_speed_mps = 0;
@@ -224,13 +218,13 @@ void ExternalTeam::handle(const proto::ssl::RobotControl& control, double now_s,
     }
     if (rc.has_dribbler_speed()) {
       if (!std::isfinite(rc.dribbler_speed()) || std::abs(rc.dribbler_speed()) > kMaxDribblerRpm) {
-        add_error(response, "BAD_VALUE", "robot " + std::to_string(n) + ": dribbler speed not finite or over 1e5 rpm; command ignored");
+        add_simulator_error(response, "BAD_VALUE", "robot " + std::to_string(n) + ": dribbler speed not finite or over 1e5 rpm; command ignored");
         continue;
       }
       next.command.dribbler_on = rc.dribbler_speed() > 0.0f;
     }
     if (!hold(n, next, now_s, hold_s)) {
-      add_error(response, "BAD_VALUE", "robot " + std::to_string(n) +
+      add_simulator_error(response, "BAD_VALUE", "robot " + std::to_string(n) +
                                            ": a number is not finite or beyond reason (speed ≤ 10 m/s, ω ≤ 60 rad/s, kick ≤ 20 m/s); "
                                            "command ignored");
       continue;

@@ -11,7 +11,7 @@
 namespace omni::server::ssl {
 namespace {
 
-constexpr int kMaxDatagramsPerTick = 256;
+constexpr int kMaxGrsimDatagramsPerTick = 256;
 constexpr int kMaxEntriesPerPacket = 64;
 
 // The classic numbering has a float (fixed32) at field 4, the current one an enum (varint).
@@ -35,7 +35,7 @@ Result<std::unique_ptr<GrSimPort>> GrSimPort::open(const GrSimOptions& options, 
 
 void GrSimPort::drain(const field::World& world, Requests& requests) {
   const field::FieldSpec& f = world.field();
-  for (int k = 0; k < kMaxDatagramsPerTick; ++k) {
+  for (int k = 0; k < kMaxGrsimDatagramsPerTick; ++k) {
     const std::optional<Datagram> d = listener_.receive();
     if (!d) break;
     const UdpAddress peer = d->from;

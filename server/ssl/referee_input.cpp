@@ -7,7 +7,7 @@ namespace {
 
 using Command = proto::ssl::Referee::Command;
 using Play = RefereeSnapshot::Play;
-constexpr int kMaxDatagramsPerTick = 64;
+constexpr int kMaxRefereeDatagramsPerTick = 64;
 
 }  // namespace
 
@@ -37,7 +37,7 @@ Result<std::unique_ptr<RefereeInput>> RefereeInput::open(const RefereeInputOptio
 std::optional<ExternalCall> RefereeInput::poll() {
   bool fresh = false;
   ExternalCall call;
-  for (int k = 0; k < kMaxDatagramsPerTick; ++k) {
+  for (int k = 0; k < kMaxRefereeDatagramsPerTick; ++k) {
     const std::optional<Datagram> d = listener_.receive();
     if (!d) break;
     if (!source_.admits(d->from)) {

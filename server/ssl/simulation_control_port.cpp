@@ -7,7 +7,7 @@
 namespace omni::server::ssl {
 namespace {
 
-constexpr int kMaxDatagramsPerTick = 64;
+constexpr int kMaxControlDatagramsPerTick = 64;
 
 using Errors = google::protobuf::RepeatedPtrField<proto::ssl::SimulatorError>;
 
@@ -28,7 +28,7 @@ Result<std::unique_ptr<SimulationControlPort>> SimulationControlPort::open(const
 }
 
 void SimulationControlPort::drain(const field::World& world, Requests& requests) {
-  for (int k = 0; k < kMaxDatagramsPerTick; ++k) {
+  for (int k = 0; k < kMaxControlDatagramsPerTick; ++k) {
     const std::optional<Datagram> d = listener_.receive();
     if (!d) break;
     if (!controller_.admits(d->from)) {

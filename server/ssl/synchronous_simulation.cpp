@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "server/ssl/simulation_control_port.hpp"
+#include "server/ssl/simulator_error.hpp"
 
 namespace omni::server::ssl {
 namespace {
@@ -11,12 +12,6 @@ using SteadyClock = std::chrono::steady_clock;
 constexpr double kMaxStepS = 10.0;
 constexpr std::size_t kMaxPending = 64;        // simulator commands waiting for a command phase
 constexpr double kPollS = 0.02;                // between keep-alives while waiting for a request
-
-void add_error(proto::ssl::RobotControlResponse& response, const std::string& code, const std::string& message) {
-  proto::ssl::SimulatorError& e = *response.add_errors();
-  e.set_code(code);
-  e.set_message(message);
-}
 
 double seconds_since(SteadyClock::time_point t) { return std::chrono::duration<double>(SteadyClock::now() - t).count(); }
 
@@ -90,7 +85,7 @@ void SynchronousSimulation::step(const proto::ssl::SimulationSyncRequest& reques
   std::uint64_t ticks = 0;
   const float step_s = request.sim_step();
   if (!std::isfinite(step_s) || step_s < 0 || step_s > kMaxStepS) {
-    add_error(errors_, "BAD_SIM_STEP",
+    add_simulator_error(errors_, "BAD_SIM_STEP",
               "sim_step " + std::to_string(step_s) + " s is not a finite 0 … 10 s: nothing run, nothing applied");
   } else {
     ticks = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(step_s / period_s)));
@@ -98,12 +93,12 @@ void SynchronousSimulation::step(const proto::ssl::SimulationSyncRequest& reques
       if (pending_.size() < kMaxPending) {
         pending_.push_back(request.simulator_command());
       } else {
-        add_error(errors_, "BAD_VALUE", "more than 64 simulator commands wait for a command phase: take longer steps");
+        add_simulator_error(errors_, "BAD_VALUE", "more than 64 simulator commands wait for a command phase: take longer steps");
       }
     }
     if (request.has_robot_control()) {
       if (team_ == nullptr) {
-        add_error(errors_, "NO_EXTERNAL_TEAM", "no team of this match is external: robot_control ignored");
+        add_simulator_error(errors_, "NO_EXTERNAL_TEAM", "no team of this match is external: robot_control ignored");
       } else {
         team_->apply(request.robot_control(), world.time_s(), static_cast<double>(ticks) * period_s, errors_);
       }

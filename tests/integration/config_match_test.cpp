@@ -16,23 +16,15 @@
 
 #include "replay/tools/recording.hpp"
 #include "tools/child_process.hpp"
+#include "temp_files.hpp"
 
 namespace omni {
 namespace {
 
 using ::testing::HasSubstr;
 using tools::ChildProcess;
-
-std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("omniteam_" + std::to_string(::getpid()) + "_" + name)).string();
-}
-
-nlohmann::json read_json(const std::string& path) {
-  std::ifstream file(path);
-  std::stringstream content;
-  content << file.rdbuf();
-  return nlohmann::json::parse(content.str(), nullptr, false);
-}
+using testing_support::temp_path;
+using testing_support::read_json;
 
 struct ConfigCase {
   const char* file;

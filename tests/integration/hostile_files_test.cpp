@@ -19,6 +19,7 @@
 #include "replay/format/log_format.hpp"
 #include "replay/format/log_writer.hpp"
 #include "tools/child_process.hpp"
+#include "temp_files.hpp"
 
 namespace omni {
 namespace {
@@ -26,12 +27,9 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::Not;
 using tools::ChildProcess;
+using testing_support::temp_path;
 
 constexpr long kBudgetKiB = 200 * 1024;
-
-std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("omniteam_hostile_" + std::to_string(::getpid()) + "_" + name)).string();
-}
 
 void put_be(std::string* out, std::uint64_t value, int bytes) {
   for (int i = bytes - 1; i >= 0; --i) out->push_back(static_cast<char>((value >> (8 * i)) & 0xff));

@@ -24,16 +24,14 @@
 #include "replay/tools/recording.hpp"
 #include "replay/tools/verify.hpp"
 #include "tools/child_process.hpp"
+#include "temp_files.hpp"
 
 namespace omni {
 namespace {
 
 using tools::ChildProcess;
+using testing_support::temp_path;
 using Json = nlohmann::json;
-
-std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("omniteam_lv_" + std::to_string(::getpid()) + "_" + name)).string();
-}
 
 const Json& robot_named(const Json& probe, const std::string& name) {
   for (const Json& r : probe["robots"]) {

@@ -16,29 +16,17 @@
 #include <nlohmann/json.hpp>
 
 #include "tools/child_process.hpp"
+#include "match_processes.hpp"
+#include "temp_files.hpp"
 
 namespace omni {
 namespace {
 
 using ::testing::HasSubstr;
 using tools::ChildProcess;
-
-nlohmann::json read_json(const std::string& path) {
-  std::ifstream file(path);
-  std::stringstream content;
-  content << file.rdbuf();
-  return nlohmann::json::parse(content.str(), nullptr, false);
-}
-
-std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("omniteam_" + std::to_string(::getpid()) + "_" + name)).string();
-}
-
-nlohmann::json server_summary(const ChildProcess& server) {
-  const std::string out = server.output();
-  const auto at = out.rfind("summary: ");
-  return at == std::string::npos ? nlohmann::json() : nlohmann::json::parse(out.substr(at + 9), nullptr, false);
-}
+using testing_support::temp_path;
+using testing_support::read_json;
+using testing_support::server_summary;
 
 const nlohmann::json* robot(const nlohmann::json& summary, const std::string& team, int number) {
   for (const auto& r : summary["robots"]) {

@@ -23,16 +23,14 @@
 #include "replay/tools/recording.hpp"
 #include "replay/tools/verify.hpp"
 #include "tools/child_process.hpp"
+#include "temp_files.hpp"
 
 namespace omni {
 namespace {
 
 using ::testing::HasSubstr;
 using tools::ChildProcess;
-
-std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("omniteam_it_" + std::to_string(::getpid()) + "_" + name)).string();
-}
+using testing_support::temp_path;
 
 std::uintmax_t size_of(const std::string& path) {
   std::error_code error;

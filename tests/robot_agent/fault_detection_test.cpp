@@ -17,6 +17,7 @@
 
 #include "field/world.hpp"
 #include "kinematics/layout_analysis.hpp"
+#include "kinematics/wheel_layout.hpp"
 #include "server/harness/rig.hpp"
 #include "server/runtime/scenario.hpp"
 #include "server/runtime/tick_loop.hpp"
@@ -24,7 +25,6 @@
 namespace omni::agent {
 namespace {
 
-constexpr double kDegree = std::numbers::pi / 180.0;
 // The figures for an open motor: p99 ≤ 50 ms, max ≤ 100 ms. Each case here must
 // meet the p99 figure.
 constexpr double kOpenMotorBudgetS = 0.050;
@@ -32,10 +32,10 @@ constexpr double kOpenMotorBudgetS = 0.050;
 field::RobotSpec robot_with(int wheels) {
   field::RobotSpec spec;
   if (wheels == 3) {
-    spec.layout = kinematics::regular_layout(3, 30 * kDegree);
+    spec.layout = kinematics::regular_layout(3, kinematics::deg_to_rad(30));
     spec.layout.contact_radius_m = 0.075;
   } else if (wheels == 5) {
-    spec.layout = kinematics::regular_layout(5, 18 * kDegree);
+    spec.layout = kinematics::regular_layout(5, kinematics::deg_to_rad(18));
   }
   return spec;
 }

@@ -21,8 +21,6 @@
 namespace omni::agent {
 namespace {
 
-constexpr double kDegree = std::numbers::pi / 180.0;
-
 using Rig = server::AgentRig;
 using server::ConstantScenario;
 
@@ -141,7 +139,7 @@ TEST(MotorFailure, OpenMotorMidPathIsDetectedAndTheSquareIsFinished) {
   ASSERT_TRUE(scenario->finished());
   for (const auto& arrival : scenario->arrivals()) {
     std::printf("corner %d: %.1f mm, %.2f deg\n", arrival.leg + 1, arrival.position_error_m * 1000,
-                arrival.heading_error_rad / kDegree);
+                arrival.heading_error_rad * 180.0 / std::numbers::pi);
     EXPECT_LT(arrival.position_error_m, 0.05) << "corner " << arrival.leg + 1;
   }
   const proto::Capability& capability = loop.outputs()[0].status().capability();

@@ -18,7 +18,7 @@
 namespace omni::agent {
 namespace {
 
-field::RobotSpec three_wheels() {
+field::RobotSpec benchmark_three_wheels() {
   for (const server::NamedRobot& robot : server::benchmark_robots()) {
     if (robot.spec.layout.axis_angles_rad.size() == 3) return robot.spec;
   }
@@ -36,7 +36,7 @@ struct Reports {
 
 // The 1 m square at 1 m/s, `lifted` (−1: none) lifted from 0.3 s.
 Reports square(int lifted, std::uint64_t seed) {
-  const server::RigRobot robots[] = {{three_wheels(), {0.0, 0.0, 0.0}, {}}};
+  const server::RigRobot robots[] = {{benchmark_three_wheels(), {0.0, 0.0, 0.0}, {}}};
   server::RigOptions options;
   options.seed = seed;
   server::AgentRig rig = server::make_agent_rig(robots, options).value();
@@ -91,7 +91,7 @@ TEST(ThreeWheelSlip, ALiftedWheelIsReportedAndNamedWhileAHealthySquareReportsNon
 // A hard step with the traction limit off spins the wheels (as TractionLimit's test does
 // on four): the three-wheel robot reports it.
 TEST(ThreeWheelSlip, WheelsSpunByAHardStepAreReported) {
-  const field::RobotSpec spec = three_wheels();
+  const field::RobotSpec spec = benchmark_three_wheels();
   proto::Welcome welcome = server::make_welcome(spec, 0.001);
   welcome.mutable_robot()->set_critical_force_n(1e6);
   welcome.mutable_robot()->set_floor_friction(0.0);

@@ -49,7 +49,7 @@ std::vector<int> taken_out(const Requests& requests) {
   return robots;
 }
 
-struct Rig {
+struct MonitorRig {
   field::World world = field::World::create(match_world(1, false, 1)).value();
   ReleaseLog link;
   Requests requests{world, link};
@@ -62,7 +62,7 @@ struct Rig {
 };
 
 TEST(HealthMonitor, ClassifiesFromTheAgentsReports) {
-  Rig rig;
+  MonitorRig rig;
   rig.observe();
   EXPECT_EQ(rig.monitor.records()[0].state, strategy::RobotHealth::healthy);
   rig.outputs[0] = status_with_failed({0});
@@ -78,7 +78,7 @@ TEST(HealthMonitor, ClassifiesFromTheAgentsReports) {
 }
 
 TEST(HealthMonitor, DegradedRobotsGetScaledSpeedLimits) {
-  Rig rig;
+  MonitorRig rig;
   rig.outputs[0] = status_with_failed({1});
   rig.observe();
   const HighLevelCommand fast = rig.monitor.adapt(0, {0.0, 3.0, 0.0, 0.0, false}, {0.0, 3.0, 0.0, 0.0, false}, 1.0 / 60,
@@ -89,7 +89,7 @@ TEST(HealthMonitor, DegradedRobotsGetScaledSpeedLimits) {
 }
 
 TEST(HealthMonitor, ANonOmnidirectionalRobotOnlyGetsMotionsItCanMake) {
-  Rig rig;
+  MonitorRig rig;
   rig.outputs[0] = status_with_failed({0, 2});
   rig.observe();
   const RobotHealthRecord& record = rig.monitor.records()[0];
@@ -108,7 +108,7 @@ TEST(HealthMonitor, ANonOmnidirectionalRobotOnlyGetsMotionsItCanMake) {
 }
 
 TEST(HealthMonitor, ANonOmnidirectionalRobotStopsThenTurnsThenDrivesWhereItCannotTranslate) {
-  Rig rig;
+  MonitorRig rig;
   rig.outputs[0] = status_with_failed({0, 2});
   rig.observe();
   const RobotHealthRecord& record = rig.monitor.records()[0];
@@ -170,7 +170,7 @@ TEST(HealthMonitor, TheAchievableMotionsAreReadWithTheRobotsOwnContactRadius) {
 }
 
 TEST(HealthMonitor, SilentAgentMakesTheRobotUnresponsiveAndTakesItOut) {
-  Rig rig;
+  MonitorRig rig;
   for (int i = 0; i < 400; ++i) rig.world.step();  // 0.4 s without an answer from anyone
   rig.answered[1] = rig.world.time_s();
   rig.monitor.observe(rig.world, rig.requests, rig.outputs, rig.answered, rig.missed, rig.commanded);
@@ -185,7 +185,7 @@ TEST(HealthMonitor, SilentAgentMakesTheRobotUnresponsiveAndTakesItOut) {
 }
 
 TEST(HealthMonitor, ARobotThatDoesNotMoveAsCommandedIsMarkedDegradedByObservation) {
-  Rig rig;
+  MonitorRig rig;
   rig.commanded[0] = {0.0, 1.0, 0.0, 0.0, false};  // told to drive; nobody drives the world here
   for (int tick = 0; tick < 150; ++tick) {           // 2.5 s at 60 Hz
     for (int s = 0; s < 17; ++s) rig.world.step();
@@ -198,7 +198,7 @@ TEST(HealthMonitor, ARobotThatDoesNotMoveAsCommandedIsMarkedDegradedByObservatio
 }
 
 TEST(HealthMonitor, ARobotTheLinkGaveUpOnIsTakenOutWithTheLinksReason) {
-  Rig rig;
+  MonitorRig rig;
   const std::vector<std::string> given_up = {"", "its agent answered in 480 ms on average over the last 1.0 s"};
   rig.monitor.observe(rig.world, rig.requests, rig.outputs, rig.answered, rig.missed, rig.commanded, given_up);
   EXPECT_EQ(rig.monitor.records()[0].state, strategy::RobotHealth::healthy);
@@ -216,7 +216,7 @@ namespace omni::server {
 namespace {
 
 TEST(HealthMonitor, ARobotTakenOutComesBackAtTheNextStoppageOnceItsAgentAnswersAgain) {
-  Rig rig;
+  MonitorRig rig;
   for (int i = 0; i < 400; ++i) rig.world.step();  // 0.4 s without a word from robot 0's agent
   rig.answered[1] = rig.world.time_s();
   rig.monitor.observe(rig.world, rig.requests, rig.outputs, rig.answered, rig.missed, rig.commanded);

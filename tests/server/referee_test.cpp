@@ -9,12 +9,12 @@
 namespace omni::server {
 namespace {
 
-class NoAgents final : public AgentLink {
+class SilentAgents final : public AgentLink {
  public:
   void exchange(std::span<const proto::ControlTick>, std::span<proto::WheelOutput>, std::span<bool>) override {}
 };
 
-struct Rig {
+struct RefereeRig {
   static constexpr int kPerTeam = 2;
   RefereeConfig config = [] {
     RefereeConfig c;
@@ -23,7 +23,7 @@ struct Rig {
     return c;
   }();
   field::World world = field::World::create(match_world(kPerTeam, false, 1)).value();
-  NoAgents link;
+  SilentAgents link;
   Requests requests{world, link};
   Referee referee{config, {TeamColor::blue, TeamColor::blue, TeamColor::yellow, TeamColor::yellow}, {0, 1, 0, 1}};
 
@@ -45,7 +45,7 @@ struct Rig {
 };
 
 TEST(Referee, StartsWithAKickOffForBluePlacingEveryRobotInItsOwnHalfAndTheBallOnTheSpot) {
-  Rig rig;
+  RefereeRig rig;
   rig.referee.update(rig.world, rig.requests);
   EXPECT_EQ(rig.referee.state(), strategy::GameState::stopped);
   EXPECT_EQ(rig.referee.kicking_team(), TeamColor::blue);
@@ -59,14 +59,14 @@ TEST(Referee, StartsWithAKickOffForBluePlacingEveryRobotInItsOwnHalfAndTheBallOn
     } else {
       ASSERT_EQ(p.kind, Placement::Kind::robot);
       ++robots_placed;
-      const bool blue = p.robot < Rig::kPerTeam;
+      const bool blue = p.robot < RefereeRig::kPerTeam;
       EXPECT_EQ(p.pose.x_m < 0.0, blue) << "robot " << p.robot << " in its own half";
       // Request and world agree (up to the physics engine's float storage).
       EXPECT_NEAR(rig.world.robot(p.robot).pose_field.x_m, p.pose.x_m, 1e-5);
     }
   }
   EXPECT_TRUE(ball_placed);
-  EXPECT_EQ(robots_placed, 2 * Rig::kPerTeam);
+  EXPECT_EQ(robots_placed, 2 * RefereeRig::kPerTeam);
   EXPECT_TRUE(rig.has_event(EventKind::kickoff));
   // After the restart pause the kick-off may be taken.
   rig.run_until(rig.config.restart_pause_s + 0.05);
@@ -75,7 +75,7 @@ TEST(Referee, StartsWithAKickOffForBluePlacingEveryRobotInItsOwnHalfAndTheBallOn
 }
 
 TEST(Referee, ABallInTheYellowGoalIsAGoalForBlueAndYellowKicksOff) {
-  Rig rig;
+  RefereeRig rig;
   rig.run_until(1.0);
   (void)rig.referee.take_events();
   ASSERT_NE(rig.referee.state(), strategy::GameState::stopped);
@@ -91,7 +91,7 @@ TEST(Referee, ABallInTheYellowGoalIsAGoalForBlueAndYellowKicksOff) {
 }
 
 TEST(Referee, ABallOverTheTouchLineGivesAFreeKickToTheOtherTeamInsideTheField) {
-  Rig rig;
+  RefereeRig rig;
   rig.run_until(1.0);
   (void)rig.referee.take_events();
   const field::FieldSpec& f = rig.world.field();
@@ -108,7 +108,7 @@ TEST(Referee, ABallOverTheTouchLineGivesAFreeKickToTheOtherTeamInsideTheField) {
 }
 
 TEST(Referee, HalfTimeRestartsWithYellowAndTheFinalWhistleEndsTheMatch) {
-  Rig rig;
+  RefereeRig rig;
   rig.run_until(rig.config.half_s + 0.02);
   bool half_time = false;
   for (const MatchEvent& e : rig.referee.take_events()) half_time = half_time || e.kind == EventKind::half_time;

@@ -19,34 +19,13 @@
 #include "server/match/match_setup.hpp"
 #include "server/runtime/agent_link.hpp"
 #include "server/ssl/grsim_port.hpp"
+#include "tests/server/ssl_test_peer.hpp"
 #include "tests/server/ssl_wire/grsim_wire.pb.h"
 
 namespace omni::server {
 namespace {
 
-class Peer {
- public:
-  explicit Peer(const char* address = "127.0.0.1") {
-    fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    ::inet_pton(AF_INET, address, &a.sin_addr);
-    EXPECT_EQ(::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-  }
-  ~Peer() { ::close(fd_); }
-  void send(std::uint16_t port, const std::string& bytes) const {
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    a.sin_port = htons(port);
-    (void)::sendto(fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  }
-
- private:
-  int fd_ = -1;
-};
-
-class IdleLink final : public AgentLink {
+class SilentLink final : public AgentLink {
  public:
   void exchange(std::span<const proto::ControlTick>, std::span<proto::WheelOutput>, std::span<bool>) override {}
 };
@@ -79,14 +58,14 @@ TEST(SslGrSim, BothNumberingsDriveTheExternalTeamAndReplacementsTeleport) {
   MatchRunOptions options;
   options.match.robots_per_team = 2;
   field::World world = field::World::create(match_world(options)).value();
-  IdleLink link;
+  SilentLink link;
   Requests requests(world, link);
   const field::RobotSpec robot = match_robot(options, TeamColor::yellow, 0);
   auto yellow = ssl::ExternalTeam::open({{0x7f000001u, 0}, std::nullopt}, false, {robot.layout, robot.layout}).value();
   auto port = ssl::GrSimPort::open({true, {0x7f000001u, 0}}, {{true, 0}, {true, 1}, {false, 0}, {false, 1}}, nullptr,
                                    yellow.get())
                   .value();
-  Peer peer;
+  test::UdpPeer peer;
 
   // The current numbering: yellow 0 forward 1.2, left 0.4, turning 2; a chip refused.
   ssl_wire::GrPacketCurrent packet;
@@ -97,7 +76,7 @@ TEST(SslGrSim, BothNumberingsDriveTheExternalTeamAndReplacementsTeleport) {
   chip.set_kickspeedx(3);
   chip.set_kickspeedz(2);
   *packet.mutable_commands()->add_robot_commands() = chip;
-  peer.send(port->port(), packet.SerializeAsString());
+  peer.send_to(port->port(), packet.SerializeAsString());
   // The classic numbering, for blue (not played from outside): refused.
   ssl_wire::GrPacketClassic blue;
   blue.mutable_commands()->set_timestamp(0);
@@ -111,7 +90,7 @@ TEST(SslGrSim, BothNumberingsDriveTheExternalTeamAndReplacementsTeleport) {
   b.set_velangular(0);
   b.set_spinner(false);
   b.set_wheelsspeed(false);
-  peer.send(port->port(), blue.SerializeAsString());
+  peer.send_to(port->port(), blue.SerializeAsString());
   port->drain(world, requests);
   std::vector<strategy::Command> c = commands_of(*yellow, 2, world.time_s());
   EXPECT_NEAR(c[0].vy_robot_mps, 1.2, 1e-6) << "veltangent is forward: R's y";
@@ -146,7 +125,7 @@ TEST(SslGrSim, BothNumberingsDriveTheExternalTeamAndReplacementsTeleport) {
   w.set_wheel2(static_cast<float>(rim(1) / r));
   w.set_wheel3(static_cast<float>(rim(2) / r));
   w.set_wheel4(static_cast<float>(rim(3) / r));
-  peer.send(port->port(), wheels.SerializeAsString());
+  peer.send_to(port->port(), wheels.SerializeAsString());
   port->drain(world, requests);
   c = commands_of(*yellow, 2, world.time_s());
   EXPECT_NEAR(c[1].vx_robot_mps, 0.3, 1e-5);
@@ -175,7 +154,7 @@ TEST(SslGrSim, BothNumberingsDriveTheExternalTeamAndReplacementsTeleport) {
   b1.set_id(1);
   b1.set_yellowteam(false);
   b1.set_turnon(false);
-  peer.send(port->port(), replace.SerializeAsString());
+  peer.send_to(port->port(), replace.SerializeAsString());
   port->drain(world, requests);
   EXPECT_NEAR(world.ball().position_field.x, -1.5, 1e-9);
   EXPECT_NEAR(world.ball().velocity_field.x, 1.0, 1e-9);
@@ -184,10 +163,10 @@ TEST(SslGrSim, BothNumberingsDriveTheExternalTeamAndReplacementsTeleport) {
   EXPECT_FALSE(world.robot(1).present);
 
   // Another peer: refused for the team and for replacements; garbage counted.
-  Peer intruder("127.0.0.2");
-  intruder.send(port->port(), packet.SerializeAsString());
-  intruder.send(port->port(), replace.SerializeAsString());
-  peer.send(port->port(), std::string("\xff\xff\xff", 3));
+  test::UdpPeer intruder("127.0.0.2");
+  intruder.send_to(port->port(), packet.SerializeAsString());
+  intruder.send_to(port->port(), replace.SerializeAsString());
+  peer.send_to(port->port(), std::string("\xff\xff\xff", 3));
   port->drain(world, requests);
   EXPECT_EQ(port->stats().refused_peers, 2u);
   EXPECT_EQ(port->stats().malformed, 1u);

@@ -66,14 +66,14 @@ class Listener {
   std::uint16_t port_ = 0;
 };
 
-ssl::RefereeOutputOptions unicast_to(std::uint16_t port) {
+ssl::RefereeOutputOptions referee_unicast_to(std::uint16_t port) {
   return {ssl::OutputMode::unicast, {0x7f000001u, port}, ""};
 }
 
 TEST(SslReferee, RestartsAreTheGameControllersCommandSequence) {
   Listener listener;
   const double epoch_s = 1.7e9;
-  auto publisher = ssl::RefereePublisher::create(unicast_to(listener.port()), epoch_s).value();
+  auto publisher = ssl::RefereePublisher::create(referee_unicast_to(listener.port()), epoch_s).value();
   ssl::RefereeSnapshot s;
   s.blue_name = "basic";
   s.yellow_name = "external";
@@ -165,7 +165,7 @@ TEST(SslReferee, AMatchsGoalsAndRestartsGoOutInTheVisionFrameTheyHappen) {
   options.match.seed = 2;
   options.inproc_agents = true;
   options.progress_interval_s = 0;
-  options.referee_output = unicast_to(listener.port());
+  options.referee_output = referee_unicast_to(listener.port());
   Result<nlohmann::json> summary = run_match(options, MatchRunHooks::in_process(inproc_agents()));
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   const std::vector<Wire> got = listener.drain();

@@ -4,11 +4,6 @@
 // (the link here is a stand-in that is never exchanged with; the end-to-end match with an
 // external team is in ssl_external_team_test.cpp).
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -30,38 +25,19 @@
 namespace omni::server {
 namespace {
 
-class Peer {
+// A simulation-control client: SimulatorCommands out, SimulatorResponses back.
+class Peer : public test::UdpPeer {
  public:
-  explicit Peer(const char* address = "127.0.0.1") {
-    fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    ::inet_pton(AF_INET, address, &a.sin_addr);
-    EXPECT_EQ(::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-  }
-  ~Peer() { ::close(fd_); }
-  void send(std::uint16_t port, const proto::ssl::SimulatorCommand& c) const {
-    const std::string bytes = c.SerializeAsString();
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    a.sin_port = htons(port);
-    (void)::sendto(fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  }
+  using test::UdpPeer::UdpPeer;
+  void send(std::uint16_t port, const proto::ssl::SimulatorCommand& c) const { send_to(port, c.SerializeAsString()); }
   std::vector<proto::ssl::SimulatorResponse> replies() const {
     std::vector<proto::ssl::SimulatorResponse> got;
-    char buffer[65536];
-    for (;;) {
-      const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
-      if (n < 0) break;
+    for (const std::string& bytes : drain()) {
       got.emplace_back();
-      EXPECT_TRUE(got.back().ParseFromArray(buffer, static_cast<int>(n)));
+      EXPECT_TRUE(got.back().ParseFromString(bytes));
     }
     return got;
   }
-
- private:
-  int fd_ = -1;
 };
 
 class IdleLink final : public AgentLink {

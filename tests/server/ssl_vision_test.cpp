@@ -108,7 +108,7 @@ Scene make_scene(bool division_a = false) {
   return scene;
 }
 
-ssl::VisionOutputOptions unicast_to(std::uint16_t port) {
+ssl::VisionOutputOptions vision_unicast_to(std::uint16_t port) {
   ssl::VisionOutputOptions o;
   o.mode = ssl::OutputMode::unicast;
   o.address = {0x7f000001u, port};
@@ -139,7 +139,7 @@ TEST(SslVision, DetectionsAreTheWorldToTheMillimetreAndTheMilliradian) {
   Receiver receiver;
   ASSERT_TRUE(receiver.ok());
   const double epoch_s = 1.7e9;
-  auto vision = publisher(scene, unicast_to(receiver.port()), {}, epoch_s);
+  auto vision = publisher(scene, vision_unicast_to(receiver.port()), {}, epoch_s);
   ASSERT_TRUE(vision);
   int frames = 0;
   std::uint32_t next_number = 0;
@@ -181,7 +181,7 @@ TEST(SslVision, GeometryDescribesTheFieldAndComesFirstThenEverySecond) {
     Scene scene = make_scene(division_a);
     const field::FieldSpec& spec = scene.world.field();
     Receiver receiver;
-    auto vision = publisher(scene, unicast_to(receiver.port()));
+    auto vision = publisher(scene, vision_unicast_to(receiver.port()));
     ASSERT_TRUE(vision);
     std::vector<double> geometry_times;
     bool first = true;
@@ -226,7 +226,7 @@ TEST(SslVision, FourAndEightCamerasSplitTheFloorWithOverlap) {
     Scene scene = make_scene(true);
     ssl::VisionOutputOptions o;
     Receiver receiver;
-    o = unicast_to(receiver.port());
+    o = vision_unicast_to(receiver.port());
     o.cameras = cameras;
     o.camera_overlap_m = 0.5;
     // Robot 0 on the centre spot (every camera's corner), robot 1 deep in the −x, −y corner.
@@ -265,7 +265,7 @@ TEST(SslVision, NoiseAndDropsAreAsConfiguredAndSeeded) {
     Scene scene = make_scene();
     scene.world.place_ball({0.3, -0.2});  // everything still: the truth is fixed
     Receiver receiver;
-    ssl::VisionOutputOptions o = unicast_to(receiver.port());
+    ssl::VisionOutputOptions o = vision_unicast_to(receiver.port());
     o.drop_probability = drop;
     o.rate_hz = 500;  // many frames, quickly
     auto vision = publisher(scene, o, {sigma_m, sigma_rad, 0.0, seed});
@@ -317,7 +317,7 @@ TEST(SslVision, LatencyDelaysTheSendNotTheCapture) {
   Receiver receiver;
   const double epoch_s = 1.7e9;
   const double latency_s = 0.05;
-  auto vision = publisher(scene, unicast_to(receiver.port()), {0, 0, latency_s, 1}, epoch_s);
+  auto vision = publisher(scene, vision_unicast_to(receiver.port()), {0, 0, latency_s, 1}, epoch_s);
   ASSERT_TRUE(vision);
   std::map<long, field::Vec2> ball_at;  // world tick → ball position then
   const TickRecord record;
@@ -352,23 +352,23 @@ TEST(SslVision, BadOptionsAreRefusedSayingWhat) {
     ASSERT_FALSE(p.ok());
     EXPECT_NE(p.error().message.find(words), std::string::npos) << p.error().message;
   };
-  ssl::VisionOutputOptions o = unicast_to(10020);
+  ssl::VisionOutputOptions o = vision_unicast_to(10020);
   o.cameras = 3;
   refused(o, "cameras: 3");
-  o = unicast_to(10020);
+  o = vision_unicast_to(10020);
   o.rate_hz = 0;
   refused(o, "rate_hz");
-  o = unicast_to(10020);
+  o = vision_unicast_to(10020);
   o.address = ssl::kDefaultMulticastVision;
   refused(o, "is a multicast address");
   o.mode = ssl::OutputMode::multicast;
   o.address = ssl::kDefaultUnicastVision;
   refused(o, "is not a multicast address");
-  o = unicast_to(10020);
+  o = vision_unicast_to(10020);
   o.drop_probability = 1.5;
   refused(o, "vision_drop_probability");
   std::vector<ssl::VisionPublisher::Robot> too_few(scene.robots.begin(), scene.robots.begin() + 3);
-  EXPECT_FALSE(ssl::VisionPublisher::create(unicast_to(10020), {}, scene.world, too_few, 0).ok());
+  EXPECT_FALSE(ssl::VisionPublisher::create(vision_unicast_to(10020), {}, scene.world, too_few, 0).ok());
   for (const char* bad : {"127.0.0.1", "localhost:10020", "127.0.0.1:0", "127.0.0.1:70000", "127.0.0.1:10020x", "1.2.3:5"}) {
     EXPECT_FALSE(ssl::UdpAddress::parse(bad).ok()) << bad;
   }
@@ -460,7 +460,7 @@ TEST(SslVision, AMatchSendsVisionAndPlaysExactlyAsWithout) {
   options.match.seed = 11;
   const nlohmann::json without = play(options);
   Receiver receiver;
-  options.vision = unicast_to(receiver.port());
+  options.vision = vision_unicast_to(receiver.port());
   options.vision.cameras = 4;
   const nlohmann::json with = play(options);
   EXPECT_EQ(with.value("state_hash", "a"), without.value("state_hash", "b")) << "vision output changes nothing";

@@ -118,7 +118,7 @@ class Watcher final : public TickObserver {
   bool halt = false;
 };
 
-struct Rig {
+struct LoopRig {
   field::World world = field::World::create(match_world(kRobots / 2, false, 1)).value();
   ScriptedLink link;
   PlacingScenario scenario;
@@ -126,7 +126,7 @@ struct Rig {
 };
 
 TEST(TickLoop, DecidesEachAnswersFateOnceAndAppliesOnlyWhatItAccepts) {
-  Rig rig;
+  LoopRig rig;
   TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
   loop.observe(rig.watcher);
   loop.tick();
@@ -145,7 +145,7 @@ TEST(TickLoop, DecidesEachAnswersFateOnceAndAppliesOnlyWhatItAccepts) {
 }
 
 TEST(TickLoop, ARobotWhoseAgentFallsSilentHasItsMotorsCutByTheWorldAndTheRecordSaysSo) {
-  Rig rig;
+  LoopRig rig;
   rig.link.robot0_silent_from = 100;
   TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
   loop.observe(rig.watcher);
@@ -166,7 +166,7 @@ TEST(TickLoop, ARobotWhoseAgentFallsSilentHasItsMotorsCutByTheWorldAndTheRecordS
 }
 
 TEST(TickLoop, AnAnswerTheLinkMarksRefusedNeverDrivesTheMotors) {
-  Rig rig;
+  LoopRig rig;
   rig.link.refuse_upstream = true;
   TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
   loop.observe(rig.watcher);
@@ -179,7 +179,7 @@ TEST(TickLoop, AnAnswerTheLinkMarksRefusedNeverDrivesTheMotors) {
 }
 
 TEST(TickLoop, RequestsAreAppliedAtTheVisionPointAndListedInTheRecord) {
-  Rig rig;
+  LoopRig rig;
   TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
   loop.observe(rig.watcher);
   loop.tick();
@@ -198,7 +198,7 @@ TEST(TickLoop, RequestsAreAppliedAtTheVisionPointAndListedInTheRecord) {
 }
 
 TEST(TickLoop, ObserversSeeEveryTickAfterTheStepAndTheVisionTicksAtTheirRate) {
-  Rig rig;
+  LoopRig rig;
   TickLoopConfig config;
   config.control_period = ControlPeriod::from_seconds(2 * rig.world.step_s()).value();
   config.vision_period_s = 10 * config.control_period.seconds();
@@ -214,7 +214,7 @@ TEST(TickLoop, ObserversSeeEveryTickAfterTheStepAndTheVisionTicksAtTheirRate) {
 
 TEST(TickLoop, AnObserverThatHaltsEndsTheRunAndBothClocksStop) {
   for (const Clock clock : {Clock::lockstep, Clock::realtime}) {
-    Rig rig;
+    LoopRig rig;
     rig.watcher.halt_at = 7;
     TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
     loop.observe(rig.watcher);
@@ -228,14 +228,14 @@ TEST(TickLoop, AnObserverThatHaltsEndsTheRunAndBothClocksStop) {
 }
 
 TEST(ClockDrivers, RunToTheTimeLimitInWholeTicksOrUntilStopped) {
-  Rig rig;
+  LoopRig rig;
   TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
   const double limit_s = 0.0505;  // 50.5 periods: the nearest whole number of ticks
   ClockPolicy lockstep;
   (void)run_clock(loop, lockstep, limit_s, nullptr);
   EXPECT_EQ(loop.control_tick(), loop.config().control_period.ticks_in(limit_s));
   EXPECT_EQ(rig.link.idles, 0) << "lockstep runs ticks back to back";
-  Rig second;
+  LoopRig second;
   TickLoop realtime = TickLoop::create(second.world, second.link, second.scenario, {}).value();
   ClockPolicy paced;
   paced.clock = Clock::realtime;
@@ -243,7 +243,7 @@ TEST(ClockDrivers, RunToTheTimeLimitInWholeTicksOrUntilStopped) {
   EXPECT_EQ(realtime.control_tick(), 20u);
   EXPECT_EQ(second.link.idles, 20) << "it waits in the link between ticks";
   EXPECT_GE(wall_s, 0.019) << "paced by the wall clock: 20 ticks take at least 20 periods";
-  Rig third;
+  LoopRig third;
   TickLoop stopped = TickLoop::create(third.world, third.link, third.scenario, {}).value();
   volatile bool stop = true;
   (void)run_clock(stopped, lockstep, 1.0, &stop);
@@ -281,7 +281,7 @@ class ScriptedPace final : public PaceControl {
 
 TEST(ClockDrivers, APaceControlHoldsTheClockKeepingTheAgentsAliveStepsExactlyAndLetsGo) {
   for (const Clock clock : {Clock::lockstep, Clock::realtime}) {
-    Rig rig;
+    LoopRig rig;
     TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
     ScriptedPace control(loop);
     ClockPolicy policy;
@@ -298,7 +298,7 @@ TEST(ClockDrivers, APaceControlHoldsTheClockKeepingTheAgentsAliveStepsExactlyAnd
 }
 
 TEST(ClockDrivers, ALockstepRunPacedByTheWallClockWaitsBetweenTicksAndWithoutAControlIsNeverHeld) {
-  Rig rig;
+  LoopRig rig;
   TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
   ClockPolicy lockstep;
   ClockPace pace;
@@ -308,7 +308,7 @@ TEST(ClockDrivers, ALockstepRunPacedByTheWallClockWaitsBetweenTicksAndWithoutACo
   EXPECT_EQ(loop.control_tick(), 20u);
   EXPECT_EQ(rig.link.idles, 20) << "paced: it waits in the link between ticks";
   EXPECT_GE(wall_s, 0.0095) << "20 ticks of 1 ms at 2×: at least 10 ms";
-  Rig second;
+  LoopRig second;
   TickLoop unheld = TickLoop::create(second.world, second.link, second.scenario, {}).value();
   ClockPace paused;
   paused.paused = true;  // only a PaceControl can hold a run: without one this is ignored
@@ -355,7 +355,7 @@ TEST(ClockPolicy, LostAnswerRunsAreOneTickInLockstepAndLongerInRealtime) {
 }
 
 TEST(TickLoop, RefusesAPeriodThatIsNotAWholeNumberOfPhysicsSteps) {
-  Rig rig;
+  LoopRig rig;
   TickLoopConfig config;
   config.control_period = ControlPeriod::from_seconds(1.5 * rig.world.step_s()).value();
   const Result<TickLoop> loop = TickLoop::create(rig.world, rig.link, rig.scenario, config);
