@@ -59,6 +59,11 @@ target_compile_options(omni_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
 # of that compiler, not findings in our code. Clang keeps both checks.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(omni_warnings INTERFACE -Wno-maybe-uninitialized -Wno-restrict)
+  # In a unity batch a .cpp file is no longer the main file, so GCC takes its file-local
+  # types used in its own classes for a header's (world.cpp's Impl): not an ODR risk here.
+  if(CMAKE_UNITY_BUILD)
+    target_compile_options(omni_warnings INTERFACE -Wno-subobject-linkage)
+  endif()
 endif()
 if(OMNI_WARNINGS_AS_ERRORS)
   target_compile_options(omni_warnings INTERFACE -Werror)

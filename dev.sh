@@ -6,6 +6,8 @@
 # (build/fuzz: clang libFuzzer targets, run for a bounded time each), `tsan` (build/tsan:
 # ThreadSanitizer over the threaded parts: log writer, hub, launcher, plug-in host) and
 # `asan` (build/asan: Debug at -O1 with AddressSanitizer and UndefinedBehaviorSanitizer).
+# Every preset builds each target as one translation unit (CMakePresets.json's `unity`),
+# half the compile time of file by file; -DCMAKE_UNITY_BUILD=OFF gives file by file.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -49,18 +51,34 @@ case "$1" in
     # Fuzzing (issue #10): each libFuzzer target for a bounded time on its seed corpus, with
     # ASan and UBSan; any crash fails the run and leaves the input in build/fuzz/.
     configure_and_build fuzz
-    for target in agent_datagram server_datagram omlog ssl_log cli_values view_request; do
+    fuzz_one() {
+      local target=$1 work
       work=$(mktemp -d)
       if ! (cd build/fuzz && "bin/${target}_fuzz" -max_total_time="${OMNI_FUZZ_SECONDS:-20}" -rss_limit_mb=2048 \
               -print_final_stats=1 "$work" "../../tests/fuzz/corpus/$target" >"fuzz-$target.log" 2>&1); then
+        rm -rf "$work"
         tail -n 40 "build/fuzz/fuzz-$target.log" >&2
         echo "fuzz $target: FAILED (log: build/fuzz/fuzz-$target.log)" >&2
-        exit 1
+        return 1
       fi
+      rm -rf "$work"
+      local runs
       runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "build/fuzz/fuzz-$target.log" | grep -o '[0-9]*$' || echo "?")
       echo "fuzz $target: $runs executions in ${OMNI_FUZZ_SECONDS:-20} s, no crash"
-      rm -rf "$work"
+    }
+    # One target per core at a time (each is single-threaded).
+    fuzz_failed=0
+    pids=()
+    for target in agent_datagram server_datagram omlog ssl_log cli_values view_request; do
+      fuzz_one "$target" &
+      pids+=($!)
+      if [ ${#pids[@]} -ge "$jobs" ]; then
+        for pid in "${pids[@]}"; do wait "$pid" || fuzz_failed=1; done
+        pids=()
+      fi
     done
+    for pid in "${pids[@]}"; do wait "$pid" || fuzz_failed=1; done
+    [ "$fuzz_failed" = 0 ] || exit 1
     # ThreadSanitizer: the test programs of the threaded parts only; a race fails the run.
     configure_and_build tsan
     ctest --preset tsan -j "$jobs"
