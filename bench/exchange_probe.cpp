@@ -2,6 +2,7 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
@@ -45,9 +46,11 @@ void set_receive_timeout(int fd, double seconds) {
 // The agent: answers each datagram with answer_bytes echoing its first 8 (the tick), until
 // a 1-byte stop datagram, a second of silence, or its parent's death. Never returns.
 [[noreturn]] void agent_main(int index, const sockaddr_in& server, int inherited_fd, std::size_t answer_bytes,
-                             pid_t parent) {
+                             pid_t parent, bool batch) {
   prctl(PR_SET_PDEATHSIG, SIGKILL);
   if (getppid() != parent) _exit(3);  // the parent died before the line above
+  sched_param parameters{};
+  if (sched_setscheduler(0, batch ? SCHED_BATCH : SCHED_OTHER, &parameters) != 0) _exit(4);  // 0: this agent
   // Nothing of the caller's stays open here: its socket, its pipes to other children.
   close(inherited_fd);
   close_range(3, ~0U, 0);
@@ -147,7 +150,7 @@ class Probe {
     for (int i = 0; i < options_.agents; ++i) {
       const pid_t pid = fork();
       if (pid < 0) return Error{std::string("exchange probe: fork of agent ") + std::to_string(i) + ": " + std::strerror(errno)};
-      if (pid == 0) agent_main(i, address, fd_, options_.answer_bytes, self);
+      if (pid == 0) agent_main(i, address, fd_, options_.answer_bytes, self, options_.batch_agents);
       pids_.push_back(pid);
     }
     // Each agent's hello gives its address.

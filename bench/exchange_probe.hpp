@@ -30,6 +30,9 @@ struct ExchangeProbeOptions {
   double answer_timeout_s = 0.5;
   /// Simulated time per tick, for the real-time factor [s].
   double control_period_s = 0.001;
+  /// The agents under SCHED_BATCH (as `omniteam match --agent-scheduling batch` runs
+  /// its agents), else SCHED_OTHER.
+  bool batch_agents = false;
 };
 
 struct ExchangeProbeResult {

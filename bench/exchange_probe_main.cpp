@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   app.add_option("--control-period-ms", period_ms, "Simulated time per tick [ms]")->check(CLI::Range(1, 100));
   app.add_option("--request-bytes", options.request_bytes, "Bytes per tick datagram")->check(CLI::Range(8, 65507));
   app.add_option("--answer-bytes", options.answer_bytes, "Bytes per answer datagram")->check(CLI::Range(8, 65507));
+  app.add_flag("--batch-agents", options.batch_agents, "The agents under SCHED_BATCH (else SCHED_OTHER)");
   CLI11_PARSE(app, argc, argv);
   options.control_period_s = 1e-3 * period_ms;
   options.ticks = static_cast<std::uint64_t>(duration_s / options.control_period_s + 0.5);

@@ -37,7 +37,12 @@ int main(int argc, char** argv) {
   app.add_option("--duration-s", duration_s);
   int spin_us = 0;
   app.add_option("--spin-us", spin_us, "passed to the server");
+  std::string scheduling = "batch";
+  app.add_option("--agent-scheduling", scheduling,
+                 "normal or batch (SCHED_BATCH), for the agent processes and the probe's (as omniteam match's default)")
+      ->check(CLI::IsMember({"normal", "batch"}));
   CLI11_PARSE(app, argc, argv);
+  const bool batch = scheduling == "batch";
 
   const std::string token = "bench";
   const std::vector<std::string> secret = {"OMNITEAM_TOKEN=" + token};
@@ -59,7 +64,8 @@ int main(int argc, char** argv) {
     agents.push_back(std::make_unique<omni::tools::ChildProcess>(
         std::vector<std::string>{agent_binary, "--server", endpoint, "--team", i < blue ? "blue" : "yellow", "--robot",
                                  std::to_string(i < blue ? i : i - blue)},
-        "bench_agent_" + std::to_string(i), secret));
+        "bench_agent_" + std::to_string(i), secret,
+        batch ? omni::tools::Scheduling::batch : omni::tools::Scheduling::normal));
   }
   if (server.wait(duration_s * 3 + 60) != 0) {
     std::fprintf(stderr, "server failed: %s\n", server.errors().c_str());
@@ -89,6 +95,7 @@ int main(int argc, char** argv) {
     omni::bench::ExchangeProbeOptions probe;
     probe.agents = robots;
     probe.ticks = static_cast<std::uint64_t>(sim_s / probe.control_period_s + 0.5);
+    probe.batch_agents = batch;
     const auto limit = omni::bench::run_exchange_probe(probe);
     if (!limit) {
       std::fprintf(stderr, "%s\n", limit.error().message.c_str());

@@ -15,6 +15,11 @@
 // and K probes and reports the medians; --control-period-ms 2 runs both at 2 ms:
 //   build/release/bin/match_bench --robots-per-team 11 --duration-s 60 --agents process --repeat 3
 //
+// Agent scheduling (issue #16): --scheduling-compare K alternates K rounds of a match with
+// SCHED_OTHER agents, one with SCHED_BATCH agents (omniteam match's default) and the bare
+// probe both ways, and reports the medians:
+//   build/release/bin/match_bench --robots-per-team 11 --duration-s 30 --agents process --scheduling-compare 3
+//
 // Logging overhead (goal < 5 % of wall time on lockstep 11 v 11) and log size:
 //   build/release/bin/match_bench --robots-per-team 11 --duration-s 120 --agents process --log-compare 3
 // runs the match 3 times without and 3 times with a match log, alternating, and reports
@@ -92,6 +97,9 @@ struct StreamReader {
   }
 };
 
+// --agent-scheduling: how `omniteam match` has the kernel schedule its agent processes.
+std::string g_agent_scheduling = "batch";
+
 bool run_once(int per_team, double duration_s, const std::string& agents, const std::string& log, Run* run,
               int period_ms = 1, const std::string& clock = "lockstep", StreamReader* viewer = nullptr) {
   const std::string summary_path = "/tmp/omniteam_match_bench_" + std::to_string(::getpid()) + ".json";
@@ -99,6 +107,10 @@ bool run_once(int per_team, double duration_s, const std::string& agents, const 
                                    std::to_string(duration_s), "--agents", agents, "--blue", "basic", "--yellow",
                                    "formation", "--summary-json", summary_path, "--quiet", "--control-period-ms",
                                    std::to_string(period_ms), "--clock", clock};
+  if (agents == "process") {
+    args.push_back("--agent-scheduling");
+    args.push_back(g_agent_scheduling);
+  }
   if (!log.empty()) {
     args.push_back("--log");
     args.push_back(log);
@@ -184,7 +196,56 @@ int main(int argc, char** argv) {
   int view_compare = 0;
   app.add_option("--view-compare", view_compare,
                  "Pairs of runs without the live view and with it and one viewer reading its stream (0: none)");
+  app.add_option("--agent-scheduling", g_agent_scheduling,
+                 "normal or batch (SCHED_BATCH, omniteam match's default) for the agent processes and the probe's")
+      ->check(CLI::IsMember({"normal", "batch"}));
+  int scheduling_compare = 0;
+  app.add_option("--scheduling-compare", scheduling_compare,
+                 "Rounds of a match with normal agents, one with SCHED_BATCH agents and the bare probe (0: none)")
+      ->check(CLI::Range(0, 50));
   CLI11_PARSE(app, argc, argv);
+  if (scheduling_compare > 0) {
+    if (agents != "process" || clock != "lockstep") {
+      std::fprintf(stderr, "match_bench: --scheduling-compare needs --agents process and --clock lockstep\n");
+      return 1;
+    }
+    std::vector<double> normal, batch, cpu_normal, cpu_batch, limit_normal, limit_batch;
+    for (int k = 0; k < scheduling_compare; ++k) {
+      Run a, b;
+      g_agent_scheduling = "normal";
+      if (!run_once(per_team, duration_s, agents, "", &a, period_ms, clock)) return 1;
+      g_agent_scheduling = "batch";
+      if (!run_once(per_team, duration_s, agents, "", &b, period_ms, clock)) return 1;
+      double limits[2] = {0.0, 0.0};
+      for (int with_batch = 0; with_batch < 2; ++with_batch) {
+        omni::bench::ExchangeProbeOptions probe;
+        probe.agents = 2 * per_team;
+        probe.control_period_s = 1e-3 * period_ms;
+        probe.ticks = static_cast<std::uint64_t>(a.sim_s / probe.control_period_s + 0.5);
+        probe.batch_agents = with_batch == 1;
+        const auto limit = omni::bench::run_exchange_probe(probe);
+        if (!limit) {
+          std::fprintf(stderr, "%s\n", limit.error().message.c_str());
+          return 1;
+        }
+        limits[with_batch] = limit.value().real_time_factor();
+      }
+      normal.push_back(a.sim_s / a.wall_s);
+      batch.push_back(b.sim_s / b.wall_s);
+      cpu_normal.push_back(a.cpu_s / a.sim_s);
+      cpu_batch.push_back(b.cpu_s / b.sim_s);
+      limit_normal.push_back(limits[0]);
+      limit_batch.push_back(limits[1]);
+      std::printf("round %d: real-time factor %.2f normal, %.2f SCHED_BATCH; bare probe %.2f normal, %.2f SCHED_BATCH\n", k + 1,
+                  normal.back(), batch.back(), limits[0], limits[1]);
+    }
+    const double n = median(normal), b = median(batch), ln = median(limit_normal), lb = median(limit_batch);
+    std::printf("%d v %d, %d ms: median real-time factor %.2f with normal agents (%.0f %% of the probe's %.2f, %.3f CPU-s per sim-s), "
+                "%.2f with SCHED_BATCH agents (%.0f %% of the probe's %.2f, %.3f CPU-s per sim-s): %+.1f %%\n",
+                per_team, per_team, period_ms, n, 100.0 * n / ln, ln, median(cpu_normal), b, 100.0 * b / lb, lb,
+                median(cpu_batch), 100.0 * (b - n) / n);
+    return 0;
+  }
   if (view_compare > 0) {
     std::vector<double> plain, viewed, cpu_plain, cpu_viewed;
     for (int k = 0; k < view_compare; ++k) {
@@ -250,6 +311,7 @@ int main(int argc, char** argv) {
     probe.agents = 2 * per_team;
     probe.control_period_s = 1e-3 * period_ms;
     probe.ticks = static_cast<std::uint64_t>(run.sim_s / probe.control_period_s + 0.5);
+    probe.batch_agents = g_agent_scheduling == "batch";
     const auto limit = omni::bench::run_exchange_probe(probe);
     if (!limit) {
       std::fprintf(stderr, "%s\n", limit.error().message.c_str());

@@ -1,6 +1,7 @@
 #include "tools/child_process.hpp"
 
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
@@ -72,7 +73,8 @@ std::vector<std::string> merged_environment(const std::vector<std::string>& extr
 
 }  // namespace
 
-ChildProcess::ChildProcess(std::vector<std::string> argv, const std::string& name, std::vector<std::string> environment) {
+ChildProcess::ChildProcess(std::vector<std::string> argv, const std::string& name, std::vector<std::string> environment,
+                           Scheduling scheduling) {
   if (argv.empty()) {
     start_error_ = "no program to start";
     return;
@@ -130,6 +132,17 @@ ChildProcess::ChildProcess(std::vector<std::string> argv, const std::string& nam
     ::dup2(null_fd, 0);
     ::dup2(out_fd, 1);
     ::dup2(err_fd, 2);
+    if (scheduling != Scheduling::inherited) {
+      sched_param parameters{};
+      parameters.sched_priority = 0;
+      const int policy = scheduling == Scheduling::batch ? SCHED_BATCH : SCHED_OTHER;
+      if (::sched_setscheduler(0, policy, &parameters) != 0) {  // 0: this child itself
+        const int error = -errno;  // negative: the scheduling failed, not exec
+        ssize_t ignored = ::write(exec_pipe[1], &error, sizeof error);
+        (void)ignored;
+        ::_exit(127);
+      }
+    }
     ::execve(args[0], args.data(), env.data());
     const int error = errno;
     ssize_t ignored = ::write(exec_pipe[1], &error, sizeof error);
@@ -155,7 +168,8 @@ ChildProcess::ChildProcess(std::vector<std::string> argv, const std::string& nam
   if (got == static_cast<ssize_t>(sizeof exec_error)) {
     int status = 0;
     ::waitpid(pid, &status, 0);
-    start_error_ = "cannot run " + argv[0] + ": " + std::strerror(exec_error);
+    start_error_ = exec_error < 0 ? "cannot set the scheduling policy of " + argv[0] + ": " + std::strerror(-exec_error)
+                                  : "cannot run " + argv[0] + ": " + std::strerror(exec_error);
     return;
   }
   pid_ = pid;

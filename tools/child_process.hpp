@@ -22,13 +22,21 @@
 
 namespace omni::tools {
 
+/// How the kernel schedules a child: as the launcher is scheduled (`inherited`), SCHED_OTHER
+/// (`normal`), or SCHED_BATCH (`batch`; no privilege needed): a batch child counts as
+/// CPU-bound, and when it wakes it does not preempt the task running on its core — a
+/// server handing out a tick finishes its sends before the agents it woke run.
+enum class Scheduling { inherited, normal, batch };
+
 class ChildProcess {
  public:
   /// Starts argv[0] (a path; no PATH search) with stdin from /dev/null and stdout/stderr
   /// in files. `name` labels those files (letters, digits, '_' and '-' are kept).
   /// `environment` holds NAME=VALUE entries added to (or replacing) the inherited ones.
+  /// The child runs under `scheduling` from before its first instruction.
   /// If it cannot start, started() is false and start_error() says why.
-  ChildProcess(std::vector<std::string> argv, const std::string& name, std::vector<std::string> environment = {});
+  ChildProcess(std::vector<std::string> argv, const std::string& name, std::vector<std::string> environment = {},
+               Scheduling scheduling = Scheduling::inherited);
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;
   /// Kills (SIGKILL, the child's group) and reaps a child still running; closes the output.

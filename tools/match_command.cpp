@@ -36,6 +36,7 @@ struct MatchOptions {
   bool quiet = false;
   bool html = false;
   std::string agent_binary;  // empty: omniteam-agent next to omniteam
+  std::string agent_scheduling = "batch";  // measured faster in lockstep, the same in realtime (README)
 };
 
 // A private directory for the effective configuration handed to the server; removed
@@ -218,7 +219,8 @@ int run_match(const MatchOptions& o) {
       for (int n = 0; n < robots_per_team; ++n) {
         agents.push_back(std::make_unique<ChildProcess>(
             std::vector<std::string>{agent_binary, "--server", endpoint, "--team", team, "--robot", std::to_string(n)},
-            std::string("agent_") + team + std::to_string(n), secret_environment));
+            std::string("agent_") + team + std::to_string(n), secret_environment,
+            o.agent_scheduling == "batch" ? Scheduling::batch : Scheduling::normal));
         agent_names.push_back(std::string(team) + " " + std::to_string(n));
         if (!agents.back()->started()) {
           server.signal(SIGINT);
@@ -338,6 +340,10 @@ void add_match_command(CLI::App& app, int* exit_code) {
   command->add_flag("--quiet", o->quiet, "No progress line");
   command->add_option("--agent-binary", o->agent_binary,
                       "Run this firmware for every robot instead of the omniteam-agent next to omniteam");
+  command->add_option("--agent-scheduling", o->agent_scheduling,
+                      "How the kernel schedules the agent processes: batch (SCHED_BATCH, the default: a woken agent "
+                      "does not preempt the server mid-tick) or normal (SCHED_OTHER)")
+      ->check(CLI::IsMember({"normal", "batch"}));
   command->add_flag("--html", o->html, "Also write the match viewer next to the log (the log defaults to match.omlog)");
   command->callback([o, exit_code] { *exit_code = run_match(*o); });
 }

@@ -2,6 +2,7 @@
 // the match token is on no command line, the children die with the launcher whatever
 // ends it, and an agent the server refuses makes the match fail with the reason.
 
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/stat.h>
@@ -131,6 +132,38 @@ TEST(LauncherSafety, AnAgentRefusedAtRegistrationMakesTheMatchFailWithTheReason)
   EXPECT_EQ(match.wait(60.0), 1) << match.errors();
   EXPECT_THAT(match.errors(), HasSubstr("refused the agent of"));
   EXPECT_THAT(match.errors(), HasSubstr("wrong match token"));
+  std::filesystem::remove_all(directory);
+}
+
+// Issue #16: omniteam match runs its agents under SCHED_BATCH unless told otherwise (a woken
+// agent does not preempt the server mid-tick). Each agent here writes the policy the kernel
+// reports for it (the 41st field of /proc/PID/stat; 3 is SCHED_BATCH, 0 SCHED_OTHER), then
+// becomes omniteam-agent.
+TEST(LauncherSafety, AgentsRunUnderTheSchedulingPolicyTheMatchNames) {
+  const std::filesystem::path directory = std::filesystem::temp_directory_path() / ("omniteam_sched_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(directory);
+  for (const char* policy : {"", "normal", "batch"}) {
+    const std::filesystem::path record = directory / (std::string("policy_") + (*policy ? policy : "default"));
+    const std::filesystem::path wrapper = directory / (std::string("agent_") + (*policy ? policy : "default") + ".sh");
+    {
+      std::ofstream script(wrapper);
+      script << "#!/bin/sh\ncut -d' ' -f41 /proc/$$/stat >> " << record.string() << "\nexec " << OMNITEAM_AGENT << " \"$@\"\n";
+    }
+    std::filesystem::permissions(wrapper, std::filesystem::perms::owner_all);
+    std::vector<std::string> argv = {OMNITEAM, "match", "--robots-per-team", "1", "--duration-s", "1", "--quiet",
+                                     "--agent-binary", wrapper.string()};
+    if (*policy) {
+      argv.push_back("--agent-scheduling");
+      argv.push_back(policy);
+    }
+    ChildProcess match(argv, std::string("sched_match_") + (*policy ? policy : "default"));
+    ASSERT_EQ(match.wait(60.0), 0) << match.errors();
+    std::ifstream in(record);
+    std::vector<int> seen;
+    for (int value = 0; in >> value;) seen.push_back(value);
+    const int expected = std::string(policy) == "normal" ? SCHED_OTHER : SCHED_BATCH;
+    EXPECT_EQ(seen, (std::vector<int>{expected, expected})) << "--agent-scheduling " << (*policy ? policy : "(default)");
+  }
   std::filesystem::remove_all(directory);
 }
 

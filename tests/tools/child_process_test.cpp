@@ -5,6 +5,7 @@
 #include "tools/child_process.hpp"
 
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/stat.h>
@@ -112,6 +113,32 @@ TEST(ChildProcess, ReportsExitCodesAndSignals) {
   ChildProcess killed({"/bin/sleep", "30"}, "killed");
   killed.signal(SIGTERM);
   EXPECT_EQ(killed.wait(10.0), 128 + SIGTERM);
+}
+
+// The scheduling policy the kernel reports for a process: the 41st field of
+// /proc/PID/stat (after the command name, which is in parentheses and may hold spaces).
+int scheduling_policy(pid_t pid) {
+  const std::string stat = read_file("/proc/" + std::to_string(pid) + "/stat");
+  const auto name_end = stat.rfind(')');
+  if (name_end == std::string::npos) return -1;
+  std::istringstream fields(stat.substr(name_end + 1));
+  std::string field;
+  for (int k = 3; fields >> field; ++k) {
+    if (k == 41) return std::stoi(field);
+  }
+  return -1;
+}
+
+TEST(ChildProcess, AChildRunsUnderTheSchedulingPolicyItWasStartedWith) {
+  ChildProcess batch({"/bin/sleep", "30"}, "batch", {}, Scheduling::batch);
+  ChildProcess normal({"/bin/sleep", "30"}, "normal", {}, Scheduling::normal);
+  ChildProcess inherited({"/bin/sleep", "30"}, "inherited");
+  ASSERT_TRUE(batch.started()) << batch.start_error();
+  ASSERT_TRUE(normal.started()) << normal.start_error();
+  ASSERT_TRUE(inherited.started()) << inherited.start_error();
+  EXPECT_EQ(scheduling_policy(batch.pid()), SCHED_BATCH);
+  EXPECT_EQ(scheduling_policy(normal.pid()), SCHED_OTHER);
+  EXPECT_EQ(scheduling_policy(inherited.pid()), ::sched_getscheduler(0));
 }
 
 TEST(ChildProcess, SecretsTravelInTheEnvironmentNotOnTheCommandLine) {
