@@ -167,6 +167,16 @@ bool run_once(int per_team, double duration_s, const std::string& agents, const 
   return true;
 }
 
+// The bare exchange probe beside a match: as many agents, as many ticks of the same period.
+omni::bench::ExchangeProbeOptions probe_beside(int per_team, int period_ms, double sim_s, bool batch_agents) {
+  omni::bench::ExchangeProbeOptions probe;
+  probe.agents = 2 * per_team;
+  probe.control_period_s = 1e-3 * period_ms;
+  probe.ticks = static_cast<std::uint64_t>(sim_s / probe.control_period_s + 0.5);
+  probe.batch_agents = batch_agents;
+  return probe;
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0.0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
@@ -218,12 +228,7 @@ int main(int argc, char** argv) {
       if (!run_once(per_team, duration_s, agents, "", &b, period_ms, clock)) return 1;
       double limits[2] = {0.0, 0.0};
       for (int with_batch = 0; with_batch < 2; ++with_batch) {
-        omni::bench::ExchangeProbeOptions probe;
-        probe.agents = 2 * per_team;
-        probe.control_period_s = 1e-3 * period_ms;
-        probe.ticks = static_cast<std::uint64_t>(a.sim_s / probe.control_period_s + 0.5);
-        probe.batch_agents = with_batch == 1;
-        const auto limit = omni::bench::run_exchange_probe(probe);
+        const auto limit = omni::bench::run_exchange_probe(probe_beside(per_team, period_ms, a.sim_s, with_batch == 1));
         if (!limit) {
           std::fprintf(stderr, "%s\n", limit.error().message.c_str());
           return 1;
@@ -307,11 +312,7 @@ int main(int argc, char** argv) {
                 per_team, per_team, agents.c_str(), clock.c_str(), period_ms, run.sim_s, run.wall_s, factors.back(),
                 cpus.back(), fresh, run.blue, run.yellow);
     if (agents != "process" || clock != "lockstep") continue;  // the probe is the lockstep limit
-    omni::bench::ExchangeProbeOptions probe;
-    probe.agents = 2 * per_team;
-    probe.control_period_s = 1e-3 * period_ms;
-    probe.ticks = static_cast<std::uint64_t>(run.sim_s / probe.control_period_s + 0.5);
-    probe.batch_agents = g_agent_scheduling == "batch";
+    const omni::bench::ExchangeProbeOptions probe = probe_beside(per_team, period_ms, run.sim_s, g_agent_scheduling == "batch");
     const auto limit = omni::bench::run_exchange_probe(probe);
     if (!limit) {
       std::fprintf(stderr, "%s\n", limit.error().message.c_str());
