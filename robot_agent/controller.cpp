@@ -441,10 +441,22 @@ void Controller::detect_failures(const ControllerInput& input) {
 
 kinematics::WheelVector Controller::loads_at(const Eigen::Vector2d& acceleration, int unloaded) const {
   const double mass = model_.layout.mass_kg;
-  const Eigen::Vector3d load(mass * 9.81, -mass * model_.centre_of_mass_height_m * acceleration.x(),
-                             -mass * model_.centre_of_mass_height_m * acceleration.y());
-  if (unloaded < 0) return load_distribution_ * load;
-  return (load_distribution_ * load).cwiseMin(load_distribution_without_[static_cast<std::size_t>(unloaded)] * load);
+  const double weight = mass * 9.81;
+  const double moment_x = -mass * model_.centre_of_mass_height_m * acceleration.x();
+  const double moment_y = -mass * model_.centre_of_mass_height_m * acceleration.y();
+  // L · (M g, moment_x, moment_y), row by row (the tick asks for it up to 18 times; the
+  // sums in the order a product takes them).
+  auto apply = [&](const kinematics::WheelFromBody& l, int i) {
+    return l(i, 0) * weight + l(i, 1) * moment_x + l(i, 2) * moment_y;
+  };
+  kinematics::WheelVector loads(n_);
+  if (unloaded < 0) {
+    for (int i = 0; i < n_; ++i) loads(i) = apply(load_distribution_, i);
+  } else {
+    const kinematics::WheelFromBody& without = load_distribution_without_[static_cast<std::size_t>(unloaded)];
+    for (int i = 0; i < n_; ++i) loads(i) = std::min(apply(load_distribution_, i), apply(without, i));
+  }
+  return loads;
 }
 
 double Controller::dragged_speed(int wheel) const {
@@ -459,13 +471,17 @@ void Controller::check_encoders(const ControllerInput& input) {
   (void)input;
   // An encoder is judged against the motor equation, and only while the motor's current
   // proves it drives (it followed the excitation within the last few ticks).
-  const double window_s = std::max(1, std::min(tuning_.speed_window_ticks, history_size_ - 1)) * period_s_;
-  const double encoder_sigma = std::sqrt(2.0 * (1.0 / 12.0 + model_.encoder_noise_counts * model_.encoder_noise_counts)) /
-                               counts_per_wheel_rad_ / window_s;
-  const double motor_sigma = model_.winding_resistance_ohm * model_.current_noise_a / wheel_back_emf_ /
-                             std::sqrt(static_cast<double>(std::max(1, tuning_.speed_window_ticks)));
-  const double threshold =
-      std::max(tuning_.encoder_disagreement_radps, 8.0 * std::hypot(encoder_sigma, motor_sigma));
+  const int window = std::max(1, std::min(tuning_.speed_window_ticks, history_size_ - 1));
+  if (window != encoder_threshold_window_) {
+    const double window_s = window * period_s_;
+    const double encoder_sigma = std::sqrt(2.0 * (1.0 / 12.0 + model_.encoder_noise_counts * model_.encoder_noise_counts)) /
+                                 counts_per_wheel_rad_ / window_s;
+    const double motor_sigma = model_.winding_resistance_ohm * model_.current_noise_a / wheel_back_emf_ /
+                               std::sqrt(static_cast<double>(std::max(1, tuning_.speed_window_ticks)));
+    encoder_threshold_radps_ = std::max(tuning_.encoder_disagreement_radps, 8.0 * std::hypot(encoder_sigma, motor_sigma));
+    encoder_threshold_window_ = window;
+  }
+  const double threshold = encoder_threshold_radps_;
   const kinematics::WheelVector consistent = kinematics_.wheel_speeds(velocity_estimate_) / model_.layout.wheel_radius_m;
   for (int i = 0; i < n_; ++i) {
     const auto w = static_cast<std::size_t>(i);

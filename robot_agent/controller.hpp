@@ -208,6 +208,10 @@ class Controller {
   double wheel_torque_constant_;   // k_t · gear [N·m/A at the wheel]
   double wheel_back_emf_;          // k_e · gear [V per wheel rad/s]
   double slip_threshold_mps_;
+  // The encoder check's disagreement threshold for the window it was worked out for (it
+  // changes only while the history fills).
+  int encoder_threshold_window_ = -1;
+  double encoder_threshold_radps_ = 0.0;
 
   // Indexed by failed-motor mask (2ⁿ entries): allocation and capability.
   std::vector<kinematics::DegradedAllocation> allocations_;
