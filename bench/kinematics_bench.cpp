@@ -10,6 +10,7 @@
 #include <benchmark/benchmark.h>
 
 #include "kinematics/kinematics.hpp"
+#include "kinematics/traction_shares.hpp"
 
 namespace {
 
@@ -84,6 +85,32 @@ void BM_SlipResidualNorm(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SlipResidualNorm);
+
+// §7 carried through: the evening-out of each wheel's share of its grip, as the firmware
+// runs it up to three times a tick — the minimum-norm forces of a varied acceleration,
+// against grip limits that lean the way the load does.
+void BM_EvenOutShares(benchmark::State& state) {
+  const Kinematics k = default_kinematics(static_cast<int>(state.range(0)));
+  std::mt19937_64 rng(2);
+  std::normal_distribution<double> accel(0.0, 3.0);
+  std::vector<WheelVector> forces;
+  std::vector<WheelVector> limits;
+  for (int i = 0; i < 256; ++i) {
+    const BodyVector a(accel(rng), accel(rng), accel(rng) * 0.1);
+    forces.push_back(k.forces(a));
+    WheelVector l(k.wheel_count());
+    for (int w = 0; w < k.wheel_count(); ++w) l(w) = 4.0 + 0.3 * accel(rng);
+    limits.push_back(l.cwiseMax(1.0));
+  }
+  std::size_t i = 0;
+  for (auto _ : state) {
+    WheelVector f = forces[i & 255];
+    omni::kinematics::even_out_shares(k.force_kernel(), limits[i & 255], f);
+    ++i;
+    benchmark::DoNotOptimize(f);
+  }
+}
+BENCHMARK(BM_EvenOutShares)->Arg(4)->Arg(5)->Arg(8);
 
 }  // namespace
 

@@ -117,17 +117,142 @@ bool descend(const WheelBasis& kernel, const WheelVector& limits, WheelVector& f
   return false;
 }
 
+// Two kernel dimensions or more (5 wheels and up): the minimum as a linear programme,
+//   min s  over (t, s)  with  σ (fᵢ + (K t)ᵢ) / Lᵢ ≤ s  for every wheel i and σ = ±1,
+// solved exactly by the simplex method on its dual: over the 2n signed rows j = (i, σ),
+// with gⱼ = σ Kᵢ / Lᵢ and cⱼ = σ fᵢ / Lᵢ,
+//   max Σ yⱼ cⱼ  with  Σ yⱼ gⱼ = 0,  Σ yⱼ = 1,  y ≥ 0
+// — the worst share is the largest mix of signed shares whose gradients cancel. Always
+// feasible (a wheel's two rows, half each) and bounded (by the largest share). The
+// optimal basis's multipliers (p, q) are the primal solution: t = −p, s = q. A handful of
+// pivots on a tableau of at most 8 rows and 32 columns, where the search one coordinate
+// at a time with descents took tens of microseconds on 8 wheels. False if it did not
+// finish (then the forces are left alone).
+class DualSimplex {
+ public:
+  static constexpr int kRows = kMaxWheels - 2;              // k + 1 ≤ n − 2
+  static constexpr int kColumns = 2 * kMaxWheels + kRows;   // signed rows, then artificials
+  static constexpr double kTolerance = 1e-12;
+
+  bool solve(const WheelBasis& kernel, const WheelVector& limits, WheelVector& forces) {
+    n_ = static_cast<int>(forces.size());
+    k_ = static_cast<int>(kernel.cols());
+    m_ = k_ + 1;
+    structural_ = 2 * n_;
+    columns_ = structural_ + m_;
+    if (m_ > kRows) return false;
+    // The rows: Σ yⱼ gⱼ = 0 (k of them), then Σ yⱼ = 1; an artificial per row.
+    for (int r = 0; r < m_; ++r) {
+      for (int c = 0; c < columns_; ++c) tableau_[r][c] = 0.0;
+      rhs_[r] = r == k_ ? 1.0 : 0.0;
+      tableau_[r][structural_ + r] = 1.0;
+      basis_[r] = structural_ + r;
+    }
+    for (int i = 0; i < n_; ++i) {
+      for (int sign = 0; sign < 2; ++sign) {
+        const int j = 2 * i + sign;
+        const double sigma = sign == 0 ? 1.0 : -1.0;
+        for (int r = 0; r < k_; ++r) tableau_[r][j] = sigma * kernel(i, r) / limits(i);
+        tableau_[k_][j] = 1.0;
+        cost_[j] = sigma * forces(i) / limits(i);
+      }
+    }
+    // Phase 1: no artificial left (max −Σ artificials); phase 2: the worst share.
+    for (int j = 0; j < columns_; ++j) phase_cost_[j] = j >= structural_ ? -1.0 : 0.0;
+    if (!pivot_to_optimum(columns_)) return false;
+    for (int r = 0; r < m_; ++r) {
+      if (basis_[r] >= structural_ && rhs_[r] > 1e-9) return false;  // cannot happen: feasible
+    }
+    for (int j = 0; j < columns_; ++j) phase_cost_[j] = j < structural_ ? cost_[j] : 0.0;
+    if (!pivot_to_optimum(structural_)) return false;
+    // Multipliers π = c_Bᵀ B⁻¹, B⁻¹ being the artificial columns of the tableau.
+    SmallVector t(k_);
+    for (int r = 0; r < k_; ++r) {
+      double pi = 0.0;
+      for (int row = 0; row < m_; ++row) pi += phase_cost_[basis_[row]] * tableau_[row][structural_ + r];
+      t(r) = -pi;
+    }
+    if (!t.allFinite()) return false;
+    forces += kernel * t;
+    return true;
+  }
+
+ private:
+  // Bland's rule (the lowest index enters, ties leave by the lowest basic index): no
+  // cycling, whatever the degeneracy (the right-hand side is mostly 0). Columns from
+  // `entering_below` on never enter.
+  bool pivot_to_optimum(int entering_below) {
+    for (int iteration = 0; iteration < 16 * kColumns; ++iteration) {
+      int entering = -1;
+      for (int j = 0; j < entering_below && entering < 0; ++j) {
+        if (in_basis(j)) continue;
+        double reduced = phase_cost_[j];
+        for (int r = 0; r < m_; ++r) reduced -= phase_cost_[basis_[r]] * tableau_[r][j];
+        if (reduced > kTolerance) entering = j;
+      }
+      if (entering < 0) return true;
+      int leaving = -1;
+      double best_ratio = 0.0;
+      for (int r = 0; r < m_; ++r) {
+        if (tableau_[r][entering] <= kTolerance) continue;
+        const double ratio = rhs_[r] / tableau_[r][entering];
+        if (leaving < 0 || ratio < best_ratio - kTolerance ||
+            (ratio <= best_ratio + kTolerance && basis_[r] < basis_[leaving])) {
+          leaving = r;
+          best_ratio = ratio;
+        }
+      }
+      if (leaving < 0) return false;  // unbounded: cannot happen (Σ y = 1, y ≥ 0)
+      pivot(leaving, entering);
+    }
+    return false;
+  }
+
+  bool in_basis(int column) const {
+    for (int r = 0; r < m_; ++r) {
+      if (basis_[r] == column) return true;
+    }
+    return false;
+  }
+
+  void pivot(int row, int column) {
+    const double p = tableau_[row][column];
+    for (int c = 0; c < columns_; ++c) tableau_[row][c] /= p;
+    rhs_[row] /= p;
+    for (int r = 0; r < m_; ++r) {
+      if (r == row) continue;
+      const double factor = tableau_[r][column];
+      if (factor == 0.0) continue;
+      for (int c = 0; c < columns_; ++c) tableau_[r][c] -= factor * tableau_[row][c];
+      rhs_[r] -= factor * rhs_[row];
+    }
+    basis_[row] = column;
+  }
+
+  int n_ = 0, k_ = 0, m_ = 0, structural_ = 0, columns_ = 0;
+  double tableau_[kRows][kColumns];
+  double rhs_[kRows];
+  int basis_[kRows];
+  double cost_[kColumns];
+  double phase_cost_[kColumns];
+};
+
 }  // namespace
 
 void even_out_shares(const WheelBasis& kernel, const WheelVector& limits, WheelVector& forces) {
-  // Minimises max |fᵢ + (K t)ᵢ| / Lᵢ over t: one kernel coordinate at a time (two rounds;
-  // exact with one kernel dimension), then, with more, down the directions that lower
-  // every largest share at once until none does.
-  const int rounds = kernel.cols() < 2 ? 1 : 2;  // one kernel dimension: the first search is exact
-  for (int round = 0; round < rounds; ++round) {
+  // Minimises max |fᵢ + (K t)ᵢ| / Lᵢ over t: with one kernel dimension (every 4-wheel
+  // robot) by the exact line search, with more by the linear programme.
+  if (kernel.cols() == 1) {
+    search_along(kernel.col(0), limits, forces);  // one kernel dimension: exact
+    return;
+  }
+  if (kernel.cols() == 0) return;
+  DualSimplex simplex;
+  if (simplex.solve(kernel, limits, forces)) return;
+  // Not expected: the search one coordinate at a time, then the descents.
+  for (int round = 0; round < 2; ++round) {
     for (int c = 0; c < kernel.cols(); ++c) search_along(kernel.col(c), limits, forces);
   }
-  if (kernel.cols() < 2) return;
   constexpr int kMaxDescents = 3 * kMaxWheels;
   for (int step = 0; step < kMaxDescents && descend(kernel, limits, forces); ++step) {
   }

@@ -50,6 +50,8 @@ double oracle(const WheelBasis& kernel, const WheelVector& forces, const WheelVe
       span);
 }
 
+using SmallDirection = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWheels, 1>;
+
 struct Case {
   WheelVector forces;
   WheelVector limits;
@@ -101,6 +103,52 @@ TEST(TractionShares, WithTwoKernelDimensionsTheLargestShareIsTheSmallestPossible
     EXPECT_LE(worst_share(evened, c.limits), best * (1.0 + 1e-6) + 1e-9)
         << "forces " << c.forces.transpose() << " limits " << c.limits.transpose();
     EXPECT_LT((k.acceleration(evened) - k.acceleration(c.forces)).norm(), 1e-9) << "kernel forces move nothing";
+  }
+}
+
+// Three to five kernel dimensions (6 to 8 wheels), beyond the nested search: the worst
+// share is convex in the kernel coordinates, so it is the minimum if no kernel direction
+// lowers it — checked along 2000 random directions, a small step each way — and no
+// higher than what the search one coordinate at a time reaches.
+TEST(TractionShares, WithUpToFiveKernelDimensionsNoKernelDirectionLowersTheLargestShare) {
+  std::mt19937_64 random(5);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int n : {6, 7, 8}) {
+    const Kinematics k = testing::make(regular_layout(n, 0.2));
+    const WheelBasis& kernel = k.force_kernel();
+    ASSERT_EQ(kernel.cols(), n - 3);
+    for (const Case& c : random_cases(n, 20, 17 + static_cast<std::uint64_t>(n))) {
+      WheelVector evened = c.forces;
+      even_out_shares(kernel, c.limits, evened);
+      const double worst = worst_share(evened, c.limits);
+      EXPECT_LT((k.acceleration(evened) - k.acceleration(c.forces)).norm(), 1e-9) << "kernel forces move nothing";
+      for (int d = 0; d < 2000; ++d) {
+        SmallDirection direction(kernel.cols());
+        for (int r = 0; r < kernel.cols(); ++r) direction(r) = normal(random);
+        const WheelVector step = kernel * direction.normalized() * 1e-4;
+        ASSERT_GE(worst_share(evened + step, c.limits), worst - 1e-12) << n << " wheels, direction " << d;
+      }
+      // Coordinate by coordinate, many rounds: an upper bound on the minimum.
+      WheelVector coordinate = c.forces;
+      for (int round = 0; round < 50; ++round) {
+        for (int col = 0; col < kernel.cols(); ++col) {
+          const auto along = [&](double t) { return worst_share(coordinate + t * kernel.col(col), c.limits); };
+          double lo = -50.0;
+          double hi = 50.0;
+          for (int it = 0; it < 200; ++it) {
+            const double m1 = lo + (hi - lo) / 3.0;
+            const double m2 = hi - (hi - lo) / 3.0;
+            if (along(m1) < along(m2)) {
+              hi = m2;
+            } else {
+              lo = m1;
+            }
+          }
+          coordinate += 0.5 * (lo + hi) * kernel.col(col);
+        }
+      }
+      EXPECT_LE(worst, worst_share(coordinate, c.limits) + 1e-9) << n << " wheels";
+    }
   }
 }
 
