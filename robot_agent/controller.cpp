@@ -51,6 +51,12 @@ constexpr double kInertialGainWhileSlipping_per_s = 0.3;
 // slip [m/s] (what the wheels cannot see themselves: all of them slipping together, or a
 // wheel without load turned along with the rest).
 constexpr double kInertialSlipThreshold_mps = 0.05;
+// Naming a free-spinning wheel as the slipping one (4 wheels): a spin-up within the last
+// kFreeSpinNaming_s, of a wheel with at least kFreeSpinDominance of the spin-ups of the
+// last few seconds (each counts 1, forgotten over kFreeSpinMemory_s).
+constexpr double kFreeSpinNaming_s = 0.3;
+constexpr double kFreeSpinMemory_s = 2.0;
+constexpr double kFreeSpinDominance = 0.8;
 
 Status positive(const char* name, double value) { return require_positive("robot model", name, value); }
 
@@ -575,6 +581,7 @@ void Controller::watch_free_spin(const ControllerInput& input) {
   const auto middle = static_cast<std::size_t>((history_head_ - window + capacity) % capacity);
   const auto before = static_cast<std::size_t>((history_head_ - 2 * window + capacity) % capacity);
   if (tick_history_[now] <= tick_history_[middle] || tick_history_[middle] <= tick_history_[before]) return;
+  for (double& weight : free_spin_weight_) weight *= std::max(0.0, 1.0 - dt_s_ / kFreeSpinMemory_s);
   const double late_s = static_cast<double>(tick_history_[now] - tick_history_[middle]) * period_s_;
   const double early_s = static_cast<double>(tick_history_[middle] - tick_history_[before]) * period_s_;
   for (int i = 0; i < n_; ++i) {
@@ -586,7 +593,11 @@ void Controller::watch_free_spin(const ControllerInput& input) {
     const double early = static_cast<double>(count_history_[middle][w] - count_history_[before][w]) / counts_per_wheel_rad_ / early_s;
     const double acceleration = (late - early) / (0.5 * (late_s + early_s));
     const double free = wheel_torque_constant_ * current / model_.wheel_inertia_kg_m2;
-    if (acceleration * free > 0.0 && std::abs(acceleration) > kFreeSpinShare * std::abs(free)) free_spin_tick_ = input.tick;
+    if (acceleration * free > 0.0 && std::abs(acceleration) > kFreeSpinShare * std::abs(free)) {
+      free_spin_tick_ = input.tick;
+      free_spin_wheel_ = i;
+      free_spin_weight_[w] += 1.0;  // for naming it (detect_slip)
+    }
   }
 }
 
@@ -661,6 +672,20 @@ void Controller::detect_slip(const ControllerInput& input) {
       if (best_wheel < 0 || smoothed < best) {
         best = smoothed;
         best_wheel = i;
+      }
+    }
+    // Four wheels: the residual has one direction and the gyro alone scores the wheels, so
+    // it often blames the neighbour that takes up a lifted wheel's load. A wheel that has
+    // just spun up as if it carried nothing — and nearly all such spin-ups of late were
+    // its own — is the one (a robot that tips onto two wheels spins two of them up: then
+    // the scores decide). Not with a motor or encoder failed: those are its reason.
+    if (n_ == 4 && failed_.none() && encoder_failed_.none() && free_spin_wheel_ >= 0 &&
+        stands_without_[static_cast<std::size_t>(free_spin_wheel_)] && free_spin_tick_ > 0 &&
+        static_cast<double>(input.tick - free_spin_tick_) * period_s_ <= kFreeSpinNaming_s + 0.5 * period_s_) {
+      double total = 0.0;
+      for (int i = 0; i < n_; ++i) total += free_spin_weight_[static_cast<std::size_t>(i)];
+      if (free_spin_weight_[static_cast<std::size_t>(free_spin_wheel_)] >= kFreeSpinDominance * total) {
+        best_wheel = free_spin_wheel_;
       }
     }
     slipping_wheel_ = best_wheel;

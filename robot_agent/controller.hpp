@@ -291,6 +291,8 @@ class Controller {
   double floor_grip_ = 1.0;
   double since_slip_s_ = 0.0;
   int last_slip_wheel_ = -1;
+  int free_spin_wheel_ = -1;                            // the wheel of free_spin_tick_
+  std::array<double, kMaxWheels> free_spin_weight_{};  // each wheel's recent spin-ups, fading
   std::uint64_t free_spin_tick_ = 0;  // the last tick a wheel spun up without load (0: never)  // the wheel blamed for the last slip declared (−1: none, or not known)
   std::array<double, kMaxWheels> isolation_score_{};  // smoothed, so one noisy tick cannot move the blame
   Eigen::Vector2d inertial_velocity_ = Eigen::Vector2d::Zero();  // (vx, vy) now, from the accelerometer

@@ -48,7 +48,10 @@ TEST(LiftedWheel, AFiveWheelRobotKeepsItsSquareWithinFiftyMillimetresWhicheverWh
 // a front one its centre of mass is outside the other contacts and it tips onto two).
 // With a rear wheel lifted the front wheel on that side carries less than half the load
 // the firmware believes; held to the lesser load while the lifted wheel is isolated, it
-// does not slip in its place, and the square keeps within the 50 mm.
+// does not slip in its place, and the square keeps within the 50 mm. The gyro alone
+// cannot say which wheel slips (one residual direction), but a wheel that spins up as if
+// it carried nothing, and no other wheel does, is the one: the 95 % of the slip
+// reports name it.
 TEST(LiftedWheel, TheDefaultRobotKeepsItsSquareWithinFiftyMillimetresWithAWheelItStandsWithout) {
   const field::RobotSpec spec;
   int standing = 0;
@@ -60,7 +63,7 @@ TEST(LiftedWheel, TheDefaultRobotKeepsItsSquareWithinFiftyMillimetresWithAWheelI
     ASSERT_TRUE(outcome.finished);
     EXPECT_LE(outcome.worst_corner_m, 0.050);
     ASSERT_GT(outcome.report_ticks, 0);
-    EXPECT_GE(outcome.right_ticks, 0.9 * outcome.report_ticks);
+    EXPECT_GE(outcome.right_ticks, 0.95 * outcome.report_ticks);
   }
   EXPECT_GT(standing, 0) << "the default robot stands without some wheel";
 }

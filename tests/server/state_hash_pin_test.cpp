@@ -42,8 +42,8 @@ TEST(StateHashPin, SixAgainstSixWithAnOpenMotorAndNoisyLateVision) {
   options.match.vision_latency_frames = 2;
   options.faults = {"blue:2:motor1:open@3s", "yellow:1:motor3:weak=0.4@5s"};
   const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "3963b0f7f0cf188c");
-  EXPECT_EQ(summary["score"].dump(), R"({"blue":0,"yellow":0})");
+  EXPECT_EQ(summary.value("state_hash", ""), "832a6352edf03c1e");
+  EXPECT_EQ(summary["score"].dump(), R"({"blue":2,"yellow":0})");
 }
 
 TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
