@@ -60,21 +60,35 @@ constexpr double kFreeSpinDominance = 0.8;
 
 Status positive(const char* name, double value) { return require_positive("robot model", name, value); }
 
-Capability capability_for(const kinematics::Kinematics& k, const kinematics::DegradedAllocation& allocation) {
+// The directions the speed scale is sampled in, and the healthy robot's effective motor
+// count in each (the same for every subset of failed motors: worked out once).
+constexpr int kScaleDirections = 72;  // every 5°
+double scale_direction(int index) { return index * 5 * kPi / 180.0; }
+
+std::array<double, kScaleDirections> healthy_counts(const kinematics::Kinematics& k) {
+  std::array<double, kScaleDirections> counts{};
+  for (int d = 0; d < kScaleDirections; ++d) {
+    counts[static_cast<std::size_t>(d)] = kinematics::effective_motor_count(k, scale_direction(d));
+  }
+  return counts;
+}
+
+Capability capability_for(const kinematics::Kinematics& k, const kinematics::DegradedAllocation& allocation,
+                          const std::array<double, kScaleDirections>& healthy) {
   Capability capability;
   capability.omnidirectional = allocation.omnidirectional();
   capability.achievable_motions = allocation.achievable_motions();
   // Speed scale: the degraded robot's force in a direction over the healthy robot's, in
   // the weakest direction (omnidirectional) or the best remaining one (not).
-  auto ratio = [&](double direction) {
-    const double full = kinematics::effective_motor_count(k, direction);
+  auto ratio_with = [&](double direction, double full) {
     const double left = kinematics::effective_motor_count(k, direction, allocation.failed());
     return full > 0.0 ? left / full : 0.0;
   };
+  auto ratio = [&](double direction) { return ratio_with(direction, kinematics::effective_motor_count(k, direction)); };
   double weakest = 1.0;
   double best = 0.0;
-  for (int degree = 0; degree < 360; degree += 5) {
-    const double r = ratio(degree * kPi / 180.0);
+  for (int d = 0; d < kScaleDirections; ++d) {
+    const double r = ratio_with(scale_direction(d), healthy[static_cast<std::size_t>(d)]);
     weakest = std::min(weakest, r);
     best = std::max(best, r);
   }
@@ -178,13 +192,14 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
   const int subsets = 1 << n_;
   allocations_.reserve(static_cast<std::size_t>(subsets));
   capabilities_.reserve(static_cast<std::size_t>(subsets));
+  const std::array<double, kScaleDirections> healthy = healthy_counts(kinematics_);
   for (int mask = 0; mask < subsets; ++mask) {
     std::vector<int> failed;
     for (int i = 0; i < n_; ++i) {
       if (mask & (1 << i)) failed.push_back(i);
     }
     allocations_.push_back(kinematics::DegradedAllocation::create(kinematics_, failed).value());
-    capabilities_.push_back(capability_for(kinematics_, allocations_.back()));
+    capabilities_.push_back(capability_for(kinematics_, allocations_.back(), healthy));
   }
 
   // Estimates without each wheel, for isolating a slipping one (n ≥ 4: the rest still
