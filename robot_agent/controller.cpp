@@ -176,6 +176,8 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
                        kinematics::Kinematics kinematics)
     : model_(model), period_s_(period_s), tuning_(tuning), kinematics_(std::move(kinematics)) {
   n_ = kinematics_.wheel_count();
+  for (Eigen::Vector2d& v : velocity_history_) v.setZero();  // (Eigen leaves its vectors uninitialised)
+  velocity_history_tick_.fill(~std::uint64_t{0});
   counts_per_wheel_rad_ = model_.encoder_counts_per_motor_rev * model_.gear_ratio / (2.0 * kPi);
   wheel_torque_constant_ = model_.torque_constant_nm_per_a * model_.gear_ratio;
   wheel_back_emf_ = model_.back_emf_constant_v_s_per_rad * model_.gear_ratio;
@@ -753,9 +755,13 @@ void Controller::learn_floor_grip(std::uint64_t tick) {
   if (free_spin_tick_ > 0 && tick - free_spin_tick_ <= static_cast<std::uint64_t>(look_back)) return;
   const auto b = static_cast<std::size_t>(blamed);
   const Eigen::Vector2d now = (estimate_without_[b] * rim_speed_mps_).head<2>();
-  const Eigen::Vector2d then =
-      velocity_history_[(tick + velocity_history_.size() - 1 - static_cast<std::size_t>(look_back)) %
-                        velocity_history_.size()];
+  // The estimate of look_back + 1 ticks ago; before the firmware's first tick the robot is
+  // taken to stand (the slot is still 0). A lost tick leaves nothing to compare with.
+  const std::uint64_t then_tick = tick - 1 - static_cast<std::uint64_t>(look_back);
+  const std::size_t then_slot = static_cast<std::size_t>(then_tick % velocity_history_.size());
+  const bool never_written = velocity_history_tick_[then_slot] == ~std::uint64_t{0};
+  if (!never_written && velocity_history_tick_[then_slot] != then_tick) return;
+  const Eigen::Vector2d then = velocity_history_[then_slot];
   const Eigen::Vector2d moved = now - then;
   const Eigen::Vector2d asked = reference_.head<2>() - then;
   if (asked.norm() < 0.02 || moved.dot(asked) <= 0.5 * moved.norm() * asked.norm()) return;
@@ -800,6 +806,7 @@ void Controller::estimate(const ControllerInput& input) {
   v.head<2>() = Eigen::Rotation2Dd(-input.gyro_radps * window_age_s()) * Eigen::Vector2d(v.head<2>());
   velocity_estimate_ = v;
   velocity_history_[input.tick % velocity_history_.size()] = v.head<2>();
+  velocity_history_tick_[input.tick % velocity_history_.size()] = input.tick;
   correct_inertial(input);
 }
 

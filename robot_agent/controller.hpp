@@ -288,6 +288,7 @@ class Controller {
   // was caused by.
   std::array<std::array<double, kMaxWheels>, 16> force_history_{};
   std::array<Eigen::Vector2d, 16> velocity_history_{};  // (vx, vy) estimated, by tick % 16
+  std::array<std::uint64_t, 16> velocity_history_tick_{};  // each slot's tick (all ones: none yet)
   double floor_grip_ = 1.0;
   double since_slip_s_ = 0.0;
   int last_slip_wheel_ = -1;
