@@ -7,7 +7,10 @@
 // (hard accelerations, collisions, pushes, a lifted wheel, a slippery floor).
 //
 //   build/release/bin/fault_campaign [--fault-runs 360] [--healthy-runs 540] [--seed 1] [--json FILE]
-//                                    [--control-period-ms 1]
+//                                    [--control-period-ms 1] [--show-misses] [--only-run N]
+//
+// A locked motor or a failed encoder is timed from when it shows (its wheel would turn, or
+// turns, at kShowsAt_radps); one that never shows within kShowsWithinS is "unseen".
 //
 // What is expected of each kind: an open or locked motor is reported failed; a dead or
 // stuck encoder is reported as an encoder fault; a weak motor (40 % torque) and a lifted
@@ -39,6 +42,13 @@ namespace {
 using namespace omni;
 
 constexpr double kDetectionWindowS = 0.5;
+// A locked motor or a failed encoder is not wrong while its wheel would stand anyway (a
+// robot that stands, or moves along the wheel's axle, where the rollers take the motion):
+// no sensor can tell. Its clock starts when the wheel would turn at this speed (the
+// encoder disagreement the firmware needs is 1.5 rad/s); a run where that does not happen
+// within kShowsWithinS of the fault counts as "unseen", neither found nor missed.
+constexpr double kShowsAt_radps = 2.0;
+constexpr double kShowsWithinS = 2.0;
 
 using Layout = server::NamedRobot;
 std::vector<Layout> layouts() { return server::benchmark_robots(); }
@@ -113,6 +123,8 @@ struct RunResult {
   bool wrong_wheel = false;      ///< a wheel without a fault reported failed or encoder-failed
   bool wrong_part = false;       ///< the faulted wheel reported as the other part
   bool false_failure = false;    ///< (weak, lifted, healthy) some wheel reported failed
+  bool unseen = false;           ///< the fault never showed (kShowsAt_radps) within kShowsWithinS
+  double shown_s = -1;           ///< when the detection clock started
 };
 
 enum class Kind { open, locked, weak, encoder_dead, encoder_stuck, lifted, none };
@@ -196,8 +208,26 @@ RunResult run(RunSpec spec) {
   server::TickLoop& loop = created.value();
   const proto::WheelHealth wanted = expected_health(spec.kind);
   const bool faulted = spec.kind != Kind::none;
-  while (world.time_s() < spec.end_s) {
+  // The faulted wheel's geometry, for the speed it would turn at (locked) or turns at.
+  const kinematics::WheelLayout& layout = spec.robot.layout;
+  const double theta = faulted ? layout.axis_angles_rad[static_cast<std::size_t>(spec.wheel)] : 0.0;
+  const bool waits_to_show = shows_only_in_motion(spec.kind);
+  double shown_s = waits_to_show ? -1.0 : spec.observable_s;
+  double end_s = waits_to_show ? spec.observable_s + kShowsWithinS : spec.end_s;
+  while (world.time_s() < end_s) {
     loop.tick();
+    if (shown_s < 0 && world.time_s() >= spec.observable_s) {
+      const field::RobotState& truth = world.robot(0);
+      const double speed =
+          spec.kind == Kind::locked
+              ? (-std::sin(theta) * truth.velocity_robot.x + std::cos(theta) * truth.velocity_robot.y +
+                 truth.omega_radps * layout.contact_radius_m) / layout.wheel_radius_m
+              : truth.wheels[static_cast<std::size_t>(spec.wheel)].speed_radps;
+      if (std::abs(speed) >= kShowsAt_radps) {
+        shown_s = world.time_s();
+        end_s = shown_s + kDetectionWindowS;
+      }
+    }
     const proto::AgentStatus& status = loop.outputs()[0].status();
     const bool due = faulted && world.time_s() >= spec.fault_s;
     for (int w = 0; w < status.wheel_health_size(); ++w) {
@@ -219,10 +249,14 @@ RunResult run(RunSpec spec) {
       } else if (h != wanted) {
         result.wrong_part = true;
       } else if (result.detected_after_s < 0) {
-        result.detected_after_s = std::max(0.0, world.time_s() - spec.observable_s);
+        // Found before the clock started: at once.
+        result.detected_after_s = shown_s < 0 ? 0.0 : std::max(0.0, world.time_s() - shown_s);
+        if (shown_s < 0) shown_s = world.time_s();
       }
     }
   }
+  result.unseen = faulted && waits_to_show && shown_s < 0;
+  result.shown_s = shown_s;
   result.ok = true;
   return result;
 }
@@ -231,6 +265,7 @@ struct Cell {
   std::vector<double> detections;
   int runs = 0;
   int misses = 0;
+  int unseen = 0;
   int wrong_wheel = 0;
   int wrong_part = 0;
   int false_failures = 0;
@@ -258,6 +293,10 @@ int main(int argc, char** argv) {
   int period_ms = 1;
   app.add_option("--control-period-ms", period_ms, "the firmware's control period (its evidence counts are ticks)")
       ->check(CLI::Range(1, 20));
+  int only_run = -1;
+  app.add_option("--only-run", only_run, "run only this fault run (its number in --show-misses), skip the healthy runs");
+  bool show_misses = false;
+  app.add_flag("--show-misses", show_misses, "list each fault run that was missed or blamed the wrong wheel or part");
   CLI11_PARSE(app, argc, argv);
   g_control_period = ControlPeriod::from_seconds(1e-3 * period_ms).value();
 
@@ -306,7 +345,7 @@ int main(int argc, char** argv) {
       case Motion::square: spec.fault_s = 0.3 + 0.6 * unit(random); break;  // on the first leg
     }
     if (spec.observable_s < spec.fault_s) spec.observable_s = spec.fault_s;
-    spec.end_s = spec.observable_s + kDetectionWindowS;
+    spec.end_s = spec.observable_s + kDetectionWindowS;  // (when the clock starts at once)
     if (motion == Motion::square) {
       // The square needs the world for its start pose: a throwaway world of the same spec.
       field::WorldSpec world_spec;
@@ -314,13 +353,32 @@ int main(int argc, char** argv) {
       field::World probe = field::World::create(world_spec).value();
       spec.scenario = server::WaypointScenario::square(probe);
     }
+    if (only_run >= 0 && i != only_run) continue;
+    const double fault_s = spec.fault_s;
+    const double observable_s = spec.observable_s;
+    const int wheel = spec.wheel;
+    const std::uint64_t run_seed = spec.seed;
     const RunResult r = run(std::move(spec));
+    const bool missed = expected_health(kind) != proto::WHEEL_HEALTH_OK && r.ok && r.detected_after_s < 0 && !r.unseen;
+    if (show_misses && (missed || r.wrong_part || r.wrong_wheel || r.unseen)) {
+      std::printf("run %d: %s on wheel %d of the %s robot, %s, fault at %.3f s (the robot moves from %.3f s, the fault "
+                  "shows from %.3f s), seed %llu:%s%s%s%s\n",
+                  i, name(kind), wheel + 1, layout.name, name(motion), fault_s, observable_s, r.shown_s,
+                  static_cast<unsigned long long>(run_seed), missed ? " missed" : "", r.wrong_part ? " wrong part" : "",
+                  r.wrong_wheel ? " wrong wheel" : "", r.unseen ? " unseen" : "");
+    }
     for (Cell* cell : {&cells[{static_cast<int>(kind), layout_index}], &by_motion[{static_cast<int>(kind), static_cast<int>(motion)}]}) {
       ++cell->runs;
       if (!r.ok) { ++cell->misses; continue; }
       const bool must_detect = expected_health(kind) != proto::WHEEL_HEALTH_OK;
       if (must_detect) {
-        if (r.detected_after_s >= 0) cell->detections.push_back(r.detected_after_s); else ++cell->misses;
+        if (r.detected_after_s >= 0) {
+          cell->detections.push_back(r.detected_after_s);
+        } else if (r.unseen) {
+          ++cell->unseen;
+        } else {
+          ++cell->misses;
+        }
       }
       cell->wrong_wheel += r.wrong_wheel;
       cell->wrong_part += r.wrong_part;
@@ -328,6 +386,7 @@ int main(int argc, char** argv) {
     }
   }
 
+  if (only_run >= 0) healthy_runs = 0;
   // Healthy runs: nothing is wrong with any motor or encoder.
   enum class Healthy { hard_steps, wall_collision, pushed, lifted_wheel, slippery_floor };
   const char* healthy_names[] = {"hard accelerations", "wall collision", "pushed", "lifted wheel", "slippery floor"};
@@ -380,8 +439,8 @@ int main(int argc, char** argv) {
   nlohmann::json out;
   std::printf("fault campaign: %d fault runs, %d healthy runs, seed %llu; detection window %.1f s\n\n", fault_runs,
               healthy_runs, static_cast<unsigned long long>(seed), kDetectionWindowS);
-  std::printf("%-14s %-9s %5s %9s %9s %9s %7s %6s %6s %6s\n", "fault", "layout", "runs", "p50 ms", "p99 ms", "max ms",
-              "missed", "wheel", "part", "false");
+  std::printf("%-14s %-9s %5s %9s %9s %9s %7s %6s %6s %6s %6s\n", "fault", "layout", "runs", "p50 ms", "p99 ms", "max ms",
+              "missed", "unseen", "wheel", "part", "false");
   for (const auto& [key, cell] : cells) {
     const auto kind = static_cast<Kind>(key.first);
     const char* layout = all_layouts[static_cast<std::size_t>(key.second)].name;
@@ -389,13 +448,14 @@ int main(int argc, char** argv) {
     const double p50 = percentile(cell.detections, 0.50) * 1000, p99 = percentile(cell.detections, 0.99) * 1000,
                  mx = percentile(cell.detections, 1.0) * 1000;
     if (must_detect) {
-      std::printf("%-14s %-9s %5d %9.0f %9.0f %9.0f %7d %6d %6d %6s\n", name(kind), layout, cell.runs, p50, p99, mx,
-                  cell.misses, cell.wrong_wheel, cell.wrong_part, "-");
+      std::printf("%-14s %-9s %5d %9.0f %9.0f %9.0f %7d %6d %6d %6d %6s\n", name(kind), layout, cell.runs, p50, p99, mx,
+                  cell.misses, cell.unseen, cell.wrong_wheel, cell.wrong_part, "-");
     } else {
-      std::printf("%-14s %-9s %5d %9s %9s %9s %7s %6d %6s %6d\n", name(kind), layout, cell.runs, "-", "-", "-", "-",
+      std::printf("%-14s %-9s %5d %9s %9s %9s %7s %6s %6d %6s %6d\n", name(kind), layout, cell.runs, "-", "-", "-", "-", "-",
                   cell.wrong_wheel, "-", cell.false_failures);
     }
     nlohmann::json row{{"fault", name(kind)}, {"layout", layout}, {"runs", cell.runs}, {"missed", cell.misses},
+                       {"unseen", cell.unseen},
                        {"wrong_wheel", cell.wrong_wheel}, {"wrong_part", cell.wrong_part},
                        {"false_failures", cell.false_failures}};
     if (must_detect && !cell.detections.empty()) {
@@ -405,12 +465,12 @@ int main(int argc, char** argv) {
     }
     out["faults"].push_back(row);
   }
-  std::printf("\nby motion (all layouts)\n%-14s %-9s %5s %9s %7s %6s %6s %6s\n", "fault", "motion", "runs", "max ms",
-              "missed", "wheel", "part", "false");
+  std::printf("\nby motion (all layouts)\n%-14s %-9s %5s %9s %7s %6s %6s %6s %6s\n", "fault", "motion", "runs", "max ms",
+              "missed", "unseen", "wheel", "part", "false");
   for (const auto& [key, cell] : by_motion) {
     const auto kind = static_cast<Kind>(key.first);
-    std::printf("%-14s %-9s %5d %9.0f %7d %6d %6d %6d\n", name(kind), name(static_cast<Motion>(key.second)), cell.runs,
-                percentile(cell.detections, 1.0) * 1000, cell.misses, cell.wrong_wheel, cell.wrong_part,
+    std::printf("%-14s %-9s %5d %9.0f %7d %6d %6d %6d %6d\n", name(kind), name(static_cast<Motion>(key.second)), cell.runs,
+                percentile(cell.detections, 1.0) * 1000, cell.misses, cell.unseen, cell.wrong_wheel, cell.wrong_part,
                 cell.false_failures);
   }
   std::printf("\n%-20s %-9s %5s %13s\n", "healthy condition", "layout", "runs", "false alarms");

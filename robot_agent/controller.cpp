@@ -26,7 +26,9 @@ constexpr double kLockedCurrent_a = 0.15;
 constexpr double kLockedWheelSpeed_radps = 0.5;
 constexpr double kMovingSpeed_mps = 0.15;
 // A wheel the other wheels say should turn this fast while it does not is dragged.
-constexpr double kDraggedSpeed_radps = 4.0;
+constexpr double kDraggedSpeed_radps = 2.0;
+// … or the reference asks it to turn this fast.
+constexpr double kAskedSpeed_radps = 2.0;
 constexpr double kMovingYawRate_radps = 0.5;
 // A wheel driven with at least this share of its static grip's current, whose speed rises
 // at more than the second share of what that torque gives its own inertia, carries no load.
@@ -418,23 +420,41 @@ void Controller::detect_failures(const ControllerInput& input) {
     const bool still = std::abs(encoder_speed_radps_(i)) < kLockedWheelSpeed_radps &&
                        (std::isnan(motor_speed_radps_[w]) || std::abs(motor_speed_radps_[w]) < 2.0 * kLockedWheelSpeed_radps);
     bool locked = false;
+    // A wheel that spun up as if it carried nothing of late turns freely (lifted): its
+    // standing still is its torque cut, not a lock.
+    const bool spun_up_freely =
+        spun_up_tick_[w] > 0 && input.tick >= spun_up_tick_[w] && static_cast<double>(input.tick - spun_up_tick_[w]) * period_s_ <= kFreeSpinNaming_s;
     if (locked_retest_wait_[w] > 0) --locked_retest_wait_[w];
     if (locked_test_left_[w] > 0) {
+      // Turned, by its encoder or by the motor equation (its back-EMF): a wheel the motor
+      // turns while its encoder does not see it has a dead encoder, not a locked motor.
       locked_test_turned_[w] = locked_test_turned_[w] || std::abs(encoder_speed_radps_(i)) > 2.0 * kLockedWheelSpeed_radps;
+      locked_test_motor_turned_[w] = locked_test_motor_turned_[w] || std::abs(motor_speed_radps_[w]) > 2.0 * kLockedWheelSpeed_radps;
       if (--locked_test_left_[w] == 0) {
-        locked = !locked_test_turned_[w];
+        locked = !locked_test_turned_[w] && !locked_test_motor_turned_[w];
+        if (!locked_test_turned_[w] && locked_test_motor_turned_[w] && !encoder_failed_.test(w)) {
+          encoder_failed_.set(w);
+          encoder_evidence_[w] = tuning_.encoder_evidence_ticks;
+          encoder_recovery_[w] = 0;
+        }
         locked_retest_wait_[w] = tuning_.locked_retest_ticks;
         locked_evidence_[w] = 0;
       }
-    } else if (!failed_.test(w) && !encoder_failed_.test(w) && still && moving &&
-               (std::abs(last_commanded_current_a_[w]) > kLockedCurrent_a || std::abs(dragged_speed(i)) > kDraggedSpeed_radps)) {
-      // Driven and not turning, or (4 wheels or more) dragged over the floor by the others.
+    } else if (!failed_.test(w) && !encoder_failed_.test(w) && still && moving && !spun_up_freely &&
+               (std::abs(last_commanded_current_a_[w]) > kLockedCurrent_a ||
+                std::abs(dragged_speed(i, input.gyro_radps)) > kDraggedSpeed_radps ||
+                std::abs(kinematics_.velocity_coupling().row(i).dot(reference_)) > kAskedSpeed_radps * model_.layout.wheel_radius_m ||
+                (slip_detected_ && slipping_wheel_ == i))) {
+      // Not turning while it is driven, dragged over the floor by the others, asked to turn
+      // by the reference, or named as the slipping wheel — and it has not just spun up
+      // freely (a lifted wheel whose torque is cut stands too): the pulse test tells.
       if (++locked_evidence_[w] >= tuning_.locked_evidence_ticks && locked_retest_wait_[w] == 0) {
         locked_test_left_[w] = tuning_.locked_test_ticks;
         locked_test_turned_[w] = false;
+        locked_test_motor_turned_[w] = false;
         locked_test_sign_[w] = std::abs(last_commanded_current_a_[w]) > kLockedCurrent_a
                                    ? std::copysign(1.0, last_commanded_current_a_[w])
-                                   : std::copysign(1.0, dragged_speed(i));
+                                   : std::copysign(1.0, dragged_speed(i, input.gyro_radps));
       }
     } else {
       locked_evidence_[w] = std::max(locked_evidence_[w] - 2, 0);
@@ -482,11 +502,19 @@ kinematics::WheelVector Controller::loads_at(const Eigen::Vector2d& acceleration
   return loads;
 }
 
-double Controller::dragged_speed(int wheel) const {
-  // The wheel speed the other wheels' motion implies (4 wheels or more: they determine it).
-  if (n_ < 4) return 0.0;
+double Controller::dragged_speed(int wheel, double gyro_radps) const {
+  // The wheel speed the other wheels' motion implies: with 4 wheels or more they
+  // determine it; with 3, the other two and the gyro do.
   const auto w = static_cast<std::size_t>(wheel);
-  const kinematics::BodyVector others = estimate_without_[w] * rim_speed_mps_;
+  kinematics::BodyVector others;
+  if (n_ >= 4) {
+    others = estimate_without_[w] * rim_speed_mps_;
+  } else {
+    const double gyro_rim = model_.layout.contact_radius_m * gyro_radps;
+    Eigen::Vector2d xy;
+    if (!xy_without(wheel, gyro_rim, xy)) return 0.0;
+    others = kinematics::BodyVector(xy.x(), xy.y(), gyro_rim);
+  }
   return kinematics_.velocity_coupling().row(wheel).dot(others) / model_.layout.wheel_radius_m;
 }
 
@@ -614,6 +642,9 @@ void Controller::watch_free_spin(const ControllerInput& input) {
       free_spin_tick_ = input.tick;
       free_spin_wheel_ = i;
       free_spin_weight_[w] += 1.0;  // for naming it (detect_slip)
+      // Faster than before: it turns freely, so it is not locked (detect_failures). (A
+      // wheel that locks while it brakes stops as fast as a free one would.)
+      if (std::abs(late) > std::abs(early)) spun_up_tick_[w] = input.tick;
     }
   }
 }

@@ -172,7 +172,7 @@ class Controller {
 
   void measure(const ControllerInput& input);
   void check_encoders(const ControllerInput& input);
-  double dragged_speed(int wheel) const;
+  double dragged_speed(int wheel, double gyro_radps) const;
   /// Each wheel's normal load [N] while the chassis accelerates at `acceleration` (R):
   /// the static loads shifted onto the wheels behind the acceleration.
   /// With `unloaded` ≥ 0: the loads if that wheel carried nothing, where they are less.
@@ -277,7 +277,8 @@ class Controller {
   std::array<int, kMaxWheels> alive_ticks_{};           // ticks since the current last followed (0: this one)
   std::array<int, kMaxWheels> locked_evidence_{};
   std::array<int, kMaxWheels> locked_test_left_{};   // ticks of pulse still to give
-  std::array<bool, kMaxWheels> locked_test_turned_{};
+  std::array<bool, kMaxWheels> locked_test_turned_{};        // by its encoder
+  std::array<bool, kMaxWheels> locked_test_motor_turned_{};  // by the motor equation
   std::array<double, kMaxWheels> locked_test_sign_{};
   std::array<int, kMaxWheels> locked_retest_wait_{};
   kinematics::WheelVector static_grip_current_a_;     // current for μ·Nᵢ (static loads)
@@ -294,6 +295,7 @@ class Controller {
   int last_slip_wheel_ = -1;
   int free_spin_wheel_ = -1;                            // the wheel of free_spin_tick_
   std::array<double, kMaxWheels> free_spin_weight_{};  // each wheel's recent spin-ups, fading
+  std::array<std::uint64_t, kMaxWheels> spun_up_tick_{};  // its last free spin-up to a higher speed (0: none)
   std::uint64_t free_spin_tick_ = 0;  // the last tick a wheel spun up without load (0: never)  // the wheel blamed for the last slip declared (−1: none, or not known)
   std::array<double, kMaxWheels> isolation_score_{};  // smoothed, so one noisy tick cannot move the blame
   Eigen::Vector2d inertial_velocity_ = Eigen::Vector2d::Zero();  // (vx, vy) now, from the accelerometer

@@ -83,6 +83,22 @@ const Motion kMotions[] = {
     {"curving", {0.8, 0.0, -2.0, 0.0, false}},
 };
 
+// (vx, vy) in R from `from_s` until `until_s`, standing before and after.
+class Between final : public server::Scenario {
+ public:
+  Between(double vx_mps, double vy_mps, double from_s, double until_s)
+      : vx_(vx_mps), vy_(vy_mps), from_s_(from_s), until_s_(until_s) {}
+  void command(const field::World& world, const server::ScenarioContext&, server::Requests&,
+               std::span<server::HighLevelCommand> commands) override {
+    const bool on = world.time_s() >= from_s_ && world.time_s() < until_s_;
+    for (server::HighLevelCommand& c : commands) c = {on ? vx_ : 0.0, on ? vy_ : 0.0, 0.0, 0.0, false};
+  }
+  bool finished() const override { return false; }
+
+ private:
+  double vx_, vy_, from_s_, until_s_;
+};
+
 class OpenMotor : public ::testing::TestWithParam<int> {};
 
 TEST_P(OpenMotor, EveryMotorOfTheLayoutIsFoundWithinFiftyMillisecondsInEveryMotion) {
@@ -240,6 +256,34 @@ TEST(LockedMotor, AMotorThatLocksMidDriveIsFoundAndTheOthersStayHealthy) {
   }
 }
 
+// Braking, a wheel whose drive direction is nearly across the motion carries little of
+// the slowing force, so a lock asks little current; on 3 wheels the robot then pivots
+// about it, and the other wheels do not say it should turn either. The reference does: it
+// still asks the wheel for its share of the slowing motion. Each wheel, on 3, 4 and 5
+// wheels, braking from 0.8 m/s along a direction 80° from its drive direction, locked
+// 40 ms into the braking (it turns at about 4 rad/s then).
+TEST(LockedMotor, AMotorThatLocksWhileTheRobotBrakesIsFoundBeforeTheRobotStands) {
+  const double speed_mps = 0.8;
+  const double stop_s = 0.7;
+  const double lock_s = 0.74;
+  for (int wheels : {3, 4, 5}) {
+    const field::RobotSpec robot = robot_with(wheels);
+    for (int wheel = 0; wheel < wheels; ++wheel) {
+      SCOPED_TRACE(std::to_string(wheels) + " wheels, motor " + std::to_string(wheel + 1));
+      const double theta = robot.layout.axis_angles_rad[static_cast<std::size_t>(wheel)];
+      const double drive = theta + std::numbers::pi / 2;  // (−sin θ, cos θ)
+      const double direction = drive + kinematics::deg_to_rad(80.0);
+      server::AgentRig rig = rig_for(robot, 20 + static_cast<std::uint64_t>(wheel));
+      ASSERT_TRUE(rig.world.schedule_fault(lock_s, {field::FaultKind::motor_locked, 0, wheel}).ok());
+      Between scenario(speed_mps * std::cos(direction), speed_mps * std::sin(direction), 0.0, stop_s);
+      server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+      const double found_s = run_until(loop, rig.world, wheel, proto::WHEEL_HEALTH_FAILED, lock_s + 0.5);
+      ASSERT_GE(found_s, lock_s) << "never found, or reported before it happened";
+      EXPECT_LE(found_s - lock_s, 0.1);
+    }
+  }
+}
+
 TEST(EncoderFault, ADeadEncoderIsAnEncoderFaultItsMotorKeepsDrivingAndTheSquareIsFinished) {
   server::AgentRig rig = rig_for(field::RobotSpec{});
   ASSERT_TRUE(rig.world.schedule_fault(2.0, {field::FaultKind::encoder_dead, 0, 2}).ok());
@@ -278,6 +322,38 @@ TEST(EncoderFault, AStuckEncoderOnAThreeWheelRobotIsAnEncoderFault) {
   const double found_s = run_until(loop, rig.world, 0, proto::WHEEL_HEALTH_ENCODER_FAILED, 1.2);
   ASSERT_GE(found_s, 0.6);
   EXPECT_LE(found_s - 0.6, 0.05);
+}
+
+// A dead encoder on a wheel that hardly turns (the robot moves nearly along its axle) looks
+// like a locked motor: the wheel stands while it is driven. The locked-motor test pulses
+// it; the motor's back-EMF shows that it turned, so it is the encoder that failed — the
+// motor stays in use (it was switched off as locked).
+TEST(EncoderFault, ADeadEncoderOnAWheelThatHardlyTurnsIsNotTakenForALockedMotor) {
+  const field::RobotSpec robot = robot_with(5);
+  const int wheel = 0;
+  const double theta = robot.layout.axis_angles_rad[static_cast<std::size_t>(wheel)];
+  int pulsed = 0;
+  for (const double off_deg : {4.0, 8.0, 12.0, -4.0, -8.0, -12.0}) {
+    SCOPED_TRACE(std::to_string(off_deg) + "° off the axle");
+    server::AgentRig rig = rig_for(robot);
+    // It dies while the robot stands (nothing to see), and the robot pulls away along the
+    // axle (cos θ, sin θ) in R, a few degrees off: the wheel turns at a fraction of a
+    // radian per second.
+    ASSERT_TRUE(rig.world.schedule_fault(0.3, {field::FaultKind::encoder_dead, 0, wheel}).ok());
+    const double direction = theta + kinematics::deg_to_rad(off_deg);
+    Between scenario(1.2 * std::cos(direction), 1.2 * std::sin(direction), 0.5, 10.0);
+    server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+    bool reported = false;
+    while (rig.world.time_s() < 2.0) {
+      loop.tick();
+      EXPECT_NE(health(loop, wheel), proto::WHEEL_HEALTH_FAILED) << "at " << rig.world.time_s() << " s";
+      if (health(loop, wheel) == proto::WHEEL_HEALTH_FAILED) break;
+      reported = reported || health(loop, wheel) == proto::WHEEL_HEALTH_ENCODER_FAILED;
+    }
+    pulsed += reported;
+  }
+  std::printf("dead encoder reported as such in %d of 6 directions near the axle\n", pulsed);
+  EXPECT_GE(pulsed, 1) << "the case this test is about never came up";
 }
 
 // Once failed, an encoder is trusted again only on its own word: the firmware's count for

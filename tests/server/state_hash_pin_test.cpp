@@ -42,8 +42,8 @@ TEST(StateHashPin, SixAgainstSixWithAnOpenMotorAndNoisyLateVision) {
   options.match.vision_latency_frames = 2;
   options.faults = {"blue:2:motor1:open@3s", "yellow:1:motor3:weak=0.4@5s"};
   const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "832a6352edf03c1e");
-  EXPECT_EQ(summary["score"].dump(), R"({"blue":2,"yellow":0})");
+  EXPECT_EQ(summary.value("state_hash", ""), "3d25e3a148f4b1c2");
+  EXPECT_EQ(summary["score"].dump(), R"({"blue":1,"yellow":0})");
 }
 
 TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
