@@ -59,6 +59,8 @@ constexpr double kInertialSlipThreshold_mps = 0.05;
 constexpr double kFreeSpinNaming_s = 0.3;
 constexpr double kFreeSpinMemory_s = 2.0;
 constexpr double kFreeSpinDominance = 0.8;
+// … and on 3 wheels, the wheel with at least this many times the spin-ups of any other.
+constexpr double kThreeWheelSpinUpLead = 2.0;
 
 Status positive(const char* name, double value) { return require_positive("robot model", name, value); }
 
@@ -726,15 +728,28 @@ void Controller::detect_slip(const ControllerInput& input) {
     // it often blames the neighbour that takes up a lifted wheel's load. A wheel that has
     // just spun up as if it carried nothing — and nearly all such spin-ups of late were
     // its own — is the one (a robot that tips onto two wheels spins two of them up: then
-    // the scores decide). Not with a motor or encoder failed: those are its reason.
-    if (n_ == 4 && failed_.none() && encoder_failed_.none() && free_spin_wheel_ >= 0 &&
-        stands_without_[static_cast<std::size_t>(free_spin_wheel_)] && free_spin_tick_ > 0 &&
-        static_cast<double>(input.tick - free_spin_tick_) * period_s_ <= kFreeSpinNaming_s + 0.5 * period_s_) {
-      double total = 0.0;
-      for (int i = 0; i < n_; ++i) total += free_spin_weight_[static_cast<std::size_t>(i)];
-      if (free_spin_weight_[static_cast<std::size_t>(free_spin_wheel_)] >= kFreeSpinDominance * total) {
-        best_wheel = free_spin_wheel_;
+    // the scores decide). Three wheels: a lifted wheel tips the robot onto the other two,
+    // which carry it all (one of them loses its load only for moments, rocking), so the
+    // wheel with at least twice the spin-ups of late of any other (fading over
+    // kFreeSpinMemory_s, at least one's worth) is the one, however long ago its last. Not
+    // with a motor or encoder failed: those are its reason.
+    const auto weight = [&](int wheel) { return free_spin_weight_[static_cast<std::size_t>(wheel)]; };
+    if (n_ == 3 && failed_.none() && encoder_failed_.none()) {
+      int most = 0;
+      for (int i = 1; i < n_; ++i) {
+        if (weight(i) > weight(most)) most = i;
       }
+      double second = 0.0;
+      for (int i = 0; i < n_; ++i) {
+        if (i != most) second = std::max(second, weight(i));
+      }
+      if (weight(most) >= std::max(1.0, kThreeWheelSpinUpLead * second)) best_wheel = most;
+    } else if (n_ == 4 && failed_.none() && encoder_failed_.none() && free_spin_wheel_ >= 0 &&
+               stands_without_[static_cast<std::size_t>(free_spin_wheel_)] && free_spin_tick_ > 0 &&
+               static_cast<double>(input.tick - free_spin_tick_) * period_s_ <= kFreeSpinNaming_s + 0.5 * period_s_) {
+      double total = 0.0;
+      for (int i = 0; i < n_; ++i) total += weight(i);
+      if (weight(free_spin_wheel_) >= kFreeSpinDominance * total) best_wheel = free_spin_wheel_;
     }
     slipping_wheel_ = best_wheel;
   }

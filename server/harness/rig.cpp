@@ -73,10 +73,11 @@ std::vector<NamedRobot> benchmark_robots() {
 }
 
 Result<LiftedWheelSquare> lifted_wheel_square(const field::RobotSpec& spec, int lifted, ControlPeriod control_period,
-                                              double time_limit_s) {
+                                              double time_limit_s, std::uint64_t seed) {
   const RigRobot robots[] = {{spec, {0.0, 0.0, 0.0}, {}}};
   RigOptions options;
   options.control_period = control_period;
+  options.seed = seed;
   Result<AgentRig> made = make_agent_rig(robots, options);
   if (!made) return made.error();
   AgentRig& rig = made.value();

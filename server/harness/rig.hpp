@@ -88,10 +88,10 @@ struct LiftedWheelSquare {
   double worst_other_slip_mps = 0.0;  ///< largest contact slip of a wheel on the floor
 };
 
-/// Errors: a spec the world refuses, no wheel `lifted`.
+/// `seed` seeds the sensors' noise. Errors: a spec the world refuses, no wheel `lifted`.
 Result<LiftedWheelSquare> lifted_wheel_square(const field::RobotSpec& spec, int lifted,
                                               ControlPeriod control_period = ControlPeriod::one_millisecond(),
-                                              double time_limit_s = 40.0);
+                                              double time_limit_s = 40.0, std::uint64_t seed = 1);
 
 /// Every robot gets the same command, in its frame R, for ever.
 class ConstantScenario final : public Scenario {

@@ -17,8 +17,9 @@
 namespace omni::agent {
 namespace {
 
-server::LiftedWheelSquare square_with_lifted(const field::RobotSpec& spec, int lifted) {
-  Result<server::LiftedWheelSquare> run = server::lifted_wheel_square(spec, lifted);
+server::LiftedWheelSquare square_with_lifted(const field::RobotSpec& spec, int lifted, std::uint64_t seed = 1) {
+  Result<server::LiftedWheelSquare> run =
+      server::lifted_wheel_square(spec, lifted, ControlPeriod::one_millisecond(), 40.0, seed);
   EXPECT_TRUE(run.ok());
   if (!run) return {};
   const server::LiftedWheelSquare& outcome = run.value();
@@ -66,6 +67,35 @@ TEST(LiftedWheel, TheDefaultRobotKeepsItsSquareWithinFiftyMillimetresWithAWheelI
     EXPECT_GE(outcome.right_ticks, 0.95 * outcome.report_ticks);
   }
   EXPECT_GT(standing, 0) << "the default robot stands without some wheel";
+}
+
+// Three wheels: a lifted wheel tips the robot onto the other two (its centre of mass is
+// outside their contact line), so it cannot drive every direction and its square is not
+// the 50 mm — but the lifted wheel is the only one without load for more than moments,
+// and the one that spins up as if it carried nothing: each wheel in turn, over three
+// sensor seeds, 95 % of all the slip reports name it, and at least 90 % of each run's
+// (92–100 % measured; 75–97 %, 88 % of all, while the accelerometer and gyro alone decided).
+TEST(LiftedWheel, AThreeWheelRobotNamesTheLiftedWheelOnNinetyFivePercentOfItsSlipReports) {
+  const std::vector<server::NamedRobot> robots = server::benchmark_robots();
+  const auto three = std::find_if(robots.begin(), robots.end(),
+                                  [](const server::NamedRobot& r) { return r.spec.layout.wheel_count() == 3; });
+  ASSERT_NE(three, robots.end());
+  long long right = 0;
+  long long reports = 0;
+  for (const std::uint64_t seed : {1u, 2u, 3u}) {  // the sensors' noise
+    for (int lifted = 0; lifted < 3; ++lifted) {
+      SCOPED_TRACE("seed " + std::to_string(seed) + ", wheel " + std::to_string(lifted + 1));
+      EXPECT_FALSE(kinematics::stands_without(three->spec.layout, lifted)) << "this test's premise: the robot tips";
+      const server::LiftedWheelSquare outcome = square_with_lifted(three->spec, lifted, seed);
+      ASSERT_TRUE(outcome.finished);
+      ASSERT_GT(outcome.report_ticks, 0) << "the lifted wheel spins free: it must be reported";
+      EXPECT_GE(outcome.right_ticks, 0.90 * outcome.report_ticks) << "and named";
+      right += outcome.right_ticks;
+      reports += outcome.report_ticks;
+    }
+  }
+  std::printf("3 wheels: %lld of %lld slip reports name the lifted wheel\n", right, reports);
+  EXPECT_GE(static_cast<double>(right), 0.95 * static_cast<double>(reports));
 }
 
 }  // namespace
