@@ -14,11 +14,10 @@ using Shares = std::array<double, kMaxWheels>;
 using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxWheels, kMaxWheels>;
 using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWheels, 1>;
 
-// The largest |aᵢ + t bᵢ| over the n wheels; once it reaches `enough` the rest is not
-// looked at (the value returned is then ≥ enough, not the largest).
-double worst_at(const Shares& a, const Shares& b, int n, double t, double enough = INFINITY) {
+// The largest |aᵢ + t bᵢ| over the n wheels.
+double worst_at(const Shares& a, const Shares& b, int n, double t) {
   double w = 0.0;
-  for (int i = 0; i < n && w < enough; ++i) {
+  for (int i = 0; i < n; ++i) {
     w = std::max(w, std::abs(a[static_cast<std::size_t>(i)] + t * b[static_cast<std::size_t>(i)]));
   }
   return w;
@@ -26,27 +25,38 @@ double worst_at(const Shares& a, const Shares& b, int n, double t, double enough
 
 // The exact minimiser of g(t) = maxᵢ |aᵢ + t bᵢ|: convex and piecewise linear, so its
 // minimum lies where two of the lines ±(aᵢ + t bᵢ) cross (or where one is 0) — a handful
-// of candidates, each checked exactly. 0 when nothing beats t = 0.
+// of candidates, each checked exactly. 0 when nothing beats t = 0; of equal candidates the
+// first in the order below (each wheel's zero, then its crossings with the later wheels).
+// All candidates are worked out first and each is checked in full, without a branch per
+// wheel: the tick asks for this up to three times per robot.
 double line_minimum(const Shares& a, const Shares& b, int n) {
-  double best_t = 0.0;
-  double best = worst_at(a, b, n, 0.0);
-  auto consider = [&](double t) {
-    if (!std::isfinite(t)) return;
-    const double w = worst_at(a, b, n, t, best);  // only a better one matters
-    if (w < best) {
-      best = w;
-      best_t = t;
-    }
-  };
+  constexpr int kCandidates = kMaxWheels * kMaxWheels;  // n + n (n − 1)
+  std::array<double, kCandidates> t{};
+  std::array<bool, kCandidates> usable{};
+  int count = 0;
   for (int i = 0; i < n; ++i) {
     const double ai = a[static_cast<std::size_t>(i)];
     const double bi = b[static_cast<std::size_t>(i)];
-    if (std::abs(bi) > 1e-12) consider(-ai / bi);
+    t[static_cast<std::size_t>(count)] = -ai / bi;
+    usable[static_cast<std::size_t>(count++)] = std::abs(bi) > 1e-12;
     for (int j = i + 1; j < n; ++j) {
       const double aj = a[static_cast<std::size_t>(j)];
       const double bj = b[static_cast<std::size_t>(j)];
-      if (std::abs(bi - bj) > 1e-12) consider((aj - ai) / (bi - bj));
-      if (std::abs(bi + bj) > 1e-12) consider(-(ai + aj) / (bi + bj));
+      t[static_cast<std::size_t>(count)] = (aj - ai) / (bi - bj);
+      usable[static_cast<std::size_t>(count++)] = std::abs(bi - bj) > 1e-12;
+      t[static_cast<std::size_t>(count)] = -(ai + aj) / (bi + bj);
+      usable[static_cast<std::size_t>(count++)] = std::abs(bi + bj) > 1e-12;
+    }
+  }
+  std::array<double, kCandidates> worst{};
+  for (int c = 0; c < count; ++c) worst[static_cast<std::size_t>(c)] = worst_at(a, b, n, t[static_cast<std::size_t>(c)]);
+  double best_t = 0.0;
+  double best = worst_at(a, b, n, 0.0);
+  for (int c = 0; c < count; ++c) {
+    const auto k = static_cast<std::size_t>(c);
+    if (usable[k] && std::isfinite(t[k]) && worst[k] < best) {
+      best = worst[k];
+      best_t = t[k];
     }
   }
   return best_t;
