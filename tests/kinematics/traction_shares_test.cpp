@@ -20,8 +20,8 @@ double worst_share(const WheelVector& forces, const WheelVector& limits) {
   return (forces.cwiseAbs().array() / limits.array()).maxCoeff();
 }
 
-// Minimum over t ∈ [−span, span] of a convex function of one variable.
-double ternary_min(const std::function<double(double)>& f, double span) {
+// Where over t ∈ [−span, span] a convex function of one variable is smallest.
+double ternary_argmin(const std::function<double(double)>& f, double span) {
   double lo = -span;
   double hi = span;
   for (int k = 0; k < 200; ++k) {
@@ -33,8 +33,11 @@ double ternary_min(const std::function<double(double)>& f, double span) {
       lo = m1;
     }
   }
-  return f(0.5 * (lo + hi));
+  return 0.5 * (lo + hi);
 }
+
+// The minimum itself.
+double ternary_min(const std::function<double(double)>& f, double span) { return f(ternary_argmin(f, span)); }
 
 // The smallest worst share over forces + K t, by nested ternary search (k ≤ 2).
 double oracle(const WheelBasis& kernel, const WheelVector& forces, const WheelVector& limits) {
@@ -133,18 +136,7 @@ TEST(TractionShares, WithUpToFiveKernelDimensionsNoKernelDirectionLowersTheLarge
       for (int round = 0; round < 50; ++round) {
         for (int col = 0; col < kernel.cols(); ++col) {
           const auto along = [&](double t) { return worst_share(coordinate + t * kernel.col(col), c.limits); };
-          double lo = -50.0;
-          double hi = 50.0;
-          for (int it = 0; it < 200; ++it) {
-            const double m1 = lo + (hi - lo) / 3.0;
-            const double m2 = hi - (hi - lo) / 3.0;
-            if (along(m1) < along(m2)) {
-              hi = m2;
-            } else {
-              lo = m1;
-            }
-          }
-          coordinate += 0.5 * (lo + hi) * kernel.col(col);
+          coordinate += ternary_argmin(along, 50.0) * kernel.col(col);
         }
       }
       EXPECT_LE(worst, worst_share(coordinate, c.limits) + 1e-9) << n << " wheels";
