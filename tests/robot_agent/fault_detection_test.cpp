@@ -124,6 +124,45 @@ TEST_P(OpenMotor, EveryMotorOfTheLayoutIsFoundWithinFiftyMillisecondsInEveryMoti
 INSTANTIATE_TEST_SUITE_P(Layouts, OpenMotor, ::testing::Values(3, 4, 5),
                          [](const ::testing::TestParamInfo<int>& p) { return std::to_string(p.param) + "wheels"; });
 
+// Robot 1 drives into robot 0 (which is told to stand) from 0.3 s at 1.5 m/s and keeps
+// pushing it along the field's x axis.
+class Pushed final : public server::Scenario {
+ public:
+  void command(const field::World& world, const server::ScenarioContext&, server::Requests&,
+               std::span<server::HighLevelCommand> commands) override {
+    for (server::HighLevelCommand& c : commands) c = {};
+    if (commands.size() > 1 && world.time_s() > 0.3) {
+      commands[1] = server::to_robot_frame(1.5, 0.0, 0.0, world.robot(1).pose_field.orientation_rad);
+    }
+  }
+  bool finished() const override { return false; }
+};
+
+// The "or is pushed": the pushed robot's wheels are turned by the push, not by
+// their motors, and its firmware fights it; an open motor is found as fast.
+TEST(OpenMotor, EveryMotorOfARobotThatIsPushedIsFoundWithinFiftyMilliseconds) {
+  for (int wheels : {3, 4, 5}) {
+    for (int wheel = 0; wheel < wheels; ++wheel) {
+      SCOPED_TRACE(std::to_string(wheels) + " wheels, motor " + std::to_string(wheel + 1));
+      server::RigOptions options;
+      options.seed = 40 + static_cast<std::uint64_t>(wheel);
+      const server::RigRobot robots[] = {{robot_with(wheels), {0.0, 0.0, 0.4}, {}},
+                                         {field::RobotSpec{}, {-0.5, 0.0, 0.0}, {}}};
+      server::AgentRig rig = server::make_agent_rig(robots, options).value();
+      const double fault_s = 0.8;  // pushed since about 0.45 s
+      ASSERT_TRUE(rig.world.schedule_fault(fault_s, {field::FaultKind::motor_open, 0, wheel}).ok());
+      Pushed scenario;
+      server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, scenario, {}).value();
+      while (rig.world.time_s() < fault_s) loop.tick();
+      EXPECT_GT(std::hypot(rig.world.robot(0).velocity_field.x, rig.world.robot(0).velocity_field.y), 0.2)
+          << "robot 0 is being pushed when its motor opens";
+      const double found_s = run_until(loop, rig.world, wheel, proto::WHEEL_HEALTH_FAILED, fault_s + 0.5);
+      ASSERT_GE(found_s, fault_s) << "never found, or reported before it happened";
+      EXPECT_LE(found_s - fault_s, kOpenMotorBudgetS);
+    }
+  }
+}
+
 TEST(OpenMotor, ASecondFailureOnAStandingRobotIsFoundToo) {
   for (int wheels : {4, 5}) {
     SCOPED_TRACE(std::to_string(wheels) + " wheels");

@@ -22,14 +22,15 @@ struct SquareOutcome {
   double worst_late_slip_mps = 0.0;  ///< largest contact slip after the first second
 };
 
-// The whole field at `scale` of the carpet's grip; the firmware is told only the carpet's.
-SquareOutcome square_on(double scale, std::uint64_t seed) {
+// The field from x = patch_from_x on (all of it by default) at `scale` of the carpet's
+// grip; the firmware is told only the carpet's.
+SquareOutcome square_on(double scale, std::uint64_t seed, double patch_from_x = -10.0) {
   const field::RobotSpec robot;
   const server::RigRobot robots[] = {{robot, {0.0, 0.0, 0.0}, {}}};
   server::RigOptions options;
   options.seed = seed;
   server::AgentRig rig = server::make_agent_rig(robots, options).value();
-  EXPECT_TRUE(rig.world.add_floor_patch({{-10.0, -10.0}, {10.0, 10.0}, scale}).ok());
+  EXPECT_TRUE(rig.world.add_floor_patch({{patch_from_x, -10.0}, {10.0, 10.0}, scale}).ok());
   auto square = server::WaypointScenario::square(rig.world);
   server::TickLoop loop = server::TickLoop::create(rig.world, rig.link, *square, {}).value();
   SquareOutcome outcome;
@@ -62,6 +63,19 @@ TEST(SlipperyFloor, ASquareOnHalfTheCarpetsGripStaysWithinThirtyMillimetresOfIts
     ASSERT_TRUE(outcome.finished);
     EXPECT_LE(outcome.worst_corner_m, 0.030);
     EXPECT_LT(outcome.worst_late_slip_mps, 0.1) << "once the floor is known, the wheels keep within its grip";
+  }
+}
+
+// The floor first met while braking: μ 0.4 from x = 0.8 m, where the robot brakes for the
+// square's first corner (1, 0). Braking asks its force at once, so the slip there says
+// little about the floor and is not learnt from; the slip handling holds the corner, and
+// the floor is learnt when the robot next pulls away on it.
+TEST(SlipperyFloor, AFloorFirstMetWhileBrakingKeepsTheSquareWithinThirtyMillimetres) {
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
+    SCOPED_TRACE(seed);
+    const SquareOutcome outcome = square_on(0.5, seed, 0.8);
+    ASSERT_TRUE(outcome.finished);
+    EXPECT_LE(outcome.worst_corner_m, 0.030);
   }
 }
 
