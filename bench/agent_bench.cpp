@@ -5,7 +5,9 @@
 //
 //   build/release/bench/agent_bench
 
+#include <array>
 #include <cmath>
+#include <numbers>
 
 #include <benchmark/benchmark.h>
 
@@ -18,64 +20,115 @@ namespace {
 
 using namespace omni;
 
-// Inputs from a robot driving a circle: counts advance, currents and gyro vary.
-agent::ControllerInput input_at(std::uint64_t tick) {
-  agent::ControllerInput in;
-  in.tick = tick;
-  in.vx_mps = 0.5 * std::sin(0.001 * static_cast<double>(tick));
-  in.vy_mps = 1.0;
-  in.omega_radps = 0.8;
-  in.command_issued_tick = tick - tick % 17;
-  for (int i = 0; i < 4; ++i) {
-    in.encoder_counts[static_cast<std::size_t>(i)] = static_cast<std::int64_t>(tick) * (80 + 7 * i) / 10;
-    in.motor_current_a[static_cast<std::size_t>(i)] = 0.3 + 0.1 * i;
+// The default robot circling (vy 1 m/s with ω 0.8 rad/s, held in R) with sensors that
+// agree with it: each wheel turns at the speed that motion gives it and its encoder counts
+// that, its current follows the voltage the firmware applied through the motor equation
+// I = (V − k_e ω) / R, the gyro reads ω and the accelerometer the centripetal ω × v. So no
+// fault or slip is found and every tick takes a healthy robot's path — as in a match.
+// (The inputs once cycled through 1024 made-up ticks whose counts jumped back and whose
+// currents ignored the voltages: the firmware found all four motors failed, and timed a
+// degraded robot's tick.)
+class CirclingRobot {
+ public:
+  static constexpr double kVy = 1.0;
+  static constexpr double kOmega = 0.8;
+
+  explicit CirclingRobot(const field::RobotSpec& spec) : spec_(spec) {
+    const kinematics::WheelLayout& layout = spec.layout;
+    for (int i = 0; i < layout.wheel_count(); ++i) {
+      const double theta = layout.axis_angles_rad[static_cast<std::size_t>(i)];
+      // Rim speed of wheel i: its drive direction (−sin θ, cos θ) against v, plus R ω.
+      wheel_radps_[static_cast<std::size_t>(i)] =
+          (std::cos(theta) * kVy + layout.contact_radius_m * kOmega) / layout.wheel_radius_m;
+    }
+    counts_per_wheel_rad_ = spec.encoder.counts_per_motor_rev * spec.motor.gear_ratio / (2.0 * std::numbers::pi);
+    back_emf_ = spec.motor.back_emf_constant_v_s_per_rad * spec.motor.gear_ratio;
   }
-  in.gyro_radps = 0.8;
-  in.applied_output_tick_plus_one = tick;
-  return in;
-}
+
+  /// The sensors at `tick`, after the motors ran on `applied` (the last output's voltages).
+  agent::ControllerInput input(std::uint64_t tick, const std::array<double, kinematics::kMaxWheels>& applied) const {
+    agent::ControllerInput in;
+    in.tick = tick;
+    in.vx_mps = 0.0;
+    in.vy_mps = kVy;
+    in.omega_radps = kOmega;
+    in.command_issued_tick = tick - tick % 17;  // a new command each 17 ticks, as at 60 Hz
+    for (int i = 0; i < spec_.layout.wheel_count(); ++i) {
+      const auto w = static_cast<std::size_t>(i);
+      in.encoder_counts[w] =
+          static_cast<std::int64_t>(std::llround(wheel_radps_[w] * 0.001 * static_cast<double>(tick) * counts_per_wheel_rad_));
+      in.motor_current_a[w] = (applied[w] - back_emf_ * wheel_radps_[w]) / spec_.motor.winding_resistance_ohm;
+    }
+    in.gyro_radps = kOmega;
+    in.accelerometer_mps2 = Eigen::Vector2d(-kOmega * kVy, 0.0);  // ω × v with v = (0, vy)
+    in.applied_output_tick_plus_one = tick > 1 ? tick : 0;  // the output of tick − 1, + 1
+    return in;
+  }
+
+ private:
+  field::RobotSpec spec_;
+  std::array<double, kinematics::kMaxWheels> wheel_radps_{};
+  double counts_per_wheel_rad_ = 0.0;
+  double back_emf_ = 0.0;
+};
+
+constexpr std::uint64_t kWarmUpTicks = 2000;  // the reference ramps up, the estimators settle
 
 void BM_ControllerTick(benchmark::State& state) {
-  const proto::Welcome welcome = server::make_welcome(field::RobotSpec{}, 0.001);
+  const field::RobotSpec spec;
+  const proto::Welcome welcome = server::make_welcome(spec, 0.001);
   agent::Controller controller =
       agent::Controller::create(agent::model_from_description(welcome.robot()).value(), 0.001).value();
-  std::vector<agent::ControllerInput> inputs;
-  for (std::uint64_t t = 1; t <= 1024; ++t) inputs.push_back(input_at(t));
-  std::uint64_t k = 0;
+  const CirclingRobot robot(spec);
+  std::array<double, kinematics::kMaxWheels> applied{};
+  const agent::ControllerOutput* out = nullptr;
+  std::uint64_t tick = 1;
+  for (; tick <= kWarmUpTicks; ++tick) applied = (out = &controller.tick(robot.input(tick, applied)))->voltages_v;
   for (auto _ : state) {
-    agent::ControllerInput in = inputs[k & 1023];
-    in.tick += 1024 * (k >> 10);
-    in.command_issued_tick += 1024 * (k >> 10);
-    benchmark::DoNotOptimize(controller.tick(in).voltages_v[0]);
-    ++k;
+    const agent::ControllerInput in = robot.input(tick++, applied);
+    out = &controller.tick(in);
+    applied = out->voltages_v;
+    benchmark::DoNotOptimize(applied[0]);
   }
+  for (std::size_t w = 0; w < 4; ++w) {
+    if (out->wheel_health[w] != agent::WheelHealth::ok) state.SkipWithError("a wheel is not healthy: not a healthy tick");
+  }
+  state.counters["vy"] = out->estimated_vy_mps;
 }
 BENCHMARK(BM_ControllerTick);
 
 void BM_AgentSessionTick(benchmark::State& state) {
-  const proto::Welcome welcome = server::make_welcome(field::RobotSpec{}, 0.001);
+  const field::RobotSpec spec;
+  const proto::Welcome welcome = server::make_welcome(spec, 0.001);
   agent::AgentSession session = agent::AgentSession::create(welcome).value();
-  proto::ControlTick tick;
+  const CirclingRobot robot(spec);
+  proto::ControlTick message;
   proto::WheelOutput output;
-  std::uint64_t k = 1;
-  for (auto _ : state) {
-    const agent::ControllerInput in = input_at(k);
-    tick.set_tick(k);
-    tick.mutable_command()->set_vx_mps(in.vx_mps);
-    tick.mutable_command()->set_vy_mps(in.vy_mps);
-    tick.mutable_command()->set_omega_radps(in.omega_radps);
-    tick.mutable_command()->set_issued_tick(in.command_issued_tick);
-    tick.mutable_encoder_counts()->Clear();
-    tick.mutable_motor_current_a()->Clear();
+  std::array<double, kinematics::kMaxWheels> applied{};
+  auto exchange = [&](std::uint64_t tick) {
+    const agent::ControllerInput in = robot.input(tick, applied);
+    message.set_tick(tick);
+    message.mutable_command()->set_vx_mps(in.vx_mps);
+    message.mutable_command()->set_vy_mps(in.vy_mps);
+    message.mutable_command()->set_omega_radps(in.omega_radps);
+    message.mutable_command()->set_issued_tick(in.command_issued_tick);
+    message.mutable_encoder_counts()->Clear();
+    message.mutable_motor_current_a()->Clear();
     for (int i = 0; i < 4; ++i) {
-      tick.add_encoder_counts(in.encoder_counts[static_cast<std::size_t>(i)]);
-      tick.add_motor_current_a(in.motor_current_a[static_cast<std::size_t>(i)]);
+      message.add_encoder_counts(in.encoder_counts[static_cast<std::size_t>(i)]);
+      message.add_motor_current_a(in.motor_current_a[static_cast<std::size_t>(i)]);
     }
-    tick.set_gyro_radps(in.gyro_radps);
-    tick.set_applied_output_tick_plus_one(in.applied_output_tick_plus_one);
-    benchmark::DoNotOptimize(session.handle(tick, &output).ok());
-    ++k;
-  }
+    message.set_gyro_radps(in.gyro_radps);
+    message.set_accelerometer_x_mps2(in.accelerometer_mps2.x());
+    message.set_accelerometer_y_mps2(in.accelerometer_mps2.y());
+    message.set_applied_output_tick_plus_one(in.applied_output_tick_plus_one);
+    const bool ok = session.handle(message, &output).ok();
+    for (int i = 0; i < output.voltage_v_size() && i < kinematics::kMaxWheels; ++i) applied[static_cast<std::size_t>(i)] = output.voltage_v(i);
+    return ok;
+  };
+  std::uint64_t tick = 1;
+  for (; tick <= kWarmUpTicks; ++tick) exchange(tick);
+  for (auto _ : state) benchmark::DoNotOptimize(exchange(tick++));
 }
 BENCHMARK(BM_AgentSessionTick);
 
