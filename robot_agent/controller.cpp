@@ -435,9 +435,8 @@ void Controller::detect_failures(const ControllerInput& input) {
       if (--locked_test_left_[w] == 0) {
         locked = !locked_test_turned_[w] && !locked_test_motor_turned_[w];
         if (!locked_test_turned_[w] && locked_test_motor_turned_[w] && !encoder_failed_.test(w)) {
-          encoder_failed_.set(w);
           encoder_evidence_[w] = tuning_.encoder_evidence_ticks;
-          encoder_recovery_[w] = 0;
+          fail_encoder(i);
         }
         locked_retest_wait_[w] = tuning_.locked_retest_ticks;
         locked_evidence_[w] = 0;
@@ -504,6 +503,11 @@ kinematics::WheelVector Controller::loads_at(const Eigen::Vector2d& acceleration
   return loads;
 }
 
+void Controller::fail_encoder(int wheel) {
+  encoder_failed_.set(static_cast<std::size_t>(wheel));
+  encoder_recovery_[static_cast<std::size_t>(wheel)] = 0;  // trusted again only after agreeing anew
+}
+
 double Controller::dragged_speed(int wheel, double gyro_radps) const {
   // The wheel speed the other wheels' motion implies: with 4 wheels or more they
   // determine it; with 3, the other two and the gyro do.
@@ -558,8 +562,7 @@ void Controller::check_encoders(const ControllerInput& input) {
       }
     }
     if (!encoder_failed_.test(w) && encoder_evidence_[w] >= tuning_.encoder_evidence_ticks) {
-      encoder_failed_.set(w);
-      encoder_recovery_[w] = 0;
+      fail_encoder(i);
     } else if (encoder_failed_.test(w) && encoder_recovery_[w] >= tuning_.encoder_recovery_ticks) {
       encoder_failed_.reset(w);
       encoder_evidence_[w] = 0;

@@ -172,6 +172,8 @@ class Controller {
 
   void measure(const ControllerInput& input);
   void check_encoders(const ControllerInput& input);
+  /// Declares the encoder of `wheel` failed (check_encoders, or the locked-motor test).
+  void fail_encoder(int wheel);
   double dragged_speed(int wheel, double gyro_radps) const;
   /// Each wheel's normal load [N] while the chassis accelerates at `acceleration` (R):
   /// the static loads shifted onto the wheels behind the acceleration.
@@ -292,11 +294,11 @@ class Controller {
   std::array<std::uint64_t, 16> velocity_history_tick_{};  // each slot's tick (all ones: none yet)
   double floor_grip_ = 1.0;
   double since_slip_s_ = 0.0;
-  int last_slip_wheel_ = -1;
+  int last_slip_wheel_ = -1;  // the wheel blamed for the last slip declared (−1: none, or not known)
   int free_spin_wheel_ = -1;                            // the wheel of free_spin_tick_
   std::array<double, kMaxWheels> free_spin_weight_{};  // each wheel's recent spin-ups, fading
   std::array<std::uint64_t, kMaxWheels> spun_up_tick_{};  // its last free spin-up to a higher speed (0: none)
-  std::uint64_t free_spin_tick_ = 0;  // the last tick a wheel spun up without load (0: never)  // the wheel blamed for the last slip declared (−1: none, or not known)
+  std::uint64_t free_spin_tick_ = 0;  // the last tick a wheel spun up without load (0: never)
   std::array<double, kMaxWheels> isolation_score_{};  // smoothed, so one noisy tick cannot move the blame
   Eigen::Vector2d inertial_velocity_ = Eigen::Vector2d::Zero();  // (vx, vy) now, from the accelerometer
   Eigen::Vector2d accelerometer_bias_ = Eigen::Vector2d::Zero();  // its estimate
