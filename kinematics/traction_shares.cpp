@@ -14,47 +14,65 @@ using Shares = std::array<double, kMaxWheels>;
 using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxWheels, kMaxWheels>;
 using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWheels, 1>;
 
-// The largest |aᵢ + t bᵢ| over the n wheels.
-double worst_at(const Shares& a, const Shares& b, int n, double t) {
-  double w = 0.0;
-  for (int i = 0; i < n; ++i) {
-    w = std::max(w, std::abs(a[static_cast<std::size_t>(i)] + t * b[static_cast<std::size_t>(i)]));
-  }
-  return w;
-}
+// The exact minimiser of g(t) = maxᵢ |aᵢ + t bᵢ| over N wheels: convex and piecewise
+// linear, so its minimum lies where two of the lines ±(aᵢ + t bᵢ) cross (or where one is
+// 0) — N + N (N − 1) candidates, each checked exactly. 0 when nothing beats t = 0; of
+// equal candidates the first in the order below (each wheel's zero, then its crossings
+// with the later wheels). All candidates are worked out first and each is checked in
+// full, without a branch per wheel: the tick asks for this up to three times per robot.
+// N is fixed at compile time for the 4-wheel robot (every candidate's check then runs
+// side by side); the same steps, in the same order, for the rest.
+template <int N>
+struct FixedCount {
+  static constexpr int value = N;
+  static constexpr int kCandidates = N * N;  // N + N (N − 1)
+};
+struct RuntimeCount {
+  int value;
+  static constexpr int kCandidates = kMaxWheels * kMaxWheels;
+};
 
-// The exact minimiser of g(t) = maxᵢ |aᵢ + t bᵢ|: convex and piecewise linear, so its
-// minimum lies where two of the lines ±(aᵢ + t bᵢ) cross (or where one is 0) — a handful
-// of candidates, each checked exactly. 0 when nothing beats t = 0; of equal candidates the
-// first in the order below (each wheel's zero, then its crossings with the later wheels).
-// All candidates are worked out first and each is checked in full, without a branch per
-// wheel: the tick asks for this up to three times per robot.
-double line_minimum(const Shares& a, const Shares& b, int n) {
-  constexpr int kCandidates = kMaxWheels * kMaxWheels;  // n + n (n − 1)
-  std::array<double, kCandidates> t{};
-  std::array<bool, kCandidates> usable{};
+template <typename Count>
+double line_minimum(const Shares& a, const Shares& b, Count wheels) {
+  const int n = wheels.value;
+  constexpr int kCandidates = Count::kCandidates;
+  const int candidates = n * n;
+  std::array<double, kCandidates> numerator;
+  std::array<double, kCandidates> denominator;
   int count = 0;
   for (int i = 0; i < n; ++i) {
     const double ai = a[static_cast<std::size_t>(i)];
     const double bi = b[static_cast<std::size_t>(i)];
-    t[static_cast<std::size_t>(count)] = -ai / bi;
-    usable[static_cast<std::size_t>(count++)] = std::abs(bi) > 1e-12;
+    numerator[static_cast<std::size_t>(count)] = -ai;
+    denominator[static_cast<std::size_t>(count++)] = bi;
     for (int j = i + 1; j < n; ++j) {
       const double aj = a[static_cast<std::size_t>(j)];
       const double bj = b[static_cast<std::size_t>(j)];
-      t[static_cast<std::size_t>(count)] = (aj - ai) / (bi - bj);
-      usable[static_cast<std::size_t>(count++)] = std::abs(bi - bj) > 1e-12;
-      t[static_cast<std::size_t>(count)] = -(ai + aj) / (bi + bj);
-      usable[static_cast<std::size_t>(count++)] = std::abs(bi + bj) > 1e-12;
+      numerator[static_cast<std::size_t>(count)] = aj - ai;
+      denominator[static_cast<std::size_t>(count++)] = bi - bj;
+      numerator[static_cast<std::size_t>(count)] = -(ai + aj);
+      denominator[static_cast<std::size_t>(count++)] = bi + bj;
     }
   }
+  std::array<double, kCandidates> t;
+  for (int c = 0; c < candidates; ++c) t[static_cast<std::size_t>(c)] = numerator[static_cast<std::size_t>(c)] / denominator[static_cast<std::size_t>(c)];
+  // Each candidate's worst share, wheel by wheel in wheel order.
   std::array<double, kCandidates> worst{};
-  for (int c = 0; c < count; ++c) worst[static_cast<std::size_t>(c)] = worst_at(a, b, n, t[static_cast<std::size_t>(c)]);
+  double at_zero = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double ai = a[static_cast<std::size_t>(i)];
+    const double bi = b[static_cast<std::size_t>(i)];
+    at_zero = std::max(at_zero, std::abs(ai + 0.0 * bi));
+    for (int c = 0; c < candidates; ++c) {
+      const auto k = static_cast<std::size_t>(c);
+      worst[k] = std::max(worst[k], std::abs(ai + t[k] * bi));
+    }
+  }
   double best_t = 0.0;
-  double best = worst_at(a, b, n, 0.0);
-  for (int c = 0; c < count; ++c) {
+  double best = at_zero;
+  for (int c = 0; c < candidates; ++c) {
     const auto k = static_cast<std::size_t>(c);
-    if (usable[k] && std::isfinite(t[k]) && worst[k] < best) {
+    if (std::abs(denominator[k]) > 1e-12 && std::isfinite(t[k]) && worst[k] < best) {
       best = worst[k];
       best_t = t[k];
     }
@@ -71,7 +89,7 @@ void search_along(const WheelVector& d, const WheelVector& limits, WheelVector& 
     a[static_cast<std::size_t>(i)] = forces(i) / limits(i);
     b[static_cast<std::size_t>(i)] = d(i) / limits(i);
   }
-  const double t = line_minimum(a, b, n);
+  const double t = n == 4 ? line_minimum(a, b, FixedCount<4>{}) : line_minimum(a, b, RuntimeCount{n});
   if (t != 0.0) forces += t * d;
 }
 

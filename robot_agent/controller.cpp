@@ -242,13 +242,27 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
     }
   }
 
-  load_distribution_ = kinematics::static_load_distribution(model_.layout);
+  const double weight = model_.layout.mass_kg * 9.81;
+  moment_per_mps2_ = -model_.layout.mass_kg * model_.centre_of_mass_height_m;
+  auto rows_of = [&](const kinematics::WheelFromBody& distribution) {
+    LoadRows rows;
+    for (int i = 0; i < n_; ++i) {
+      const auto w = static_cast<std::size_t>(i);
+      rows.weight[w] = distribution(i, 0) * weight;
+      rows.x[w] = distribution(i, 1);
+      rows.y[w] = distribution(i, 2);
+    }
+    return rows;
+  };
+  const kinematics::WheelFromBody load_distribution = kinematics::static_load_distribution(model_.layout);
+  load_rows_ = rows_of(load_distribution);
   for (int i = 0; i < n_ && n_ >= 4; ++i) {
     const auto w = static_cast<std::size_t>(i);
     kinematics::WheelMask lifted;
     lifted.set(w);
-    load_distribution_without_[w] = kinematics::static_load_distribution(model_.layout, lifted);
-    const kinematics::WheelVector standing = load_distribution_without_[w].col(0);
+    const kinematics::WheelFromBody without = kinematics::static_load_distribution(model_.layout, lifted);
+    load_rows_without_[w] = rows_of(without);
+    const kinematics::WheelVector standing = without.col(0);
     stands_without_[w] = true;
     for (int j = 0; j < n_; ++j) {
       if (j != i && standing(j) <= 0.0) stands_without_[w] = false;
@@ -266,8 +280,7 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
   max_counts_per_s_ = max_wheel_speed_radps_ * counts_per_wheel_rad_;
 
   // The current whose torque equals a wheel's grip on the floor at its static load.
-  const kinematics::WheelVector static_loads =
-      load_distribution_ * Eigen::Vector3d(model_.layout.mass_kg * 9.81, 0.0, 0.0);
+  const kinematics::WheelVector static_loads = load_distribution * Eigen::Vector3d(weight, 0.0, 0.0);
   static_grip_current_a_ = kinematics::WheelVector::Zero(n_);
   for (int i = 0; i < n_; ++i) {
     const double grip = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(static_loads(i), 0.0)
@@ -484,23 +497,17 @@ void Controller::detect_failures(const ControllerInput& input) {
 }
 
 kinematics::WheelVector Controller::loads_at(const Eigen::Vector2d& acceleration, int unloaded) const {
-  const double mass = model_.layout.mass_kg;
-  const double weight = mass * 9.81;
-  const double moment_x = -mass * model_.centre_of_mass_height_m * acceleration.x();
-  const double moment_y = -mass * model_.centre_of_mass_height_m * acceleration.y();
-  // L · (M g, moment_x, moment_y), row by row (the tick asks for it up to 18 times; the
-  // sums in the order a product takes them).
-  auto apply = [&](const kinematics::WheelFromBody& l, int i) {
-    return l(i, 0) * weight + l(i, 1) * moment_x + l(i, 2) * moment_y;
-  };
+  const double moment_x = moment_per_mps2_ * acceleration.x();
+  const double moment_y = moment_per_mps2_ * acceleration.y();
   kinematics::WheelVector loads(n_);
-  if (unloaded < 0) {
-    for (int i = 0; i < n_; ++i) loads(i) = apply(load_distribution_, i);
-  } else {
-    const kinematics::WheelFromBody& without = load_distribution_without_[static_cast<std::size_t>(unloaded)];
-    for (int i = 0; i < n_; ++i) loads(i) = std::min(apply(load_distribution_, i), apply(without, i));
-  }
+  for (int i = 0; i < n_; ++i) loads(i) = load_at(i, moment_x, moment_y, unloaded);
   return loads;
+}
+
+double Controller::load_at(int wheel, double moment_x, double moment_y, int unloaded) const {
+  const double load = load_rows_.at(wheel, moment_x, moment_y);
+  if (unloaded < 0) return load;
+  return std::min(load, load_rows_without_[static_cast<std::size_t>(unloaded)].at(wheel, moment_x, moment_y));
 }
 
 void Controller::fail_encoder(int wheel) {
@@ -970,14 +977,18 @@ void Controller::control(const ControllerInput& input) {
                                stands_without_[static_cast<std::size_t>(slipping_wheel_)]
                            ? slipping_wheel_
                            : -1;
+  const double grip_factor = margin * floor_grip_;
+  const bool grip_by_load = model_.floor_friction > 0.0;
+  auto grip_limit = [&](int i, double moment_x, double moment_y) {
+    const double critical = grip_by_load ? model_.floor_friction * std::max(load_at(i, moment_x, moment_y, unloaded), 0.0)
+                                         : model_.critical_force_n;
+    return grip_factor * critical * grip_scale_[static_cast<std::size_t>(i)];
+  };
   auto grip_limits = [&](const kinematics::BodyVector& acceleration) {
-    const kinematics::WheelVector loads = loads_at(acceleration.head<2>(), unloaded);
+    const double moment_x = moment_per_mps2_ * acceleration.x();
+    const double moment_y = moment_per_mps2_ * acceleration.y();
     kinematics::WheelVector limits(n_);
-    for (int i = 0; i < n_; ++i) {
-      const double critical = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(loads(i), 0.0)
-                                                          : model_.critical_force_n;
-      limits(i) = margin * floor_grip_ * critical * grip_scale_[static_cast<std::size_t>(i)];
-    }
+    for (int i = 0; i < n_; ++i) limits(i) = grip_limit(i, moment_x, moment_y);
     return limits;
   };
   // §7 carried through: the minimum-norm forces load the wheels unevenly against their
@@ -999,11 +1010,13 @@ void Controller::control(const ControllerInput& input) {
   // Kernel forces move nothing: the acceleration asked for is the same before and after.
   const kinematics::BodyVector demanded = kinematics_.acceleration(forces);
   auto scale_for = [&](const kinematics::BodyVector& acceleration) {
-    const kinematics::WheelVector limits = grip_limits(acceleration);
+    const double moment_x = moment_per_mps2_ * acceleration.x();
+    const double moment_y = moment_per_mps2_ * acceleration.y();
     double result = 1.0;
     for (int i = 0; i < n_; ++i) {
       if (forces(i) == 0.0) continue;
-      if (std::abs(forces(i)) > limits(i)) result = std::min(result, limits(i) / std::abs(forces(i)));
+      const double limit = grip_limit(i, moment_x, moment_y);
+      if (std::abs(forces(i)) > limit) result = std::min(result, limit / std::abs(forces(i)));
     }
     return result;
   };

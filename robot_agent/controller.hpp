@@ -179,6 +179,8 @@ class Controller {
   /// the static loads shifted onto the wheels behind the acceleration.
   /// With `unloaded` ≥ 0: the loads if that wheel carried nothing, where they are less.
   kinematics::WheelVector loads_at(const Eigen::Vector2d& acceleration, int unloaded = -1) const;
+  /// Wheel `wheel`'s load under the moments (−M h a_x, −M h a_y), `unloaded` as loads_at.
+  double load_at(int wheel, double moment_x, double moment_y, int unloaded) const;
   void learn_floor_grip(std::uint64_t tick);
   // A wheel whose speed rises as fast as its torque turns its own inertia carries no load
   // (lifted): remembered by tick, so its slips are not taken for the floor's.
@@ -225,11 +227,23 @@ class Controller {
   // (false: they drive along one line).
   std::array<Eigen::Matrix2d, kMaxWheels> two_wheel_inverse_{};
   std::array<bool, kMaxWheels> two_wheel_ok_{};
-  // Wheel loads [N] from (M g, −M h a_x, −M h a_y): the minimum-norm statics, as the field has them.
-  kinematics::WheelFromBody load_distribution_;
+  // Wheel loads [N] from (M g, −M h a_x, −M h a_y): the minimum-norm statics, as the field
+  // has them, row by row — the weight's part of each row worked out once (the tick asks
+  // for loads up to 18 times), the sums in the order a product takes them.
+  struct LoadRows {
+    std::array<double, kMaxWheels> weight{};  // Lᵢ₀ M g
+    std::array<double, kMaxWheels> x{};       // Lᵢ₁
+    std::array<double, kMaxWheels> y{};       // Lᵢ₂
+    double at(int i, double moment_x, double moment_y) const {
+      const auto w = static_cast<std::size_t>(i);
+      return weight[w] + x[w] * moment_x + y[w] * moment_y;
+    }
+  };
+  LoadRows load_rows_;
+  double moment_per_mps2_ = 0.0;  // −M h: the tilting moment per m/s² of acceleration
   // The same with each wheel lifted in turn, and whether the robot stands on the others
   // then (its centre of mass inside their contacts: every load positive).
-  std::array<kinematics::WheelFromBody, kMaxWheels> load_distribution_without_;
+  std::array<LoadRows, kMaxWheels> load_rows_without_;
   std::array<bool, kMaxWheels> stands_without_{};
 
   double excitation_v_;
