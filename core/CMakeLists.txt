@@ -1,5 +1,6 @@
 # What every library shares and nothing else (docs/architecture.md): Result/Status, the
-# value checks, the control period and tick time, the hash's hex form. Standard library only.
+# value checks, the control period and tick time, the hash's hex form, exact shortcuts for a
+# few <cmath> calls (exact_math.hpp). Standard library only.
 add_library(omni_core checks.cpp hex.cpp sim_time.cpp)
 add_library(omni::core ALIAS omni_core)
 omni_include_root(omni_core core)

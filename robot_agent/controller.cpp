@@ -9,6 +9,7 @@
 #include <Eigen/SVD>
 
 #include "core/checks.hpp"
+#include "core/exact_math.hpp"
 #include "kinematics/layout_analysis.hpp"
 #include "kinematics/static_loads.hpp"
 #include "kinematics/traction_shares.hpp"
@@ -406,7 +407,7 @@ void Controller::detect_failures(const ControllerInput& input) {
   const std::uint64_t applied = input.applied_output_tick_plus_one;
   const std::size_t slot = applied > 0 ? static_cast<std::size_t>((applied - 1) % sent_ticks_.size()) : 0;
   const bool known = applied > 0 && sent_ticks_[slot] == applied;
-  const bool moving = std::hypot(velocity_estimate_.x(), velocity_estimate_.y()) > kMovingSpeed_mps ||
+  const bool moving = hypot_above(velocity_estimate_.x(), velocity_estimate_.y(), kMovingSpeed_mps) ||
                       std::abs(input.gyro_radps) > kMovingYawRate_radps;
   for (int i = 0; i < n_; ++i) {
     const auto w = static_cast<std::size_t>(i);
@@ -615,7 +616,7 @@ void Controller::correct_inertial(const ControllerInput& input) {
   }
   const Eigen::Vector2d error = velocity_estimate_.head<2>() - inertial_velocity_;
   if (!slip_detected_ && !slip_evidence_) {
-    const bool standing = std::hypot(input.vx_mps, input.vy_mps) < 1e-6 && velocity_estimate_.norm() < 0.01 &&
+    const bool standing = hypot_below(input.vx_mps, input.vy_mps, 1e-6) && velocity_estimate_.norm() < 0.01 &&
                           std::abs(input.gyro_radps) < 0.05;
     inertial_velocity_ += kInertialGain_per_s * dt_s_ * error;
     accelerometer_bias_ -= (standing ? kBiasGainStanding_per_s2 : kBiasGain_per_s2) * dt_s_ * error;

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "core/exact_math.hpp"
+
 namespace omni::field::detail {
 
 std::uint64_t NoiseStream::next() {
@@ -27,7 +29,7 @@ EncoderSample read_encoder(std::int64_t previous_count, double wheel_angle_rad, 
   if (faults.encoder_dead) {
     count = 0;
   } else if (!faults.encoder_stuck) {
-    count = static_cast<std::int64_t>(std::llround(wheel_angle_rad * counts_per_wheel_rad + noise.gaussian(noise_counts)));
+    count = llround_exact(wheel_angle_rad * counts_per_wheel_rad + noise.gaussian(noise_counts));
   }
   return {count, static_cast<double>(count - previous_count) / counts_per_wheel_rad / h};
 }

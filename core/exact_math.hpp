@@ -1,0 +1,41 @@
+#pragma once
+// Shortcuts for a few <cmath> calls in the per-step paths, each with exactly the library's
+// answer (the pinned state hashes depend on it, bit for bit), and cheaper where the answer
+// is plain: the library decides only the cases near its edges. Standard library only.
+
+#include <cmath>
+#include <cstdint>
+
+namespace omni {
+
+/// std::llround(x) (halves away from zero): inline below 2⁵², where the truncation and
+/// the fraction left are exact; the library call above (and for NaN).
+inline std::int64_t llround_exact(double x) {
+  if (!(std::abs(x) < 4503599627370496.0)) return std::llround(x);
+  const auto whole = static_cast<std::int64_t>(x);  // towards zero
+  const double fraction = x - static_cast<double>(whole);
+  return whole + (fraction >= 0.5 ? 1 : fraction <= -0.5 ? -1 : 0);
+}
+
+/// std::hypot(x, y) > limit, as std::hypot decides it: by the squares where they decide by
+/// 10⁻¹² relative (far above the rounding of either), by std::hypot near the edge and for
+/// a NaN. An overflow of the squares decides as std::hypot does (both infinite).
+/// `limit` > 0 and normal, its square too.
+inline bool hypot_above(double x, double y, double limit) {
+  const double squares = x * x + y * y;
+  const double limit_squared = limit * limit;
+  if (squares > limit_squared * (1.0 + 1e-12)) return true;
+  if (squares < limit_squared * (1.0 - 1e-12)) return false;
+  return std::hypot(x, y) > limit;
+}
+
+/// std::hypot(x, y) < limit, likewise.
+inline bool hypot_below(double x, double y, double limit) {
+  const double squares = x * x + y * y;
+  const double limit_squared = limit * limit;
+  if (squares < limit_squared * (1.0 - 1e-12)) return true;
+  if (squares > limit_squared * (1.0 + 1e-12)) return false;
+  return std::hypot(x, y) < limit;
+}
+
+}  // namespace omni
