@@ -14,7 +14,24 @@ inline std::int64_t llround_exact(double x) {
   if (!(std::abs(x) < 4503599627370496.0)) return std::llround(x);
   const auto whole = static_cast<std::int64_t>(x);  // towards zero
   const double fraction = x - static_cast<double>(whole);
-  return whole + (fraction >= 0.5 ? 1 : fraction <= -0.5 ? -1 : 0);
+  // Without a branch: which way a count or a duty rounds changes from step to step.
+  return whole + static_cast<std::int64_t>(fraction >= 0.5) - static_cast<std::int64_t>(fraction <= -0.5);
+}
+
+/// std::remainder(x, y) for y > 0 (finite): x itself within ±y/2, x ∓ y within ±3y/2
+/// (both exact: Sterbenz), the library call elsewhere, at the ties and for NaN or ∞.
+/// A zero keeps x's sign, as the library's does.
+inline double remainder_exact(double x, double y) {
+  const double half = 0.5 * y;
+  if (std::abs(x) <= half) return x;
+  if (x > 0.0 && x < 2.0 * y) {
+    const double r = x - y;
+    if (r < half) return r;
+  } else if (x < 0.0 && x > -2.0 * y) {
+    const double r = -((-x) - y);  // −0 where x = −y
+    if (r > -half) return r;
+  }
+  return std::remainder(x, y);
 }
 
 /// std::hypot(x, y) > limit, as std::hypot decides it: by the squares where they decide by

@@ -8,6 +8,7 @@
 #include <Eigen/QR>
 
 #include "core/checks.hpp"
+#include "core/exact_math.hpp"
 #include "kinematics/static_loads.hpp"
 
 namespace omni::field {
@@ -45,7 +46,7 @@ Status MotorSpec::validate() const {
 
 std::int32_t pwm_duty(const MotorSpec& motor, double voltage_v) {
   const double duty = std::clamp(voltage_v / motor.supply_voltage_v, -1.0, 1.0) * motor.pwm_steps;
-  return static_cast<std::int32_t>(std::lround(duty));
+  return static_cast<std::int32_t>(llround_exact(duty));
 }
 
 double pwm_voltage(const MotorSpec& motor, std::int32_t duty) {

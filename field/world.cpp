@@ -1,6 +1,7 @@
 #include "field/world.hpp"
 
 #include "core/checks.hpp"
+#include "core/exact_math.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -634,7 +635,7 @@ void World::Impl::observe(Robot& robot, double h) {
   const b2Vec2 position = body->GetPosition();
   const b2Vec2 velocity = body->GetLinearVelocity();
   RobotState& state = robot.state;
-  state.pose_field = {position.x, position.y, std::remainder(angle + kPi / 2, 2 * kPi)};
+  state.pose_field = {position.x, position.y, remainder_exact(angle + kPi / 2, 2 * kPi)};
   state.velocity_field = {velocity.x, velocity.y};
   state.omega_radps = body->GetAngularVelocity();
   state.velocity_robot = rotate(state.velocity_field, c, -s);

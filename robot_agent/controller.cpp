@@ -351,7 +351,7 @@ void Controller::measure(const ControllerInput& input) {
     } else if (implausible_[w] || encoder_failed_.test(w)) {
       const double estimate = std::isnan(motor_speed_radps_[w]) ? wheel_speed_radps_(i) : motor_speed_radps_[w];
       const double speed = std::isfinite(estimate) ? std::clamp(estimate, -max_wheel_speed_radps_, max_wheel_speed_radps_) : 0.0;
-      trusted_count_[w] += static_cast<std::int64_t>(std::llround(speed * dt_s_ * counts_per_wheel_rad_));
+      trusted_count_[w] += llround_exact(speed * dt_s_ * counts_per_wheel_rad_);
     } else {
       trusted_count_[w] += step;
     }

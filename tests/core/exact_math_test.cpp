@@ -1,6 +1,6 @@
 // The shortcuts give the library's answers exactly, at the edges where the shortcut and
-// the library could part: halves, the values either side of them, the 2⁵² boundary, the
-// limit's neighbours, overflow and NaN.
+// the library could part: halves and ties, the values either side of them, the 2⁵²
+// boundary, the limit's neighbours, signed zeros, overflow and NaN.
 #include <cmath>
 #include <limits>
 #include <random>
@@ -28,6 +28,36 @@ TEST(LlroundExact, EqualsLlroundAtHalvesTheirNeighboursAndTheInlineLimit) {
   std::uniform_real_distribution<double> counts(-3e9, 3e9);
   for (int i = 0; i < 10000; ++i) values.push_back(counts(rng));
   for (double x : values) EXPECT_EQ(llround_exact(x), std::llround(x)) << x;
+}
+
+TEST(RemainderExact, EqualsRemainderAcrossTurnsAtTiesAndForZerosAndNonFinite) {
+  const double two_pi = 2.0 * 3.141592653589793;
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> values{0.0, -0.0, two_pi, -two_pi, 0.5 * two_pi, -0.5 * two_pi, 1.5 * two_pi, -1.5 * two_pi,
+                             2.0 * two_pi, -2.0 * two_pi, inf, -inf, std::numeric_limits<double>::quiet_NaN(), 1e300,
+                             5e-324};
+  for (double edge : {0.5 * two_pi, 1.5 * two_pi, two_pi, 2.0 * two_pi, 2.5 * two_pi}) {
+    double up = edge;
+    double down = edge;
+    for (int k = 0; k < 4; ++k) {
+      up = std::nextafter(up, inf);
+      down = std::nextafter(down, 0.0);
+      for (double v : {up, down, -up, -down}) values.push_back(v);
+    }
+  }
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> angle(-40.0, 40.0);
+  for (int i = 0; i < 20000; ++i) values.push_back(angle(rng));
+  for (double x : values) {
+    const double expected = std::remainder(x, two_pi);
+    const double got = remainder_exact(x, two_pi);
+    if (std::isnan(expected)) {
+      EXPECT_TRUE(std::isnan(got)) << x;
+    } else {
+      EXPECT_EQ(got, expected) << x;
+      EXPECT_EQ(std::signbit(got), std::signbit(expected)) << x;
+    }
+  }
 }
 
 TEST(HypotCompare, AgreesWithHypotAtTheLimitItsNeighboursAndBeyond) {
