@@ -146,7 +146,11 @@ struct World::Impl {
   void time_out_silent_drivers();
   void apply_fault_now(const Fault& fault);
   Status check(const Fault& fault) const;
-  void drive_robot(Robot& robot, double h);
+  // A robot's wheels for one step: the motors first (prepare_drive), the traction solve
+  // (for two robots at once where it can), then the forces handed to Box2D (finish_drive).
+  detail::TractionProblem prepare_drive(Robot& robot, double h);
+  void finish_drive(Robot& robot, double h);
+  void drive_robots(double h);
   void ball_floor_friction(double h);
   void dribble(Robot& robot);
   void kick(Robot& robot, int index);
@@ -511,7 +515,7 @@ double World::Impl::friction_scale_at(Vec2 p) const {
   return scale;
 }
 
-void World::Impl::drive_robot(Robot& robot, double h) {
+detail::TractionProblem World::Impl::prepare_drive(Robot& robot, double h) {
   b2Body* body = robot.body;
   const double c = body->GetTransform().q.c;
   const double s = body->GetTransform().q.s;
@@ -530,7 +534,15 @@ void World::Impl::drive_robot(Robot& robot, double h) {
   detail::update_normal_loads(robot.drive, wheels, robot.filtered_acceleration_robot);
   detail::step_motors(robot.drive, wheels, h);
   const detail::ChassisVelocity v0{v_robot.x, v_robot.y, body->GetAngularVelocity()};
-  detail::solve_traction(robot.drive, wheels, robot.traction_cache, v0, h, spec.traction_iterations);
+  return {&robot.drive, wheels, &robot.traction_cache, v0};
+}
+
+void World::Impl::finish_drive(Robot& robot, double h) {
+  b2Body* body = robot.body;
+  const double c = body->GetTransform().q.c;
+  const double s = body->GetTransform().q.s;
+  const b2Vec2 position = body->GetPosition();
+  const std::span<detail::WheelRuntime> wheels(robot.wheels.data(), static_cast<std::size_t>(robot.drive.wheel_count));
   detail::finish_motors(robot.drive, wheels);
 
   // Hand each wheel's floor force to Box2D at its contact point.
@@ -546,6 +558,30 @@ void World::Impl::drive_robot(Robot& robot, double h) {
                             position.y + static_cast<float>(contact_field.y)),
                      true);
     robot.wheels[static_cast<std::size_t>(i)].angle_rad += w.speed_radps * h;
+  }
+}
+
+void World::Impl::drive_robots(double h) {
+  // Robots are independent until Box2D steps: two at a time, each exactly as alone.
+  Robot* waiting = nullptr;
+  detail::TractionProblem waiting_problem{};
+  for (Robot& robot : robots) {
+    if (!robot.state.present) continue;
+    detail::TractionProblem problem = prepare_drive(robot, h);
+    if (waiting == nullptr) {
+      waiting = &robot;
+      waiting_problem = problem;
+      continue;
+    }
+    detail::solve_traction_pair(waiting_problem, problem, h, spec.traction_iterations);
+    finish_drive(*waiting, h);
+    finish_drive(robot, h);
+    waiting = nullptr;
+  }
+  if (waiting != nullptr) {
+    detail::solve_traction(*waiting_problem.model, waiting_problem.wheels, *waiting_problem.cache,
+                           waiting_problem.velocity, h, spec.traction_iterations);
+    finish_drive(*waiting, h);
   }
 }
 
@@ -690,9 +726,7 @@ void World::step() {
   w.events.clear();
   w.apply_due_faults();
   w.time_out_silent_drivers();
-  for (Impl::Robot& robot : w.robots) {
-    if (robot.state.present) w.drive_robot(robot, h);
-  }
+  w.drive_robots(h);
   w.ball_floor_friction(h);
   for (Impl::Robot& robot : w.robots) {
     if (robot.state.present) w.dribble(robot);

@@ -169,14 +169,16 @@ void refresh_cache(const DriveModel& model, std::span<const WheelRuntime> wheels
 
 }  // namespace
 
-ChassisVelocity solve_traction(const DriveModel& model, std::span<WheelRuntime> wheels, TractionCache& cache,
-                               ChassisVelocity v, double h, int iterations) {
-  const int n = model.wheel_count;
-  const double rw = model.wheel_radius_m;
-  const double inverse_mass = 1.0 / model.mass_kg;
-  const double inverse_inertia = 1.0 / model.inertia_kg_m2;
-  refresh_cache(model, wheels, cache);
+namespace {
 
+// The solve for `Lanes` robots side by side: each robot's arithmetic exactly as if it were
+// solved alone (nothing passes between lanes), but with the robots' steps interleaved.
+// A robot's solve is a chain of dependent steps — each roller's relaxation waits for the
+// chassis velocity the previous one left — so one robot alone leaves the processor
+// waiting; two give it independent work to overlap. All lanes have the same wheel count.
+template <int Lanes>
+void solve_lanes(std::array<TractionProblem*, Lanes> problems, double h, int iterations) {
+  const int n = problems[0]->model->wheel_count;
   // Per-step constants of each wheel's two constraints (divisions out of the loops).
   struct Row {
     double drive_mass;    // 1 / K_ii: impulse per unit slip for this wheel alone
@@ -185,86 +187,143 @@ ChassisVelocity solve_traction(const DriveModel& model, std::span<WheelRuntime> 
     double drive_limit;   // μ N h
     double roller_limit;  // μ_roller N h
   };
-  std::array<Row, kinematics::kMaxWheels> rows;
+  struct Lane {
+    const DriveModel* model;
+    WheelRuntime* wheels;
+    const TractionCache* cache;
+    ChassisVelocity v;
+    double rw;
+    double inverse_mass;
+    double inverse_inertia;
+    std::array<Row, kinematics::kMaxWheels> rows;
+  };
+  std::array<Lane, Lanes> lanes;
+  for (int l = 0; l < Lanes; ++l) {
+    TractionProblem& p = *problems[static_cast<std::size_t>(l)];
+    refresh_cache(*p.model, p.wheels, *p.cache);
+    Lane& lane = lanes[static_cast<std::size_t>(l)];
+    lane.model = p.model;
+    lane.wheels = p.wheels.data();
+    lane.cache = p.cache;
+    lane.v = p.velocity;
+    lane.rw = p.model->wheel_radius_m;
+    lane.inverse_mass = 1.0 / p.model->mass_kg;
+    lane.inverse_inertia = 1.0 / p.model->inertia_kg_m2;
+  }
 
-  auto apply_drive = [&](int i, double delta) {
-    const WheelGeometry& g = model.wheels[static_cast<std::size_t>(i)];
-    v.vx_mps += delta * g.drive_robot.x * inverse_mass;
-    v.vy_mps += delta * g.drive_robot.y * inverse_mass;
-    v.omega_radps += delta * g.r_cross_d * inverse_inertia;
-    wheels[static_cast<std::size_t>(i)].speed_radps -= rows[static_cast<std::size_t>(i)].wheel_gain * delta;
+  auto apply_drive = [](Lane& lane, int i, double delta) {
+    const WheelGeometry& g = lane.model->wheels[static_cast<std::size_t>(i)];
+    lane.v.vx_mps += delta * g.drive_robot.x * lane.inverse_mass;
+    lane.v.vy_mps += delta * g.drive_robot.y * lane.inverse_mass;
+    lane.v.omega_radps += delta * g.r_cross_d * lane.inverse_inertia;
+    lane.wheels[i].speed_radps -= lane.rows[static_cast<std::size_t>(i)].wheel_gain * delta;
   };
-  auto apply_roller = [&](int i, double delta) {
-    const WheelGeometry& g = model.wheels[static_cast<std::size_t>(i)];
-    v.vx_mps += delta * g.axle_robot.x * inverse_mass;
-    v.vy_mps += delta * g.axle_robot.y * inverse_mass;
-    v.omega_radps += delta * g.r_cross_a * inverse_inertia;
+  auto apply_roller = [](Lane& lane, int i, double delta) {
+    const WheelGeometry& g = lane.model->wheels[static_cast<std::size_t>(i)];
+    lane.v.vx_mps += delta * g.axle_robot.x * lane.inverse_mass;
+    lane.v.vy_mps += delta * g.axle_robot.y * lane.inverse_mass;
+    lane.v.omega_radps += delta * g.r_cross_a * lane.inverse_inertia;
   };
-  auto drive_slip = [&](int i) {
-    const WheelGeometry& g = model.wheels[static_cast<std::size_t>(i)];
-    return dot(point_velocity(v, g.contact_robot), g.drive_robot) - rw * wheels[static_cast<std::size_t>(i)].speed_radps;
+  auto drive_slip = [](const Lane& lane, int i) {
+    const WheelGeometry& g = lane.model->wheels[static_cast<std::size_t>(i)];
+    return dot(point_velocity(lane.v, g.contact_robot), g.drive_robot) - lane.rw * lane.wheels[i].speed_radps;
   };
 
   // Warm start: last step's impulses are the best first guess (Box2D does the same).
   for (int i = 0; i < n; ++i) {
-    WheelRuntime& w = wheels[static_cast<std::size_t>(i)];
-    const WheelGeometry& g = model.wheels[static_cast<std::size_t>(i)];
-    Row& row = rows[static_cast<std::size_t>(i)];
-    const double grip = w.friction_scale * w.normal_n * h;
-    row.drive_limit = model.drive_friction * grip;
-    row.roller_limit = model.roller_friction * grip;
-    row.wheel_gain = cache.wheel_gain[static_cast<std::size_t>(i)];
-    row.drive_mass = cache.drive_mass[static_cast<std::size_t>(i)];
-    row.roller_mass = g.roller_mass_kg;
-    const double drive = std::clamp(w.drive_impulse_ns, -row.drive_limit, row.drive_limit);
-    const double roller = std::clamp(w.roller_impulse_ns, -row.roller_limit, row.roller_limit);
-    w.drive_impulse_ns = drive;
-    w.roller_impulse_ns = roller;
-    apply_drive(i, drive);
-    apply_roller(i, roller);
+    for (Lane& lane : lanes) {
+      WheelRuntime& w = lane.wheels[i];
+      const WheelGeometry& g = lane.model->wheels[static_cast<std::size_t>(i)];
+      Row& row = lane.rows[static_cast<std::size_t>(i)];
+      const double grip = w.friction_scale * w.normal_n * h;
+      row.drive_limit = lane.model->drive_friction * grip;
+      row.roller_limit = lane.model->roller_friction * grip;
+      row.wheel_gain = lane.cache->wheel_gain[static_cast<std::size_t>(i)];
+      row.drive_mass = lane.cache->drive_mass[static_cast<std::size_t>(i)];
+      row.roller_mass = g.roller_mass_kg;
+      const double drive = std::clamp(w.drive_impulse_ns, -row.drive_limit, row.drive_limit);
+      const double roller = std::clamp(w.roller_impulse_ns, -row.roller_limit, row.roller_limit);
+      w.drive_impulse_ns = drive;
+      w.roller_impulse_ns = roller;
+      apply_drive(lane, i, drive);
+      apply_roller(lane, i, roller);
+    }
   }
 
   for (int round = 0; round < iterations; ++round) {
     // Rollers: they roll, resisted only by a small Coulomb friction (one relaxation pass).
     for (int i = 0; i < n; ++i) {
-      WheelRuntime& w = wheels[static_cast<std::size_t>(i)];
-      const Row& row = rows[static_cast<std::size_t>(i)];
-      const double axle_speed = dot(point_velocity(v, model.wheels[static_cast<std::size_t>(i)].contact_robot),
-                                    model.wheels[static_cast<std::size_t>(i)].axle_robot);
-      const double old = w.roller_impulse_ns;
-      w.roller_impulse_ns = std::clamp(old - axle_speed * row.roller_mass, -row.roller_limit, row.roller_limit);
-      apply_roller(i, w.roller_impulse_ns - old);
+      for (Lane& lane : lanes) {
+        WheelRuntime& w = lane.wheels[i];
+        const Row& row = lane.rows[static_cast<std::size_t>(i)];
+        const WheelGeometry& g = lane.model->wheels[static_cast<std::size_t>(i)];
+        const double axle_speed = dot(point_velocity(lane.v, g.contact_robot), g.axle_robot);
+        const double old = w.roller_impulse_ns;
+        w.roller_impulse_ns = std::clamp(old - axle_speed * row.roller_mass, -row.roller_limit, row.roller_limit);
+        apply_roller(lane, i, w.roller_impulse_ns - old);
+      }
     }
 
     // Drive: all wheels at once — λ = −K⁻¹ s zeroes every slip — if friction allows it.
-    std::array<double, kinematics::kMaxWheels> slip{};
-    for (int i = 0; i < n; ++i) slip[static_cast<std::size_t>(i)] = drive_slip(i);
-    std::array<double, kinematics::kMaxWheels> delta{};
-    bool within_friction = true;
-    for (int i = 0; i < n; ++i) {
-      double sum = 0.0;
-      for (int j = 0; j < n; ++j) sum -= cache.inverse[static_cast<std::size_t>(i * n + j)] * slip[static_cast<std::size_t>(j)];
-      delta[static_cast<std::size_t>(i)] = sum;
-      within_friction = within_friction &&
-                        std::abs(wheels[static_cast<std::size_t>(i)].drive_impulse_ns + sum) <= rows[static_cast<std::size_t>(i)].drive_limit;
-    }
-    if (within_friction) {
+    std::array<bool, Lanes> within_friction;
+    std::array<std::array<double, kinematics::kMaxWheels>, Lanes> deltas;
+    for (int l = 0; l < Lanes; ++l) {
+      Lane& lane = lanes[static_cast<std::size_t>(l)];
+      std::array<double, kinematics::kMaxWheels> slip{};
+      for (int i = 0; i < n; ++i) slip[static_cast<std::size_t>(i)] = drive_slip(lane, i);
+      std::array<double, kinematics::kMaxWheels>& delta = deltas[static_cast<std::size_t>(l)];
+      bool within = true;
       for (int i = 0; i < n; ++i) {
-        wheels[static_cast<std::size_t>(i)].drive_impulse_ns += delta[static_cast<std::size_t>(i)];
-        apply_drive(i, delta[static_cast<std::size_t>(i)]);
+        double sum = 0.0;
+        for (int j = 0; j < n; ++j) {
+          sum -= lane.cache->inverse[static_cast<std::size_t>(i * n + j)] * slip[static_cast<std::size_t>(j)];
+        }
+        delta[static_cast<std::size_t>(i)] = sum;
+        within = within && std::abs(lane.wheels[i].drive_impulse_ns + sum) <= lane.rows[static_cast<std::size_t>(i)].drive_limit;
       }
-      continue;
+      within_friction[static_cast<std::size_t>(l)] = within;
+    }
+    for (int l = 0; l < Lanes; ++l) {
+      if (!within_friction[static_cast<std::size_t>(l)]) continue;
+      Lane& lane = lanes[static_cast<std::size_t>(l)];
+      for (int i = 0; i < n; ++i) {
+        const double delta = deltas[static_cast<std::size_t>(l)][static_cast<std::size_t>(i)];
+        lane.wheels[i].drive_impulse_ns += delta;
+        apply_drive(lane, i, delta);
+      }
     }
     // Some wheel would slip: a clamped Gauss–Seidel sweep on the drive constraints.
     for (int i = 0; i < n; ++i) {
-      WheelRuntime& w = wheels[static_cast<std::size_t>(i)];
-      const Row& row = rows[static_cast<std::size_t>(i)];
-      const double old = w.drive_impulse_ns;
-      w.drive_impulse_ns = std::clamp(old - drive_slip(i) * row.drive_mass, -row.drive_limit, row.drive_limit);
-      apply_drive(i, w.drive_impulse_ns - old);
+      for (int l = 0; l < Lanes; ++l) {
+        if (within_friction[static_cast<std::size_t>(l)]) continue;
+        Lane& lane = lanes[static_cast<std::size_t>(l)];
+        WheelRuntime& w = lane.wheels[i];
+        const Row& row = lane.rows[static_cast<std::size_t>(i)];
+        const double old = w.drive_impulse_ns;
+        w.drive_impulse_ns = std::clamp(old - drive_slip(lane, i) * row.drive_mass, -row.drive_limit, row.drive_limit);
+        apply_drive(lane, i, w.drive_impulse_ns - old);
+      }
     }
   }
-  return v;
+  for (int l = 0; l < Lanes; ++l) problems[static_cast<std::size_t>(l)]->velocity = lanes[static_cast<std::size_t>(l)].v;
+}
+
+}  // namespace
+
+ChassisVelocity solve_traction(const DriveModel& model, std::span<WheelRuntime> wheels, TractionCache& cache,
+                               ChassisVelocity v, double h, int iterations) {
+  TractionProblem problem{&model, wheels, &cache, v};
+  solve_lanes<1>({&problem}, h, iterations);
+  return problem.velocity;
+}
+
+void solve_traction_pair(TractionProblem& first, TractionProblem& second, double h, int iterations) {
+  if (first.model->wheel_count != second.model->wheel_count) {
+    solve_lanes<1>({&first}, h, iterations);
+    solve_lanes<1>({&second}, h, iterations);
+    return;
+  }
+  solve_lanes<2>({&first, &second}, h, iterations);
 }
 
 }  // namespace omni::field::detail

@@ -108,6 +108,19 @@ struct TractionCache {
 ChassisVelocity solve_traction(const DriveModel& model, std::span<WheelRuntime> wheels, TractionCache& cache,
                                ChassisVelocity velocity, double h_s, int iterations);
 
+/// One robot's traction solve, for solve_traction_pair: its inputs, and `velocity`
+/// replaced by the chassis velocity the impulses imply.
+struct TractionProblem {
+  const DriveModel* model;
+  std::span<WheelRuntime> wheels;
+  TractionCache* cache;
+  ChassisVelocity velocity;
+};
+
+/// solve_traction for two robots at once, each with exactly the result it gets alone (the
+/// two solves' steps interleaved, so the processor overlaps them).
+void solve_traction_pair(TractionProblem& first, TractionProblem& second, double h_s, int iterations);
+
 /// Contact slip along dᵢ [m/s]: chassis contact-point speed minus the wheel's rim speed.
 double drive_slip_mps(const DriveModel& model, int wheel, const WheelRuntime& runtime, const ChassisVelocity& v);
 

@@ -4,6 +4,7 @@ add_executable(field_tests
   world_test.cpp
   ball_and_sensor_model_test.cpp
   box2d_timer_test.cpp
+  traction_pair_test.cpp
 )
 omni_include_root(field_tests tests/field/field_test_support.hpp)
 target_link_libraries(field_tests PRIVATE omni::field box2d::box2d GTest::gtest_main GTest::gmock omni::warnings)
