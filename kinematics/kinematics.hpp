@@ -56,7 +56,7 @@ class Kinematics {
   /// f = C_α⁺ a: minimum-norm wheel forces [N] for a body acceleration. Tick-safe.
   WheelVector forces(const BodyVector& a_robot) const { return c_pinv_ * a_robot; }
   /// P m: the slip residual [m/s], the part of m no rigid motion explains (§9). Tick-safe.
-  WheelVector slip_residual(const WheelVector& wheel_speeds_mps) const { return projector_ * wheel_speeds_mps; }
+  WheelVector slip_residual(const WheelVector& wheel_speeds_mps) const { return times(projector_, wheel_speeds_mps); }
   /// ‖P m‖ [m/s]. Tick-safe.
   double slip_residual_norm(const WheelVector& wheel_speeds_mps) const {
     return slip_residual(wheel_speeds_mps).norm();

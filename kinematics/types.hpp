@@ -29,6 +29,19 @@ using BodyFromWheel = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxWheels>
 /// n × n: maps a WheelVector to a WheelVector (D C_α, I − D D⁺).
 using WheelFromWheel =
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxWheels, kMaxWheels>;
+/// a · x for an n × k wheel matrix: the sums taken term by term in column order, as
+/// Eigen's matrix–vector kernel takes them (the same bits), without the kernel's call and
+/// blocking, which for a 4 × 4 product cost more than the product. Tick-safe.
+inline WheelVector times(const WheelFromWheel& a, const WheelVector& x) {
+  WheelVector result(a.rows());
+  for (Eigen::Index i = 0; i < a.rows(); ++i) {
+    double sum = 0.0;
+    for (Eigen::Index j = 0; j < a.cols(); ++j) sum += a(i, j) * x(j);
+    result(i) = sum;
+  }
+  return result;
+}
+
 /// n × k with orthonormal columns, k ≤ n: a basis of a subspace of wheel space.
 using WheelBasis = WheelFromWheel;
 /// 3 × k with orthonormal columns, k ≤ 3: a basis of a subspace of body space.

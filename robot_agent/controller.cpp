@@ -719,7 +719,7 @@ void Controller::detect_slip(const ControllerInput& input) {
       double score = 0.0;
       if (n_ >= 4) {
         const kinematics::BodyVector without = estimate_without_[w] * rim_speed_mps_;
-        const double rest = (residual_without_[w] * rim_speed_mps_).norm() / residual_sigma;
+        const double rest = kinematics::times(residual_without_[w], rim_speed_mps_).norm() / residual_sigma;
         const double turn = (without.z() - gyro_rim) / gyro_sigma;
         score = rest * rest + turn * turn;
       } else {
@@ -1072,7 +1072,7 @@ void Controller::control(const ControllerInput& input) {
   // back-EMF of its present speed. A slipping wheel is driven towards the speed that
   // matches the robot's motion, so it grips again.
   const kinematics::WheelVector wheel_acceleration =
-      kinematics_.speed_increment_coupling() * forces / model_.layout.wheel_radius_m;
+      kinematics::times(kinematics_.speed_increment_coupling(), forces) / model_.layout.wheel_radius_m;
   const kinematics::WheelVector consistent = kinematics_.wheel_speeds(velocity_estimate_) / model_.layout.wheel_radius_m;
   // The back-EMF to cancel is that of the coming step: the measured speeds are half a
   // window old, and in a turning frame each wheel's speed changes quickly (a wheel of a

@@ -1,7 +1,9 @@
 // Properties that hold for every valid layout, over seeded random layouts with
 // n = 3 … 8 wheels (STYLE.md §17b).
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <random>
 
@@ -182,6 +184,37 @@ TEST_P(RandomLayouts, DegradedForcesAreExactlyZeroOnFailedMotors) {
       }
     }
   }
+}
+
+// times() stands in for Eigen's matrix–vector product in the firmware's tick: the pinned
+// state hashes need the same bits, zeros' signs included, for every size a robot can have.
+TEST(Times, EqualsEigensMatrixVectorProductBitForBit) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  int compared = 0;
+  for (int n = 3; n <= kMaxWheels; ++n) {
+    for (int cols = 1; cols <= n; ++cols) {
+      for (int trial = 0; trial < 2000; ++trial) {
+        WheelFromWheel a(n, cols);
+        WheelVector x(cols);
+        for (int j = 0; j < cols; ++j) {
+          x(j) = normal(rng) * std::pow(10.0, 3.0 * normal(rng));
+          for (int i = 0; i < n; ++i) a(i, j) = normal(rng);
+        }
+        if (trial % 5 == 0) x(trial % cols) = trial % 2 == 0 ? 0.0 : -0.0;
+        if (trial % 9 == 0) a.col(trial % cols).setZero();
+        const WheelVector expected = a * x;
+        const WheelVector got = times(a, x);
+        ASSERT_EQ(got.size(), expected.size());
+        for (int i = 0; i < n; ++i) {
+          EXPECT_EQ(std::bit_cast<std::uint64_t>(got(i)), std::bit_cast<std::uint64_t>(expected(i)))
+              << n << "×" << cols << " row " << i;
+          ++compared;
+        }
+      }
+    }
+  }
+  EXPECT_GT(compared, 100000);
 }
 
 }  // namespace
