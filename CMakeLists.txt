@@ -70,6 +70,19 @@ if(OMNI_WARNINGS_AS_ERRORS)
 endif()
 add_library(omni::warnings ALIAS omni_warnings)
 
+# Code generation that leaves every result as it was: math functions need not set errno
+# (nothing here reads it, so sqrt is one instruction), floating point never traps (no
+# trap is enabled), and calls into the shared libraries (Box2D, libm, protobuf) go through
+# the GOT without a PLT stub. Rounding, contraction and the order of operations are
+# untouched: the pinned state hashes, motion_bench and fault_campaign are byte for byte the
+# same with and without. Measured (issue #16, in-process matches, old and new binaries
+# alternating on one core): 6 v 6 +3.4 %, 11 v 11 +2.9 %. Every omniteam target links
+# omni::warnings, which carries it; the generated protobuf code links it itself.
+add_library(omni_codegen INTERFACE)
+add_library(omni::codegen ALIAS omni_codegen)
+target_compile_options(omni_codegen INTERFACE -fno-math-errno -fno-trapping-math -fno-plt)
+target_link_libraries(omni_warnings INTERFACE omni::codegen)
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
