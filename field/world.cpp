@@ -705,11 +705,9 @@ void World::Impl::observe(Robot& robot, double h) {
     ws.faults = w.faults;
 
     // The sensor models (field/detail/sensor_model.hpp), in a fixed order per wheel.
-    const detail::EncoderSample encoder =
-        detail::read_encoder(sensors.encoder_counts[k], w.angle_rad, counts_per_wheel_rad, w.faults,
-                             robot.spec.encoder.noise_counts, robot.noise, h);
-    sensors.encoder_counts[k] = encoder.count;
-    sensors.wheel_speed_radps[k] = encoder.wheel_speed_radps;
+    sensors.previous_encoder_counts[k] = sensors.encoder_counts[k];
+    sensors.encoder_counts[k] = detail::read_encoder(sensors.encoder_counts[k], w.angle_rad, counts_per_wheel_rad,
+                                                     w.faults, robot.spec.encoder.noise_counts, robot.noise);
     sensors.motor_current_a[k] = detail::read_current(w.current_a, w.faults, robot.spec.current_noise_a, robot.noise);
   }
   sensors.gyro_radps = state.omega_radps + robot.noise.gaussian(robot.spec.gyro_noise_radps);
@@ -748,6 +746,13 @@ int World::robot_count() const { return static_cast<int>(impl_->robots.size()); 
 const RobotState& World::robot(int index) const { return impl_->robots.at(static_cast<std::size_t>(index)).state; }
 const RobotSensors& World::sensors(int index) const {
   return impl_->robots.at(static_cast<std::size_t>(index)).sensors;
+}
+double World::encoder_speed_radps(int index, int wheel) const {
+  const Impl::Robot& robot = impl_->robots.at(static_cast<std::size_t>(index));
+  const auto k = static_cast<std::size_t>(wheel);
+  const double counts_per_wheel_rad = robot.spec.encoder.counts_per_motor_rev * robot.spec.motor.gear_ratio / (2 * kPi);
+  return detail::encoder_speed_radps(robot.sensors.previous_encoder_counts.at(k), robot.sensors.encoder_counts.at(k),
+                                     counts_per_wheel_rad, impl_->spec.step_s);
 }
 const RobotSpec& World::robot_spec(int index) const { return impl_->robots.at(static_cast<std::size_t>(index)).spec; }
 const FieldSpec& World::field() const { return impl_->spec.field; }

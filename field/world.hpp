@@ -87,8 +87,8 @@ struct RobotState {
 /// What a real robot can measure of itself, from the model with seeded noise.
 struct RobotSensors {
   std::array<std::int64_t, kMaxWheels> encoder_counts{};  ///< motor-shaft counts, quantised
-  /// Wheel angular speed [rad/s] from the count difference over the last step.
-  std::array<double, kMaxWheels> wheel_speed_radps{};
+  /// The counts one step earlier (the wheel speed they give: World::encoder_speed_radps).
+  std::array<std::int64_t, kMaxWheels> previous_encoder_counts{};
   std::array<double, kMaxWheels> motor_current_a{};
   double gyro_radps = 0.0;
   /// The accelerometer: the centre of mass's acceleration in the field, in R's axes
@@ -140,6 +140,9 @@ class World {
 
   const RobotState& robot(int index) const;
   const RobotSensors& sensors(int index) const;
+  /// The wheel angular speed [rad/s] robot `index`'s encoder on `wheel` says over the last
+  /// step (its count difference; 0 from a dead or stuck encoder).
+  double encoder_speed_radps(int index, int wheel) const;
   const RobotSpec& robot_spec(int index) const;
   BallState ball() const;
   const BallSpec& ball_spec() const;

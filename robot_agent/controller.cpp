@@ -547,7 +547,13 @@ void Controller::check_encoders(const ControllerInput& input) {
     encoder_threshold_window_ = window;
   }
   const double threshold = encoder_threshold_radps_;
-  const kinematics::WheelVector consistent = kinematics_.wheel_speeds(velocity_estimate_) / model_.layout.wheel_radius_m;
+  // The wheel speeds the estimated motion gives, for a wheel measured by neither its
+  // encoder nor its motor: worked out when first needed (seldom).
+  kinematics::WheelVector consistent;
+  auto consistent_speed = [&](int i) {
+    if (consistent.size() == 0) consistent = kinematics_.wheel_speeds(velocity_estimate_) / model_.layout.wheel_radius_m;
+    return consistent(i);
+  };
   for (int i = 0; i < n_; ++i) {
     const auto w = static_cast<std::size_t>(i);
     const double motor_speed = motor_speed_radps_[w];
@@ -577,7 +583,7 @@ void Controller::check_encoders(const ControllerInput& input) {
     }
     // A failed encoder's wheel is measured by its motor (or, with the motor failed too,
     // by the motion the other wheels and the gyro see).
-    if (encoder_failed_.test(w)) wheel_speed_radps_(i) = std::isnan(motor_speed) ? consistent(i) : motor_speed;
+    if (encoder_failed_.test(w)) wheel_speed_radps_(i) = std::isnan(motor_speed) ? consistent_speed(i) : motor_speed;
     rim_speed_mps_(i) = wheel_speed_radps_(i) * model_.layout.wheel_radius_m;
   }
 }
@@ -1073,7 +1079,9 @@ void Controller::control(const ControllerInput& input) {
   // matches the robot's motion, so it grips again.
   const kinematics::WheelVector wheel_acceleration =
       kinematics::times(kinematics_.speed_increment_coupling(), forces) / model_.layout.wheel_radius_m;
-  const kinematics::WheelVector consistent = kinematics_.wheel_speeds(velocity_estimate_) / model_.layout.wheel_radius_m;
+  // The speeds that match the robot's motion, for a wheel that slips (only then).
+  kinematics::WheelVector consistent;
+  if (slip_detected_ && slipping_wheel_ >= 0) consistent = kinematics_.wheel_speeds(velocity_estimate_) / model_.layout.wheel_radius_m;
   // The back-EMF to cancel is that of the coming step: the measured speeds are half a
   // window old, and in a turning frame each wheel's speed changes quickly (a wheel of a
   // robot crossing the field while it turns runs through a sine at ω). Each measured

@@ -23,15 +23,15 @@ double NoiseStream::gaussian(double sigma) {
   return sigma * (sum - 2.0) * std::sqrt(3.0);
 }
 
-EncoderSample read_encoder(std::int64_t previous_count, double wheel_angle_rad, double counts_per_wheel_rad,
-                           const WheelFaults& faults, double noise_counts, NoiseStream& noise, double h) {
-  std::int64_t count = previous_count;
-  if (faults.encoder_dead) {
-    count = 0;
-  } else if (!faults.encoder_stuck) {
-    count = llround_exact(wheel_angle_rad * counts_per_wheel_rad + noise.gaussian(noise_counts));
-  }
-  return {count, static_cast<double>(count - previous_count) / counts_per_wheel_rad / h};
+std::int64_t read_encoder(std::int64_t previous_count, double wheel_angle_rad, double counts_per_wheel_rad,
+                          const WheelFaults& faults, double noise_counts, NoiseStream& noise) {
+  if (faults.encoder_dead) return 0;
+  if (faults.encoder_stuck) return previous_count;
+  return llround_exact(wheel_angle_rad * counts_per_wheel_rad + noise.gaussian(noise_counts));
+}
+
+double encoder_speed_radps(std::int64_t previous_count, std::int64_t count, double counts_per_wheel_rad, double h) {
+  return static_cast<double>(count - previous_count) / counts_per_wheel_rad / h;
 }
 
 double read_current(double current_a, const WheelFaults& faults, double noise_a, NoiseStream& noise) {

@@ -25,16 +25,15 @@ class NoiseStream {
   std::uint64_t state_;
 };
 
-/// One encoder sample.
-struct EncoderSample {
-  std::int64_t count = 0;
-  double wheel_speed_radps = 0.0;  ///< from the count difference over the step
-};
+/// The encoder's count after a step: the wheel's angle in counts with noise, rounded; a
+/// dead encoder reads 0, a stuck one keeps its last count (neither draws noise).
+std::int64_t read_encoder(std::int64_t previous_count, double wheel_angle_rad, double counts_per_wheel_rad,
+                          const WheelFaults& faults, double noise_counts, NoiseStream& noise);
 
-/// The encoder after a step of h seconds: the wheel's angle in counts with noise, rounded;
-/// a dead encoder reads 0, a stuck one keeps its last count (neither draws noise).
-EncoderSample read_encoder(std::int64_t previous_count, double wheel_angle_rad, double counts_per_wheel_rad,
-                           const WheelFaults& faults, double noise_counts, NoiseStream& noise, double h);
+/// The wheel's speed [rad/s] that two consecutive counts, a step of h seconds apart, say.
+/// Worked out when asked (World::encoder_speed_radps), not each step: nothing in the
+/// simulation reads it.
+double encoder_speed_radps(std::int64_t previous_count, std::int64_t count, double counts_per_wheel_rad, double h);
 
 /// The current sense: the motor's current with noise; an open motor reads exactly 0 (and
 /// draws no noise).

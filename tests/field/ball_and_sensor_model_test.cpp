@@ -56,18 +56,18 @@ TEST(SensorModel, AnEncoderCountsTheWheelAngleAndItsFaultsReadZeroOrTheLastCount
   const double cpr = 2048 * 3.6 / (2 * 3.141592653589793);  // counts per wheel radian
   NoiseStream noise(7);
   const WheelFaults healthy;
-  const EncoderSample a = read_encoder(100, 1.25, cpr, healthy, 0.0, noise, kStep_s);
-  EXPECT_EQ(a.count, std::llround(1.25 * cpr));
-  EXPECT_DOUBLE_EQ(a.wheel_speed_radps, static_cast<double>(a.count - 100) / cpr / kStep_s);
+  const std::int64_t a = read_encoder(100, 1.25, cpr, healthy, 0.0, noise);
+  EXPECT_EQ(a, std::llround(1.25 * cpr));
+  EXPECT_DOUBLE_EQ(encoder_speed_radps(100, a, cpr, kStep_s), static_cast<double>(a - 100) / cpr / kStep_s);
   WheelFaults stuck;
   stuck.encoder_stuck = true;
-  const EncoderSample b = read_encoder(a.count, 9.0, cpr, stuck, 0.0, noise, kStep_s);
-  EXPECT_EQ(b.count, a.count);
-  EXPECT_EQ(b.wheel_speed_radps, 0.0);
+  const std::int64_t b = read_encoder(a, 9.0, cpr, stuck, 0.0, noise);
+  EXPECT_EQ(b, a);
+  EXPECT_EQ(encoder_speed_radps(a, b, cpr, kStep_s), 0.0);
   WheelFaults dead;
   dead.encoder_dead = true;
-  const EncoderSample c = read_encoder(a.count, 9.0, cpr, dead, 0.0, noise, kStep_s);
-  EXPECT_EQ(c.count, 0);
+  const std::int64_t c = read_encoder(a, 9.0, cpr, dead, 0.0, noise);
+  EXPECT_EQ(c, 0);
 }
 
 TEST(SensorModel, FaultyReadingsDrawNoNoiseSoTheStreamStaysInStep) {
@@ -76,7 +76,7 @@ TEST(SensorModel, FaultyReadingsDrawNoNoiseSoTheStreamStaysInStep) {
   WheelFaults dead;
   dead.encoder_dead = true;
   dead.motor_open = true;
-  (void)read_encoder(5, 1.0, 100.0, dead, 2.0, used, kStep_s);
+  (void)read_encoder(5, 1.0, 100.0, dead, 2.0, used);
   EXPECT_EQ(read_current(3.0, dead, 0.1, used), 0.0) << "an open motor draws no current";
   EXPECT_EQ(used.gaussian(1.0), reference.gaussian(1.0)) << "neither drew from the stream";
 }

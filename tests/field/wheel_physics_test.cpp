@@ -397,7 +397,7 @@ TEST(Sensors, EncodersAndGyroMeasureTheTruthWithinResolution) {
     world.step();
     for (int i = 0; i < 4; ++i) {
       // One count per step is 0.46 rad/s at the wheel; noise adds about as much again.
-      EXPECT_NEAR(world.sensors(0).wheel_speed_radps[static_cast<std::size_t>(i)],
+      EXPECT_NEAR(world.encoder_speed_radps(0, i),
                   world.robot(0).wheels[static_cast<std::size_t>(i)].speed_radps, 4.0 * count_speed);
     }
     sum_gyro_error += world.sensors(0).gyro_radps - world.robot(0).omega_radps;

@@ -175,11 +175,11 @@ TEST(Faults, EncoderDeadReadsZeroAndStuckKeepsItsCount) {
     ASSERT_TRUE(world.set_command(0, driver.command(world.robot(0), 0, 0.5, 0)).ok());
     world.step();
     EXPECT_EQ(world.sensors(0).encoder_counts[0], 0);
-    EXPECT_EQ(world.sensors(0).wheel_speed_radps[0], 0.0);
+    EXPECT_EQ(world.encoder_speed_radps(0, 0), 0.0);
     EXPECT_EQ(world.sensors(0).encoder_counts[1], stuck);
   }
   EXPECT_GT(std::abs(world.robot(0).wheels[0].speed_radps), 5.0);  // the wheel still turns
-  EXPECT_GT(std::abs(world.sensors(0).wheel_speed_radps[2]), 5.0);  // healthy encoders still count
+  EXPECT_GT(std::abs(world.encoder_speed_radps(0, 2)), 5.0);  // healthy encoders still count
 }
 
 TEST(Faults, LiftedWheelCarriesNoLoadAndTheOthersCarryTheRobot) {
