@@ -382,12 +382,16 @@ void Controller::measure(const ControllerInput& input) {
   const double span_s = static_cast<double>(ticks_passed) * period_s_;
   for (int i = 0; i < n_; ++i) {
     const auto w = static_cast<std::size_t>(i);
-    wheel_speed_radps_(i) = static_cast<double>(now[w] - then[w]) / counts_per_wheel_rad_ / span_s;
+    const std::int64_t trusted_step = now[w] - then[w];
+    wheel_speed_radps_(i) = static_cast<double>(trusted_step) / counts_per_wheel_rad_ / span_s;
     encoder_speed_radps_(i) = wheel_speed_radps_(i);
-    // What the encoder itself says, whatever the firmware trusts (wraps like the counter).
+    // What the encoder itself says, whatever the firmware trusts (wraps like the counter):
+    // the trusted difference itself, unless the window holds an implausible step or a
+    // failed encoder's ticks — then the same arithmetic on its own difference.
     const auto raw_step = static_cast<std::int64_t>(static_cast<std::uint64_t>(raw_count_history_[head][w]) -
                                                     static_cast<std::uint64_t>(raw_count_history_[then_index][w]));
-    raw_encoder_speed_radps_(i) = static_cast<double>(raw_step) / counts_per_wheel_rad_ / span_s;
+    raw_encoder_speed_radps_(i) = raw_step == trusted_step ? wheel_speed_radps_(i)
+                                                           : static_cast<double>(raw_step) / counts_per_wheel_rad_ / span_s;
     // The motor equation's speed over the same ticks (NaN if any tick did not give one).
     double sum = 0.0;
     for (int k = 0; k < window; ++k) {
