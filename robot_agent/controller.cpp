@@ -284,9 +284,7 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
   const kinematics::WheelVector static_loads = load_distribution * Eigen::Vector3d(weight, 0.0, 0.0);
   static_grip_current_a_ = kinematics::WheelVector::Zero(n_);
   for (int i = 0; i < n_; ++i) {
-    const double grip = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(static_loads(i), 0.0)
-                                                    : model_.critical_force_n;
-    static_grip_current_a_(i) = grip * model_.layout.wheel_radius_m / wheel_torque_constant_;
+    static_grip_current_a_(i) = critical_force_at(static_loads(i)) * model_.layout.wheel_radius_m / wheel_torque_constant_;
   }
 
   wheel_speed_radps_ = kinematics::WheelVector::Zero(n_);
@@ -841,9 +839,7 @@ void Controller::learn_floor_grip(std::uint64_t tick) {
     const kinematics::BodyVector reached = kinematics_.acceleration(forces);
     const kinematics::WheelVector loads = loads_at(reached.head<2>());
     for (int i = 0; i < n_; ++i) {
-      const double critical = model_.floor_friction > 0.0 ? model_.floor_friction * std::max(loads(i), 0.0)
-                                                          : model_.critical_force_n;
-      used = std::max(used, std::abs(forces(i)) / std::max(critical, 1e-3));
+      used = std::max(used, std::abs(forces(i)) / std::max(critical_force_at(loads(i)), 1e-3));
     }
   }
   if (used > tuning_.floor_grip_news * floor_grip_ || used < tuning_.floor_grip_evidence * floor_grip_) return;
@@ -989,10 +985,11 @@ void Controller::control(const ControllerInput& input) {
                            ? slipping_wheel_
                            : -1;
   const double grip_factor = margin * floor_grip_;
+  // Told a critical force instead of μ, the firmware needs no loads (and works none out).
   const bool grip_by_load = model_.floor_friction > 0.0;
   auto grip_limit = [&](int i, double moment_x, double moment_y) {
-    const double critical = grip_by_load ? model_.floor_friction * std::max(load_at(i, moment_x, moment_y, unloaded), 0.0)
-                                         : model_.critical_force_n;
+    const double critical =
+        grip_by_load ? critical_force_at(load_at(i, moment_x, moment_y, unloaded)) : model_.critical_force_n;
     return grip_factor * critical * grip_scale_[static_cast<std::size_t>(i)];
   };
   auto grip_limits = [&](const kinematics::BodyVector& acceleration) {
