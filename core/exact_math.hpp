@@ -34,25 +34,30 @@ inline double remainder_exact(double x, double y) {
   return std::remainder(x, y);
 }
 
-/// std::hypot(x, y) > limit, as std::hypot decides it: by the squares where they decide by
-/// 10⁻¹² relative (far above the rounding of either), by std::hypot near the edge and for
-/// a NaN. An overflow of the squares decides as std::hypot does (both infinite).
-/// `limit` > 0 and normal, its square too.
-inline bool hypot_above(double x, double y, double limit) {
+namespace detail {
+/// Where std::hypot(x, y) lies against `limit`, as far as the squares tell: +1 above, −1
+/// below where they decide by 10⁻¹² relative (far above the rounding of either), 0 near
+/// the edge and for a NaN (std::hypot decides those). An overflow of the squares decides as
+/// std::hypot does (both infinite). `limit` > 0 and normal, its square too.
+inline int hypot_side(double x, double y, double limit) {
   const double squares = x * x + y * y;
   const double limit_squared = limit * limit;
-  if (squares > limit_squared * (1.0 + 1e-12)) return true;
-  if (squares < limit_squared * (1.0 - 1e-12)) return false;
-  return std::hypot(x, y) > limit;
+  if (squares > limit_squared * (1.0 + 1e-12)) return 1;
+  if (squares < limit_squared * (1.0 - 1e-12)) return -1;
+  return 0;
+}
+}  // namespace detail
+
+/// std::hypot(x, y) > limit, as std::hypot decides it (detail::hypot_side).
+inline bool hypot_above(double x, double y, double limit) {
+  const int side = detail::hypot_side(x, y, limit);
+  return side != 0 ? side > 0 : std::hypot(x, y) > limit;
 }
 
 /// std::hypot(x, y) < limit, likewise.
 inline bool hypot_below(double x, double y, double limit) {
-  const double squares = x * x + y * y;
-  const double limit_squared = limit * limit;
-  if (squares < limit_squared * (1.0 - 1e-12)) return true;
-  if (squares > limit_squared * (1.0 + 1e-12)) return false;
-  return std::hypot(x, y) < limit;
+  const int side = detail::hypot_side(x, y, limit);
+  return side != 0 ? side < 0 : std::hypot(x, y) < limit;
 }
 
 }  // namespace omni

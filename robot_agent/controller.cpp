@@ -985,11 +985,13 @@ void Controller::control(const ControllerInput& input) {
                            ? slipping_wheel_
                            : -1;
   const double grip_factor = margin * floor_grip_;
-  // Told a critical force instead of μ, the firmware needs no loads (and works none out).
+  // critical_force_at, its choice made once here for the loops below (and no loads worked
+  // out when the firmware was told a critical force instead of μ): the forms that choose
+  // per wheel measured 3 % slower in process.
   const bool grip_by_load = model_.floor_friction > 0.0;
   auto grip_limit = [&](int i, double moment_x, double moment_y) {
-    const double critical =
-        grip_by_load ? critical_force_at(load_at(i, moment_x, moment_y, unloaded)) : model_.critical_force_n;
+    const double critical = grip_by_load ? critical_force_by_load(load_at(i, moment_x, moment_y, unloaded))
+                                         : model_.critical_force_n;
     return grip_factor * critical * grip_scale_[static_cast<std::size_t>(i)];
   };
   auto grip_limits = [&](const kinematics::BodyVector& acceleration) {

@@ -187,11 +187,13 @@ class Controller {
   void watch_free_spin(const ControllerInput& input);
   /// μ of the carpet the firmware was told of (0.8 when it was told a critical force instead).
   double nominal_friction() const { return model_.floor_friction > 0.0 ? model_.floor_friction : 0.8; }
-  /// A wheel's critical force on that carpet (§7) at normal load `load_n`: μ·N (none under
-  /// a negative load), or the critical force the firmware was told of instead of μ.
+  /// A wheel's critical force on that carpet (§7) at normal load `load_n`: μ·N, or the
+  /// critical force the firmware was told of instead of μ.
   double critical_force_at(double load_n) const {
-    return model_.floor_friction > 0.0 ? model_.floor_friction * std::max(load_n, 0.0) : model_.critical_force_n;
+    return model_.floor_friction > 0.0 ? critical_force_by_load(load_n) : model_.critical_force_n;
   }
+  /// μ·N with the carpet's μ (none under a negative load).
+  double critical_force_by_load(double load_n) const { return model_.floor_friction * std::max(load_n, 0.0); }
   void detect_failures(const ControllerInput& input);
   void detect_slip(const ControllerInput& input);
   void estimate(const ControllerInput& input);
