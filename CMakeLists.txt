@@ -76,7 +76,7 @@ add_library(omni::warnings ALIAS omni_warnings)
 # the GOT without a PLT stub. Rounding, contraction and the order of operations are
 # untouched: the pinned state hashes, motion_bench and fault_campaign are byte for byte the
 # same with and without. Measured (issue #16, in-process matches, old and new binaries
-# alternating on one core): 6 v 6 +3.4 %, 11 v 11 +2.9 %. Every omniteam target links
+# alternating on one core): 6 v 6 +3.2 %, 11 v 11 +3.3 %. Every omniteam target links
 # omni::warnings, which carries it; the generated protobuf code links it itself.
 add_library(omni_codegen INTERFACE)
 add_library(omni::codegen ALIAS omni_codegen)

@@ -23,6 +23,11 @@ namespace {
 enum class BodyKind : std::uintptr_t { wall = 1, robot = 2, ball = 3 };
 
 constexpr double kPi = std::numbers::pi;
+
+// Encoder counts per radian of the wheel (the encoder sits on the motor shaft).
+double counts_per_wheel_rad(const RobotSpec& spec) {
+  return spec.encoder.counts_per_motor_rev * spec.motor.gear_ratio / (2 * kPi);
+}
 // Box2D keeps polygons a skin of b2_polygonRadius apart; we shrink our polygons by it so
 // that the outline that touches things is the one the spec gives.
 constexpr double kPolygonSkin_m = b2_polygonRadius;
@@ -688,8 +693,7 @@ void World::Impl::observe(Robot& robot, double h) {
   robot.filtered_acceleration_robot.y += blend * (acceleration_robot.y - robot.filtered_acceleration_robot.y);
   robot.previous_velocity_field = state.velocity_field;
 
-  const double counts_per_wheel_rad =
-      robot.spec.encoder.counts_per_motor_rev * robot.spec.motor.gear_ratio / (2 * kPi);
+  const double counts_per_rad = counts_per_wheel_rad(robot.spec);
   RobotSensors& sensors = robot.sensors;
   for (int i = 0; i < robot.drive.wheel_count; ++i) {
     const auto k = static_cast<std::size_t>(i);
@@ -706,7 +710,7 @@ void World::Impl::observe(Robot& robot, double h) {
 
     // The sensor models (field/detail/sensor_model.hpp), in a fixed order per wheel.
     sensors.previous_encoder_counts[k] = sensors.encoder_counts[k];
-    sensors.encoder_counts[k] = detail::read_encoder(sensors.encoder_counts[k], w.angle_rad, counts_per_wheel_rad,
+    sensors.encoder_counts[k] = detail::read_encoder(sensors.encoder_counts[k], w.angle_rad, counts_per_rad,
                                                      w.faults, robot.spec.encoder.noise_counts, robot.noise);
     sensors.motor_current_a[k] = detail::read_current(w.current_a, w.faults, robot.spec.current_noise_a, robot.noise);
   }
@@ -750,9 +754,8 @@ const RobotSensors& World::sensors(int index) const {
 double World::encoder_speed_radps(int index, int wheel) const {
   const Impl::Robot& robot = impl_->robots.at(static_cast<std::size_t>(index));
   const auto k = static_cast<std::size_t>(wheel);
-  const double counts_per_wheel_rad = robot.spec.encoder.counts_per_motor_rev * robot.spec.motor.gear_ratio / (2 * kPi);
   return detail::encoder_speed_radps(robot.sensors.previous_encoder_counts.at(k), robot.sensors.encoder_counts.at(k),
-                                     counts_per_wheel_rad, impl_->spec.step_s);
+                                     counts_per_wheel_rad(robot.spec), impl_->spec.step_s);
 }
 const RobotSpec& World::robot_spec(int index) const { return impl_->robots.at(static_cast<std::size_t>(index)).spec; }
 const FieldSpec& World::field() const { return impl_->spec.field; }

@@ -553,7 +553,7 @@ void Controller::check_encoders(const ControllerInput& input) {
   // encoder nor its motor: worked out when first needed (seldom).
   kinematics::WheelVector consistent;
   auto consistent_speed = [&](int i) {
-    if (consistent.size() == 0) consistent = kinematics_.wheel_speeds(velocity_estimate_) / model_.layout.wheel_radius_m;
+    if (consistent.size() == 0) consistent = consistent_wheel_speeds();
     return consistent(i);
   };
   for (int i = 0; i < n_; ++i) {
@@ -1084,7 +1084,7 @@ void Controller::control(const ControllerInput& input) {
       kinematics::times(kinematics_.speed_increment_coupling(), forces) / model_.layout.wheel_radius_m;
   // The speeds that match the robot's motion, for a wheel that slips (only then).
   kinematics::WheelVector consistent;
-  if (slip_detected_ && slipping_wheel_ >= 0) consistent = kinematics_.wheel_speeds(velocity_estimate_) / model_.layout.wheel_radius_m;
+  if (slip_detected_ && slipping_wheel_ >= 0) consistent = consistent_wheel_speeds();
   // The back-EMF to cancel is that of the coming step: the measured speeds are half a
   // window old, and in a turning frame each wheel's speed changes quickly (a wheel of a
   // robot crossing the field while it turns runs through a sine at ω). Each measured

@@ -192,6 +192,10 @@ class Controller {
   double critical_force_at(double load_n) const {
     return model_.floor_friction > 0.0 ? critical_force_by_load(load_n) : model_.critical_force_n;
   }
+  /// The wheel speeds [rad/s] the estimated motion gives: what a wheel that rolls with it turns at.
+  kinematics::WheelVector consistent_wheel_speeds() const {
+    return kinematics_.wheel_speeds(velocity_estimate_) / model_.layout.wheel_radius_m;
+  }
   /// μ·N with the carpet's μ (none under a negative load).
   double critical_force_by_load(double load_n) const { return model_.floor_friction * std::max(load_n, 0.0); }
   void detect_failures(const ControllerInput& input);
