@@ -212,6 +212,9 @@ Result<std::unique_ptr<Strategy>> start_plugin_process(const std::string& plugin
 #endif
     ::dup2(fds[1], 3);  // the protocol; stdout stays stderr-like for the plug-in's prints
     ::dup2(2, 1);
+    // Nothing else of the server's reaches the plug-in: a descriptor it inherited without
+    // close-on-exec (omniteam match hands it its configuration so) stays with it.
+    ::close_range(4, ~0U, 0);
     ::execve(argv[0], argv.data(), environ);
     ::_exit(127);
   }

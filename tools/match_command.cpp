@@ -1,13 +1,15 @@
 #include "tools/match_command.hpp"
 
+#include <sys/mman.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <chrono>
 #include <csignal>
 #include <cstring>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <random>
@@ -39,24 +41,46 @@ struct MatchOptions {
   std::string agent_scheduling = "batch";  // measured faster in lockstep, the same in realtime (README)
 };
 
-// A private directory for the effective configuration handed to the server; removed
-// with everything in it when the match is over.
-class PrivateDirectory {
+// The effective configuration handed to the server, in an anonymous memory file
+// (memfd_create): nothing on disk, so nothing is left behind whatever ends the launcher —
+// a SIGKILLed launcher used to leave its private directory in the temp directory. The
+// descriptor is inherited by the server alone (it is closed before any agent starts), which
+// reads it as /proc/self/fd/N.
+class ConfigMemoryFile {
  public:
-  PrivateDirectory() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "omniteam-match-XXXXXX").string();
-    if (::mkdtemp(pattern.data()) != nullptr) path_ = pattern;
+  explicit ConfigMemoryFile(const std::string& text) {
+    fd_ = ::memfd_create("omniteam-match-config", 0);  // no MFD_CLOEXEC: the server inherits it
+    if (fd_ < 0) {
+      error_ = std::string("memfd_create: ") + std::strerror(errno);
+      return;
+    }
+    std::size_t written = 0;
+    while (written < text.size()) {
+      const ssize_t n = ::write(fd_, text.data() + written, text.size() - written);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        error_ = std::string("write: ") + std::strerror(errno);
+        close();
+        return;
+      }
+      written += static_cast<std::size_t>(n);
+    }
   }
-  ~PrivateDirectory() {
-    std::error_code ignored;
-    if (!path_.empty()) std::filesystem::remove_all(path_, ignored);
+  ~ConfigMemoryFile() { close(); }
+  ConfigMemoryFile(const ConfigMemoryFile&) = delete;
+  ConfigMemoryFile& operator=(const ConfigMemoryFile&) = delete;
+  bool ok() const { return fd_ >= 0; }
+  const std::string& error() const { return error_; }
+  /// The path the server opens: its own inherited descriptor.
+  std::string path() const { return "/proc/self/fd/" + std::to_string(fd_); }
+  void close() {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
   }
-  PrivateDirectory(const PrivateDirectory&) = delete;
-  PrivateDirectory& operator=(const PrivateDirectory&) = delete;
-  const std::string& path() const { return path_; }
 
  private:
-  std::string path_;
+  int fd_ = -1;
+  std::string error_;
 };
 
 std::filesystem::path own_directory() {
@@ -172,21 +196,13 @@ int run_match(const MatchOptions& o) {
   const std::string token = proto::link_auth::random_token();
   // The token travels in the environment, never on a command line (readable by every local user).
   const std::vector<std::string> secret_environment = {"OMNITEAM_TOKEN=" + token};
-  // The effective configuration goes to the server whole, as a file.
-  const PrivateDirectory directory;
-  if (directory.path().empty()) {
-    std::cerr << "omniteam match: cannot create a private directory in " << std::filesystem::temp_directory_path() << "\n";
+  // The effective configuration goes to the server whole.
+  ConfigMemoryFile config(server::to_text(server::effective_match_config(loaded.value().config)));
+  if (!config.ok()) {
+    std::cerr << "omniteam match: cannot hand the configuration to the server: " << config.error() << "\n";
     return 1;
   }
-  const std::string config_path = directory.path() + "/match.txtpb";
-  {
-    std::ofstream file(config_path);
-    file << server::to_text(server::effective_match_config(loaded.value().config));
-    if (!file) {
-      std::cerr << "omniteam match: cannot write " << config_path << "\n";
-      return 1;
-    }
-  }
+  const std::string config_path = config.path();
   std::vector<std::string> args = {server_binary, "--match", "--config", config_path};
   if (!o.summary_json.empty()) {
     args.push_back("--summary-json");
@@ -196,6 +212,7 @@ int run_match(const MatchOptions& o) {
   std::signal(SIGTERM, on_interrupt);
   std::signal(SIGHUP, on_interrupt);  // a closed terminal stops the match like Ctrl-C
   ChildProcess server(args, "match_server", secret_environment);
+  config.close();  // the server has its copy of the descriptor; no agent gets one
   if (!server.started()) {
     std::cerr << "omniteam match: cannot start the server: " << server.start_error() << "\n";
     return 1;

@@ -10,8 +10,9 @@ target_compile_definitions(integration_tests PRIVATE OMNI_SOURCE_DIR="${PROJECT_
                                                      CRASH_PLUGIN="$<TARGET_FILE:misbehaving_crash_plugin>"
                                                      ABORT_PLUGIN="$<TARGET_FILE:misbehaving_abort_plugin>"
                                                      HANG_PLUGIN="$<TARGET_FILE:misbehaving_hang_plugin>"
-                                                     HOARD_PLUGIN="$<TARGET_FILE:misbehaving_hoard_plugin>")
+                                                     HOARD_PLUGIN="$<TARGET_FILE:misbehaving_hoard_plugin>"
+                                                     SNOOP_PLUGIN="$<TARGET_FILE:misbehaving_snoop_plugin>")
 add_dependencies(integration_tests omniteam-server omniteam-agent omniteam example_strategy wrong_abi_plugin
-                 misbehaving_crash_plugin misbehaving_abort_plugin misbehaving_hang_plugin misbehaving_hoard_plugin)
+                 misbehaving_crash_plugin misbehaving_abort_plugin misbehaving_hang_plugin misbehaving_hoard_plugin misbehaving_snoop_plugin)
 # These start processes and run seconds of wall time: one at a time, each bounded.
 gtest_discover_tests(integration_tests PROPERTIES RUN_SERIAL TRUE TIMEOUT 240)

@@ -62,8 +62,23 @@ bool reaped_within(pid_t pid, double timeout_s) {
   return false;
 }
 
+// Whether `pid` holds a descriptor of omniteam match's configuration (its memory file).
+bool holds_match_config(pid_t pid) {
+  std::error_code error;
+  for (const auto& fd : std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd", error)) {
+    const std::filesystem::path target = std::filesystem::read_symlink(fd.path(), error);
+    if (!error && target.string().find("memfd:omniteam-match-config") != std::string::npos) return true;
+  }
+  return false;
+}
+
 TEST(LauncherSafety, MatchTokenIsOnNoCommandLineAndTheChildrenDieWhenTheLauncherIsKilled) {
-  ChildProcess match({OMNITEAM, "match", "--robots-per-team", "2", "--duration-s", "600", "--quiet"}, "safety_match");
+  // Its own temp directory, to see that a killed launcher leaves nothing in it.
+  const std::filesystem::path temp = std::filesystem::temp_directory_path() / ("omniteam_safety_tmp_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(temp);
+  ASSERT_TRUE(std::filesystem::create_directories(temp));
+  ChildProcess match({OMNITEAM, "match", "--robots-per-team", "2", "--duration-s", "600", "--quiet"}, "safety_match",
+                     {"TMPDIR=" + temp.string()});
   ASSERT_TRUE(match.started()) << match.start_error();
   // The server and 4 agents, each with its command line read while it runs.
   std::vector<pid_t> children;
@@ -100,6 +115,16 @@ TEST(LauncherSafety, MatchTokenIsOnNoCommandLineAndTheChildrenDieWhenTheLauncher
     EXPECT_THAT(line, Not(HasSubstr("--token")));
   }
 
+  // The configuration reached the server alone, as a descriptor: no agent holds it.
+  int holders = 0;
+  for (pid_t child : children) {
+    const bool server = read_file("/proc/" + std::to_string(child) + "/cmdline").rfind(OMNITEAM_SERVER, 0) == 0;
+    const bool holds = holds_match_config(child);
+    EXPECT_EQ(holds, server) << "pid " << child << (server ? " (the server)" : " (an agent)");
+    holders += holds;
+  }
+  EXPECT_EQ(holders, 1);
+
   // SIGKILL the launcher: it can do nothing about it, so its children must end by themselves.
   ASSERT_EQ(::prctl(PR_SET_CHILD_SUBREAPER, 1), 0);  // orphans come to this process, to be reaped here
   match.signal(SIGKILL);
@@ -113,6 +138,11 @@ TEST(LauncherSafety, MatchTokenIsOnNoCommandLineAndTheChildrenDieWhenTheLauncher
     }
   }
   ::prctl(PR_SET_CHILD_SUBREAPER, 0);
+  // … and nothing of the match is left in the temp directory.
+  std::vector<std::string> left;
+  for (const auto& entry : std::filesystem::directory_iterator(temp)) left.push_back(entry.path().filename().string());
+  EXPECT_TRUE(left.empty()) << "left behind: " << (left.empty() ? "" : left.front());
+  std::filesystem::remove_all(temp);
 }
 
 TEST(LauncherSafety, AnAgentRefusedAtRegistrationMakesTheMatchFailWithTheReason) {

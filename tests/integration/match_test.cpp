@@ -1,7 +1,9 @@
 // Whole matches through the real commands: omniteam match, omniteam-server --match with
 // agent processes over UDP, and the in-process agents.
 
+#include <fcntl.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -293,6 +295,31 @@ TEST(PluginIsolation, APluginThatHoardsMemoryHitsItsLimitAndStopsOnlyItsTeam) {
   // Whichever comes first: the 2 GB limit (malloc fails, it aborts) or the tick deadline.
   expect_team_stopped_and_match_completed(HOARD_PLUGIN, "plugin_hoard", "its process");
 #endif
+}
+
+TEST(PluginIsolation, APluginGetsNoDescriptorOfTheServersButItsOwnChannel) {
+  // A descriptor without close-on-exec in the process that starts the match (and so in
+  // omniteam match and the server), besides the configuration omniteam match hands the
+  // server so: the plug-in host has stdin, stdout, stderr and its channel (3), nothing else.
+  const int stray = ::open("/dev/null", O_RDONLY);  // no O_CLOEXEC, on purpose
+  ASSERT_GE(stray, 0);
+  const int high = ::dup2(stray, 40);
+  ::close(stray);
+  ASSERT_EQ(high, 40);
+  const std::string summary_path = temp_path("plugin_snoop.json");
+  ChildProcess match({OMNITEAM, "match", "--agents", "inproc", "--robots-per-team", "2", "--duration-s", "1", "--blue",
+                      SNOOP_PLUGIN, "--summary-json", summary_path, "--quiet"},
+                     "plugin_snoop");
+  ::close(high);
+  ASSERT_EQ(match.wait(120.0), 0) << match.errors();
+  const nlohmann::json summary = read_json(summary_path);
+  ASSERT_TRUE(summary.is_object());
+  std::string seen;
+  for (const auto& e : summary["events"]) {
+    if (e["kind"] == "strategy_error" && e["team"] == "blue") seen = e["detail"].get<std::string>();
+  }
+  EXPECT_THAT(seen, HasSubstr("descriptors [0 1 2 3]")) << summary["events"].dump().substr(0, 2000);
+  std::filesystem::remove(summary_path);
 }
 
 TEST(PluginIsolation, CtrlCEndsAMatchWhosePluginHangs) {

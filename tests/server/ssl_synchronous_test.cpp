@@ -108,8 +108,11 @@ Session run_session(const SessionSpec& spec) {
     if (k == kPauseAfter && spec.pause_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(spec.pause_s));
   }
   session.exit_code = finish(match);
-  std::ifstream in(summary_path);
-  if (in) session.summary = nlohmann::json::parse(in, nullptr, false);
+  {
+    std::ifstream in(summary_path);
+    if (in) session.summary = nlohmann::json::parse(in, nullptr, false);
+  }
+  std::filesystem::remove_all(dir);
   return session;
 }
 

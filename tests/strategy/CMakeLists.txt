@@ -3,8 +3,8 @@ target_include_directories(wrong_abi_plugin PRIVATE ${PROJECT_SOURCE_DIR}/strate
 add_library(no_entry_plugin SHARED no_entry_plugin.cpp)
 # Built the way a plug-in of ABI version 1 was: with its own copy of version 1's declarations.
 add_library(v1_plugin SHARED v1_plugin.cpp)
-# Plug-ins that crash, abort, hang and hoard memory on purpose (process isolation tests).
-set(omni_misbehaviours crash abort hang hoard)
+# Plug-ins that crash, abort, hang, hoard memory and snoop on purpose (process isolation tests).
+set(omni_misbehaviours crash abort hang hoard snoop)
 foreach(behaviour IN LISTS omni_misbehaviours)
   list(FIND omni_misbehaviours ${behaviour} index)
   math(EXPR number "${index} + 1")

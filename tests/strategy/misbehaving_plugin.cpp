@@ -1,8 +1,14 @@
 // A plug-in that misbehaves on purpose, once the match is under way (its 10th tick), as
 // chosen at build time: MISBEHAVIOUR 1 segfaults, 2 aborts, 3 loops for ever, 4 allocates
-// without end. Until then it stands still. For the tests of process isolation.
+// without end, 5 looks for the server's descriptors and reports the open ones as its error
+// ("descriptors [0 1 2 3]"). Until then it stands still. For the tests of process isolation.
+#include <dirent.h>
+
+#include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "omniteam/strategy_plugin.h"
@@ -14,8 +20,10 @@ int ticks = 0;
 void* create(const char*, int, unsigned long long) { return &ticks; }
 void destroy(void*) {}
 
-int tick(void*, const omniteam_snapshot*, omniteam_command*, int, char*, int) {
+int tick(void*, const omniteam_snapshot*, omniteam_command*, int, char* error, int error_size) {
   if (++ticks < 10) return 0;
+  (void)error;
+  (void)error_size;
 #if MISBEHAVIOUR == 1
   volatile int* nowhere = nullptr;
   *nowhere = 1;
@@ -34,6 +42,23 @@ int tick(void*, const omniteam_snapshot*, omniteam_command*, int, char*, int) {
     std::memset(block, 1, 64 << 20);
     hoard.push_back(block);
   }
+#elif MISBEHAVIOUR == 5
+  if (ticks > 10) return 0;
+  DIR* dir = ::opendir("/proc/self/fd");
+  if (dir == nullptr) return 0;
+  std::vector<int> open;
+  while (const dirent* entry = ::readdir(dir)) {
+    if (entry->d_name[0] == '.') continue;
+    const int fd = std::atoi(entry->d_name);
+    if (fd != ::dirfd(dir)) open.push_back(fd);
+  }
+  ::closedir(dir);
+  std::sort(open.begin(), open.end());
+  std::string text = "descriptors [";
+  for (std::size_t i = 0; i < open.size(); ++i) text += (i > 0 ? " " : "") + std::to_string(open[i]);
+  text += "]";
+  std::snprintf(error, static_cast<std::size_t>(error_size), "%s", text.c_str());
+  return 1;
 #endif
   return 0;
 }
