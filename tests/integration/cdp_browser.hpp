@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -25,6 +26,18 @@ class HeadlessBrowser {
   /// Starts Chromium on about:blank with its own profile directory `profile`.
   HeadlessBrowser(const std::string& profile, const std::string& window = "1500,1000") : profile_(profile) {
     std::filesystem::remove_all(profile_);
+    // Chromium's own temporary files (its singleton socket's directory) go inside the
+    // profile, removed with it, not into the temp directory. The environment is built
+    // before fork: after it, in a threaded test, only async-signal-safe calls.
+    const std::string own_temp = profile_ + "/tmp";
+    std::filesystem::create_directories(own_temp);
+    std::vector<std::string> environment = {"TMPDIR=" + own_temp};
+    for (char** entry = environ; *entry != nullptr; ++entry) {
+      if (std::string(*entry).rfind("TMPDIR=", 0) != 0) environment.emplace_back(*entry);
+    }
+    std::vector<char*> envp;
+    for (std::string& entry : environment) envp.push_back(entry.data());
+    envp.push_back(nullptr);
     int to_browser[2], from_browser[2];
     if (::pipe(to_browser) != 0 || ::pipe(from_browser) != 0) return;
     pid_ = ::fork();
@@ -42,7 +55,7 @@ class HeadlessBrowser {
                             "--disable-background-networking", "--disable-component-update", "--disable-sync",
                             "--hide-scrollbars", "--force-device-scale-factor=1", "--remote-debugging-pipe",
                             profile_arg.c_str(), window_arg.c_str(), "about:blank", nullptr};
-      ::execv(argv[0], const_cast<char* const*>(argv));
+      ::execve(argv[0], const_cast<char* const*>(argv), envp.data());
       ::_exit(127);
     }
     ::close(to_browser[0]);
