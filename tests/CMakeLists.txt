@@ -1,3 +1,12 @@
+# The test programs: UndefinedBehaviorSanitizer (OMNI_SANITIZE) checks the code under test,
+# in the libraries and programs, not the test files themselves (top-level CMakeLists.txt);
+# AddressSanitizer instruments everything.
+if(OMNI_SANITIZE)
+  get_property(options DIRECTORY PROPERTY COMPILE_OPTIONS)
+  list(REMOVE_ITEM options -fsanitize=undefined -fno-sanitize-recover=undefined)
+  set_property(DIRECTORY PROPERTY COMPILE_OPTIONS ${options})
+endif()
+
 add_subdirectory(core)
 add_subdirectory(kinematics)
 add_subdirectory(tools)
@@ -7,3 +16,18 @@ add_subdirectory(strategy)
 add_subdirectory(server)
 add_subdirectory(replay)
 add_subdirectory(integration)
+
+# The test programs' own code at -O1 in optimised builds: the code under test is in the
+# libraries, built as the preset says (-O3 in release), so every result is the library's
+# own; the test files — GoogleTest's and the JSON library's templates, mostly — compile in
+# 40 % less time (integration_tests: 32 s → 20 s). Later -O flags win over the build
+# type's, and target options come after them.
+foreach(dir core kinematics tools field robot_agent strategy server replay integration)
+  get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+  foreach(target IN LISTS targets)
+    get_target_property(type ${target} TYPE)
+    if(type STREQUAL "EXECUTABLE")
+      target_compile_options(${target} PRIVATE $<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:-O1>)
+    endif()
+  endforeach()
+endforeach()
