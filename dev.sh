@@ -17,6 +17,14 @@ usage() { echo "usage: ./dev.sh demo | test" >&2; exit 2; }
 ./setup.sh "$1"
 
 jobs=$(nproc 2>/dev/null || echo 2)
+# configure PRESET [cmake -D… settings]: CI=true makes warnings errors (STYLE.md §20).
+configure() {
+  local preset=$1
+  shift
+  local extra=("$@")
+  if [ -n "${CI:-}" ]; then extra+=(-DOMNI_WARNINGS_AS_ERRORS=ON); fi
+  cmake --preset "$preset" "${extra[@]}" >/dev/null
+}
 # configure_and_build PRESET [cmake -D… settings] [-- build targets]
 configure_and_build() {
   local preset=$1
@@ -24,10 +32,13 @@ configure_and_build() {
   local extra=() targets=()
   while [ $# -gt 0 ] && [ "$1" != "--" ]; do extra+=("$1"); shift; done
   if [ $# -gt 0 ]; then shift; targets=(--target "$@"); fi
-  # CI=true makes warnings errors (STYLE.md §20).
-  if [ -n "${CI:-}" ]; then extra+=(-DOMNI_WARNINGS_AS_ERRORS=ON); fi
-  cmake --preset "$preset" "${extra[@]}" >/dev/null
+  configure "$preset" "${extra[@]}"
   cmake --build --preset "$preset" -j "$jobs" "${targets[@]}"
+}
+# run_idle COMMAND…: at idle priority (SCHED_IDLE), or at the lowest nice level where that
+# policy cannot be set.
+run_idle() {
+  if chrt --idle 0 true 2>/dev/null; then chrt --idle 0 "$@"; else nice -n 19 "$@"; fi
 }
 
 case "$1" in
@@ -47,10 +58,49 @@ case "$1" in
     ;;
   test)
     configure_and_build release -DBUILD_TESTING=ON -DOMNI_BUILD_BENCHMARKS=ON
-    ctest --preset release -j "$jobs"
+    # The other builds compile in the background at idle priority (SCHED_IDLE: they take
+    # only what the tests leave, and a test's process preempts them at once) while tests
+    # run — tests wait on processes and timers and leave much of this 2-core machine idle:
+    # the ASan build beside the release tests, the fuzz and tsan builds beside the ASan
+    # tests. Each build's output goes to build/<preset>-build.log, shown if it fails.
+    for preset in asan fuzz tsan; do configure "$preset"; done
+    background_build() {
+      local preset=$1
+      if ! run_idle cmake --build --preset "$preset" -j "$jobs" >"build/$preset-build.log" 2>&1; then
+        tail -n 60 "build/$preset-build.log" >&2
+        echo "build $preset: FAILED (log: build/$preset-build.log)" >&2
+        return 1
+      fi
+      echo "build $preset: done (log: build/$preset-build.log)"
+    }
+    # start_builds PRESET…: the builds one after the other, in the background, in a process
+    # group of their own ($! is its leader), so that a failed run stops them and their
+    # compilers too (the EXIT trap signals only those groups, each by its leader's pid).
+    groups=()
+    trap 'for g in "${groups[@]}"; do [ "$g" -gt 1 ] && kill -- "-$g" 2>/dev/null; done; true' EXIT
+    start_builds() {
+      setsid bash -c "$(declare -f run_idle background_build); jobs=$jobs; for p in $*; do background_build \$p || exit 1; done" &
+      groups+=("$!")
+    }
+    # finish_builds: waits for the last builds started; fails if one of them did.
+    finish_builds() {
+      local leader=${groups[-1]}
+      wait "$leader" || return 1
+      unset 'groups[-1]'
+    }
+    start_builds asan
+    release_failed=0
+    ctest --preset release -j "$jobs" || release_failed=1
+    finish_builds || exit 1
+    [ "$release_failed" = 0 ] || exit 1
+    start_builds fuzz tsan
+    # ASan and UBSan (the Debug build at -O1).
+    asan_failed=0
+    ctest --preset asan -j "$jobs" || asan_failed=1
+    finish_builds || exit 1
+    [ "$asan_failed" = 0 ] || exit 1
     # Fuzzing (issue #10): each libFuzzer target for a bounded time on its seed corpus, with
     # ASan and UBSan; any crash fails the run and leaves the input in build/fuzz/.
-    configure_and_build fuzz
     fuzz_one() {
       local target=$1 work
       work=$(mktemp -d)
@@ -80,10 +130,7 @@ case "$1" in
     for pid in "${pids[@]}"; do wait "$pid" || fuzz_failed=1; done
     [ "$fuzz_failed" = 0 ] || exit 1
     # ThreadSanitizer: the test programs of the threaded parts only; a race fails the run.
-    configure_and_build tsan
     ctest --preset tsan -j "$jobs"
-    configure_and_build asan
-    ctest --preset asan -j "$jobs"
     ;;
   *) usage ;;
 esac
