@@ -34,6 +34,7 @@ using test::UdpPeer;
 using test::finish;
 using test::free_udp_port;
 using test::start;
+using test::wait_until_udp_port_bound;
 
 constexpr double kControlPeriodS = 0.001;  // --control-period-ms 1, as the test starts the match
 constexpr double kStepS = 1.0 / 60;        // what the client asks for
@@ -94,12 +95,14 @@ Session run_session(const SessionSpec& spec) {
       stranger.send_to(port, request.SerializeAsString());
       session.stranger_answered = stranger.receive(0.3).has_value();
     }
-    // The first request may come before the match listens: it is sent again until answered.
-    std::optional<std::string> bytes;
-    for (int attempt = 0; attempt < (k == 0 ? 100 : 1) && !bytes; ++attempt) {
-      client.send_to(port, request.SerializeAsString());
-      bytes = client.receive(k == 0 ? 0.2 : 2.0);
+    // Every request is a step, a repeated one too: so the first is sent once the match
+    // listens (a resend after a slow first answer would step the match twice and shift every
+    // answer after it by one), and waited for as long as the match may take to start.
+    if (k == 0) {
+      EXPECT_TRUE(wait_until_udp_port_bound(port, 60.0)) << "the match never listened on " << port;
     }
+    client.send_to(port, request.SerializeAsString());
+    std::optional<std::string> bytes = client.receive(k == 0 ? 60.0 : 2.0);
     if (!bytes) break;  // the match is over
     ssl_wire::SyncResponse response;
     EXPECT_TRUE(response.ParseFromString(*bytes)) << response.InitializationErrorString();

@@ -12,6 +12,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
+#include <fstream>
 #include <optional>
 #include <string>
 #include <thread>
@@ -77,6 +79,24 @@ class UdpPeer {
 inline std::uint16_t free_udp_port() {
   UdpPeer s;
   return s.port();
+}
+
+/// Waits up to timeout_s until some socket of this machine is bound to UDP `port` on
+/// 127.0.0.1 or any address (from /proc/net/udp); true if one is.
+inline bool wait_until_udp_port_bound(std::uint16_t port, double timeout_s) {
+  char loopback[16], any[16];
+  std::snprintf(loopback, sizeof loopback, "0100007F:%04X", static_cast<unsigned>(port));
+  std::snprintf(any, sizeof any, "00000000:%04X", static_cast<unsigned>(port));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  do {
+    std::ifstream table("/proc/net/udp");
+    std::string line;
+    while (std::getline(table, line)) {
+      if (line.find(loopback) != std::string::npos || line.find(any) != std::string::npos) return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  } while (std::chrono::steady_clock::now() < deadline);
+  return false;
 }
 
 /// Starts args[0] with args, its stdout to /dev/null (or, with `output`, its stdout and
