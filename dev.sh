@@ -59,10 +59,11 @@ case "$1" in
   test)
     configure_and_build release -DBUILD_TESTING=ON -DOMNI_BUILD_BENCHMARKS=ON
     # The other builds compile in the background at idle priority (SCHED_IDLE: they take
-    # only what the tests leave, and a test's process preempts them at once) while tests
-    # run — tests wait on processes and timers and leave much of this 2-core machine idle:
-    # the ASan build beside the release tests, the fuzz and tsan builds beside the ASan
-    # tests. Each build's output goes to build/<preset>-build.log, shown if it fails.
+    # only what the tests leave) while the release tests run — those wait on processes and
+    # timers and leave much of this 2-core machine idle (alone they used 0.68 of its 2
+    # cores). The ASan, fuzz and tsan tests run afterwards with nothing beside them: beside
+    # a build, the ASan tests ran half as fast again and a realtime match missed answers.
+    # Each build's output goes to build/<preset>-build.log, shown if it fails.
     for preset in asan fuzz tsan; do configure "$preset"; done
     background_build() {
       local preset=$1
@@ -88,17 +89,13 @@ case "$1" in
       wait "$leader" || return 1
       unset 'groups[-1]'
     }
-    start_builds asan
+    start_builds asan fuzz tsan
     release_failed=0
     ctest --preset release -j "$jobs" || release_failed=1
     finish_builds || exit 1
     [ "$release_failed" = 0 ] || exit 1
-    start_builds fuzz tsan
     # ASan and UBSan (the Debug build at -O1).
-    asan_failed=0
-    ctest --preset asan -j "$jobs" || asan_failed=1
-    finish_builds || exit 1
-    [ "$asan_failed" = 0 ] || exit 1
+    ctest --preset asan -j "$jobs"
     # Fuzzing (issue #10): each libFuzzer target for a bounded time on its seed corpus, with
     # ASan and UBSan; any crash fails the run and leaves the input in build/fuzz/.
     fuzz_one() {
