@@ -59,11 +59,13 @@ case "$1" in
   test)
     configure_and_build release -DBUILD_TESTING=ON -DOMNI_BUILD_BENCHMARKS=ON
     # The other builds compile in the background at idle priority (SCHED_IDLE: they take
-    # only what the tests leave) while the release tests run — those wait on processes and
-    # timers and leave much of this 2-core machine idle (alone they used 0.68 of its 2
-    # cores). The ASan, fuzz and tsan tests run afterwards with nothing beside them: beside
-    # a build, the ASan tests ran half as fast again and a realtime match missed answers.
-    # Each build's output goes to build/<preset>-build.log, shown if it fails.
+    # only what the tests leave) while tests run — tests wait on processes and timers and
+    # leave much of this 2-core machine idle (alone, the release tests used 0.68 of its 2
+    # cores): the ASan build beside the release tests, the fuzz and tsan builds beside the
+    # ASan tests. Measured from clean clones on this machine: 22.9 minutes, against 25.6
+    # one step after the other (the tests themselves run slower beside a build, so every
+    # test here must hold under load). Each build's output goes to
+    # build/<preset>-build.log, shown if it fails.
     for preset in asan fuzz tsan; do configure "$preset"; done
     background_build() {
       local preset=$1
@@ -89,13 +91,13 @@ case "$1" in
       wait "$leader" || return 1
       unset 'groups[-1]'
     }
-    start_builds asan fuzz tsan
-    release_failed=0
-    ctest --preset release -j "$jobs" || release_failed=1
+    start_builds asan
+    ctest --preset release -j "$jobs"  # a failure ends the run here, and the EXIT trap the builds
     finish_builds || exit 1
-    [ "$release_failed" = 0 ] || exit 1
+    start_builds fuzz tsan
     # ASan and UBSan (the Debug build at -O1).
     ctest --preset asan -j "$jobs"
+    finish_builds || exit 1
     # Fuzzing (issue #10): each libFuzzer target for a bounded time on its seed corpus, with
     # ASan and UBSan; any crash fails the run and leaves the input in build/fuzz/.
     fuzz_one() {
