@@ -62,7 +62,7 @@ case "$1" in
     # only what the tests leave) while tests run — tests wait on processes and timers and
     # leave much of this 2-core machine idle (alone, the release tests used 0.68 of its 2
     # cores): the ASan build beside the release tests, the fuzz and tsan builds beside the
-    # ASan tests. Measured from clean clones on this machine: 22.9 minutes, against 25.6
+    # ASan tests. Measured from clean clones on this machine: 21.4 minutes, against 25.6
     # one step after the other (the tests themselves run slower beside a build, so every
     # test here must hold under load). Each build's output goes to
     # build/<preset>-build.log, shown if it fails.
