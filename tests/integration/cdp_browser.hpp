@@ -21,17 +21,23 @@
 
 namespace omni::test {
 
+/// "TMPDIR=<profile>/tmp", that directory made: Chromium's own temporary files (its
+/// singleton socket's directory) then go inside the profile, removed with it, not into the
+/// temp directory. For every Chromium a test starts.
+inline std::string chromium_temp_environment(const std::string& profile) {
+  const std::string own_temp = profile + "/tmp";
+  std::filesystem::create_directories(own_temp);
+  return "TMPDIR=" + own_temp;
+}
+
 class HeadlessBrowser {
  public:
   /// Starts Chromium on about:blank with its own profile directory `profile`.
   HeadlessBrowser(const std::string& profile, const std::string& window = "1500,1000") : profile_(profile) {
     std::filesystem::remove_all(profile_);
-    // Chromium's own temporary files (its singleton socket's directory) go inside the
-    // profile, removed with it, not into the temp directory. The environment is built
-    // before fork: after it, in a threaded test, only async-signal-safe calls.
-    const std::string own_temp = profile_ + "/tmp";
-    std::filesystem::create_directories(own_temp);
-    std::vector<std::string> environment = {"TMPDIR=" + own_temp};
+    // The environment is built before fork: after it, in a threaded test, only
+    // async-signal-safe calls.
+    std::vector<std::string> environment = {chromium_temp_environment(profile_)};
     for (char** entry = environ; *entry != nullptr; ++entry) {
       if (std::string(*entry).rfind("TMPDIR=", 0) != 0) environment.emplace_back(*entry);
     }

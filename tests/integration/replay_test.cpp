@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cdp_browser.hpp"
 #include "png_image.hpp"
 #include "replay/format/log_reader.hpp"
 #include "replay/tools/html_viewer.hpp"
@@ -214,11 +215,7 @@ Browser chromium(const std::vector<std::string>& extra, const std::string& url, 
                                    "--enable-logging=stderr", "--v=0"};
   args.insert(args.end(), extra.begin(), extra.end());
   args.push_back(url);
-  // Chromium's own temporary files (its singleton socket's directory) inside the profile,
-  // removed with it, not left in the temp directory.
-  const std::string own_temp = profile + "/tmp";
-  std::filesystem::create_directories(own_temp);
-  ChildProcess browser(args, "chromium_" + name, {"TMPDIR=" + own_temp});
+  ChildProcess browser(args, "chromium_" + name, {test::chromium_temp_environment(profile)});
   Browser result;
   result.exit_code = browser.wait(90.0);
   result.out = browser.output();
