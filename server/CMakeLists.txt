@@ -51,7 +51,7 @@ add_library(omni::server_view ALIAS omni_server_view)
 omni_include_root(omni_server_view server/view)
 target_link_libraries(omni_server_view PUBLIC omni::server_record omni::replay_viewer omni::server_ssl PRIVATE omni::asio omni::warnings)
 
-add_library(omni_server run/match_runner.cpp run/scenario_runner.cpp run/scenario_setup.cpp)
+add_library(omni_server run/clock_report.cpp run/match_runner.cpp run/scenario_runner.cpp run/scenario_setup.cpp)
 add_library(omni::server ALIAS omni_server)
 omni_include_root(omni_server server/run)
 target_link_libraries(omni_server PUBLIC omni::server_record omni::server_view omni::server_match omni::server_link omni::server_runtime

@@ -4,11 +4,13 @@
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 #include "core/hex.hpp"
 #include "server/link/link_report.hpp"
 #include "server/match/summary_schema.hpp"
 #include "server/record/match_recorder.hpp"
+#include "server/run/clock_report.hpp"
 #include "server/runtime/clock_driver.hpp"
 #include "server/runtime/robot_description.hpp"
 #include "server/runtime/tick_loop.hpp"
@@ -166,7 +168,7 @@ nlohmann::json robot_summary(const Match& match, const TickLoop& loop, const Age
 }
 
 nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& setup, const TickLoop& loop,
-                             const AgentHub* hub, const MotorTimeoutList& timeouts, double wall_s, bool stopped) {
+                             const AgentHub* hub, const MotorTimeoutList& timeouts, const ClockRun& run, bool stopped) {
   const field::World& world = *setup.world;
   const Match& match = *setup.match;
   nlohmann::json summary;
@@ -175,8 +177,7 @@ nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& s
   summary["yellow"] = options.match.yellow;
   summary["score"] = {{"blue", match.referee().goals(TeamColor::blue)}, {"yellow", match.referee().goals(TeamColor::yellow)}};
   summary["sim_time_s"] = world.time_s();
-  summary["wall_time_s"] = wall_s;
-  summary["real_time_factor"] = wall_s > 0 ? world.time_s() / wall_s : 0.0;
+  add_clock_report(summary, run, world.time_s());
   summary["clock"] = to_string(options.clock.clock);
   summary["agents"] = options.inproc_agents ? "inproc" : "process";
   summary["finished"] = match.finished();
@@ -226,6 +227,7 @@ nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& s
       warnings.push_back(text);
     }
   }
+  if (const std::optional<std::string> late = clock_warning(run)) warnings.push_back(*late);
   summary["warnings"] = warnings;
   if (hub != nullptr) summary["dropped"] = dropped_report(hub->counters());
   return summary;
@@ -615,8 +617,8 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
 
   const double max_s = 2 * options.match.referee.half_s + 1.0;
   if (ssl.synchronous) loop.take_requests_from(*ssl.synchronous);
-  const double wall_s = ssl.synchronous ? ssl.synchronous->serve(loop, world, max_s, hooks.stop)
-                                        : run_clock(loop, options.clock, max_s, hooks.stop, &pace, live.get());
+  const ClockRun run = ssl.synchronous ? ClockRun{ssl.synchronous->serve(loop, world, max_s, hooks.stop)}
+                                       : run_clock(loop, options.clock, max_s, hooks.stop, &pace, live.get());
   const bool stopped = hooks.stop != nullptr && *hooks.stop;
   if (live) live->finish(world, stopped ? "stopped" : match.finished() ? "final whistle" : "time limit");
   if (recording.recorder && recording.recorder->halted()) {
@@ -627,7 +629,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
                  " s (the log holds what was written before)"};
   }
   if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
-  nlohmann::json summary = match_summary(options, setup, loop, hub, timeouts, wall_s, stopped);
+  nlohmann::json summary = match_summary(options, setup, loop, hub, timeouts, run, stopped);
   add_ssl_summary(summary, options, ssl, externals, follower.get(), referee_output.get(), pace);
   if (live) summary["view"] = view_summary(*live);
   if (recording.recorder) {

@@ -6,6 +6,7 @@
 
 #include "core/hex.hpp"
 #include "server/link/link_report.hpp"
+#include "server/run/clock_report.hpp"
 #include "server/run/scenario_setup.hpp"
 #include "server/runtime/clock_driver.hpp"
 #include "server/runtime/scenario.hpp"
@@ -60,7 +61,7 @@ Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const vol
   if (!created_loop) return created_loop.error();
   TickLoop& loop = created_loop.value();
 
-  const double wall_s = run_clock(loop, options.hub.clock, options.duration_s, stop);
+  const ClockRun run = run_clock(loop, options.hub.clock, options.duration_s, stop);
   const bool stopped = stop != nullptr && *stop;
   hub.send_match_over(stopped ? "the server was stopped" : "scenario complete");
 
@@ -68,8 +69,7 @@ Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const vol
   summary["scenario"] = options.scenario;
   summary["clock"] = to_string(options.hub.clock.clock);
   summary["sim_time_s"] = world.time_s();
-  summary["wall_time_s"] = wall_s;
-  summary["real_time_factor"] = wall_s > 0 ? world.time_s() / wall_s : 0.0;
+  add_clock_report(summary, run, world.time_s());
   summary["state_hash"] = hex16(world.state_hash());
   summary["scenario_finished"] = scenario.finished();
   summary["stopped_by_signal"] = stopped;

@@ -39,7 +39,7 @@ void hold(TickLoop& loop, ClockPace& pace, PaceControl& control, const volatile 
 }
 
 void run_paced(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop, bool lockstep, ClockPace& pace,
-               PaceControl* control) {
+               PaceControl* control, ClockRun& run) {
   const double period_s = loop.config().control_period.seconds();
   auto deadline = SteadyClock::now();
   bool was_paced = false;
@@ -64,8 +64,13 @@ void run_paced(TickLoop& loop, std::uint64_t ticks, const volatile bool* stop, b
     if (!was_paced) deadline = SteadyClock::now();
     was_paced = true;
     deadline += period;
-    // If we fell behind by more than a few ticks, skip ahead rather than burst.
-    if (SteadyClock::now() - deadline > 5 * period) deadline = SteadyClock::now();
+    // If we fell behind by more than a few ticks, skip ahead rather than burst (and say so).
+    const auto now = SteadyClock::now();
+    if (now - deadline > 5 * period) {
+      run.behind_s += std::chrono::duration<double>(now - deadline).count();
+      ++run.catch_ups;
+      deadline = now;
+    }
     loop.link().idle_until(deadline);
   }
 }
@@ -90,18 +95,20 @@ Status ClockPolicy::check() const {
   return {};
 }
 
-double run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop, ClockPace* pace,
-                 PaceControl* control) {
+ClockRun run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop, ClockPace* pace,
+                   PaceControl* control) {
   const auto start = SteadyClock::now();
+  ClockRun run;
   const std::uint64_t ticks = loop.config().control_period.ticks_in(max_sim_s);
   const bool lockstep = policy.clock == Clock::lockstep;
   ClockPace fixed;
   if (lockstep && control == nullptr && (pace == nullptr || pace->flat_out)) {
     run_flat_out(loop, ticks, stop);
   } else {
-    run_paced(loop, ticks, stop, lockstep, pace != nullptr ? *pace : fixed, control);
+    run_paced(loop, ticks, stop, lockstep, pace != nullptr ? *pace : fixed, control, run);
   }
-  return seconds_since(start);
+  run.wall_s = seconds_since(start);
+  return run;
 }
 
 }  // namespace omni::server

@@ -5,6 +5,7 @@
 // never waits for an agent. The links read the waiting rules from here; run_clock paces.
 
 #include <chrono>
+#include <cstdint>
 
 #include "core/result.hpp"
 #include "server/runtime/tick_loop.hpp"
@@ -84,6 +85,18 @@ class PaceControl {
   virtual void update(ClockPace& pace) = 0;
 };
 
+/// What a run of the clock took. A paced run that falls more than a few periods behind its
+/// schedule (a tick, or the wake-up after it, late by more than 5 periods: a loaded machine)
+/// moves its schedule up to "now" rather than burst to catch up; the wall time given up that
+/// way is behind_s, over catch_ups such moves. So the paced run's own speed is
+/// sim time / (wall_s − behind_s), whatever the machine; wall_s / real-time factor
+/// is what the user waited.
+struct ClockRun {
+  double wall_s = 0.0;
+  double behind_s = 0.0;
+  std::uint64_t catch_ups = 0;
+};
+
 /// Runs ticks under `policy` until max_sim_s, the loop finishes (its scenario, or an
 /// observer halts), or *stop becomes true. Lockstep: back to back (or paced, see
 /// ClockPace::flat_out). Realtime: one tick per control period of wall time (divided by
@@ -91,9 +104,9 @@ class PaceControl {
 /// slow tick does not shift the schedule, and between ticks the loop's link waits in
 /// AgentLink::idle_until (a sleep: the hub takes in the answers that came meanwhile at the
 /// next tick). After a hold the schedule starts again from the moment it ends.
-/// Returns the wall time it took [s]. pace (null: realtime at 1, lockstep flat out):
-/// how fast; control (null: none) may change it.
-double run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop,
+/// Returns the wall time it took and how far it fell behind (ClockRun). pace (null:
+/// realtime at 1, lockstep flat out): how fast; control (null: none) may change it.
+ClockRun run_clock(TickLoop& loop, const ClockPolicy& policy, double max_sim_s, const volatile bool* stop,
                  ClockPace* pace = nullptr, PaceControl* control = nullptr);
 
 }  // namespace omni::server

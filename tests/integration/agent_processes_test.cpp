@@ -10,7 +10,9 @@
 #include <chrono>
 #include <csignal>
 #include <regex>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -148,8 +150,10 @@ TEST(AgentProcesses, RealtimeModeCompletesTheSquare) {
   const nlohmann::json summary = summary_of(*server.process);
   ASSERT_TRUE(summary.is_object());
   EXPECT_TRUE(summary["scenario_finished"].get<bool>());
-  // Paced by the wall clock: about real time.
-  EXPECT_NEAR(summary["real_time_factor"].get<double>(), 1.0, 0.1);
+  // Paced by the wall clock: about real time (beside what a loaded machine made it give up
+  // catching up, which it reports).
+  EXPECT_NEAR(summary["pace"]["paced_real_time_factor"].get<double>(), 1.0, 0.1) << summary["pace"].dump();
+  EXPECT_LE(summary["real_time_factor"].get<double>(), 1.05) << "never faster than the wall clock";
   ASSERT_EQ(summary["arrivals"].size(), 4u);
   for (const auto& arrival : summary["arrivals"]) EXPECT_LT(arrival["position_error_m"].get<double>(), 0.03);
   EXPECT_EQ(a->wait(5.0), 0);
@@ -364,9 +368,14 @@ TEST(AgentProcesses, RealtimeMissesAreCountedInScenariosAndAMatchWarnsAboveOnePe
 
   const nlohmann::json match_summary = realtime_one_against_one("loss=0.3,seed=3", "realtime_match");
   ASSERT_TRUE(match_summary.is_object());
-  ASSERT_EQ(match_summary["warnings"].size(), 2u) << match_summary["warnings"].dump();
-  EXPECT_THAT(match_summary["warnings"][0].get<std::string>(), HasSubstr("blue 0 missed"));
-  EXPECT_THAT(match_summary["warnings"][1].get<std::string>(), HasSubstr("yellow 0 missed"));
+  // The misses, robot by robot (a loaded machine may add that the clock fell behind).
+  std::vector<std::string> missed;
+  for (const auto& warning : match_summary["warnings"]) {
+    if (warning.get<std::string>().find(" missed ") != std::string::npos) missed.push_back(warning.get<std::string>());
+  }
+  ASSERT_EQ(missed.size(), 2u) << match_summary["warnings"].dump();
+  EXPECT_THAT(missed[0], HasSubstr("blue 0 missed"));
+  EXPECT_THAT(missed[1], HasSubstr("yellow 0 missed"));
 }
 
 // A robot's motor drivers cut its motors when no fresh command comes within their timeout

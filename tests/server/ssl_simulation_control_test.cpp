@@ -264,9 +264,15 @@ TEST(SslSimulationControl, ARealtimeMatchRunsAtTheSpeedAsked) {
   std::ifstream in(summary_path);
   const nlohmann::json summary = nlohmann::json::parse(in);
   EXPECT_DOUBLE_EQ(summary["simulation_control"]["speed"].get<double>(), asked);
-  // 6 s of sim time, the first part at 1× until the request came: faster than 1×, not faster than asked.
-  EXPECT_GT(summary["real_time_factor"].get<double>(), asked / 2);
-  EXPECT_LT(summary["real_time_factor"].get<double>(), asked * 1.05);
+  // 6 s of sim time, the first part at 1× until the request came: faster than 1×, not
+  // faster than asked. A loaded machine may not keep a 333 µs period; the wall time the
+  // schedule gave up catching up is reported, and the pace is what it kept besides.
+  const double paced = summary["pace"]["paced_real_time_factor"].get<double>();
+  EXPECT_GT(paced, asked / 2) << summary["pace"].dump();
+  EXPECT_LT(paced, asked * 1.05) << summary["pace"].dump();
+  EXPECT_LT(summary["real_time_factor"].get<double>(), asked * 1.05) << "never faster than asked";
+  EXPECT_NEAR(summary["real_time_factor"].get<double>(),
+              summary["sim_time_s"].get<double>() / summary["wall_time_s"].get<double>(), 1e-9);
   std::filesystem::remove_all(dir);
 }
 

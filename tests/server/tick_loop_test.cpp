@@ -5,11 +5,14 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <string>
 #include <thread>
 
 #include <gtest/gtest.h>
 
 #include "server/match/match.hpp"
+#include "server/run/clock_report.hpp"
 #include "server/runtime/clock_driver.hpp"
 #include "server/runtime/tick_loop.hpp"
 
@@ -38,6 +41,7 @@ class ScriptedLink final : public AgentLink {
       received[i] = true;
     }
     ++exchanges;
+    if (exchange_takes.count() > 0) std::this_thread::sleep_for(exchange_takes);
   }
   std::span<const bool> refused_upstream() const override {
     return refuse_upstream ? std::span<const bool>(refused_, kRobots) : std::span<const bool>();
@@ -54,6 +58,7 @@ class ScriptedLink final : public AgentLink {
   std::uint64_t robot0_silent_from = std::numeric_limits<std::uint64_t>::max();
   int exchanges = 0;
   int idles = 0;
+  std::chrono::microseconds exchange_takes{0};  // each exchange sleeps this long (a slow machine)
   std::vector<int> released;
 
  private:
@@ -239,15 +244,70 @@ TEST(ClockDrivers, RunToTheTimeLimitInWholeTicksOrUntilStopped) {
   TickLoop realtime = TickLoop::create(second.world, second.link, second.scenario, {}).value();
   ClockPolicy paced;
   paced.clock = Clock::realtime;
-  const double wall_s = run_clock(realtime, paced, 0.02, nullptr);
+  const ClockRun run = run_clock(realtime, paced, 0.02, nullptr);
   EXPECT_EQ(realtime.control_tick(), 20u);
   EXPECT_EQ(second.link.idles, 20) << "it waits in the link between ticks";
-  EXPECT_GE(wall_s, 0.019) << "paced by the wall clock: 20 ticks take at least 20 periods";
+  EXPECT_GE(run.wall_s - run.behind_s, 0.019) << "paced by the wall clock: 20 ticks take at least 19 periods beside any catching up";
   LoopRig third;
   TickLoop stopped = TickLoop::create(third.world, third.link, third.scenario, {}).value();
   volatile bool stop = true;
   (void)run_clock(stopped, lockstep, 1.0, &stop);
   EXPECT_EQ(stopped.control_tick(), 0u);
+}
+
+TEST(ClockDrivers, APacedRunThatFallsBehindCatchesUpByMovingItsScheduleAndSaysHowFar) {
+  // Every exchange takes 8 ms against a 1 ms period (a machine far too loaded for the
+  // pace): from the second tick on, each is more than 5 periods late, so the schedule is
+  // moved up to "now" every tick, and the time given up is counted.
+  LoopRig rig;
+  rig.link.exchange_takes = std::chrono::milliseconds(8);
+  TickLoop loop = TickLoop::create(rig.world, rig.link, rig.scenario, {}).value();
+  ClockPolicy paced;
+  paced.clock = Clock::realtime;
+  const double period_s = loop.config().control_period.seconds();
+  const ClockRun run = run_clock(loop, paced, 10 * period_s, nullptr);
+  ASSERT_EQ(loop.control_tick(), 10u);
+  EXPECT_EQ(run.catch_ups, 9u) << "every tick after the first, whose deadline the schedule starts from";
+  EXPECT_GE(run.behind_s, 9 * (0.008 - period_s)) << "each at least the exchange's 8 ms less the period";
+  EXPECT_LE(run.behind_s, run.wall_s);
+  EXPECT_GE(run.wall_s - run.behind_s, 0.008 + 9 * period_s - 1e-9)
+      << "the first tick and nine periods: the rest was catching up";
+
+  // Keeping up, nothing is given up: a lockstep run flat out never paces.
+  LoopRig flat;
+  TickLoop flat_loop = TickLoop::create(flat.world, flat.link, flat.scenario, {}).value();
+  const ClockRun flat_run = run_clock(flat_loop, ClockPolicy{}, 10 * period_s, nullptr);
+  EXPECT_EQ(flat_run.catch_ups, 0u);
+  EXPECT_EQ(flat_run.behind_s, 0.0);
+}
+
+TEST(ClockReport, TheSummaryGivesTheWaitAndThePaceKeptAndWarnsWhenCatchingUpTookOverOnePercent) {
+  ClockRun run;
+  run.wall_s = 4.0;
+  run.behind_s = 1.0;
+  run.catch_ups = 12;
+  nlohmann::json summary;
+  add_clock_report(summary, run, 6.0);
+  EXPECT_DOUBLE_EQ(summary["wall_time_s"].get<double>(), 4.0);
+  EXPECT_DOUBLE_EQ(summary["real_time_factor"].get<double>(), 6.0 / 4.0) << "what the user waited";
+  EXPECT_DOUBLE_EQ(summary["pace"]["paced_real_time_factor"].get<double>(), 6.0 / 3.0) << "what the schedule kept";
+  EXPECT_EQ(summary["pace"]["catch_ups"].get<std::uint64_t>(), 12u);
+  EXPECT_DOUBLE_EQ(summary["pace"]["behind_s"].get<double>(), 1.0);
+  const std::optional<std::string> warning = clock_warning(run);
+  ASSERT_TRUE(warning.has_value());
+  EXPECT_NE(warning->find("12 times"), std::string::npos) << *warning;
+  EXPECT_NE(warning->find("1.00 s of 4.00 s"), std::string::npos) << *warning;
+
+  run.behind_s = 0.04;  // exactly 1 %: within what a run may give up unsaid
+  EXPECT_FALSE(clock_warning(run).has_value());
+  run.behind_s = 0.0401;
+  EXPECT_TRUE(clock_warning(run).has_value());
+  run.behind_s = 0.0;
+  run.catch_ups = 0;
+  EXPECT_FALSE(clock_warning(run).has_value());
+  nlohmann::json stopped;
+  add_clock_report(stopped, ClockRun{}, 0.0);
+  EXPECT_EQ(stopped["real_time_factor"].get<double>(), 0.0) << "no wall time: no factor, not a division by zero";
 }
 
 // The live view's controls as a script: at tick `pause_at` it holds the clock; after
@@ -304,10 +364,10 @@ TEST(ClockDrivers, ALockstepRunPacedByTheWallClockWaitsBetweenTicksAndWithoutACo
   ClockPace pace;
   pace.flat_out = false;
   pace.speed = 2.0;
-  const double wall_s = run_clock(loop, lockstep, 0.02, nullptr, &pace);
+  const ClockRun run = run_clock(loop, lockstep, 0.02, nullptr, &pace);
   EXPECT_EQ(loop.control_tick(), 20u);
   EXPECT_EQ(rig.link.idles, 20) << "paced: it waits in the link between ticks";
-  EXPECT_GE(wall_s, 0.0095) << "20 ticks of 1 ms at 2×: at least 10 ms";
+  EXPECT_GE(run.wall_s - run.behind_s, 0.0095) << "20 ticks of 1 ms at 2×: at least 10 ms beside any catching up";
   LoopRig second;
   TickLoop unheld = TickLoop::create(second.world, second.link, second.scenario, {}).value();
   ClockPace paused;
