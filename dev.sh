@@ -61,8 +61,9 @@ case "$1" in
     # The other builds compile in the background at idle priority (SCHED_IDLE: they take
     # only what the tests leave) while tests run — tests wait on processes and timers and
     # leave much of this 2-core machine idle (alone, the release tests used 0.68 of its 2
-    # cores): the ASan build beside the release tests, the fuzz and tsan builds beside the
-    # ASan tests. Measured from clean clones on this machine: 21.4 minutes, against 25.6
+    # cores): the ASan build beside the release tests, the fuzz and tsan builds and then the
+    # fuzzing beside the ASan tests. Measured from clean clones on this machine: 21.4 minutes
+    # with the fuzzing after the ASan tests, against 25.6
     # one step after the other (the tests themselves run slower beside a build, so every
     # test here must hold under load). Each build's output goes to
     # build/<preset>-build.log, shown if it fails.
@@ -76,28 +77,6 @@ case "$1" in
       fi
       echo "build $preset: done (log: build/$preset-build.log)"
     }
-    # start_builds PRESET…: the builds one after the other, in the background, in a process
-    # group of their own ($! is its leader), so that a failed run stops them and their
-    # compilers too (the EXIT trap signals only those groups, each by its leader's pid).
-    groups=()
-    trap 'for g in "${groups[@]}"; do [ "$g" -gt 1 ] && kill -- "-$g" 2>/dev/null; done; true' EXIT
-    start_builds() {
-      setsid bash -c "$(declare -f run_idle background_build); jobs=$jobs; for p in $*; do background_build \$p || exit 1; done" &
-      groups+=("$!")
-    }
-    # finish_builds: waits for the last builds started; fails if one of them did.
-    finish_builds() {
-      local leader=${groups[-1]}
-      wait "$leader" || return 1
-      unset 'groups[-1]'
-    }
-    start_builds asan
-    ctest --preset release -j "$jobs"  # a failure ends the run here, and the EXIT trap the builds
-    finish_builds || exit 1
-    start_builds fuzz tsan
-    # ASan and UBSan (the Debug build at -O1).
-    ctest --preset asan -j "$jobs"
-    finish_builds || exit 1
     # Fuzzing (issue #10): each libFuzzer target for a bounded time on its seed corpus, with
     # ASan and UBSan; any crash fails the run and leaves the input in build/fuzz/.
     fuzz_one() {
@@ -115,19 +94,54 @@ case "$1" in
       runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "build/fuzz/fuzz-$target.log" | grep -o '[0-9]*$' || echo "?")
       echo "fuzz $target: $runs executions in ${OMNI_FUZZ_SECONDS:-20} s, no crash"
     }
-    # One target per core at a time (each is single-threaded).
-    fuzz_failed=0
-    pids=()
-    for target in agent_datagram server_datagram omlog ssl_log cli_values view_request; do
-      fuzz_one "$target" &
-      pids+=($!)
-      if [ ${#pids[@]} -ge "$jobs" ]; then
-        for pid in "${pids[@]}"; do wait "$pid" || fuzz_failed=1; done
-        pids=()
-      fi
-    done
-    for pid in "${pids[@]}"; do wait "$pid" || fuzz_failed=1; done
-    [ "$fuzz_failed" = 0 ] || exit 1
+    # fuzzing: every target, one per core at a time (each is single-threaded), at idle
+    # priority (it runs beside the ASan tests' last minutes: what it gets is what they leave).
+    fuzzing() {
+      local failed=0 pids=() target pid
+      for target in agent_datagram server_datagram omlog ssl_log cli_values view_request; do
+        run_idle_function fuzz_one "$target" &
+        pids+=($!)
+        if [ ${#pids[@]} -ge "$jobs" ]; then
+          for pid in "${pids[@]}"; do wait "$pid" || failed=1; done
+          pids=()
+        fi
+      done
+      for pid in "${pids[@]}"; do wait "$pid" || failed=1; done
+      [ "$failed" = 0 ]
+    }
+    # run_idle_function FUNCTION ARGS…: a shell function at idle priority (chrt on this shell's
+    # child, as run_idle does for a command).
+    run_idle_function() {
+      chrt --idle -p 0 "$BASHPID" 2>/dev/null || renice -n 19 -p "$BASHPID" >/dev/null 2>&1 || true
+      "$@"
+    }
+    # start_steps STEP…: the steps one after the other, in the background — a preset's name
+    # builds it, `fuzzing` runs the fuzz targets — in a process group of their own ($! is its
+    # leader), so that a failed run stops them and their compilers too (the EXIT trap
+    # signals only those groups, each by its leader's pid). A failed step ends the chain.
+    groups=()
+    trap 'for g in "${groups[@]}"; do [ "$g" -gt 1 ] && kill -- "-$g" 2>/dev/null; done; true' EXIT
+    start_steps() {
+      setsid bash -c "$(declare -f run_idle background_build fuzz_one fuzzing run_idle_function); jobs=$jobs
+        for step in $*; do
+          if [ \$step = fuzzing ]; then fuzzing || exit 1; else background_build \$step || exit 1; fi
+        done" &
+      groups+=("$!")
+    }
+    # finish_steps: waits for the last steps started; fails if one of them did.
+    finish_steps() {
+      local leader=${groups[-1]}
+      wait "$leader" || return 1
+      unset 'groups[-1]'
+    }
+    start_steps asan
+    ctest --preset release -j "$jobs"  # a failure ends the run here, and the EXIT trap the builds
+    finish_steps || exit 1
+    # The fuzz and tsan builds, then the fuzzing, beside the ASan tests.
+    start_steps fuzz tsan fuzzing
+    # ASan and UBSan (the Debug build at -O1).
+    ctest --preset asan -j "$jobs"
+    finish_steps || exit 1
     # ThreadSanitizer: the test programs of the threaded parts only; a race fails the run.
     ctest --preset tsan -j "$jobs"
     ;;

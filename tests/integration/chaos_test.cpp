@@ -88,8 +88,11 @@ TEST(Chaos, AnAgentFrozenFor2sIsTakenOutAfterThreeDeadlinesWhileTheOthersPlayOn)
   constexpr int kPerTeam = 2;
   // Long enough that the match is still on when the agent thaws and a second after (its
   // silence limit): lockstep 2 v 2 runs at 10–20× real time, and with 2 × 20 s a fast run
-  // ended the match first (the agent then saw the server's port refuse, not silence).
-  auto processes = start_match_processes(kPerTeam, {"--half-s", "60"}, "frozen");
+  // ended the match first (the agent then saw the server's port refuse, not silence): two
+  // halves of 300 s, far more than any machine plays in the seconds the test takes. Once
+  // the frozen agent has given up, the server is stopped (SIGINT): the rest would show
+  // nothing more.
+  auto processes = start_match_processes(kPerTeam, {"--half-s", "300"}, "frozen");
   ASSERT_GT(processes.port, 0) << processes.server->errors();
   ASSERT_TRUE(processes.server->wait_for_output("progress: t", 30.0)) << processes.server->errors();
   tools::ChildProcess& frozen = processes.agent("yellow", 1, kPerTeam);
@@ -101,10 +104,13 @@ TEST(Chaos, AnAgentFrozenFor2sIsTakenOutAfterThreeDeadlinesWhileTheOthersPlayOn)
   EXPECT_EQ(frozen.wait(10.0), 3);
   EXPECT_THAT(frozen.errors(), HasSubstr("no word from the server"));
 
-  ASSERT_EQ(processes.server->wait(120.0), 0) << processes.server->errors();
+  processes.server->signal(SIGINT);
+  ASSERT_EQ(processes.server->wait(120.0), 130) << "stopped, as a shell reports an interrupted program: "
+                                                << processes.server->errors();
   const nlohmann::json summary = server_summary(*processes.server);
   ASSERT_TRUE(summary.is_object());
-  EXPECT_TRUE(summary["finished"].get<bool>());
+  EXPECT_TRUE(summary["stopped"].get<bool>()) << "stopped by the test, while the others played on";
+  EXPECT_FALSE(summary["finished"].get<bool>());
   const nlohmann::json* out = robot_entry(summary, "yellow", 1);
   ASSERT_NE(out, nullptr);
   EXPECT_EQ((*out)["state"], "unresponsive");
