@@ -308,7 +308,8 @@ TEST(AgentProcesses, AnAgentWaitingForItsServerSaysSoOnceASecondAndLocalhostWork
   ChildProcess server({OMNITEAM_SERVER, "--robots", "1", "--port", std::to_string(free_port), "--scenario", "idle",
                        "--duration-s", "0.5"},
                       "waiting_server", {std::string("OMNITEAM_TOKEN=") + kToken});
-  ASSERT_EQ(server.wait(30.0), 0) << server.errors();
+  // Whichever side fails, both say what they saw (a run in CI once timed out here).
+  ASSERT_EQ(server.wait(30.0), 0) << "server: " << server.output() << server.errors() << "\nagent: " << waiting.errors();
   EXPECT_EQ(waiting.wait(10.0), 0) << waiting.errors();
   const std::string said = waiting.errors();
   const std::string notice = "waiting for the server at 127.0.0.1:" + std::to_string(free_port);

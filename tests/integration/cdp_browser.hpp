@@ -30,13 +30,32 @@ inline std::string chromium_temp_environment(const std::string& profile) {
   return "TMPDIR=" + own_temp;
 }
 
+/// The command line every Chromium of the tests starts with: headless, no sandbox (tests
+/// may run as root), nothing fetched or synced, scrollbars hidden, one device pixel per CSS
+/// pixel, its own profile `profile`, a window of `window` ("width,height"). Each test adds
+/// its own flags and the page.
+inline std::vector<std::string> chromium_arguments(const std::string& profile, const std::string& window) {
+  return {"/usr/bin/chromium",
+          "--headless",
+          "--no-sandbox",
+          "--disable-gpu",
+          "--no-first-run",
+          "--disable-background-networking",
+          "--disable-component-update",
+          "--disable-sync",
+          "--hide-scrollbars",
+          "--force-device-scale-factor=1",
+          "--user-data-dir=" + profile,
+          "--window-size=" + window};
+}
+
 class HeadlessBrowser {
  public:
   /// Starts Chromium on about:blank with its own profile directory `profile`.
   HeadlessBrowser(const std::string& profile, const std::string& window = "1500,1000") : profile_(profile) {
     std::filesystem::remove_all(profile_);
-    // The environment is built before fork: after it, in a threaded test, only
-    // async-signal-safe calls.
+    // The environment and the command line are built before fork: after it, in a threaded
+    // test, only async-signal-safe calls.
     std::vector<std::string> environment = {chromium_temp_environment(profile_)};
     for (char** entry = environ; *entry != nullptr; ++entry) {
       if (std::string(*entry).rfind("TMPDIR=", 0) != 0) environment.emplace_back(*entry);
@@ -44,6 +63,11 @@ class HeadlessBrowser {
     std::vector<char*> envp;
     for (std::string& entry : environment) envp.push_back(entry.data());
     envp.push_back(nullptr);
+    std::vector<std::string> arguments = chromium_arguments(profile_, window);
+    arguments.insert(arguments.end(), {"--remote-debugging-pipe", "about:blank"});
+    std::vector<char*> argv;
+    for (std::string& argument : arguments) argv.push_back(argument.data());
+    argv.push_back(nullptr);
     int to_browser[2], from_browser[2];
     if (::pipe(to_browser) != 0 || ::pipe(from_browser) != 0) return;
     pid_ = ::fork();
@@ -56,12 +80,7 @@ class HeadlessBrowser {
       ::dup2(null, 1);
       ::dup2(null, 2);
       for (int fd = 5; fd < 1024; ++fd) ::close(fd);
-      const std::string profile_arg = "--user-data-dir=" + profile_, window_arg = "--window-size=" + window;
-      const char* argv[] = {"/usr/bin/chromium", "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-                            "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                            "--hide-scrollbars", "--force-device-scale-factor=1", "--remote-debugging-pipe",
-                            profile_arg.c_str(), window_arg.c_str(), "about:blank", nullptr};
-      ::execve(argv[0], const_cast<char* const*>(argv), envp.data());
+      ::execve(argv[0], argv.data(), envp.data());
       ::_exit(127);
     }
     ::close(to_browser[0]);

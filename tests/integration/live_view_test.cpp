@@ -25,6 +25,7 @@
 #include "replay/tools/verify.hpp"
 #include "tools/child_process.hpp"
 #include "temp_files.hpp"
+#include "tests/server/loopback_http.hpp"
 
 namespace omni {
 namespace {
@@ -48,23 +49,9 @@ void sleep_s(double s) { std::this_thread::sleep_for(std::chrono::duration<doubl
 std::string steer(const std::string& link, const std::string& body) {
   std::smatch m;
   if (!std::regex_search(link, m, std::regex(":([0-9]+)/#token=([0-9a-f]+)"))) return "";
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in to{};
-  to.sin_family = AF_INET;
-  to.sin_port = htons(static_cast<std::uint16_t>(std::stoi(m[1])));
-  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  std::string reply;
-  if (::connect(fd, reinterpret_cast<const sockaddr*>(&to), sizeof to) == 0) {
-    timeval timeout{3, 0};
-    ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-    const std::string request = "POST /steer HTTP/1.1\r\nX-Omniteam-Token: " + m[2].str() +
-                                "\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
-    (void)::send(fd, request.data(), request.size(), MSG_NOSIGNAL);
-    char chunk[1024];
-    const ssize_t n = ::recv(fd, chunk, sizeof chunk, 0);
-    if (n > 0) reply.assign(chunk, static_cast<std::size_t>(n));
-  }
-  ::close(fd);
+  const std::string reply = test::http_exchange(static_cast<std::uint16_t>(std::stoi(m[1])),
+                                                "POST /steer HTTP/1.1\r\nX-Omniteam-Token: " + m[2].str() +
+                                                    "\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body);
   return reply.substr(0, reply.find("\r\n"));
 }
 

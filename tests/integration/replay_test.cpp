@@ -208,11 +208,8 @@ struct Browser {
 Browser chromium(const std::vector<std::string>& extra, const std::string& url, const std::string& name) {
   const std::string profile = temp_path("chromium_profile_" + name);
   std::filesystem::remove_all(profile);
-  std::vector<std::string> args = {"/usr/bin/chromium", "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-                                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                                   "--user-data-dir=" + profile, "--window-size=1500,1000", "--hide-scrollbars",
-                                   "--force-device-scale-factor=1", "--virtual-time-budget=3000",
-                                   "--enable-logging=stderr", "--v=0"};
+  std::vector<std::string> args = test::chromium_arguments(profile, "1500,1000");
+  args.insert(args.end(), {"--virtual-time-budget=3000", "--enable-logging=stderr", "--v=0"});
   args.insert(args.end(), extra.begin(), extra.end());
   args.push_back(url);
   ChildProcess browser(args, "chromium_" + name, {test::chromium_temp_environment(profile)});

@@ -2,6 +2,7 @@ add_executable(server_tests health_monitor_test.cpp non_omnidirectional_test.cpp
                             referee_test.cpp match_test.cpp match_config_test.cpp)
 target_compile_definitions(server_tests PRIVATE OMNI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(server_tests PRIVATE omni::server omni::server_config omni::harness GTest::gtest_main GTest::gmock omni::warnings)
+omni_include_root(server_tests tests/server/loopback_http.hpp)
 gtest_discover_tests(server_tests)
 # Replaces the global operator new: its own executable.
 add_executable(server_no_allocation_tests vision_tick_allocation_test.cpp)

@@ -21,36 +21,15 @@
 #include "server/run/match_runner.hpp"
 #include "server/view/http_server.hpp"
 #include "server/view/steering.hpp"
+#include "tests/server/loopback_http.hpp"
 
 namespace omni::server::view {
 namespace {
 
 using ::testing::HasSubstr;
 
-// One connection: sends `request`, reads until the server closes or `limit_s` passes.
 std::string send_request(std::uint16_t port, const std::string& request, double limit_s = 3.0) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in to{};
-  to.sin_family = AF_INET;
-  to.sin_port = htons(port);
-  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::connect(fd, reinterpret_cast<const sockaddr*>(&to), sizeof to) != 0) {
-    ::close(fd);
-    return "";
-  }
-  timeval timeout{0, 100000};
-  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-  (void)::send(fd, request.data(), request.size(), MSG_NOSIGNAL);
-  std::string reply;
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(limit_s);
-  char chunk[4096];
-  while (std::chrono::steady_clock::now() < end) {
-    const ssize_t n = ::recv(fd, chunk, sizeof chunk, 0);
-    if (n == 0) break;
-    if (n > 0) reply.append(chunk, static_cast<std::size_t>(n));
-  }
-  ::close(fd);
-  return reply;
+  return test::http_exchange(port, request, limit_s);
 }
 
 std::string post(std::uint16_t port, const std::string& body, const std::string& token) {
