@@ -1,12 +1,14 @@
 // omniteam-server: the field, the agent hub and a match (--match) or a scripted scenario.
 // Prints "omniteam-server: listening on HOST:PORT" once its socket is bound, waits for one
-// agent per robot, runs, tells the agents the match is over, and prints a JSON summary.
+// agent per robot (a line as each registers), runs, tells the agents the match is over,
+// and prints a JSON summary.
 // This file only parses the command line and dispatches: the runs live in server/run/.
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <string>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -26,6 +28,12 @@ void on_signal(int) { g_stop = true; }
 
 void print_listening(std::uint16_t port) {
   std::printf("omniteam-server: listening on 127.0.0.1:%u\n", static_cast<unsigned>(port));
+  std::fflush(stdout);
+}
+
+// One line per agent as it registers: a user starting agents by hand sees which are in.
+void print_registered(const std::string& robot, int registered, int robots) {
+  std::printf("omniteam-server: %s registered (%d of %d)\n", robot.c_str(), registered, robots);
   std::fflush(stdout);
 }
 
@@ -178,6 +186,7 @@ int main(int argc, char** argv) {
     omni::server::MatchRunHooks hooks;
     hooks.stop = &g_stop;
     hooks.listening = print_listening;
+    hooks.registered = print_registered;
     hooks.progress = [](const std::string& line) {
       std::printf("progress: %s\n", line.c_str());
       std::fflush(stdout);
@@ -206,7 +215,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "omniteam-server: %s\n", scenario.error().message.c_str());
     return 1;
   }
-  const omni::Result<nlohmann::json> summary = omni::server::run_scenario(scenario.value(), &g_stop, print_listening);
+  const omni::Result<nlohmann::json> summary = omni::server::run_scenario(scenario.value(), &g_stop, print_listening, print_registered);
   if (!summary) {
     std::fprintf(stderr, "omniteam-server: %s\n", summary.error().message.c_str());
     return 1;

@@ -495,11 +495,23 @@ void AgentHub::release_delayed(std::uint64_t lockstep_tick) {
   delayed_.resize(kept);
 }
 
-Status AgentHub::wait_for_agents(double timeout_s, const volatile bool* stop) {
+Status AgentHub::wait_for_agents(double timeout_s, const volatile bool* stop, const RegisteredNotice& registered_notice) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  std::vector<bool> told(bound_.size(), false);
+  int told_count = 0;
   for (;;) {
     std::size_t registered = 0;
-    for (bool bound : bound_) registered += bound;
+    for (std::size_t i = 0; i < robots_.size(); ++i) {
+      if (!bound_[i]) continue;
+      ++registered;
+      if (told[i]) continue;
+      told[i] = true;
+      ++told_count;
+      if (registered_notice) {
+        registered_notice(robots_[i].team + " " + std::to_string(robots_[i].number), told_count,
+                          static_cast<int>(robots_.size()));
+      }
+    }
     if (registered == robots_.size()) return Status::success();
     if ((stop != nullptr && *stop) || std::chrono::steady_clock::now() >= deadline) break;
     pump(50000, 0, /*precise=*/true);

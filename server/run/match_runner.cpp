@@ -134,7 +134,7 @@ Result<Agents> connect_agents(const MatchRunOptions& options, const MatchRunHook
   if (!created) return created.error();
   agents.hub = std::make_unique<AgentHub>(std::move(created).value());
   if (hooks.listening) hooks.listening(agents.hub->port());
-  if (Status s = agents.hub->wait_for_agents(options.register_timeout_s, hooks.stop); !s) {
+  if (Status s = agents.hub->wait_for_agents(options.register_timeout_s, hooks.stop, hooks.registered); !s) {
     agents.hub->send_match_over("the match could not start");
     return s.error();
   }

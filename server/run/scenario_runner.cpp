@@ -38,7 +38,8 @@ nlohmann::json latency_report(std::vector<float> samples) {
 }  // namespace
 
 Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const volatile bool* stop,
-                                    const std::function<void(std::uint16_t)>& listening) {
+                                    const std::function<void(std::uint16_t)>& listening,
+                                    const AgentHub::RegisteredNotice& registered) {
   const field::WorldSpec spec = scenario_world(options.robots, options.seed);
   Result<field::World> created_world = field::World::create(spec);
   if (!created_world) return created_world.error();
@@ -51,7 +52,7 @@ Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const vol
   if (!created_hub) return created_hub.error();
   AgentHub& hub = created_hub.value();
   if (listening) listening(hub.port());
-  if (Status s = hub.wait_for_agents(options.register_timeout_s, stop); !s) {
+  if (Status s = hub.wait_for_agents(options.register_timeout_s, stop, registered); !s) {
     hub.send_match_over("the match could not start");
     return s.error();
   }

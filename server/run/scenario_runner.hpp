@@ -26,8 +26,10 @@ struct ScenarioRunOptions {
 };
 
 /// Errors: an unknown scenario, a hub that cannot bind, agents that do not register.
-/// `listening` gets the port once agents can connect; the run ends early when *stop.
+/// `listening` gets the port once agents can connect, `registered` (if set) each robot as
+/// its agent registers; the run ends early when *stop.
 Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const volatile bool* stop,
-                                    const std::function<void(std::uint16_t)>& listening);
+                                    const std::function<void(std::uint16_t)>& listening,
+                                    const AgentHub::RegisteredNotice& registered = {});
 
 }  // namespace omni::server

@@ -169,8 +169,8 @@ TEST(AgentProcesses, WrongTokenSecondAgentAndGarbageAreRefusedAndCountedWhileThe
   EXPECT_THAT(intruder->errors(), HasSubstr("wrong match token"));
 
   auto good = start_agent(server.port, "blue", 0, kToken, "good");
-  // Let it register, then a second agent for the same robot.
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // Once it has registered, a second agent for the same robot.
+  ASSERT_TRUE(server.process->wait_for_output("blue 0 registered (1 of 1)", 10.0)) << server.process->output();
   auto second = start_agent(server.port, "blue", 0, kToken, "second");
   EXPECT_EQ(second->wait(5.0), 2);
   EXPECT_THAT(second->errors(), HasSubstr("already has an agent"));
@@ -250,7 +250,9 @@ TEST(AgentProcesses, AgentRetriesUntilTheServerAnswersAndExitsWhenItFallsSilent)
   Server doomed = start_server({"--robots", "1", "--scenario", "idle", "--duration-s", "60", "--clock", "realtime"},
                                "doomed_server");
   auto orphan = start_agent(doomed.port, "blue", 0, kToken, "orphan");
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // Registered, then ticks for a while: the agent watches for its server's death once ticks flow.
+  ASSERT_TRUE(doomed.process->wait_for_output("blue 0 registered", 10.0)) << doomed.process->output();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   doomed.process->signal(SIGKILL);
   EXPECT_EQ(orphan->wait(5.0), 3);
   EXPECT_THAT(orphan->errors(), HasSubstr("the server is gone"));
@@ -260,7 +262,8 @@ TEST(AgentProcesses, AgentRetriesUntilTheServerAnswersAndExitsWhenItFallsSilent)
   Server frozen = start_server({"--robots", "1", "--scenario", "idle", "--duration-s", "60", "--clock", "realtime"},
                                "frozen_server");
   auto waiting = start_agent(frozen.port, "blue", 0, kToken, "waiting");
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_TRUE(frozen.process->wait_for_output("blue 0 registered", 10.0)) << frozen.process->output();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   frozen.process->signal(SIGSTOP);
   EXPECT_EQ(waiting->wait(5.0), 3);
   EXPECT_THAT(waiting->errors(), HasSubstr("no word from the server"));
@@ -271,7 +274,7 @@ TEST(AgentProcesses, AgentStopsCleanlyOnSigterm) {
   Server server =
       start_server({"--robots", "1", "--scenario", "idle", "--duration-s", "60", "--clock", "realtime"}, "sigterm_server");
   auto agent = start_agent(server.port, "blue", 0, kToken, "sigterm_agent");
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_TRUE(server.process->wait_for_output("blue 0 registered", 10.0)) << server.process->output();
   agent->signal(SIGTERM);
   EXPECT_EQ(agent->wait(5.0), 0);
   EXPECT_THAT(agent->errors(), HasSubstr("stopped by signal"));

@@ -11,7 +11,10 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -211,6 +214,38 @@ TEST(AgentLinkChecks, EveryRepeatedFieldAndNumberIsBounded) {
   EXPECT_NE(proto::control_tick_problem(tick, 5), nullptr);
   tick.set_gyro_radps(std::numeric_limits<double>::quiet_NaN());
   EXPECT_NE(proto::control_tick_problem(tick, 4), nullptr);
+}
+
+TEST(AgentHub, EachRobotIsToldOnceAsItsAgentRegistersWithHowManyHaveOne) {
+  const field::WorldSpec spec = scenario_world(3, 1);
+  HubConfig config;
+  config.token = kToken;
+  AgentHub hub = AgentHub::create(config, scenario_slots(spec, 0.001)).value();
+  const std::size_t robots = hub.robots().size();
+  ASSERT_EQ(robots, 3u);
+  std::vector<std::string> told;
+  auto notice = [&](const std::string& robot, int registered, int of) {
+    told.push_back(robot + " " + std::to_string(registered) + "/" + std::to_string(of));
+  };
+  // The last robot's agent first, and twice (an agent retries until it hears back).
+  std::vector<std::unique_ptr<RawAgent>> agents;
+  for (std::size_t k = 0; k < robots; ++k) agents.push_back(std::make_unique<RawAgent>(hub.port()));
+  const RobotSlot& last = hub.robots()[robots - 1];
+  agents[0]->hello(last.team, last.number);
+  agents[0]->hello(last.team, last.number);
+  // Nobody else: the wait runs out, having told of the one robot that has an agent.
+  EXPECT_FALSE(hub.wait_for_agents(0.3, nullptr, notice).ok());
+  const std::string last_name = last.team + " " + std::to_string(last.number);
+  ASSERT_EQ(told, std::vector<std::string>{last_name + " 1/3"});
+  // The others; a wait that finds every robot with an agent tells of each once.
+  for (std::size_t k = 0; k + 1 < robots; ++k) agents[k + 1]->hello(hub.robots()[k].team, hub.robots()[k].number);
+  told.clear();
+  ASSERT_TRUE(hub.wait_for_agents(5.0, nullptr, notice).ok());
+  ASSERT_EQ(told.size(), robots) << ::testing::PrintToString(told);
+  EXPECT_EQ(told[0], last_name + " 1/3") << "the robot that had its agent already comes first";
+  for (std::size_t k = 0; k + 1 < robots; ++k) {
+    EXPECT_EQ(told[k + 1], hub.robots()[k].team + " " + std::to_string(hub.robots()[k].number) + " " + std::to_string(k + 2) + "/3");
+  }
 }
 
 TEST(AgentHub, AnswersThatDoNotFitTheRobotAreCountedAndDroppedBeforeTheMonitorSeesThem) {
