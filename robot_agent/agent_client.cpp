@@ -73,7 +73,10 @@ class Client {
         config_.notice(text);
         next_notice += notice_every;
       }
-      if (!session_ && now >= next_hello) {
+      // The Hello until the first tick: before the welcome, to be heard; after it, while the
+      // server waits for the other agents, so that a server that dies meanwhile is noticed
+      // (its port refuses the next one) — it answers a repeat with the same welcome.
+      if (!ticking_ && now >= next_hello) {
         ::send(socket_.native_handle(), hello_bytes_.data(), hello_bytes_.size(), 0);  // refused before the server is up: retry
         next_hello += retry;  // fixed rate, from the previous deadline
         if (next_hello < now) next_hello = now + retry;
@@ -94,7 +97,7 @@ class Client {
         next_probe_ = now + silence / 4;
       }
       const ssize_t size = ::recv(socket_.native_handle(), receive_buffer_.data(), receive_buffer_.size(), 0);
-      if (size < 0 && errno == ECONNREFUSED && ticking_) {
+      if (size < 0 && errno == ECONNREFUSED && session_) {
         // The kernel reports the refusal before datagrams already queued: the server's last
         // words (the match is over) may be waiting behind it. Read what is there, then go.
         drain_queued();

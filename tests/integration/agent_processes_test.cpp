@@ -270,6 +270,19 @@ TEST(AgentProcesses, AgentRetriesUntilTheServerAnswersAndExitsWhenItFallsSilent)
   frozen.process->signal(SIGKILL);
 }
 
+TEST(AgentProcesses, AnAgentWhoseServerDiesBeforeTheKickOffNoticesAndExits) {
+  // Two robots, one agent: the server waits for the other one, and dies meanwhile. The
+  // registered agent keeps saying Hello until the first tick, so the dead server's port
+  // refuses it (before, it waited for a tick for ever).
+  Server server = start_server({"--robots", "2", "--scenario", "idle", "--duration-s", "5"}, "dies_before_kick_off");
+  ASSERT_GT(server.port, 0);
+  auto agent = start_agent(server.port, "blue", 0, kToken, "left_waiting");
+  ASSERT_TRUE(server.process->wait_for_output("blue 0 registered (1 of 2)", 10.0)) << server.process->output();
+  server.process->signal(SIGKILL);
+  EXPECT_EQ(agent->wait(5.0), 3) << agent->errors();
+  EXPECT_THAT(agent->errors(), HasSubstr("the server is gone"));
+}
+
 TEST(AgentProcesses, AgentStopsCleanlyOnSigterm) {
   Server server =
       start_server({"--robots", "1", "--scenario", "idle", "--duration-s", "60", "--clock", "realtime"}, "sigterm_server");
