@@ -244,7 +244,8 @@ TEST(AgentHub, EachRobotIsToldOnceAsItsAgentRegistersWithHowManyHaveOne) {
   ASSERT_EQ(told.size(), robots) << ::testing::PrintToString(told);
   EXPECT_EQ(told[0], last_name + " 1/3") << "the robot that had its agent already comes first";
   for (std::size_t k = 0; k + 1 < robots; ++k) {
-    EXPECT_EQ(told[k + 1], hub.robots()[k].team + " " + std::to_string(hub.robots()[k].number) + " " + std::to_string(k + 2) + "/3");
+    const RobotSlot& slot = hub.robots()[k];
+    EXPECT_EQ(told[k + 1], slot.team + " " + std::to_string(slot.number) + " " + std::to_string(k + 2) + "/3");
   }
 }
 

@@ -247,7 +247,8 @@ TEST(ClockDrivers, RunToTheTimeLimitInWholeTicksOrUntilStopped) {
   const ClockRun run = run_clock(realtime, paced, 0.02, nullptr);
   EXPECT_EQ(realtime.control_tick(), 20u);
   EXPECT_EQ(second.link.idles, 20) << "it waits in the link between ticks";
-  EXPECT_GE(run.wall_s - run.behind_s, 0.019) << "paced by the wall clock: 20 ticks take at least 19 periods beside any catching up";
+  EXPECT_GE(run.wall_s - run.behind_s, 0.019)
+      << "paced by the wall clock: 20 ticks take at least 19 periods beside any catching up";
   LoopRig third;
   TickLoop stopped = TickLoop::create(third.world, third.link, third.scenario, {}).value();
   volatile bool stop = true;
