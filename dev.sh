@@ -62,11 +62,10 @@ case "$1" in
     # only what the tests leave) while tests run — tests wait on processes and timers and
     # leave much of this 2-core machine idle (alone, the release tests used 0.68 of its 2
     # cores): the ASan build beside the release tests, the fuzz and tsan builds and then the
-    # fuzzing beside the ASan tests. Measured from clean clones on this machine: 21.4 minutes
-    # with the fuzzing after the ASan tests, against 25.6
-    # one step after the other (the tests themselves run slower beside a build, so every
-    # test here must hold under load). Each build's output goes to
-    # build/<preset>-build.log, shown if it fails.
+    # fuzzing beside the ASan tests. Measured from clean clones on this machine: 21.6 minutes
+    # (21.4 with the fuzzing after the ASan tests), against 25.6 one step after the other
+    # (the tests themselves run slower beside a build, so every test here must hold under
+    # load). Each build's output goes to build/<preset>-build.log, shown if it fails.
     for preset in asan fuzz tsan; do configure "$preset"; done
     background_build() {
       local preset=$1
