@@ -4,11 +4,6 @@
 // and a second browser without the steering token watches and is refused. What the page
 // drew is checked against the match's log, and the log re-simulates (--verify).
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>

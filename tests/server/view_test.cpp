@@ -3,11 +3,6 @@
 // and a whole in-process match steered over HTTP. The page in a browser is tested in
 // tests/integration/live_view_test.cpp.
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <atomic>
 #include <chrono>
 #include <string>
@@ -28,12 +23,10 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string send_request(std::uint16_t port, const std::string& request, double limit_s = 3.0) {
-  return test::http_exchange(port, request, limit_s);
-}
+using test::http_exchange;
 
 std::string post(std::uint16_t port, const std::string& body, const std::string& token) {
-  return send_request(port, "POST /steer HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n" +
+  return http_exchange(port, "POST /steer HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n" +
                             (token.empty() ? std::string() : "X-Omniteam-Token: " + token + "\r\n") +
                             "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body);
 }
@@ -65,7 +58,7 @@ TEST(HttpServer, ServesThePageAnswersSteeringAndRefusesWhatIsTooBigMalformedOrUn
   HttpServer& server = *opened.value();
   const std::uint16_t port = server.port();
   ASSERT_GT(port, 0);
-  const std::string page = send_request(port, "GET / HTTP/1.1\r\nHost: x\r\n\r\n");
+  const std::string page = http_exchange(port, "GET / HTTP/1.1\r\nHost: x\r\n\r\n");
   EXPECT_THAT(page, HasSubstr("HTTP/1.1 200 OK"));
   EXPECT_THAT(page, HasSubstr("Content-Type: text/html"));
   EXPECT_THAT(page, HasSubstr("<html>page</html>"));
@@ -73,14 +66,14 @@ TEST(HttpServer, ServesThePageAnswersSteeringAndRefusesWhatIsTooBigMalformedOrUn
   const std::string body(3000, 'b');
   EXPECT_THAT(post(port, body, ""), HasSubstr("200 OK"));
   EXPECT_EQ(seen_body, body);
-  EXPECT_THAT(send_request(port, "GET /nothing HTTP/1.1\r\n\r\n"), HasSubstr("404"));
-  EXPECT_THAT(send_request(port, "POST / HTTP/1.1\r\nContent-Length: 0\r\n\r\n"), HasSubstr("405"));
-  EXPECT_THAT(send_request(port, "GET /steer HTTP/1.1\r\n\r\n"), HasSubstr("405"));
-  EXPECT_THAT(send_request(port, "POST /steer HTTP/1.1\r\n\r\n"), HasSubstr("411"));
-  EXPECT_THAT(send_request(port, "POST /steer HTTP/1.1\r\nContent-Length: 99999\r\n\r\n"), HasSubstr("413"));
-  EXPECT_THAT(send_request(port, "POST /steer HTTP/1.1\r\nContent-Length: 12x\r\n\r\n"), HasSubstr("411"));
-  EXPECT_THAT(send_request(port, "GARBAGE\r\n\r\n"), HasSubstr("400"));
-  EXPECT_THAT(send_request(port, "GET / HTTP/1.1\r\nX: " + std::string(9000, 'x') + "\r\n\r\n"), HasSubstr("431"));
+  EXPECT_THAT(http_exchange(port, "GET /nothing HTTP/1.1\r\n\r\n"), HasSubstr("404"));
+  EXPECT_THAT(http_exchange(port, "POST / HTTP/1.1\r\nContent-Length: 0\r\n\r\n"), HasSubstr("405"));
+  EXPECT_THAT(http_exchange(port, "GET /steer HTTP/1.1\r\n\r\n"), HasSubstr("405"));
+  EXPECT_THAT(http_exchange(port, "POST /steer HTTP/1.1\r\n\r\n"), HasSubstr("411"));
+  EXPECT_THAT(http_exchange(port, "POST /steer HTTP/1.1\r\nContent-Length: 99999\r\n\r\n"), HasSubstr("413"));
+  EXPECT_THAT(http_exchange(port, "POST /steer HTTP/1.1\r\nContent-Length: 12x\r\n\r\n"), HasSubstr("411"));
+  EXPECT_THAT(http_exchange(port, "GARBAGE\r\n\r\n"), HasSubstr("400"));
+  EXPECT_THAT(http_exchange(port, "GET / HTTP/1.1\r\nX: " + std::string(9000, 'x') + "\r\n\r\n"), HasSubstr("431"));
   const HttpStats stats = server.stats();
   EXPECT_EQ(stats.pages, 1u);
   EXPECT_EQ(stats.steer_requests, 1u);
@@ -96,7 +89,7 @@ TEST(HttpServer, AStreamGetsOnlyTheNewestLatestMessageButEveryOrderedOneInOrder)
     server.publish_latest("frame", "{\"k\":" + std::to_string(k) + "}");
     server.publish_ordered("events", std::to_string(k));
   }
-  const std::string stream = send_request(server.port(), "GET /stream HTTP/1.1\r\n\r\n", 0.6);
+  const std::string stream = http_exchange(server.port(), "GET /stream HTTP/1.1\r\n\r\n", 0.6);
   EXPECT_THAT(stream, HasSubstr("Content-Type: text/event-stream"));
   EXPECT_THAT(stream, HasSubstr("event: frame\ndata: {\"k\":49}\n\n"));
   EXPECT_THAT(stream, ::testing::Not(HasSubstr("{\"k\":48}"))) << "older frames were replaced, not queued";
