@@ -8,6 +8,7 @@ add_library(omni_field
   detail/ball_model.cpp
   detail/sensor_model.cpp
   detail/box2d_timer.cpp
+  detail/box2d_polygon_aabb.cpp
 )
 add_library(omni::field ALIAS omni_field)
 omni_include_root(omni_field field)

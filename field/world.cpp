@@ -12,6 +12,7 @@
 #include <box2d/box2d.h>
 
 #include "field/detail/ball_model.hpp"
+#include "field/detail/box2d_polygon_aabb.hpp"
 #include "field/detail/box2d_timer.hpp"
 #include "field/detail/sensor_model.hpp"
 #include "field/detail/wheel_model.hpp"
@@ -323,6 +324,8 @@ Result<World> World::create(const WorldSpec& spec) {
   if (Status s = spec.validate(); !s) return s.error();
   // Box2D's profile clock is omniteam's, and stopped (field/detail/box2d_timer.cpp).
   if (!detail::box2d_timer_replaced()) return Error{"world: Box2D's profiling timer is not replaced"};
+  // And its polygons' bounding boxes, the same bits faster (field/detail/box2d_polygon_aabb.cpp).
+  if (!detail::box2d_polygon_aabb_replaced()) return Error{"world: Box2D's polygon bounding box is not replaced"};
   auto impl = std::make_unique<Impl>(spec);
   impl->build_walls();
   impl->build_ball();

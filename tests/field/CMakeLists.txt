@@ -4,8 +4,9 @@ add_executable(field_tests
   world_test.cpp
   ball_and_sensor_model_test.cpp
   box2d_timer_test.cpp
+  box2d_polygon_aabb_test.cpp
   traction_pair_test.cpp
 )
 omni_include_root(field_tests tests/field/field_test_support.hpp)
-target_link_libraries(field_tests PRIVATE omni::field box2d::box2d GTest::gtest_main GTest::gmock omni::warnings)
+target_link_libraries(field_tests PRIVATE omni::field box2d::box2d GTest::gtest_main GTest::gmock ${CMAKE_DL_LIBS} omni::warnings)
 gtest_discover_tests(field_tests)
