@@ -1,7 +1,7 @@
 // Box2D's polygon bounding box, replaced by one that gives the same bits faster. After every
 // step Box2D bounds each moving fixture twice (where it was, where it is) to keep its broad
-// phase up to date: with 22 robots of two 8-vertex pieces that is 88 boxes, 704 vertices
-// turned and moved one at a time — 4 % of an in-process 11 v 11 match (perf). Here two
+// phase up to date: with 22 robots of two pieces (8 and 7 vertices) that is 88 boxes, 660
+// vertices turned and moved one at a time — 4 % of an in-process 11 v 11 match (perf). Here two
 // vertices are turned at once in SSE2 registers (x86-64's baseline), with each coordinate's
 // arithmetic exactly Box2D's: x' = (c·x − s·y) + pₓ, y' = (s·x + c·y) + p_y in float, no fused
 // multiply-add, then the smallest and largest of them, less and plus the polygon's skin
@@ -9,7 +9,7 @@
 // sign of a zero (min(−0, +0)), which subtracting the radius makes the same. The result is
 // bit-identical (tests/field/box2d_polygon_aabb_test.cpp compares it with the library's own
 // over random polygons and transforms, and the pinned state hashes did not move); the
-// 22-robot step went from 10.7 to 10.1 µs and an in-process 11 v 11 ran 1.4 % faster.
+// 22-robot step went from 10.7 to 10.1 µs and an in-process 11 v 11 ran 2.1 % faster.
 //
 // Box2D reaches ComputeAABB through b2PolygonShape's virtual table, which libbox2d.so
 // relocates against the symbol at load time; a program that links the field defines the

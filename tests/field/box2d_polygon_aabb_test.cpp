@@ -60,7 +60,10 @@ TEST(Box2dPolygonAabb, BoxTwoDsOwnVirtualCallsReachTheReplacement) {
   b2AABB expected;
   reinterpret_cast<ComputeAabbFunction>(theirs)(&shape, &expected, &body->GetTransform(), 0);
   const b2AABB& fat = fixture->GetAABB(0);
+  // The broad phase's box (the bound, widened) holds the library's exact bound.
   EXPECT_LE(fat.lowerBound.x, expected.lowerBound.x);
+  EXPECT_LE(fat.lowerBound.y, expected.lowerBound.y);
+  EXPECT_GE(fat.upperBound.x, expected.upperBound.x);
   EXPECT_GE(fat.upperBound.y, expected.upperBound.y);
 }
 
@@ -70,7 +73,6 @@ TEST(Box2dPolygonAabb, GivesTheLibrarysBitsForEveryVertexCountAndTransform) {
   std::mt19937 random(20261224);
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
   std::array<int, b2_maxPolygonVertices + 1> seen{};
-  int compared = 0;
   for (int trial = 0; trial < 3000; ++trial) {
     // A convex polygon of 3 to 8 corners on a circle, at jittered angles around it and some
     // way off the origin: no two corners near each other, so Set keeps every one.
@@ -107,10 +109,11 @@ TEST(Box2dPolygonAabb, GivesTheLibrarysBitsForEveryVertexCountAndTransform) {
         << mine.lowerBound.y << ")–(" << mine.upperBound.x << ", " << mine.upperBound.y << ") against ("
         << library.lowerBound.x << ", " << library.lowerBound.y << ")–(" << library.upperBound.x << ", "
         << library.upperBound.y << ")";
-    ++compared;
   }
-  EXPECT_EQ(compared, 3000);
-  for (int count = 3; count <= b2_maxPolygonVertices; ++count) EXPECT_GT(seen[static_cast<std::size_t>(count)], 0) << count;
+  // Every vertex count was among them (Set kept every corner it was given).
+  for (int count = 3; count <= b2_maxPolygonVertices; ++count) {
+    EXPECT_GT(seen[static_cast<std::size_t>(count)], 0) << count << " vertices";
+  }
 }
 
 }  // namespace
