@@ -27,7 +27,7 @@ void* library_definition() {
   return library == nullptr ? nullptr : dlsym(library, kComputeAabb);
 }
 
-TEST(Box2dPolygonAabb, BoxTwoDsOwnVirtualCallsReachTheReplacement) {
+TEST(Box2dPolygonAabb, Box2dsOwnVirtualCallsReachTheReplacement) {
   // The world makes sure the replacement is linked in wherever it is used.
   ASSERT_TRUE(World::create(WorldSpec{}).ok());
   void* ours = dlsym(RTLD_DEFAULT, kComputeAabb);
