@@ -215,8 +215,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "omniteam-server: %s\n", scenario.error().message.c_str());
     return 1;
   }
-  const omni::Result<nlohmann::json> summary =
-      omni::server::run_scenario(scenario.value(), &g_stop, print_listening, print_registered);
+  omni::server::ScenarioRunHooks hooks;
+  hooks.stop = &g_stop;
+  hooks.listening = print_listening;
+  hooks.registered = print_registered;
+  const omni::Result<nlohmann::json> summary = omni::server::run_scenario(scenario.value(), hooks);
   if (!summary) {
     std::fprintf(stderr, "omniteam-server: %s\n", summary.error().message.c_str());
     return 1;

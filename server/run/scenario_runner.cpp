@@ -37,9 +37,8 @@ nlohmann::json latency_report(std::vector<float> samples) {
 
 }  // namespace
 
-Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const volatile bool* stop,
-                                    const std::function<void(std::uint16_t)>& listening,
-                                    const AgentHub::RegisteredNotice& registered) {
+Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const ScenarioRunHooks& hooks) {
+  const volatile bool* stop = hooks.stop;
   const field::WorldSpec spec = scenario_world(options.robots, options.seed);
   Result<field::World> created_world = field::World::create(spec);
   if (!created_world) return created_world.error();
@@ -51,8 +50,8 @@ Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const vol
   Result<AgentHub> created_hub = AgentHub::create(options.hub, scenario_slots(spec, options.control_period.seconds()));
   if (!created_hub) return created_hub.error();
   AgentHub& hub = created_hub.value();
-  if (listening) listening(hub.port());
-  if (Status s = hub.wait_for_agents(options.register_timeout_s, stop, registered); !s) {
+  if (hooks.listening) hooks.listening(hub.port());
+  if (Status s = hub.wait_for_agents(options.register_timeout_s, stop, hooks.registered); !s) {
     hub.send_match_over("the match could not start");
     return s.error();
   }

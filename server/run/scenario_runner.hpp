@@ -25,11 +25,15 @@ struct ScenarioRunOptions {
   HubConfig hub;  ///< port, token, clock, deadlines, chaos, latency recording
 };
 
+/// What the caller of run_scenario hears and how it stops the run (as MatchRunHooks is
+/// for run_match); every member may be left empty.
+struct ScenarioRunHooks {
+  const volatile bool* stop = nullptr;                ///< the run ends early when *stop becomes true
+  std::function<void(std::uint16_t)> listening;       ///< the port, once agents can connect
+  AgentHub::RegisteredNotice registered;              ///< each robot as its agent registers
+};
+
 /// Errors: an unknown scenario, a hub that cannot bind, agents that do not register.
-/// `listening` gets the port once agents can connect, `registered` (if set) each robot as
-/// its agent registers; the run ends early when *stop.
-Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const volatile bool* stop,
-                                    const std::function<void(std::uint16_t)>& listening,
-                                    const AgentHub::RegisteredNotice& registered = {});
+Result<nlohmann::json> run_scenario(const ScenarioRunOptions& options, const ScenarioRunHooks& hooks);
 
 }  // namespace omni::server
