@@ -17,7 +17,6 @@
 #include <chrono>
 #include <cstdint>
 #include <deque>
-#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -108,9 +107,6 @@ class AgentHub final : public AgentLink {
   ~AgentHub() override;
 
   std::uint16_t port() const { return port_; }
-  /// A robot's agent registered: the robot's name ("blue 0"), and how many of how many
-  /// robots have an agent now.
-  using RegisteredNotice = std::function<void(const std::string& robot, int registered, int robots)>;
   /// Answers Hellos until every robot has an agent, or timeout_s passes (error naming the
   /// robots still without one), or stop is set. `registered` (if set) hears of each robot
   /// with an agent once per call, as its agent registers (first those that had one already).

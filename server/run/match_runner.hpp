@@ -18,9 +18,7 @@ namespace omni::server {
 struct MatchRunHooks {
   const volatile bool* stop = nullptr;                     ///< the run ends when *stop becomes true
   std::function<void(std::uint16_t)> listening;            ///< the port, once agents can connect (process agents)
-  /// Each robot ("blue 0") as its agent registers, with how many of how many have one now
-  /// (process agents).
-  std::function<void(const std::string& robot, int registered, int robots)> registered;
+  RegisteredNotice registered;                             ///< each robot as its agent registers (process agents)
   std::function<void(const std::string&)> progress;        ///< one line per progress interval
   InprocLinkFactory inproc;                                ///< needed for options.inproc_agents: server::inproc_agents()
   /// The live view is served (options.view): the link that steers (it holds the match's

@@ -30,7 +30,7 @@ struct ScenarioRunOptions {
 struct ScenarioRunHooks {
   const volatile bool* stop = nullptr;                ///< the run ends early when *stop becomes true
   std::function<void(std::uint16_t)> listening;       ///< the port, once agents can connect
-  AgentHub::RegisteredNotice registered;              ///< each robot as its agent registers
+  RegisteredNotice registered;                        ///< each robot as its agent registers
 };
 
 /// Errors: an unknown scenario, a hub that cannot bind, agents that do not register.

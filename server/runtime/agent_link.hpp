@@ -55,4 +55,8 @@ class AgentLink {
 /// (server::inproc_agents()) to the executables and tests that want in-process agents.
 using InprocLinkFactory = std::function<Result<std::unique_ptr<AgentLink>>(std::span<const proto::Welcome>)>;
 
+/// A robot's agent registered (process agents): the robot's name ("blue 0"), and how many of
+/// how many robots have an agent now. AgentHub::wait_for_agents tells it; the runners pass it on.
+using RegisteredNotice = std::function<void(const std::string& robot, int registered, int robots)>;
+
 }  // namespace omni::server
