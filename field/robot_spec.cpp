@@ -5,8 +5,6 @@
 #include <cstdio>
 #include <string>
 
-#include <Eigen/QR>
-
 #include "core/checks.hpp"
 #include "core/exact_math.hpp"
 #include "kinematics/static_loads.hpp"

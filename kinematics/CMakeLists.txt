@@ -6,6 +6,7 @@ add_library(omni_kinematics
   degraded_allocation.cpp
   layout_analysis.cpp
   static_loads.cpp
+  least_squares.cpp
   traction_shares.cpp
   detail/linear_algebra.cpp
 )

@@ -5,7 +5,7 @@
 #include <numbers>
 #include <vector>
 
-#include <Eigen/QR>
+#include "kinematics/least_squares.hpp"
 
 namespace omni::kinematics {
 
@@ -23,7 +23,7 @@ WheelFromBody static_load_distribution(const WheelLayout& layout, const WheelMas
     a.col(static_cast<Eigen::Index>(k)) << 1.0, layout.contact_radius_m * std::cos(theta),
         layout.contact_radius_m * std::sin(theta);
   }
-  const Eigen::MatrixXd pinv = a.completeOrthogonalDecomposition().pseudoInverse();
+  const Eigen::MatrixXd pinv = least_squares_inverse(a);
   for (std::size_t k = 0; k < grounded.size(); ++k) result.row(grounded[k]) = pinv.row(static_cast<Eigen::Index>(k));
   return result;
 }

@@ -6,11 +6,11 @@
 #include <string>
 
 #include <Eigen/Geometry>
-#include <Eigen/SVD>
 
 #include "core/checks.hpp"
 #include "core/exact_math.hpp"
 #include "kinematics/layout_analysis.hpp"
+#include "kinematics/least_squares.hpp"
 #include "kinematics/static_loads.hpp"
 #include "kinematics/traction_shares.hpp"
 
@@ -229,7 +229,7 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
     for (int r = 0, row = 0; r < n_; ++r) {
       if (r != i) reduced.row(row++) = d.row(r);
     }
-    const Eigen::MatrixXd pinv = reduced.completeOrthogonalDecomposition().pseudoInverse();
+    const Eigen::MatrixXd pinv = kinematics::least_squares_inverse(reduced);
     const Eigen::MatrixXd residual = Eigen::MatrixXd::Identity(n_ - 1, n_ - 1) - reduced * pinv;
     for (int c = 0, col = 0; c < n_; ++c) {
       if (c == i) continue;
