@@ -11,8 +11,11 @@ add_library(omni::cli ALIAS omni_cli)
 omni_include_root(omni_cli tools/cli_checks.hpp)
 target_link_libraries(omni_cli INTERFACE CLI11::CLI11)
 
-# The `omniteam` front end: a library of sub-commands and a thin main.cpp.
+# The `omniteam` front end: a library of sub-commands and the function that parses the
+# command line (front_end.cpp, the only translation unit of the program with CLI11), and a
+# main.cpp of one line.
 add_library(omni_tools
+  front_end.cpp
   config_command.cpp
   layout_command.cpp
   layout_report.cpp
@@ -20,7 +23,7 @@ add_library(omni_tools
   replay_command.cpp
 )
 add_library(omni::tools ALIAS omni_tools)
-omni_include_root(omni_tools tools/config_command.hpp tools/layout_command.hpp tools/layout_report.hpp tools/match_command.hpp tools/replay_command.hpp)
+omni_include_root(omni_tools tools/front_end.hpp tools/config_command.hpp tools/layout_command.hpp tools/layout_report.hpp tools/match_command.hpp tools/replay_command.hpp)
 target_link_libraries(omni_tools PUBLIC omni::kinematics omni::replay omni::server_config omni::cli nlohmann_json::nlohmann_json PRIVATE omni::process omni::warnings)
 
 add_executable(omniteam main.cpp)

@@ -1,0 +1,35 @@
+#include "tools/front_end.hpp"
+
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "proto/protobuf_log.hpp"
+#include "tools/cli_checks.hpp"
+#include "tools/config_command.hpp"
+#include "tools/layout_command.hpp"
+#include "tools/match_command.hpp"
+#include "tools/replay_command.hpp"
+
+namespace omni::tools {
+
+int omniteam_main(int argc, char** argv) {
+  proto::count_protobuf_log_messages();  // log files are outside input: never a line per record
+  CLI::App app{"omniteam: a team server for omni-wheel robot soccer"};
+  app.require_subcommand(1);
+  int exit_code = 0;
+  add_config_command(app, &exit_code);
+  add_layout_command(app, &exit_code);
+  add_match_command(app, &exit_code);
+  add_replay_command(app, &exit_code);
+  try {
+    if (int code = 0; !parse_command_line(app, argc, argv, "omniteam", &code)) return code;
+  } catch (const std::exception& error) {
+    std::cerr << "omniteam: " << error.what() << "\n";
+    return 1;
+  }
+  return exit_code;
+}
+
+}  // namespace omni::tools
