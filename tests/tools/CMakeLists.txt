@@ -1,9 +1,15 @@
-add_executable(tools_tests layout_command_test.cpp child_process_test.cpp command_line_values_test.cpp)
+add_executable(tools_tests layout_command_test.cpp command_line_values_test.cpp)
 target_link_libraries(tools_tests PRIVATE omni::tools omni::process GTest::gtest_main GTest::gmock omni::warnings)
 # The end-to-end tests run the real `omniteam` binary.
 target_compile_definitions(tools_tests PRIVATE OMNITEAM_BINARY="$<TARGET_FILE:omniteam>")
 add_dependencies(tools_tests omniteam)
 gtest_discover_tests(tools_tests)
+
+# The child-process library on its own, as it is built (tools/CMakeLists.txt): the
+# ThreadSanitizer build runs these without compiling the front end and the programs.
+add_executable(process_tests child_process_test.cpp)
+target_link_libraries(process_tests PRIVATE omni::process GTest::gtest_main GTest::gmock omni::warnings)
+gtest_discover_tests(process_tests)
 
 # The include graph follows docs/architecture.md; and the check does fail on a tree that
 # breaks its own table (the fixture: kinematics including field, a firmware test
