@@ -2,8 +2,9 @@
 // from outside. What must hold over its length: the server's memory and file descriptors
 // do not grow, no log record is lost, and every datagram is accounted for.
 //
-// In the suite it plays 20 s; bench/soak.sh runs the same test for 30 minutes of play
-// (OMNI_SOAK_S=1800).
+// In the suite it plays 20 s (8 s in the sanitizer builds, where the same paths run
+// several times slower and the memory check is off); bench/soak.sh runs the same test for
+// 30 minutes of play (OMNI_SOAK_S=1800).
 
 #include <dirent.h>
 #include <unistd.h>
@@ -50,7 +51,12 @@ int open_descriptors(pid_t pid) {
 double play_seconds() {
   const char* text = std::getenv("OMNI_SOAK_S");
   const double value = text != nullptr ? std::strtod(text, nullptr) : 0.0;
-  return value > 0.0 ? value : 20.0;
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  constexpr double kSuiteSeconds = 8.0;
+#else
+  constexpr double kSuiteSeconds = 20.0;
+#endif
+  return value > 0.0 ? value : kSuiteSeconds;
 }
 
 TEST(Soak, ElevenAsideLockstepHoldsMemoryDescriptorsLogRecordsAndDatagrams) {
