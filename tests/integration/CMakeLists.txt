@@ -12,8 +12,9 @@ target_compile_definitions(integration_tests PRIVATE OMNI_SOURCE_DIR="${PROJECT_
                                                      HANG_PLUGIN="$<TARGET_FILE:misbehaving_hang_plugin>"
                                                      HOARD_PLUGIN="$<TARGET_FILE:misbehaving_hoard_plugin>"
                                                      SNOOP_PLUGIN="$<TARGET_FILE:misbehaving_snoop_plugin>")
-# The live view's steering goes through the same loopback HTTP helper as its server's tests.
-omni_include_root(integration_tests tests/server/loopback_http.hpp)
+# The live view's steering goes through the same loopback HTTP helper as its server's tests,
+# and a free UDP port comes from the SSL tests' peer.
+omni_include_root(integration_tests tests/server/loopback_http.hpp tests/server/ssl_test_peer.hpp)
 add_dependencies(integration_tests omniteam-server omniteam-agent omniteam example_strategy wrong_abi_plugin
                  misbehaving_crash_plugin misbehaving_abort_plugin misbehaving_hang_plugin misbehaving_hoard_plugin misbehaving_snoop_plugin)
 # These start processes and run seconds of wall time: one at a time, each bounded.

@@ -24,6 +24,7 @@
 #include "server/runtime/scenario.hpp"
 #include "server/run/scenario_setup.hpp"
 #include "server/runtime/tick_loop.hpp"
+#include "tests/server/ssl_test_peer.hpp"
 #include "tools/child_process.hpp"
 
 namespace omni {
@@ -228,15 +229,7 @@ TEST(AgentProcesses, WrongTokenSecondAgentAndGarbageAreRefusedAndCountedWhileThe
 
 TEST(AgentProcesses, AgentRetriesUntilTheServerAnswersAndExitsWhenItFallsSilent) {
   // Pick a free port, start the agent first, then the server on that port.
-  const int probe = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  inet_pton(AF_INET, "127.0.0.1", &address.sin_addr);
-  ::bind(probe, reinterpret_cast<const sockaddr*>(&address), sizeof address);
-  socklen_t length = sizeof address;
-  ::getsockname(probe, reinterpret_cast<sockaddr*>(&address), &length);
-  const int port = ntohs(address.sin_port);
-  ::close(probe);
+  const int port = test::free_udp_port();
 
   auto agent = start_agent(port, "blue", 0, kToken, "early_agent");
   std::this_thread::sleep_for(std::chrono::milliseconds(700));

@@ -1,10 +1,6 @@
 // Recorded matches (in-process agents, the real match runtime and the real log files):
 // round trip, seeking, re-simulation, the SSL log format, the viewer page.
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <poll.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -38,6 +34,7 @@
 #include "server/run/match_runner.hpp"
 #include "server/runtime/robot_description.hpp"
 #include "server/runtime/tick_loop.hpp"
+#include "tests/server/ssl_test_peer.hpp"
 
 namespace omni::replay {
 namespace {
@@ -707,29 +704,11 @@ TEST(MatchLog, ARobotTheLinkGaveUpOnWhileItStillAnsweredReSimulatesFromTheLog) {
 namespace omni::replay {
 namespace {
 
-// A port free now, for the match to bind (closed at once: a small race, on loopback only).
-std::uint16_t free_udp_port() {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  (void)::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t size = sizeof a;
-  (void)::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
-
 // Steps a synchronous match as its client: every step commands both blue robots (one by
 // local, one by global velocity, turning), and a few steps teleport the ball and robots
 // (one taken off the field and put back). Stops when the match stops answering.
 void synchronous_client(std::uint16_t port, int* answered) {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  sockaddr_in to{};
-  to.sin_family = AF_INET;
-  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  to.sin_port = htons(port);
-  char buffer[65536];
+  const test::UdpPeer client;
   for (int k = 0;; ++k) {
     proto::ssl::SimulationSyncRequest request;
     request.set_sim_step(1.0f / 60);
@@ -769,14 +748,12 @@ void synchronous_client(std::uint16_t port, int* answered) {
     const std::string bytes = request.SerializeAsString();
     bool got = false;
     for (int attempt = 0; attempt < (k == 0 ? 100 : 1) && !got; ++attempt) {
-      (void)::sendto(fd, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
-      pollfd p{fd, POLLIN, 0};
-      got = ::poll(&p, 1, k == 0 ? 100 : 2000) > 0 && ::recv(fd, buffer, sizeof buffer, 0) > 0;
+      client.send_to(port, bytes);
+      got = client.receive(k == 0 ? 0.1 : 2.0).has_value();
     }
     if (!got) break;
     ++*answered;
   }
-  ::close(fd);
 }
 
 TEST(MatchLog, AMatchPlayedByOutsideSoftwareReSimulatesFromItsRecordedInputs) {
@@ -788,7 +765,7 @@ TEST(MatchLog, AMatchPlayedByOutsideSoftwareReSimulatesFromItsRecordedInputs) {
   options.inproc_agents = true;
   options.progress_interval_s = 0;
   options.synchronous.enabled = true;
-  options.synchronous.listen = {0x7f000001u, free_udp_port()};
+  options.synchronous.listen = {0x7f000001u, test::free_udp_port()};
   options.synchronous.idle_limit_s = 2;
   options.log_path = temp_path("outside.omlog");
   int answered = 0;
