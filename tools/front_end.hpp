@@ -1,7 +1,7 @@
 #pragma once
 // The `omniteam` front end as a function: main.cpp calls it. Its sub-commands live in
-// tools/*_command.cpp; CLI11, which is header-only and costs several seconds of compile
-// time in every translation unit that includes it, stays in this library's.
+// tools/*_command.cpp. CLI11 is header-only and costs several seconds of compile time in
+// every translation unit that includes it: this header keeps it out of main.cpp.
 
 namespace omni::tools {
 

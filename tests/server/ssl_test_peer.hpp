@@ -1,6 +1,8 @@
 #pragma once
 // What the SSL tests that run a whole match need to play outside software: a UDP peer on
-// loopback, a free port for the match to bind, and the match as a child process.
+// loopback, a free port for the match to bind, and the match as a child process. The replay
+// tests' synchronous client and an agent-process test take the peer and the port from here
+// too.
 
 #include <arpa/inet.h>
 #include <fcntl.h>
