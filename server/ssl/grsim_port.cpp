@@ -2,6 +2,7 @@
 
 #include <google/protobuf/unknown_field_set.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -22,6 +23,28 @@ bool classic_layout(const std::string& bytes) {
     if (fields.field(i).number() == 4) return fields.field(i).type() == google::protobuf::UnknownField::TYPE_FIXED32;
   }
   return false;
+}
+
+// One robot's command, as both numberings of grSim's message carry it (the same fields
+// under the same names).
+struct GrSimCommand {
+  std::uint32_t id = 0;
+  ExternalCommand command;
+  float kick_z = 0;
+  bool wheels = false;
+  float wheel[4] = {0, 0, 0, 0};
+};
+
+template <typename Message>
+bool decode_command(const std::string& bytes, GrSimCommand& out) {
+  Message m;
+  if (!m.ParseFromString(bytes)) return false;
+  out.id = m.id();
+  out.command = {-m.velnormal(), m.veltangent(), m.velangular(), std::max(0.0f, m.kickspeedx()), m.spinner()};
+  out.kick_z = m.kickspeedz();
+  out.wheels = m.wheelsspeed();
+  out.wheel[0] = m.wheel1(), out.wheel[1] = m.wheel2(), out.wheel[2] = m.wheel3(), out.wheel[3] = m.wheel4();
+  return true;
 }
 
 }  // namespace
@@ -101,45 +124,25 @@ void GrSimPort::drain(const field::World& world, Requests& requests) {
 void GrSimPort::command(const std::string& bytes, bool yellow, double now_s) {
   ExternalTeam* team = yellow ? yellow_ : blue_;
   const bool classic = classic_layout(bytes);
-  ExternalCommand c;
-  std::uint32_t id = 0;
-  bool wheels = false;
-  float w[4] = {0, 0, 0, 0};
-  float kick_z = 0;
-  if (classic) {
-    proto::ssl::grSim_Robot_Command_Classic m;
-    if (!m.ParseFromString(bytes)) {
-      ++stats_.malformed;
-      return;
-    }
-    id = m.id();
-    c = {-m.velnormal(), m.veltangent(), m.velangular(), std::max(0.0f, m.kickspeedx()), m.spinner()};
-    kick_z = m.kickspeedz();
-    wheels = m.wheelsspeed();
-    w[0] = m.wheel1(), w[1] = m.wheel2(), w[2] = m.wheel3(), w[3] = m.wheel4();
-  } else {
-    proto::ssl::grSim_Robot_Command m;
-    if (!m.ParseFromString(bytes)) {
-      ++stats_.malformed;
-      return;
-    }
-    id = m.id();
-    c = {-m.velnormal(), m.veltangent(), m.velangular(), std::max(0.0f, m.kickspeedx()), m.spinner()};
-    kick_z = m.kickspeedz();
-    wheels = m.wheelsspeed();
-    w[0] = m.wheel1(), w[1] = m.wheel2(), w[2] = m.wheel3(), w[3] = m.wheel4();
+  GrSimCommand decoded;
+  if (!(classic ? decode_command<proto::ssl::grSim_Robot_Command_Classic>(bytes, decoded)
+                : decode_command<proto::ssl::grSim_Robot_Command>(bytes, decoded))) {
+    ++stats_.malformed;
+    return;
   }
-  if (team == nullptr || id > 15) {
+  const int id = static_cast<int>(decoded.id);
+  ExternalCommand& c = decoded.command;
+  if (team == nullptr || decoded.id > 15) {
     ++stats_.refused_commands;  // a team not played from outside, or no such robot
     return;
   }
-  if (kick_z > 0) {
+  if (decoded.kick_z > 0) {
     c.kick_speed_mps = 0;  // a chip: not kicked
     ++stats_.refused_commands;
   }
-  if (wheels) {
-    const kinematics::Kinematics* k = team->kinematics_of(static_cast<int>(id));
-    const std::optional<std::array<int, 4>> q = team->quadrant_wheels(static_cast<int>(id));
+  if (decoded.wheels) {
+    const kinematics::Kinematics* k = team->kinematics_of(id);
+    const std::optional<std::array<int, 4>> q = team->quadrant_wheels(id);
     if (k == nullptr || !q) {
       ++stats_.refused_commands;
       return;
@@ -148,13 +151,13 @@ void GrSimPort::command(const std::string& bytes, bool yellow, double now_s) {
     // back right, back left, front left).
     const int wheel_of[4] = {(*q)[0], (*q)[3], (*q)[2], (*q)[1]};
     kinematics::WheelVector rim(4);
-    for (int i = 0; i < 4; ++i) rim(wheel_of[i]) = w[i] * k->layout().wheel_radius_m;
+    for (int i = 0; i < 4; ++i) rim(wheel_of[i]) = decoded.wheel[i] * k->layout().wheel_radius_m;
     const kinematics::BodyVector body = k->body_velocity(rim);
     c.vx_robot_mps = body.x();
     c.vy_robot_mps = body.y();
     c.omega_radps = k->omega_radps(body);
   }
-  if (Status s = team->command_robot(static_cast<int>(id), c, now_s); !s) {
+  if (Status s = team->command_robot(id, c, now_s); !s) {
     ++stats_.refused_commands;
     return;
   }
