@@ -2,6 +2,7 @@
 
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -23,6 +24,21 @@ int omniteam_main(int argc, char** argv) {
   add_layout_command(app, &exit_code);
   add_match_command(app, &exit_code);
   add_replay_command(app, &exit_code);
+  // A first word that names no sub-command (a typo): CLI11 would only say that one is
+  // required. Say which word, and which there are.
+  if (argc >= 2 && argv[1][0] != '-') {
+    const std::string word = argv[1];
+    bool known = false;
+    std::string names;
+    for (const CLI::App* command : app.get_subcommands([](CLI::App*) { return true; })) {
+      known = known || command->get_name() == word;
+      names += (names.empty() ? "" : ", ") + command->get_name();
+    }
+    if (!known) {
+      std::cerr << "omniteam: '" << word << "' is not a sub-command (" << names << "; see omniteam --help)\n";
+      return 1;
+    }
+  }
   try {
     if (int code = 0; !parse_command_line(app, argc, argv, "omniteam", &code)) return code;
   } catch (const std::exception& error) {

@@ -68,6 +68,22 @@ TEST(CommandLineValues, EachBadValueIsOneLineNamingItAndExitStatusOne) {
   }
 }
 
+// A mistyped sub-command is named, with the ones there are; a missing one is CLI11's own
+// line. Both exit 1 with one line.
+TEST(CommandLineValues, AWordThatIsNoSubCommandIsNamedWithTheSubCommandsThereAre) {
+  const Outcome typo = run({OMNITEAM_BINARY, "replya", "match.omlog"});
+  EXPECT_EQ(typo.code, 1) << typo.errors;
+  EXPECT_THAT(typo.errors, HasSubstr("'replya' is not a sub-command (config, layout, match, replay;"));
+  EXPECT_EQ(lines(typo.errors), 1) << typo.errors;
+  const Outcome none = run(std::vector<std::string>{OMNITEAM_BINARY});
+  EXPECT_EQ(none.code, 1) << none.errors;
+  EXPECT_THAT(none.errors, HasSubstr("subcommand is required"));
+  EXPECT_EQ(lines(none.errors), 1) << none.errors;
+  const Outcome option = run(std::vector<std::string>{OMNITEAM_BINARY, "--no-such-option"});
+  EXPECT_EQ(option.code, 1) << option.errors;
+  EXPECT_EQ(lines(option.errors), 1) << option.errors;
+}
+
 TEST(CommandLineValues, ReplayTimesAreFiniteAndWithinAnyLog) {
   for (const std::string at : {"1e300", "nan", "-1s", "5x"}) {
     const Outcome outcome = run({OMNITEAM_BINARY, "replay", "/nonexistent.omlog", "--at", at});
