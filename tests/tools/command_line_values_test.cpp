@@ -68,8 +68,8 @@ TEST(CommandLineValues, EachBadValueIsOneLineNamingItAndExitStatusOne) {
   }
 }
 
-// A mistyped sub-command is named, with the ones there are; a missing one is CLI11's own
-// line. Both exit 1 with one line.
+// A mistyped sub-command is named, with the ones there are; a missing one, or an unknown
+// option, is CLI11's own line. Each exits 1 with one line.
 TEST(CommandLineValues, AWordThatIsNoSubCommandIsNamedWithTheSubCommandsThereAre) {
   const Outcome typo = run({OMNITEAM_BINARY, "replya", "match.omlog"});
   EXPECT_EQ(typo.code, 1) << typo.errors;
