@@ -1,0 +1,117 @@
+#pragma once
+// A second thread for work that comes in pieces of a few microseconds, tens of thousands of
+// times a second: the in-process agents' firmware ticks and the world's wheel models and
+// sensors, half of the robots on each thread. A thread woken by the kernel for each piece
+// would cost more than the piece saves, so between pieces the helper spins for a while and
+// only then sleeps; the owner spins while it waits for the helper's half (a piece handed
+// over and its end seen cost about 0.2 µs on this 2-core machine).
+// Either way every piece runs exactly once and the owner sees all of its effects, so work
+// split this way gives the results it gives on one thread.
+
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <exception>
+#include <thread>
+#include <type_traits>
+#include <utility>
+
+namespace omni {
+
+class HelperThread {
+ public:
+  /// Starts the thread. `spin_before_sleep`: how long it spins for the next piece of work
+  /// before it sleeps until one comes.
+  explicit HelperThread(std::chrono::microseconds spin_before_sleep = std::chrono::microseconds(500));
+  /// Stops and joins the thread.
+  ~HelperThread();
+  HelperThread(const HelperThread&) = delete;
+  HelperThread& operator=(const HelperThread&) = delete;
+
+  /// Runs `helper_part()` on the helper thread while `own_part()` runs on this one, and
+  /// returns when both have returned; an exception from either is rethrown here (the
+  /// helper's first). The two must not touch the same data unless both only read it. One
+  /// owner thread calls this at a time.
+  template <typename HelperPart, typename OwnPart>
+  void run(HelperPart&& helper_part, OwnPart&& own_part) {
+    post(&call<HelperPart>, &helper_part);
+    std::exception_ptr own_failure;
+    try {
+      own_part();
+    } catch (...) {
+      own_failure = std::current_exception();
+    }
+    wait_until_done();
+    if (helper_failure_) std::rethrow_exception(std::exchange(helper_failure_, nullptr));
+    if (own_failure) std::rethrow_exception(own_failure);
+  }
+
+  /// Where a range of items is cut between the two threads, learnt as it is used: one per
+  /// kind of work (its items' cost and the two threads' speeds are its own).
+  class Split {
+   public:
+    /// The helper takes [0, cut), this thread [cut, n); the middle at first.
+    std::size_t cut(std::size_t n) const { return cut_ > 0 && cut_ < n ? cut_ : n / 2; }
+
+   private:
+    friend class HelperThread;
+    void learn(std::size_t n, std::size_t cut, std::chrono::nanoseconds own, std::chrono::nanoseconds lead);
+    std::size_t cut_ = 0;
+  };
+
+  /// Calls part(begin, end) for the items [0, n) cut in two by `split`, one half on each
+  /// thread at once (run()), and moves the cut by one item towards whichever thread took
+  /// longer by more than an item's time. Which items went where never changes what each
+  /// item's work does: that is the caller's to keep true.
+  template <typename Part>
+  void share(std::size_t n, Split& split, Part&& part) {
+    if (n < 2) {
+      part(std::size_t{0}, n);
+      return;
+    }
+    using Clock = std::chrono::steady_clock;
+    const std::size_t cut = split.cut(n);
+    Clock::time_point helper_end;
+    Clock::time_point own_end;
+    const Clock::time_point start = Clock::now();
+    run(
+        [&] {
+          part(std::size_t{0}, cut);
+          helper_end = Clock::now();
+        },
+        [&] {
+          part(cut, n);
+          own_end = Clock::now();
+        });
+    split.learn(n, cut, own_end - start, own_end - helper_end);
+  }
+
+  /// How many pieces found the helper asleep (it had waited longer than spin_before_sleep).
+  std::uint64_t wake_ups() const { return wake_ups_.load(std::memory_order_relaxed); }
+
+ private:
+  using Job = void (*)(void*);
+  template <typename F>
+  static void call(void* f) {
+    (*static_cast<std::remove_reference_t<F>*>(f))();
+  }
+  void post(Job job, void* context);
+  void wait_until_done();
+  void serve();
+
+  const std::chrono::microseconds spin_before_sleep_;
+  Job job_ = nullptr;
+  void* context_ = nullptr;
+  std::exception_ptr helper_failure_;
+  bool stopping_ = false;
+  std::uint32_t generation_ = 0;  // the owner's: the last piece posted
+  // Each on a cache line of its own: the owner writes `posted_`, the helper `finished_`.
+  alignas(64) std::atomic<std::uint32_t> posted_{0};
+  alignas(64) std::atomic<std::uint32_t> finished_{0};
+  std::atomic<bool> asleep_{false};
+  std::atomic<std::uint64_t> wake_ups_{0};
+  std::thread thread_;
+};
+
+}  // namespace omni

@@ -1,0 +1,139 @@
+#include <chrono>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/helper_thread.hpp"
+
+namespace omni {
+namespace {
+
+using namespace std::chrono_literals;
+
+TEST(HelperThread, RunsOnePartOnTheHelperAndOneHereAndReturnsWhenBothHaveRun) {
+  HelperThread helper;
+  const std::thread::id here = std::this_thread::get_id();
+  std::vector<int> left(64, 0), right(64, 0);
+  for (int round = 1; round <= 2000; ++round) {
+    std::thread::id helper_id;
+    helper.run(
+        [&] {
+          helper_id = std::this_thread::get_id();
+          for (int& x : left) x += 1;
+        },
+        [&] {
+          for (int& x : right) x += 2;
+        });
+    ASSERT_NE(helper_id, here) << "round " << round;
+    // Both halves are complete (and visible here) when run() returns.
+    ASSERT_EQ(left.front(), round);
+    ASSERT_EQ(left.back(), round);
+    ASSERT_EQ(right.back(), 2 * round);
+  }
+}
+
+TEST(HelperThread, ShareGivesEveryItemToExactlyOneThreadWhateverTheCount) {
+  HelperThread helper;
+  const std::thread::id here = std::this_thread::get_id();
+  for (std::size_t n = 0; n <= 9; ++n) {
+    HelperThread::Split split;
+    for (int round = 0; round < 50; ++round) {
+      std::vector<int> times(n, 0);
+      std::size_t helper_begin = 99, helper_end = 99;
+      helper.share(n, split, [&](std::size_t begin, std::size_t end) {
+        if (std::this_thread::get_id() != here) {
+          helper_begin = begin;
+          helper_end = end;
+        }
+        for (std::size_t i = begin; i < end; ++i) ++times[i];
+      });
+      for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(times[i], 1) << "item " << i << " of " << n << ", round " << round;
+      if (n >= 2) {
+        // The helper had the first items, and each thread at least one.
+        ASSERT_EQ(helper_begin, 0u);
+        ASSERT_GE(helper_end, 1u);
+        ASSERT_LT(helper_end, n);
+      }
+    }
+  }
+}
+
+// Items cost more on one thread than on the other: the cut moves until that thread has
+// fewer of them, and stays within the range.
+TEST(HelperThread, TheCutMovesItemsAwayFromTheSlowerThread) {
+  HelperThread helper;
+  const std::thread::id here = std::this_thread::get_id();
+  constexpr std::size_t n = 10;
+  for (const bool helper_is_slow : {true, false}) {
+    HelperThread::Split split;
+    EXPECT_EQ(split.cut(n), n / 2);
+    for (int round = 0; round < 40; ++round) {
+      helper.share(n, split, [&](std::size_t begin, std::size_t end) {
+        const bool on_helper = std::this_thread::get_id() != here;
+        const auto cost = on_helper == helper_is_slow ? 400us : 100us;
+        for (std::size_t i = begin; i < end; ++i) std::this_thread::sleep_for(cost);
+      });
+    }
+    // Four times the cost: the balance is at 2 items of 10 on the slow thread.
+    if (helper_is_slow) {
+      EXPECT_LE(split.cut(n), 3u);
+      EXPECT_GE(split.cut(n), 1u);
+    } else {
+      EXPECT_GE(split.cut(n), 7u);
+      EXPECT_LE(split.cut(n), n - 1);
+    }
+  }
+}
+
+TEST(HelperThread, AnExceptionFromEitherPartIsRethrownAfterBothHaveRun) {
+  HelperThread helper;
+  bool other_ran = false;
+  try {
+    helper.run([] { throw std::runtime_error("from the helper"); }, [&] { other_ran = true; });
+    ADD_FAILURE() << "nothing was thrown";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "from the helper");
+  }
+  EXPECT_TRUE(other_ran);
+  other_ran = false;
+  try {
+    helper.run([&] { other_ran = true; }, [] { throw std::runtime_error("from here"); });
+    ADD_FAILURE() << "nothing was thrown";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "from here");
+  }
+  EXPECT_TRUE(other_ran);
+  // The helper serves on.
+  int ran = 0;
+  helper.run([&] { ++ran; }, [] {});
+  EXPECT_EQ(ran, 1);
+}
+
+TEST(HelperThread, AHelperThatFellAsleepIsWokenForTheNextPiece) {
+  HelperThread helper(std::chrono::microseconds(50));
+  int done = 0;
+  for (int round = 0; round < 20; ++round) {
+    std::this_thread::sleep_for(2ms);  // far longer than it spins: it sleeps
+    helper.run([&] { ++done; }, [] {});
+  }
+  EXPECT_EQ(done, 20);
+  EXPECT_GE(helper.wake_ups(), 10u) << "it slept between most of the pieces";
+}
+
+TEST(HelperThread, StopsWhileAsleepAndWhileSpinning) {
+  {
+    HelperThread asleep(std::chrono::microseconds(1));
+    std::this_thread::sleep_for(5ms);
+  }
+  {
+    HelperThread spinning(std::chrono::seconds(10));
+    int ran = 0;
+    spinning.run([&] { ++ran; }, [] {});
+    EXPECT_EQ(ran, 1);
+  }
+}
+
+}  // namespace
+}  // namespace omni
