@@ -1,5 +1,7 @@
 #include "core/helper_thread.hpp"
 
+#include <algorithm>
+
 namespace omni {
 namespace {
 
@@ -11,8 +13,9 @@ void relax() {
 
 }  // namespace
 
-HelperThread::HelperThread(std::chrono::microseconds spin_before_sleep)
-    : spin_before_sleep_(spin_before_sleep), thread_([this] { serve(); }) {}
+HelperThread::HelperThread() : HelperThread(Options{}) {}
+
+HelperThread::HelperThread(const Options& options) : options_(options), thread_([this] { serve(); }) {}
 
 HelperThread::~HelperThread() {
   stopping_ = true;
@@ -36,6 +39,42 @@ void HelperThread::wait_until_done() {
   }
 }
 
+bool HelperThread::shares_next_piece() {
+  if (options_.trial.count() == 0) {
+    ++shared_pieces_;
+    return true;
+  }
+  constexpr int kChosen = 5;
+  const auto phase_shares = [this](int phase) { return phase == kChosen ? sharing_pays_ : phase != 2 && phase != 3; };
+  // The clock is read every 16 pieces: a phase ends at the first reading past its length.
+  if (phase_pieces_ % 16 == 0) {
+    const auto now = std::chrono::steady_clock::now();
+    if (phase_pieces_ == 0) phase_start_ = now;
+    const auto length = phase_ == kChosen ? options_.trial * std::max<std::uint32_t>(options_.trial_every, 1) : options_.trial;
+    const auto took = now - phase_start_;
+    if (phase_pieces_ > 0 && took >= length) {
+      if (phase_ >= 1 && phase_ <= 4) {
+        const int way = phase_shares(phase_) ? 1 : 0;
+        trial_pieces_[way] += static_cast<double>(phase_pieces_);
+        trial_seconds_[way] += std::chrono::duration<double>(took).count();
+      }
+      if (phase_ == 4) {
+        const double shared_rate = trial_pieces_[1] / trial_seconds_[1];
+        const double alone_rate = trial_pieces_[0] / trial_seconds_[0];
+        sharing_pays_ = shared_rate > 1.03 * alone_rate;
+        trial_pieces_[0] = trial_pieces_[1] = trial_seconds_[0] = trial_seconds_[1] = 0.0;
+      }
+      phase_ = phase_ == kChosen ? 1 : phase_ + 1;
+      phase_pieces_ = 0;
+      phase_start_ = now;
+    }
+  }
+  ++phase_pieces_;
+  const bool shared = phase_shares(phase_);
+  ++(shared ? shared_pieces_ : alone_pieces_);
+  return shared;
+}
+
 void HelperThread::Split::learn(std::size_t n, std::size_t cut, std::chrono::nanoseconds own, std::chrono::nanoseconds lead) {
   // `lead`: how much earlier the helper finished than this thread (negative: later).
   const std::chrono::nanoseconds item = own / static_cast<std::int64_t>(n - cut);
@@ -52,7 +91,7 @@ void HelperThread::serve() {
     for (unsigned spins = 1; now == seen; ++spins) {
       relax();
       now = posted_.load(std::memory_order_acquire);
-      if (now != seen || spins % 64 != 0 || std::chrono::steady_clock::now() - since < spin_before_sleep_) continue;
+      if (now != seen || spins % 64 != 0 || std::chrono::steady_clock::now() - since < options_.spin_before_sleep) continue;
       asleep_.store(true);
       while ((now = posted_.load()) == seen) posted_.wait(seen);
       asleep_.store(false);

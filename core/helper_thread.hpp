@@ -7,6 +7,12 @@
 // over and its end seen cost about 0.2 µs on this 2-core machine).
 // Either way every piece runs exactly once and the owner sees all of its effects, so work
 // split this way gives the results it gives on one thread.
+//
+// Whether the helper pays depends on the machine: on a virtual machine whose two cores
+// hand a cache line to each other slowly, the data the two threads pass back and forth
+// costs more than the halved work saves. So share() tries: it times a stretch of pieces
+// shared against as many done on this thread alone, now and then, and does the rest the
+// faster way (results never depend on it).
 
 #include <atomic>
 #include <chrono>
@@ -21,9 +27,22 @@ namespace omni {
 
 class HelperThread {
  public:
-  /// Starts the thread. `spin_before_sleep`: how long it spins for the next piece of work
-  /// before it sleeps until one comes.
-  explicit HelperThread(std::chrono::microseconds spin_before_sleep = std::chrono::microseconds(500));
+  struct Options {
+    /// How long the helper spins for the next piece of work before it sleeps until one comes.
+    std::chrono::microseconds spin_before_sleep{500};
+    /// share(): a trial does pieces shared for this long, alone for twice as long, then
+    /// shared again (every kind of work together: a tick's calls of share() are the
+    /// pieces; the order cancels a steady drift), and compares how many pieces a second
+    /// each way did. The first stretch of this length is shared, untimed: a warm-up.
+    /// 0: no trials, always shared…
+    std::chrono::microseconds trial{5000};
+    /// …and the faster way is kept this many times as long, until the next trial. Shared
+    /// must be 3 % faster to be kept: the helper costs a core.
+    std::uint32_t trial_every = 80;
+  };
+  /// Starts the thread.
+  HelperThread();
+  explicit HelperThread(const Options& options);
   /// Stops and joins the thread.
   ~HelperThread();
   HelperThread(const HelperThread&) = delete;
@@ -62,11 +81,12 @@ class HelperThread {
 
   /// Calls part(begin, end) for the items [0, n) cut in two by `split`, one half on each
   /// thread at once (run()), and moves the cut by one item towards whichever thread took
-  /// longer by more than an item's time. Which items went where never changes what each
-  /// item's work does: that is the caller's to keep true.
+  /// longer by more than an item's time — or, while the trials find that sharing does not
+  /// pay, part(0, n) here. Which items went where never changes what each item's work
+  /// does: that is the caller's to keep true.
   template <typename Part>
   void share(std::size_t n, Split& split, Part&& part) {
-    if (n < 2) {
+    if (n < 2 || !shares_next_piece()) {
       part(std::size_t{0}, n);
       return;
     }
@@ -89,6 +109,9 @@ class HelperThread {
 
   /// How many pieces found the helper asleep (it had waited longer than spin_before_sleep).
   std::uint64_t wake_ups() const { return wake_ups_.load(std::memory_order_relaxed); }
+  /// share()'s pieces so far that were shared, and that were done here alone.
+  std::uint64_t shared_pieces() const { return shared_pieces_; }
+  std::uint64_t alone_pieces() const { return alone_pieces_; }
 
  private:
   using Job = void (*)(void*);
@@ -96,11 +119,23 @@ class HelperThread {
   static void call(void* f) {
     (*static_cast<std::remove_reference_t<F>*>(f))();
   }
+  bool shares_next_piece();
   void post(Job job, void* context);
   void wait_until_done();
   void serve();
 
-  const std::chrono::microseconds spin_before_sleep_;
+  const Options options_;
+  // share()'s trials (the owner's): the phase (0 the warm-up; 1 … 4 a trial, shared,
+  // alone, alone, shared; 5 the faster way), its pieces so far and its start, and the
+  // trial's pieces and seconds each way.
+  int phase_ = 0;
+  std::uint64_t phase_pieces_ = 0;
+  std::chrono::steady_clock::time_point phase_start_;
+  double trial_pieces_[2] = {0.0, 0.0};   // [alone, shared]
+  double trial_seconds_[2] = {0.0, 0.0};
+  bool sharing_pays_ = true;
+  std::uint64_t shared_pieces_ = 0;
+  std::uint64_t alone_pieces_ = 0;
   Job job_ = nullptr;
   void* context_ = nullptr;
   std::exception_ptr helper_failure_;

@@ -12,6 +12,14 @@ namespace {
 
 using namespace std::chrono_literals;
 
+// Every piece shared: no trials of doing them alone.
+HelperThread::Options always_shared(std::chrono::microseconds spin_before_sleep = 500us) {
+  HelperThread::Options options;
+  options.spin_before_sleep = spin_before_sleep;
+  options.trial = 0us;
+  return options;
+}
+
 TEST(HelperThread, RunsOnePartOnTheHelperAndOneHereAndReturnsWhenBothHaveRun) {
   HelperThread helper;
   const std::thread::id here = std::this_thread::get_id();
@@ -35,7 +43,7 @@ TEST(HelperThread, RunsOnePartOnTheHelperAndOneHereAndReturnsWhenBothHaveRun) {
 }
 
 TEST(HelperThread, ShareGivesEveryItemToExactlyOneThreadWhateverTheCount) {
-  HelperThread helper;
+  HelperThread helper(always_shared());
   const std::thread::id here = std::this_thread::get_id();
   for (std::size_t n = 0; n <= 9; ++n) {
     HelperThread::Split split;
@@ -63,7 +71,7 @@ TEST(HelperThread, ShareGivesEveryItemToExactlyOneThreadWhateverTheCount) {
 // Items cost more on one thread than on the other: the cut moves until that thread has
 // fewer of them, and stays within the range.
 TEST(HelperThread, TheCutMovesItemsAwayFromTheSlowerThread) {
-  HelperThread helper;
+  HelperThread helper(always_shared());
   const std::thread::id here = std::this_thread::get_id();
   constexpr std::size_t n = 10;
   for (const bool helper_is_slow : {true, false}) {
@@ -84,6 +92,49 @@ TEST(HelperThread, TheCutMovesItemsAwayFromTheSlowerThread) {
       EXPECT_GE(split.cut(n), 7u);
       EXPECT_LE(split.cut(n), n - 1);
     }
+  }
+}
+
+// The trials: pieces whose items cost far more on the helper (the slow hand-over of a
+// virtual machine, exaggerated) are done alone between trials; pieces that halve when
+// shared stay shared. Either way every item is done once.
+TEST(HelperThread, ShareKeepsToOneThreadWhereSharingDoesNotPayAndSharesWhereItDoes) {
+  HelperThread::Options options;
+  options.trial = 1us;      // each phase ends at the first look at the clock, after 16 pieces:
+  options.trial_every = 1;  // 16 warm-up, 16 shared, 32 alone, 16 shared, 16 the faster way, again
+  const std::thread::id here = std::this_thread::get_id();
+  constexpr std::size_t n = 2;
+  for (const bool helper_is_slow : {true, false}) {
+    HelperThread helper(options);
+    HelperThread::Split split;
+    std::vector<bool> on_helper;  // per piece: did the helper take part
+    for (int piece = 0; piece < 176; ++piece) {
+      std::vector<int> times(n, 0);
+      bool helped = false;
+      helper.share(n, split, [&](std::size_t begin, std::size_t end) {
+        const bool mine = std::this_thread::get_id() == here;
+        if (!mine) helped = true;
+        for (std::size_t i = begin; i < end; ++i) {
+          ++times[i];
+          std::this_thread::sleep_for(!mine && helper_is_slow ? 5ms : 1ms);
+        }
+      });
+      for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(times[i], 1) << "item " << i << ", piece " << piece;
+      on_helper.push_back(helped);
+    }
+    const auto count = [&](int first, int last) {
+      int shared = 0;
+      for (int p = first; p <= last; ++p) shared += on_helper[static_cast<std::size_t>(p)] ? 1 : 0;
+      return shared;
+    };
+    EXPECT_EQ(count(0, 31), 32) << "the warm-up and the trial's first stretch: shared";
+    EXPECT_EQ(count(32, 63), 0) << "then alone";
+    EXPECT_EQ(count(64, 79), 16) << "then shared again";
+    EXPECT_EQ(count(80, 95) + count(160, 175), helper_is_slow ? 0 : 32)
+        << (helper_is_slow ? "a slow helper" : "a helper that halves the work");
+    EXPECT_EQ(count(96, 111) + count(144, 159), 32) << "the next trial";
+    EXPECT_EQ(helper.shared_pieces() + helper.alone_pieces(), 176u);
+    EXPECT_EQ(helper.shared_pieces(), helper_is_slow ? 80u : 112u);
   }
 }
 
@@ -112,7 +163,7 @@ TEST(HelperThread, AnExceptionFromEitherPartIsRethrownAfterBothHaveRun) {
 }
 
 TEST(HelperThread, AHelperThatFellAsleepIsWokenForTheNextPiece) {
-  HelperThread helper(std::chrono::microseconds(50));
+  HelperThread helper(always_shared(50us));
   int done = 0;
   for (int round = 0; round < 20; ++round) {
     std::this_thread::sleep_for(2ms);  // far longer than it spins: it sleeps
@@ -124,11 +175,11 @@ TEST(HelperThread, AHelperThatFellAsleepIsWokenForTheNextPiece) {
 
 TEST(HelperThread, StopsWhileAsleepAndWhileSpinning) {
   {
-    HelperThread asleep(std::chrono::microseconds(1));
+    HelperThread asleep(always_shared(1us));
     std::this_thread::sleep_for(5ms);
   }
   {
-    HelperThread spinning(std::chrono::seconds(10));
+    HelperThread spinning(always_shared(10s));
     int ran = 0;
     spinning.run([&] { ++ran; }, [] {});
     EXPECT_EQ(ran, 1);
