@@ -24,7 +24,7 @@ add_executable(agent_bench agent_bench.cpp)
 target_link_libraries(agent_bench PRIVATE omni::robot_agent omni::harness benchmark::benchmark omni::warnings)
 
 add_executable(match_bench match_bench.cpp)
-target_link_libraries(match_bench PRIVATE omni::exchange_probe omni::process CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
+target_link_libraries(match_bench PRIVATE omni::exchange_probe omni::process omni::core CLI11::CLI11 nlohmann_json::nlohmann_json omni::warnings)
 target_compile_definitions(match_bench PRIVATE OMNITEAM="$<TARGET_FILE:omniteam>")
 add_dependencies(match_bench omniteam)
 

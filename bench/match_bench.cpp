@@ -5,7 +5,8 @@
 //   build/release/bin/match_bench --robots-per-team 11 --duration-s 120 --agents inproc
 //
 // Issue goals (1 ms control period): processes ≥ 6× real time for 6 v 6 and ≥ 3.5× for
-// 11 v 11; inproc ≥ 30× for 11 v 11 and under 0.05 CPU-s per simulated second.
+// 11 v 11; inproc ≥ 30× for 11 v 11 and under 0.05 CPU-s per simulated second (issue #16:
+// ≥ 60× for 11 v 11, ≥ 90× for 6 v 6).
 //
 // With agent processes each match is followed by the bare exchange probe
 // (bench/exchange_probe.hpp: as many agents, as many ticks, nothing but one datagram each
@@ -24,6 +25,10 @@
 //   build/release/bin/match_bench --robots-per-team 11 --duration-s 120 --agents process --log-compare 3
 // runs the match 3 times without and 3 times with a match log, alternating, and reports
 // both medians, the overhead and the log's bytes per minute of play.
+//
+// In-process agents on two threads (--inproc-threads 2; issue #16, goal ≥ 60× for 11 v 11):
+//   build/release/bin/match_bench --robots-per-team 11 --duration-s 30 --agents inproc --threads-compare 5
+// alternates matches on 1 thread and on 2 and reports both medians and the CPU.
 //
 // The live view's cost (issue #15, goal ≤ 5 % at 11 v 11):
 //   build/release/bin/match_bench --robots-per-team 11 --duration-s 60 --agents inproc --view-compare 3
@@ -51,6 +56,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/exchange_probe.hpp"
+#include "core/helper_thread.hpp"
 #include "tools/child_process.hpp"
 
 namespace {
@@ -99,6 +105,24 @@ struct StreamReader {
 
 // --agent-scheduling: how `omniteam match` has the kernel schedule its agent processes.
 std::string g_agent_scheduling = "batch";
+// --inproc-threads: in-process agents on the tick loop's thread alone (1) or with a helper (2).
+int g_inproc_threads = 1;
+
+// What the helper thread's hand-over costs on this machine now: an empty piece posted and
+// its end seen (HelperThread::run), the median of 5 × 20 000 [µs]. It moves with the
+// virtual machine's placement of its two cores (0.2 µs or 0.8 µs on 2026-12-24).
+double handover_us() {
+  omni::HelperThread helper;
+  int sink = 0;
+  std::vector<double> rounds;
+  for (int round = 0; round < 5; ++round) {
+    const auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < 20000; ++i) helper.run([&] { ++sink; }, [] {});
+    rounds.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count() / 20000);
+  }
+  std::sort(rounds.begin(), rounds.end());
+  return sink > 0 ? rounds[2] : 0.0;
+}
 
 bool run_once(int per_team, double duration_s, const std::string& agents, const std::string& log, Run* run,
               int period_ms = 1, const std::string& clock = "lockstep", StreamReader* viewer = nullptr) {
@@ -110,6 +134,9 @@ bool run_once(int per_team, double duration_s, const std::string& agents, const 
   if (agents == "process") {
     args.push_back("--agent-scheduling");
     args.push_back(g_agent_scheduling);
+  } else {
+    args.push_back("--inproc-threads");
+    args.push_back(std::to_string(g_inproc_threads));
   }
   if (!log.empty()) {
     args.push_back("--log");
@@ -213,7 +240,39 @@ int main(int argc, char** argv) {
   app.add_option("--scheduling-compare", scheduling_compare,
                  "Rounds of a match with normal agents, one with SCHED_BATCH agents and the bare probe (0: none)")
       ->check(CLI::Range(0, 50));
+  app.add_option("--inproc-threads", g_inproc_threads, "In-process agents: 1 thread, or 2 (a helper thread beside the tick loop)")
+      ->check(CLI::Range(1, 2));
+  int threads_compare = 0;
+  app.add_option("--threads-compare", threads_compare,
+                 "Pairs of in-process matches on 1 thread and on 2, alternating; medians (0: none)")
+      ->check(CLI::Range(0, 50));
   CLI11_PARSE(app, argc, argv);
+  if (threads_compare > 0) {
+    if (agents != "inproc") {
+      std::fprintf(stderr, "match_bench: --threads-compare needs --agents inproc\n");
+      return 1;
+    }
+    std::vector<double> one, two, cpu_one, cpu_two, handovers;
+    for (int k = 0; k < threads_compare; ++k) {
+      handovers.push_back(handover_us());
+      Run a, b;
+      g_inproc_threads = 1;
+      if (!run_once(per_team, duration_s, agents, "", &a, period_ms, clock)) return 1;
+      g_inproc_threads = 2;
+      if (!run_once(per_team, duration_s, agents, "", &b, period_ms, clock)) return 1;
+      one.push_back(a.sim_s / a.wall_s);
+      two.push_back(b.sim_s / b.wall_s);
+      cpu_one.push_back(a.cpu_s / a.sim_s);
+      cpu_two.push_back(b.cpu_s / b.sim_s);
+      std::printf("pair %d: real-time factor %.2f on 1 thread, %.2f on 2 (a piece handed to the helper and back: %.2f µs)\n",
+                  k + 1, one.back(), two.back(), handovers.back());
+    }
+    const double o = median(one), t = median(two);
+    std::printf("%d v %d, inproc agents, %d ms: median real-time factor %.2f on 1 thread (%.4f CPU-s per sim-s), "
+                "%.2f on 2 threads (%.4f CPU-s per sim-s): %+.1f %%; hand-over %.2f µs\n",
+                per_team, per_team, period_ms, o, median(cpu_one), t, median(cpu_two), 100.0 * (t - o) / o, median(handovers));
+    return 0;
+  }
   if (scheduling_compare > 0) {
     if (agents != "process" || clock != "lockstep") {
       std::fprintf(stderr, "match_bench: --scheduling-compare needs --agents process and --clock lockstep\n");

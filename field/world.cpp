@@ -132,6 +132,9 @@ struct World::Impl {
   std::vector<FloorPatch> patches;
   std::vector<FieldEvent> events;
   std::int64_t tick = 0;
+  HelperThread* helper = nullptr;
+  HelperThread::Split drive_split;
+  HelperThread::Split observe_split;
 
   explicit Impl(const WorldSpec& world_spec) : spec(world_spec), listener(world_spec.ball) {
     world.SetContactListener(&listener);
@@ -157,6 +160,7 @@ struct World::Impl {
   detail::TractionProblem prepare_drive(Robot& robot, double h);
   void finish_drive(Robot& robot, double h);
   void drive_robots(double h);
+  void drive_robots(double h, std::size_t begin, std::size_t end);
   void ball_floor_friction(double h);
   void dribble(Robot& robot);
   void kick(Robot& robot, int index);
@@ -570,10 +574,16 @@ void World::Impl::finish_drive(Robot& robot, double h) {
 }
 
 void World::Impl::drive_robots(double h) {
+  if (helper == nullptr) return drive_robots(h, 0, robots.size());
+  helper->share(robots.size(), drive_split, [&](std::size_t begin, std::size_t end) { drive_robots(h, begin, end); });
+}
+
+void World::Impl::drive_robots(double h, std::size_t begin, std::size_t end) {
   // Robots are independent until Box2D steps: two at a time, each exactly as alone.
   Robot* waiting = nullptr;
   detail::TractionProblem waiting_problem{};
-  for (Robot& robot : robots) {
+  for (std::size_t r = begin; r < end; ++r) {
+    Robot& robot = robots[r];
     if (!robot.state.present) continue;
     detail::TractionProblem problem = prepare_drive(robot, h);
     if (waiting == nullptr) {
@@ -741,8 +751,16 @@ void World::step() {
     if (w.robots[i].state.present) w.kick(w.robots[i], static_cast<int>(i));
   }
   ++w.tick;
-  for (Impl::Robot& robot : w.robots) w.observe(robot, h);
+  if (w.helper == nullptr) {
+    for (Impl::Robot& robot : w.robots) w.observe(robot, h);
+    return;
+  }
+  w.helper->share(w.robots.size(), w.observe_split, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) w.observe(w.robots[i], h);
+  });
 }
+
+void World::share_steps_with(HelperThread* helper) { impl_->helper = helper; }
 
 // ---- queries -------------------------------------------------------------------------
 

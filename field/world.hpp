@@ -9,6 +9,7 @@
 #include <span>
 #include <vector>
 
+#include "core/helper_thread.hpp"
 #include "field/faults.hpp"
 #include "field/field_spec.hpp"
 #include "field/robot_spec.hpp"
@@ -132,6 +133,9 @@ class World {
 
   /// Advances by one fixed step: due faults → wheel model → ball → Box2D → kicks → sensors.
   void step();
+  /// With a helper (not owned; null: none), step() runs half of the robots' wheel models
+  /// and sensors on it — each robot's are its own, so the results are the same.
+  void share_steps_with(HelperThread* helper);
 
   std::int64_t tick() const;
   double time_s() const;

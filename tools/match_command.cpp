@@ -92,9 +92,16 @@ void print_summary(const nlohmann::json& s) {
   if (s.value("stopped", false)) std::printf("\nThe match was stopped at %.1f s of play.", s.value("stopped_at_s", 0.0));
   std::printf("\n%s score: blue (%s) %d : %d yellow (%s)\n", s.value("stopped", false) ? "The" : "Final", s["blue"].get<std::string>().c_str(),
               s["score"]["blue"].get<int>(), s["score"]["yellow"].get<int>(), s["yellow"].get<std::string>().c_str());
-  std::printf("%.1f s of play in %.1f s wall: %.1fx real time (%s clock, %s agents)\n", s["sim_time_s"].get<double>(),
+  std::string threads;
+  if (s.contains("inproc_helper")) {
+    const double shared = s["inproc_helper"].value("shared_pieces", 0.0), alone = s["inproc_helper"].value("alone_pieces", 0.0);
+    char text[64];
+    std::snprintf(text, sizeof text, " on 2 threads, %.0f %% of the work shared", shared + alone > 0 ? 100.0 * shared / (shared + alone) : 0.0);
+    threads = text;
+  }
+  std::printf("%.1f s of play in %.1f s wall: %.1fx real time (%s clock, %s agents%s)\n", s["sim_time_s"].get<double>(),
               s["wall_time_s"].get<double>(), s["real_time_factor"].get<double>(), s["clock"].get<std::string>().c_str(),
-              s["agents"].get<std::string>().c_str());
+              s["agents"].get<std::string>().c_str(), threads.c_str());
   if (!s["goals"].empty()) std::printf("Goals:\n");
   for (const auto& g : s["goals"]) {
     std::printf("  %6.1f s  %-6s %s\n", g["time_s"].get<double>(), g["team"].get<std::string>().c_str(),

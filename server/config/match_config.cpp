@@ -709,6 +709,15 @@ Result<MatchRunOptions> match_run_options(const LoadedConfig& loaded) {
     return failed();
   }
   o.inproc_agents = e.agents() == "inproc";
+  if (e.inproc_threads() != 1 && e.inproc_threads() != 2) {
+    check.fail({{"inproc_threads"}}, std::to_string(e.inproc_threads()) + " is not 1 or 2");
+    return failed();
+  }
+  if (e.inproc_threads() == 2 && !o.inproc_agents) {
+    check.fail({{"inproc_threads"}}, "2 threads are for in-process agents (agents is " + e.agents() + ")");
+    return failed();
+  }
+  o.inproc_threads = static_cast<int>(e.inproc_threads());
   if (o.synchronous.enabled) {
     // The client steps the match: lockstep, one external team at most, no other outside input.
     if (!o.clock.waits_for_answers()) {
@@ -858,6 +867,7 @@ proto::MatchConfig match_config_of(const MatchRunOptions& o) {
   m.set_max_acceleration_mps2(o.match.monitor.max_acceleration_mps2);
   if (!o.log_path.empty()) c.set_log(o.log_path);
   c.set_agents(o.inproc_agents ? "inproc" : "process");
+  c.set_inproc_threads(static_cast<std::uint32_t>(o.inproc_threads));
   return c;
 }
 

@@ -16,6 +16,7 @@ void MatchFlags::define(CLI::App& app, Program program) {
   yellow_ = d.yellow().strategy();
   division_ = d.field().division();
   agents_ = d.agents();
+  inproc_threads_ = static_cast<int>(d.inproc_threads());
   clock_ = d.clock().clock();
   seed_ = d.seed();
   half_s_ = d.referee().half_s();
@@ -90,6 +91,11 @@ void MatchFlags::define(CLI::App& app, Program program) {
                ->check(CLI::IsMember({"process", "inproc"}))
                ->capture_default_str(),
            [this](proto::MatchConfig& c) { c.set_agents(agents_); });
+  on_given(app.add_option("--inproc-threads", inproc_threads_,
+                          "In-process agents: 2 runs half of the robots on a second thread (same results, a second core busy)")
+               ->check(CLI::Range(1, 2))
+               ->capture_default_str(),
+           [this](proto::MatchConfig& c) { c.set_inproc_threads(static_cast<std::uint32_t>(inproc_threads_)); });
   on_given(app.add_option("--vision-noise-m", vision_noise_m_, "Seeded noise on what strategies see, std dev [m]")
                ->check(tools::finite_number(0.0, 1.0)),
            [this](proto::MatchConfig& c) { c.mutable_realism()->set_vision_noise_m(vision_noise_m_); });

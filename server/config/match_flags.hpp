@@ -46,6 +46,7 @@ class MatchFlags {
   int robots_per_team_ = 6;
   std::string blue_, yellow_, division_, agents_, clock_, log_, vision_mode_, vision_address_, referee_mode_, referee_address_, blue_control_, yellow_control_, simulation_control_, synchronous_, grsim_, referee_source_, referee_input_;
   int vision_cameras_ = 1;
+  int inproc_threads_ = 1;
   int view_port_ = 8090;
   std::string view_address_;
   bool view_paused_ = false;

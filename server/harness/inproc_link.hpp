@@ -6,6 +6,7 @@
 
 #include <vector>
 
+#include "core/helper_thread.hpp"
 #include "robot_agent/agent_session.hpp"
 #include "server/runtime/agent_link.hpp"
 
@@ -13,15 +14,23 @@ namespace omni::server {
 
 class InprocLink final : public AgentLink {
  public:
-  /// One session per robot, from the same Welcome the UDP hub would send.
-  static Result<InprocLink> create(std::span<const proto::Welcome> welcomes, const agent::ControllerTuning& tuning = {});
+  /// One session per robot, from the same Welcome the UDP hub would send. With a helper
+  /// thread (not owned; it must outlive the link), half of the robots' ticks run on it —
+  /// the same results as without.
+  static Result<InprocLink> create(std::span<const proto::Welcome> welcomes, const agent::ControllerTuning& tuning = {},
+                                   HelperThread* helper = nullptr);
   void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
                 std::span<bool> received) override;
   agent::AgentSession& session(int robot) { return sessions_[static_cast<std::size_t>(robot)]; }
 
  private:
-  explicit InprocLink(std::vector<agent::AgentSession> sessions) : sessions_(std::move(sessions)) {}
+  InprocLink(std::vector<agent::AgentSession> sessions, HelperThread* helper)
+      : sessions_(std::move(sessions)), helper_(helper) {}
+  void handle(std::size_t begin, std::size_t end, std::span<const proto::ControlTick> ticks,
+              std::span<proto::WheelOutput> outputs, std::span<bool> received);
   std::vector<agent::AgentSession> sessions_;
+  HelperThread* helper_;  // null: one thread
+  HelperThread::Split split_;
 };
 
 /// The factory run_match uses for in-process agents (MatchRunHooks::inproc).

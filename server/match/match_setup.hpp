@@ -50,6 +50,9 @@ struct MatchRunOptions {
   /// deadline_s; max_consecutive_missed in a row: unresponsive).
   ClockPolicy clock;
   bool inproc_agents = false;          ///< agents inside the server (no sockets), lockstep only
+  /// In-process agents: 2 runs half of the robots' firmware, wheel models and sensors on a
+  /// second thread (the same results, a second core busy); 1: all on the tick loop's thread.
+  int inproc_threads = 1;
   std::uint16_t port = 0;
   std::string token;
   ControlPeriod control_period = ControlPeriod::one_millisecond();

@@ -6,6 +6,7 @@
 #include <memory>
 #include <optional>
 
+#include "core/helper_thread.hpp"
 #include "core/hex.hpp"
 #include "server/link/link_report.hpp"
 #include "server/match/summary_schema.hpp"
@@ -110,7 +111,8 @@ struct Agents {
   AgentLink& link() { return hub ? static_cast<AgentLink&>(*hub) : *inproc; }
 };
 
-Result<Agents> connect_agents(const MatchRunOptions& options, const MatchRunHooks& hooks, const MatchSetup& setup) {
+Result<Agents> connect_agents(const MatchRunOptions& options, const MatchRunHooks& hooks, const MatchSetup& setup,
+                              HelperThread* helper) {
   std::vector<RobotSlot> slots;
   for (int i = 0; i < setup.world->robot_count(); ++i) {
     slots.push_back({to_string(setup.match->team_of(i)), setup.match->number_of(i),
@@ -120,7 +122,7 @@ Result<Agents> connect_agents(const MatchRunOptions& options, const MatchRunHook
   if (options.inproc_agents) {
     std::vector<proto::Welcome> welcomes;
     for (const RobotSlot& slot : slots) welcomes.push_back(slot.welcome);
-    Result<std::unique_ptr<AgentLink>> created = hooks.inproc(welcomes);
+    Result<std::unique_ptr<AgentLink>> created = hooks.inproc(welcomes, helper);
     if (!created) return created.error();
     agents.inproc = std::move(created).value();
     return agents;
@@ -180,6 +182,7 @@ nlohmann::json match_summary(const MatchRunOptions& options, const MatchSetup& s
   add_clock_report(summary, run, world.time_s());
   summary["clock"] = to_string(options.clock.clock);
   summary["agents"] = options.inproc_agents ? "inproc" : "process";
+  if (options.inproc_agents) summary["inproc_threads"] = options.inproc_threads;
   summary["finished"] = match.finished();
   summary["stopped"] = stopped;
   if (stopped) summary["stopped_at_s"] = world.time_s();
@@ -548,11 +551,20 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   if (options.inproc_agents && !hooks.inproc) {
     return Error{"in-process agents: this program was built without them (no server::inproc_agents())"};
   }
+  if (options.inproc_threads != 1 && options.inproc_threads != 2) {
+    return Error{"in-process agents: inproc_threads " + std::to_string(options.inproc_threads) + " is not 1 or 2"};
+  }
+  // Declared first, so it outlives the world and the link that share their work with it.
+  std::unique_ptr<HelperThread> helper;
   ExternalTeams externals;
   Result<MatchSetup> setup_result = setup_match(options, externals.factory(options));
   if (!setup_result) return setup_result.error();
   MatchSetup& setup = setup_result.value();
   field::World& world = *setup.world;
+  if (options.inproc_agents && options.inproc_threads == 2) {
+    helper = std::make_unique<HelperThread>();
+    world.share_steps_with(helper.get());
+  }
   Match& match = *setup.match;
   const TickLoopConfig loop_config{options.control_period, TickLoopConfig{}.vision_period_s};
 
@@ -578,7 +590,7 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
     live = std::move(opened).value();
     if (hooks.view_ready) hooks.view_ready(live->steering_link(), live->watching_link());
   }
-  Result<Agents> agents_result = connect_agents(options, hooks, setup);
+  Result<Agents> agents_result = connect_agents(options, hooks, setup, helper.get());
   if (!agents_result) {
     if (recording.recorder) (void)recording.recorder->finish("the match could not start: " + agents_result.error().message);
     return agents_result.error();
@@ -630,6 +642,10 @@ Result<nlohmann::json> run_match(const MatchRunOptions& options, const MatchRunH
   }
   if (hub) hub->send_match_over(stopped ? "the match was stopped" : "final whistle");
   nlohmann::json summary = match_summary(options, setup, loop, hub, timeouts, run, stopped);
+  if (helper) {
+    // How much of the shareable work the helper thread did take half of (HelperThread's trials).
+    summary["inproc_helper"] = {{"shared_pieces", helper->shared_pieces()}, {"alone_pieces", helper->alone_pieces()}};
+  }
   add_ssl_summary(summary, options, ssl, externals, follower.get(), referee_output.get(), pace);
   if (live) summary["view"] = view_summary(*live);
   if (recording.recorder) {

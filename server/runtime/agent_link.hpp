@@ -11,6 +11,7 @@
 #include <string>
 #include <thread>
 
+#include "core/helper_thread.hpp"
 #include "core/result.hpp"
 #include "proto/agent_link.pb.h"
 
@@ -53,7 +54,9 @@ class AgentLink {
 /// Makes a link whose agents run inside this process, one per Welcome. The server's own
 /// libraries never link the firmware: the harness target (server/harness) provides this
 /// (server::inproc_agents()) to the executables and tests that want in-process agents.
-using InprocLinkFactory = std::function<Result<std::unique_ptr<AgentLink>>(std::span<const proto::Welcome>)>;
+/// `helper`: a second thread for half of the robots' ticks (see InprocLink), or null.
+using InprocLinkFactory =
+    std::function<Result<std::unique_ptr<AgentLink>>(std::span<const proto::Welcome>, HelperThread* helper)>;
 
 /// A robot's agent registered (process agents): the robot's name ("blue 0"), and how many of
 /// how many robots have an agent now. AgentHub::wait_for_agents tells it; the runners pass it on.

@@ -8,6 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "core/helper_thread.hpp"
 #include "core/hex.hpp"
 #include "field/world.hpp"
 #include "tests/field/field_test_support.hpp"
@@ -29,8 +30,8 @@ WorldSpec busy_world(std::uint64_t seed) {
 }
 
 // Deterministic, robot-dependent voltages that push robots into each other and the ball.
-void drive_for(World& world, int steps) {
-  for (int step = 0; step < steps; ++step) {
+void drive_for(World& world, int steps, int first_step = 0) {
+  for (int step = first_step; step < first_step + steps; ++step) {
     for (int r = 0; r < world.robot_count(); ++r) {
       RobotCommand command;
       for (int i = 0; i < world.robot(r).wheel_count; ++i) {
@@ -64,6 +65,35 @@ TEST(Determinism, TheFixedSceneEndsOnItsGoldenStateHash) {
   World world = make_world(busy_world(5));
   drive_for(world, 3000);
   EXPECT_EQ(hex16(world.state_hash()), "31e8a02793a3e57e");
+}
+
+// A world that runs half of its robots' wheel models and sensors on a helper thread ends
+// where the same world ends alone, bit for bit: seven robots of three layouts (so the cut
+// between the threads falls between robots of different kinds, wherever it moves), a
+// slippery patch, a dead motor and a lifted wheel, collisions, kicks and the dribbler.
+TEST(SharedSteps, AWorldThatSharesItsStepsWithAHelperThreadEndsBitForBitAsAlone) {
+  WorldSpec spec = busy_world(5);
+  spec.robots.push_back({testing::five_wheel_robot(), {1.5, -1.5, 2.0}, true});
+  HelperThread helper;
+  World alone = make_world(spec);
+  World shared = make_world(spec);
+  shared.share_steps_with(&helper);
+  for (World* world : {&alone, &shared}) {
+    ASSERT_TRUE(world->add_floor_patch({{-1.0, -1.0}, {0.5, 0.5}, 0.3}).ok());
+    ASSERT_TRUE(world->schedule_fault(0.5, {FaultKind::motor_open, 2, 1}).ok());
+    ASSERT_TRUE(world->schedule_fault(1.0, {FaultKind::wheel_lifted, 6, 3}).ok());
+  }
+  for (int step = 0; step < 3000; ++step) {
+    drive_for(alone, 1, step);
+    drive_for(shared, 1, step);
+    for (int r = 0; r < alone.robot_count(); ++r) {
+      ASSERT_EQ(alone.sensors(r).encoder_counts, shared.sensors(r).encoder_counts) << "robot " << r << ", step " << step;
+      ASSERT_EQ(alone.sensors(r).gyro_radps, shared.sensors(r).gyro_radps) << "robot " << r << ", step " << step;
+    }
+    ASSERT_EQ(alone.state_hash(), shared.state_hash()) << "step " << step;
+  }
+  // The robots really moved, so the comparison compared something.
+  EXPECT_NE(alone.state_hash(), make_world(spec).state_hash());
 }
 
 TEST(Determinism, DifferentSeedChangesSensorNoiseButNotPhysics) {

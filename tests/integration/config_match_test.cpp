@@ -152,5 +152,45 @@ TEST(ConfigMatch, ConfigPrintShowsTheEffectiveConfigurationWhichReadsBackAsTheSa
   std::filesystem::remove(printed);
 }
 
+// `--inproc-threads 2` through the real programs: the same match as on one thread (state
+// hash, score, every robot's health), said so in the summary and the result line, and its
+// log verifies — re-simulated on one thread.
+TEST(ConfigMatch, InProcessAgentsOnTwoThreadsPlayTheMatchTheyPlayOnOne) {
+  nlohmann::json summaries[2];
+  const std::string log = temp_path("two_threads.omlog");
+  for (const int threads : {1, 2}) {
+    const std::string summary_path = temp_path("threads_" + std::to_string(threads) + ".json");
+    std::vector<std::string> args = {OMNITEAM, "match", "--agents", "inproc", "--robots-per-team", "4", "--duration-s", "6",
+                                     "--fault", "blue:1:motor2:open@2s", "--inproc-threads", std::to_string(threads),
+                                     "--summary-json", summary_path};
+    if (threads == 2) args.insert(args.end(), {"--log", log});
+    ChildProcess match(args, "threads_match_" + std::to_string(threads));
+    ASSERT_EQ(match.wait(120.0), 0) << match.errors();
+    EXPECT_THAT(match.output(), HasSubstr(threads == 2 ? "inproc agents on 2 threads, " : "inproc agents)"));
+    summaries[threads - 1] = read_json(summary_path);
+    ASSERT_TRUE(summaries[threads - 1].is_object());
+    EXPECT_EQ(summaries[threads - 1]["inproc_threads"], threads);
+    // On two threads the summary says how much of the work the helper shared (whether it
+    // pays depends on the machine: HelperThread's trials), every piece counted once.
+    EXPECT_EQ(summaries[threads - 1].contains("inproc_helper"), threads == 2);
+    std::remove(summary_path.c_str());
+  }
+  for (const char* key : {"state_hash", "score", "sim_time_s", "goals"}) {
+    EXPECT_EQ(summaries[0][key], summaries[1][key]) << key;
+  }
+  ASSERT_EQ(summaries[0]["robots"].size(), 8u);
+  ASSERT_EQ(summaries[1]["robots"].size(), 8u);
+  for (std::size_t r = 0; r < 8; ++r) {
+    for (const char* key : {"state", "health_events", "slip_episodes", "answered", "missing"}) {
+      EXPECT_EQ(summaries[0]["robots"][r][key], summaries[1]["robots"][r][key]) << "robot " << r << ": " << key;
+    }
+  }
+  EXPECT_NE(summaries[1]["robots"][1]["state"], "healthy") << "blue 1's open motor is found on two threads too";
+  ChildProcess verify({OMNITEAM, "replay", log, "--verify"}, "threads_verify");
+  EXPECT_EQ(verify.wait(120.0), 0) << verify.output() << verify.errors();
+  EXPECT_THAT(verify.output(), HasSubstr("verify: OK"));
+  std::remove(log.c_str());
+}
+
 }  // namespace
 }  // namespace omni

@@ -1,5 +1,5 @@
 add_executable(server_tests health_monitor_test.cpp non_omnidirectional_test.cpp agent_hub_input_test.cpp state_hash_pin_test.cpp tick_loop_test.cpp view_test.cpp
-                            referee_test.cpp match_test.cpp match_config_test.cpp)
+                            referee_test.cpp match_test.cpp match_config_test.cpp inproc_threads_test.cpp)
 target_compile_definitions(server_tests PRIVATE OMNI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(server_tests PRIVATE omni::server omni::server_config omni::harness GTest::gtest_main GTest::gmock omni::warnings)
 omni_include_root(server_tests tests/server/loopback_http.hpp)

@@ -87,6 +87,7 @@ TEST(MatchConfig, OptionsSurviveTheRoundTripThroughTheConfigurationExactly) {
   cases[3].match.referee.half_s = 17.5;
   cases[3].match.monitor.stuck_s = 1.5;
   cases[3].inproc_agents = true;
+  cases[3].inproc_threads = 2;
   cases[3].view.enabled = true;
   cases[3].view.listen = {0x7f000001u, 8099};
   cases[3].view.frame_rate_hz = 12;
@@ -106,6 +107,7 @@ TEST(MatchConfig, OptionsSurviveTheRoundTripThroughTheConfigurationExactly) {
     EXPECT_EQ(back.value().faults, cases[k].faults);
     EXPECT_EQ(back.value().match.vision_latency_frames, cases[k].match.vision_latency_frames);
     EXPECT_EQ(back.value().control_period.seconds(), cases[k].control_period.seconds());
+    EXPECT_EQ(back.value().inproc_threads, cases[k].inproc_threads) << "case " << k;
     EXPECT_EQ(back.value().view.enabled, cases[k].view.enabled) << "case " << k;
     EXPECT_EQ(back.value().view.listen, cases[k].view.listen) << "case " << k;
     EXPECT_EQ(back.value().view.frame_rate_hz, cases[k].view.frame_rate_hz) << "case " << k;
@@ -180,6 +182,8 @@ TEST(MatchConfig, EachConfigurationThatCannotBeMetIsOneLineNamingFileLineFieldAn
       {"physics {\n  motor_timeout_ms: 0\n}\n", "bad.txtpb:2:", "physics.motor_timeout_ms", "0 must be 1"},
       {"field { division: \"c\" }\n", "bad.txtpb:1:", "field.division", "'c'"},
       {"agents: \"inproc\"\nclock { clock: \"realtime\" }\n", "bad.txtpb:1:", "agents", "lockstep only"},
+      {"agents: \"inproc\"\ninproc_threads: 3\n", "bad.txtpb:2:", "inproc_threads", "3 is not 1 or 2"},
+      {"inproc_threads: 2\n", "bad.txtpb:1:", "inproc_threads", "for in-process agents (agents is process)"},
       {"view {\n  listen: \"127.0.0.1:8090\"\n  frame_rate_hz: 100\n}\n", "bad.txtpb:3:", "view.frame_rate_hz", "1 … 60"},
       {"view { listen: \"localhost:8090\" }\n", "bad.txtpb:1:", "view.listen", "localhost"},
       {"view {\n  listen: \"127.0.0.1:0\"\n}\nssl { synchronous: \"127.0.0.1:0\" }\n", "bad.txtpb:2:", "view.listen",

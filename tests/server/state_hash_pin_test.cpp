@@ -21,8 +21,11 @@
 namespace omni::server {
 namespace {
 
-nlohmann::json play(MatchRunOptions options) {
+// In-process agents on one thread, then on two (InprocLink and World sharing their work
+// with a helper thread): each must land on the pinned hash.
+nlohmann::json play(MatchRunOptions options, int threads) {
   options.inproc_agents = true;
+  options.inproc_threads = threads;
   options.clock.clock = Clock::lockstep;
   options.progress_interval_s = 0;
   Result<nlohmann::json> summary = run_match(options, server::MatchRunHooks::in_process(server::inproc_agents()));
@@ -41,9 +44,12 @@ TEST(StateHashPin, SixAgainstSixWithAnOpenMotorAndNoisyLateVision) {
   options.match.vision_noise_rad = 0.01;
   options.match.vision_latency_frames = 2;
   options.faults = {"blue:2:motor1:open@3s", "yellow:1:motor3:weak=0.4@5s"};
-  const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "3d25e3a148f4b1c2");
-  EXPECT_EQ(summary["score"].dump(), R"({"blue":1,"yellow":0})");
+  for (const int threads : {1, 2}) {
+    const nlohmann::json summary = play(options, threads);
+    EXPECT_EQ(summary.value("state_hash", ""), "3d25e3a148f4b1c2") << threads << " threads";
+    EXPECT_EQ(summary["score"].dump(), R"({"blue":1,"yellow":0})") << threads << " threads";
+    EXPECT_EQ(summary.value("inproc_threads", 0), threads);
+  }
 }
 
 TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
@@ -56,8 +62,10 @@ TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
   options.division_a = true;
   options.control_period = ControlPeriod::from_seconds(0.002).value();
   options.faults = {"yellow:0:motor2:encoder_dead@2s"};
-  const nlohmann::json summary = play(options);
-  EXPECT_EQ(summary.value("state_hash", ""), "164071634c1ff87d");
+  for (const int threads : {1, 2}) {
+    const nlohmann::json summary = play(options, threads);
+    EXPECT_EQ(summary.value("state_hash", ""), "164071634c1ff87d") << threads << " threads";
+  }
 }
 
 TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) {
