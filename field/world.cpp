@@ -2,6 +2,7 @@
 
 #include "core/checks.hpp"
 #include "core/exact_math.hpp"
+#include "core/helper_thread.hpp"
 
 #include <algorithm>
 #include <cmath>

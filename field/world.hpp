@@ -9,12 +9,15 @@
 #include <span>
 #include <vector>
 
-#include "core/helper_thread.hpp"
 #include "field/faults.hpp"
 #include "field/field_spec.hpp"
 #include "field/robot_spec.hpp"
 #include "core/result.hpp"
 #include "kinematics/types.hpp"
+
+namespace omni {
+class HelperThread;  // core/helper_thread.hpp
+}
 
 namespace omni::field {
 

@@ -11,9 +11,12 @@
 #include <string>
 #include <thread>
 
-#include "core/helper_thread.hpp"
 #include "core/result.hpp"
 #include "proto/agent_link.pb.h"
+
+namespace omni {
+class HelperThread;  // core/helper_thread.hpp
+}
 
 namespace omni::server {
 
