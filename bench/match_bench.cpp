@@ -28,7 +28,8 @@
 //
 // In-process agents on two threads (--inproc-threads 2; issue #16, goal ≥ 60× for 11 v 11):
 //   build/release/bin/match_bench --robots-per-team 11 --duration-s 30 --agents inproc --threads-compare 5
-// alternates matches on 1 thread and on 2 and reports both medians and the CPU.
+// alternates matches on 1 thread and on 2 and reports both medians, the CPU and the
+// helper's hand-over measured before each pair.
 //
 // The live view's cost (issue #15, goal ≤ 5 % at 11 v 11):
 //   build/release/bin/match_bench --robots-per-team 11 --duration-s 60 --agents inproc --view-compare 3
@@ -110,7 +111,7 @@ int g_inproc_threads = 1;
 
 // What the helper thread's hand-over costs on this machine now: an empty piece posted and
 // its end seen (HelperThread::run), the median of 5 × 20 000 [µs]. It moves with the
-// virtual machine's placement of its two cores (0.2 µs or 0.8 µs on 2026-12-24).
+// virtual machine's placement of its two cores (about 0.2 µs, or 0.7–1.0 µs, on 2026-12-24).
 double handover_us() {
   omni::HelperThread helper;
   int sink = 0;

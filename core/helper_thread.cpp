@@ -48,7 +48,7 @@ bool HelperThread::shares_next_piece() {
   const auto phase_shares = [this](int phase) { return phase == kChosen ? sharing_pays_ : phase != 2 && phase != 3; };
   // The clock is read every 16 pieces: a phase ends at the first reading past its length.
   if (phase_pieces_ % 16 == 0) {
-    const auto now = std::chrono::steady_clock::now();
+    const auto now = options_.clock != nullptr ? options_.clock() : std::chrono::steady_clock::now();
     if (phase_pieces_ == 0) phase_start_ = now;
     const auto length = phase_ == kChosen ? options_.trial * std::max<std::uint32_t>(options_.trial_every, 1) : options_.trial;
     const auto took = now - phase_start_;

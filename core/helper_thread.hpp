@@ -39,6 +39,8 @@ class HelperThread {
     /// …and the faster way is kept this many times as long, until the next trial. Shared
     /// must be 3 % faster to be kept: the helper costs a core.
     std::uint32_t trial_every = 80;
+    /// The clock the trials read (tests give their own); null: std::chrono::steady_clock.
+    std::chrono::steady_clock::time_point (*clock)() = nullptr;
   };
   /// Starts the thread.
   HelperThread();

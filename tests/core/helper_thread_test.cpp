@@ -1,3 +1,4 @@
+#include <atomic>
 #include <chrono>
 #include <stdexcept>
 #include <thread>
@@ -80,11 +81,12 @@ TEST(HelperThread, TheCutMovesItemsAwayFromTheSlowerThread) {
     for (int round = 0; round < 40; ++round) {
       helper.share(n, split, [&](std::size_t begin, std::size_t end) {
         const bool on_helper = std::this_thread::get_id() != here;
-        const auto cost = on_helper == helper_is_slow ? 400us : 100us;
+        const auto cost = on_helper == helper_is_slow ? 2000us : 200us;
         for (std::size_t i = begin; i < end; ++i) std::this_thread::sleep_for(cost);
       });
     }
-    // Four times the cost: the balance is at 2 items of 10 on the slow thread.
+    // Ten times the cost: the balance is at 1 item of 10 on the slow thread (a scheduling
+    // delay on a busy machine moves the cut by one at a time, within the bounds below).
     if (helper_is_slow) {
       EXPECT_LE(split.cut(n), 3u);
       EXPECT_GE(split.cut(n), 1u);
@@ -95,32 +97,37 @@ TEST(HelperThread, TheCutMovesItemsAwayFromTheSlowerThread) {
   }
 }
 
-// The trials: pieces whose items cost far more on the helper (the slow hand-over of a
-// virtual machine, exaggerated) are done alone between trials; pieces that halve when
-// shared stay shared. Either way every item is done once.
+// The trials' clock in the test below: it moves only when the test says how long a piece took.
+std::chrono::steady_clock::time_point g_trial_now{};
+std::chrono::steady_clock::time_point trial_clock() { return g_trial_now; }
+
+// The trials: where a shared piece takes longer than one done alone (the slow hand-over
+// of a virtual machine, exaggerated) the pieces are done alone between trials; where it
+// takes half as long they stay shared. Either way every item is done once. The pieces'
+// durations are told to the trials' clock, so the test does not depend on how this
+// machine schedules the two threads meanwhile.
 TEST(HelperThread, ShareKeepsToOneThreadWhereSharingDoesNotPayAndSharesWhereItDoes) {
   HelperThread::Options options;
   options.trial = 1us;      // each phase ends at the first look at the clock, after 16 pieces:
   options.trial_every = 1;  // 16 warm-up, 16 shared, 32 alone, 16 shared, 16 the faster way, again
+  options.clock = &trial_clock;
   const std::thread::id here = std::this_thread::get_id();
   constexpr std::size_t n = 2;
-  for (const bool helper_is_slow : {true, false}) {
+  for (const bool sharing_is_slow : {true, false}) {
     HelperThread helper(options);
     HelperThread::Split split;
     std::vector<bool> on_helper;  // per piece: did the helper take part
     for (int piece = 0; piece < 176; ++piece) {
       std::vector<int> times(n, 0);
-      bool helped = false;
+      std::atomic<bool> helped{false};
       helper.share(n, split, [&](std::size_t begin, std::size_t end) {
-        const bool mine = std::this_thread::get_id() == here;
-        if (!mine) helped = true;
-        for (std::size_t i = begin; i < end; ++i) {
-          ++times[i];
-          std::this_thread::sleep_for(!mine && helper_is_slow ? 5ms : 1ms);
-        }
+        if (std::this_thread::get_id() != here) helped = true;
+        for (std::size_t i = begin; i < end; ++i) ++times[i];
       });
       for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(times[i], 1) << "item " << i << ", piece " << piece;
       on_helper.push_back(helped);
+      // Alone a piece takes 2 ms; shared 1 ms, or 5 ms where sharing is slow.
+      g_trial_now += helped ? (sharing_is_slow ? 5ms : 1ms) : 2ms;
     }
     const auto count = [&](int first, int last) {
       int shared = 0;
@@ -130,11 +137,11 @@ TEST(HelperThread, ShareKeepsToOneThreadWhereSharingDoesNotPayAndSharesWhereItDo
     EXPECT_EQ(count(0, 31), 32) << "the warm-up and the trial's first stretch: shared";
     EXPECT_EQ(count(32, 63), 0) << "then alone";
     EXPECT_EQ(count(64, 79), 16) << "then shared again";
-    EXPECT_EQ(count(80, 95) + count(160, 175), helper_is_slow ? 0 : 32)
-        << (helper_is_slow ? "a slow helper" : "a helper that halves the work");
+    EXPECT_EQ(count(80, 95) + count(160, 175), sharing_is_slow ? 0 : 32)
+        << (sharing_is_slow ? "sharing slower than alone" : "sharing that halves the work");
     EXPECT_EQ(count(96, 111) + count(144, 159), 32) << "the next trial";
     EXPECT_EQ(helper.shared_pieces() + helper.alone_pieces(), 176u);
-    EXPECT_EQ(helper.shared_pieces(), helper_is_slow ? 80u : 112u);
+    EXPECT_EQ(helper.shared_pieces(), sharing_is_slow ? 80u : 112u);
   }
 }
 

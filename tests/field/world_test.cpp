@@ -1,6 +1,7 @@
 // The world as a whole: determinism, faults and their schedule, floor patches,
 // placement, and spec validation.
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -74,7 +75,9 @@ TEST(Determinism, TheFixedSceneEndsOnItsGoldenStateHash) {
 TEST(SharedSteps, AWorldThatSharesItsStepsWithAHelperThreadEndsBitForBitAsAlone) {
   WorldSpec spec = busy_world(5);
   spec.robots.push_back({testing::five_wheel_robot(), {1.5, -1.5, 2.0}, true});
-  HelperThread helper;
+  HelperThread::Options every_step_shared;
+  every_step_shared.trial = std::chrono::microseconds(0);  // no trials of one thread: every step shared
+  HelperThread helper(every_step_shared);
   World alone = make_world(spec);
   World shared = make_world(spec);
   shared.share_steps_with(&helper);
@@ -92,8 +95,9 @@ TEST(SharedSteps, AWorldThatSharesItsStepsWithAHelperThreadEndsBitForBitAsAlone)
     }
     ASSERT_EQ(alone.state_hash(), shared.state_hash()) << "step " << step;
   }
-  // The robots really moved, so the comparison compared something.
+  // The robots really moved, so the comparison compared something; the helper did its half.
   EXPECT_NE(alone.state_hash(), make_world(spec).state_hash());
+  EXPECT_EQ(helper.shared_pieces(), 2u * 3000u) << "the wheel models and the sensors of every step";
 }
 
 TEST(Determinism, DifferentSeedChangesSensorNoiseButNotPhysics) {

@@ -171,7 +171,7 @@ TEST(ConfigMatch, InProcessAgentsOnTwoThreadsPlayTheMatchTheyPlayOnOne) {
     ASSERT_TRUE(summaries[threads - 1].is_object());
     EXPECT_EQ(summaries[threads - 1]["inproc_threads"], threads);
     // On two threads the summary says how much of the work the helper shared (whether it
-    // pays depends on the machine: HelperThread's trials), every piece counted once.
+    // pays depends on the machine: HelperThread's trials).
     EXPECT_EQ(summaries[threads - 1].contains("inproc_helper"), threads == 2);
     std::remove(summary_path.c_str());
   }
