@@ -35,10 +35,10 @@ Result<AgentRig> make_agent_rig(const field::WorldSpec& spec, ControlPeriod cont
 }
 
 Result<InprocLink> inproc_agents_for(const field::WorldSpec& spec, ControlPeriod control_period,
-                                     const agent::ControllerTuning& tuning) {
+                                     const agent::ControllerTuning& tuning, HelperThread* helper) {
   std::vector<proto::Welcome> welcomes;
   for (const field::RobotSetup& robot : spec.robots) welcomes.push_back(make_welcome(robot.spec, control_period.seconds()));
-  return InprocLink::create(welcomes, tuning);
+  return InprocLink::create(welcomes, tuning, helper);
 }
 
 std::vector<RigRobot> robots_in_a_row(std::span<const field::RobotSpec> specs) {

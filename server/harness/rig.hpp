@@ -46,9 +46,10 @@ Result<AgentRig> make_agent_rig(std::span<const RigRobot> robots, const RigOptio
 Result<AgentRig> make_agent_rig(const field::WorldSpec& spec, ControlPeriod control_period = ControlPeriod::one_millisecond());
 
 /// One in-process agent per robot of `spec`, each told what the server would tell it
-/// (make_welcome): the agents of a world built elsewhere (setup_match's).
+/// (make_welcome): the agents of a world built elsewhere (setup_match's). `helper`: as
+/// InprocLink::create's.
 Result<InprocLink> inproc_agents_for(const field::WorldSpec& spec, ControlPeriod control_period,
-                                     const agent::ControllerTuning& tuning = {});
+                                     const agent::ControllerTuning& tuning = {}, HelperThread* helper = nullptr);
 
 /// Robots side by side along y = −0.5 (2 m apart, from x = −1), each with the given spec.
 std::vector<RigRobot> robots_in_a_row(std::span<const field::RobotSpec> specs);

@@ -8,6 +8,8 @@
 // allocation of the tick thread: operator new's and Eigen's alike (the log's writer
 // thread compresses and writes on its own, and is not counted).
 
+#include <atomic>
+#include <chrono>
 #include <cstddef>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +19,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/helper_thread.hpp"
 #include "server/harness/rig.hpp"
 #include "server/match/match_setup.hpp"
 #include "server/record/match_log.hpp"
@@ -38,6 +41,7 @@
 
 namespace {
 thread_local long g_allocations = 0;  // per thread: the tick loop's is the one read
+std::atomic<long> g_all_allocations{0};  // every thread's: the helper thread's too
 }  // namespace
 
 #if OMNI_COUNTS_ALLOCATIONS
@@ -49,26 +53,32 @@ void* __libc_memalign(std::size_t alignment, std::size_t size);
 
 void* malloc(std::size_t size) {
   ++g_allocations;
+  g_all_allocations.fetch_add(1, std::memory_order_relaxed);
   return __libc_malloc(size);
 }
 void* calloc(std::size_t count, std::size_t size) {
   ++g_allocations;
+  g_all_allocations.fetch_add(1, std::memory_order_relaxed);
   return __libc_calloc(count, size);
 }
 void* realloc(void* p, std::size_t size) {
   ++g_allocations;
+  g_all_allocations.fetch_add(1, std::memory_order_relaxed);
   return __libc_realloc(p, size);
 }
 void* memalign(std::size_t alignment, std::size_t size) {
   ++g_allocations;
+  g_all_allocations.fetch_add(1, std::memory_order_relaxed);
   return __libc_memalign(alignment, size);
 }
 void* aligned_alloc(std::size_t alignment, std::size_t size) {
   ++g_allocations;
+  g_all_allocations.fetch_add(1, std::memory_order_relaxed);
   return __libc_memalign(alignment, size);
 }
 int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
   ++g_allocations;
+  g_all_allocations.fetch_add(1, std::memory_order_relaxed);
   *out = __libc_memalign(alignment, size);
   return *out == nullptr ? 12 /* ENOMEM */ : 0;
 }
@@ -177,6 +187,34 @@ TEST(TickAllocations, RecordingTheMatchToALogAllocatesNothingOnTheTickThreadEith
                               << " quiet vision ticks, each writing a control block and a frame";
   std::printf("recorded: control ticks %ld; quiet vision ticks %ld in %ld; vision ticks with events %ld in %ld\n",
               counter.control, counter.quiet, counter.quiet_ticks, counter.eventful, counter.eventful_ticks);
+}
+
+// With a helper thread (--inproc-threads 2, every tick shared) neither thread allocates in
+// the ticks: what every thread allocated while counting is what the tick loop's thread
+// allocated at the vision ticks that kept something.
+TEST(TickAllocations, OnTwoThreadsNeitherThreadAllocatesInTheTicks) {
+  if (!OMNI_COUNTS_ALLOCATIONS) GTEST_SKIP() << "a sanitizer build: malloc belongs to the sanitizer";
+  const MatchRunOptions options = counted_match();
+  MatchSetup setup = setup_match(options).value();
+  HelperThread::Options every_tick_shared;
+  every_tick_shared.trial = std::chrono::microseconds(0);
+  HelperThread helper(every_tick_shared);
+  setup.world->share_steps_with(&helper);
+  InprocLink link = inproc_agents_for(setup.spec, options.control_period, {}, &helper).value();
+  TickLoop loop = TickLoop::create(*setup.world, link, *setup.match, {}).value();
+  TickAllocations counter;
+  loop.observe(counter);
+  loop.run(5.0);
+  counter.counting = true;
+  const long from = g_all_allocations.load();
+  loop.run(30.0);
+  const long every_thread = g_all_allocations.load() - from;
+  ASSERT_GT(counter.quiet_ticks, 1000);
+  EXPECT_GT(helper.shared_pieces(), 3u * 25000u) << "the helper took half of every tick's robots";
+  EXPECT_EQ(counter.control, 0) << "control ticks, the tick loop's thread";
+  EXPECT_EQ(counter.quiet, 0) << "quiet vision ticks, the tick loop's thread";
+  EXPECT_EQ(every_thread, counter.eventful) << "the helper thread allocated " << every_thread - counter.eventful;
+  setup.world->share_steps_with(nullptr);
 }
 
 TEST(TickAllocations, TheCounterSeesOperatorNewAndMalloc) {
