@@ -97,6 +97,46 @@ find_package(ZLIB REQUIRED)
 # libsodium (Debian's libsodium-dev) authenticates the agent link; it ships a pkg-config file.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(sodium REQUIRED IMPORTED_TARGET libsodium)
+
+# omniteam-agent is linked as one static position-independent executable (issue #16): a
+# match runs one agent process per robot, each woken by every control tick's datagram,
+# and on this 2-core machine (no PCID, page-table isolation: every system call and
+# process switch empties the TLB) each wake-up pays for every page its tick touches. With
+# protobuf, libsodium, libstdc++, libm and libc in one image instead of seven shared
+# objects, `link_bench --robots 22` ran 3.77–3.96× real time against 3.59–3.62× (0.44 CPU-s
+# per sim-s against 0.48); see README "Benchmarks". Debian's static archives
+# (libprotobuf-dev, libsodium-dev, zlib1g-dev, libc6-dev, libstdc++-12-dev) are linked;
+# nothing else changes. A target links them when its property OMNI_STATIC_LINK is on
+# (omni::proto chooses by it). The sanitizer builds cannot link statically: off there.
+if(OMNI_SANITIZE OR OMNI_TSAN OR OMNI_FUZZ)
+  set(omni_static_agent_default OFF)
+else()
+  set(omni_static_agent_default ON)
+endif()
+option(OMNI_STATIC_AGENT "Link omniteam-agent statically (-static-pie) with Debian's static archives" ${omni_static_agent_default})
+if(OMNI_STATIC_AGENT)
+  foreach(lib protobuf sodium z)
+    find_library(OMNI_STATIC_LIB_${lib} NAMES lib${lib}.a)
+    if(NOT OMNI_STATIC_LIB_${lib})
+      message(FATAL_ERROR "OMNI_STATIC_AGENT: lib${lib}.a not found (it comes with the -dev package ./setup.sh installs); "
+                          "install it, or configure with -DOMNI_STATIC_AGENT=OFF to link omniteam-agent dynamically")
+    endif()
+  endforeach()
+  add_library(omni_static_z STATIC IMPORTED)
+  set_target_properties(omni_static_z PROPERTIES IMPORTED_LOCATION ${OMNI_STATIC_LIB_z})
+  add_library(omni_static_protobuf STATIC IMPORTED)
+  set_target_properties(omni_static_protobuf PROPERTIES IMPORTED_LOCATION ${OMNI_STATIC_LIB_protobuf}
+    INTERFACE_INCLUDE_DIRECTORIES "$<TARGET_PROPERTY:protobuf::libprotobuf,INTERFACE_INCLUDE_DIRECTORIES>"
+    INTERFACE_LINK_LIBRARIES "omni_static_z;Threads::Threads")
+  add_library(omni_static_sodium STATIC IMPORTED)
+  set_target_properties(omni_static_sodium PROPERTIES IMPORTED_LOCATION ${OMNI_STATIC_LIB_sodium}
+    INTERFACE_INCLUDE_DIRECTORIES "${sodium_INCLUDE_DIRS}" INTERFACE_LINK_LIBRARIES Threads::Threads)
+  set(omni_protobuf_link "$<IF:$<BOOL:$<TARGET_PROPERTY:OMNI_STATIC_LINK>>,omni_static_protobuf,protobuf::libprotobuf>")
+  set(omni_sodium_link "$<IF:$<BOOL:$<TARGET_PROPERTY:OMNI_STATIC_LINK>>,omni_static_sodium,PkgConfig::sodium>")
+else()
+  set(omni_protobuf_link protobuf::libprotobuf)
+  set(omni_sodium_link PkgConfig::sodium)
+endif()
 # Standalone Asio (Debian's libasio-dev) is header-only and has no CMake package.
 find_path(ASIO_INCLUDE_DIR asio.hpp REQUIRED)
 add_library(omni_asio INTERFACE)

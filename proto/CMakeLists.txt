@@ -27,4 +27,4 @@ add_library(omni::proto ALIAS omni_proto)
 # Generated headers are included as "proto/agent_link.pb.h" (build/<preset>/generated).
 omni_include_root(omni_proto proto)
 target_include_directories(omni_proto PUBLIC ${PROJECT_BINARY_DIR}/generated)
-target_link_libraries(omni_proto PUBLIC omni::core protobuf::libprotobuf PRIVATE PkgConfig::sodium omni::codegen)
+target_link_libraries(omni_proto PUBLIC omni::core ${omni_protobuf_link} PRIVATE ${omni_sodium_link} omni::codegen)

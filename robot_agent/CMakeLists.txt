@@ -16,3 +16,9 @@ target_link_libraries(omni_agent_client PUBLIC omni::robot_agent PRIVATE omni::a
 
 add_executable(omniteam-agent main.cpp)
 target_link_libraries(omniteam-agent PRIVATE omni::agent_client omni::cli omni::warnings)
+if(OMNI_STATIC_AGENT)
+  # One static image (top-level CMakeLists.txt, OMNI_STATIC_AGENT): one process per robot,
+  # each woken every control tick, pays for every shared object's pages at each wake-up.
+  set_target_properties(omniteam-agent PROPERTIES OMNI_STATIC_LINK ON)
+  target_link_options(omniteam-agent PRIVATE -static-pie)
+endif()

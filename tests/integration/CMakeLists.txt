@@ -4,6 +4,7 @@ target_link_libraries(integration_tests PRIVATE omni::server omni::harness omni:
 target_compile_definitions(integration_tests PRIVATE OMNI_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                      OMNITEAM_SERVER="$<TARGET_FILE:omniteam-server>"
                                                      OMNITEAM_AGENT="$<TARGET_FILE:omniteam-agent>"
+                                                     OMNI_STATIC_AGENT=$<BOOL:${OMNI_STATIC_AGENT}>
                                                      OMNITEAM="$<TARGET_FILE:omniteam>"
                                                      EXAMPLE_STRATEGY="${OMNI_EXAMPLE_STRATEGY}"
                                                      WRONG_ABI_PLUGIN="$<TARGET_FILE:wrong_abi_plugin>"

@@ -2,10 +2,12 @@
 // loopback, compared against the same run in-process.
 
 #include <arpa/inet.h>
+#include <elf.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <chrono>
 #include <csignal>
@@ -287,6 +289,35 @@ TEST(AgentProcesses, AgentStopsCleanlyOnSigterm) {
   server.process->signal(SIGINT);
   EXPECT_EQ(server.process->wait(10.0), 0) << server.process->errors();
   EXPECT_TRUE(summary_of(*server.process)["stopped_by_signal"].get<bool>());
+}
+
+// Issue #16: with OMNI_STATIC_AGENT (the release build's default) omniteam-agent is one
+// static position-independent image — no interpreter, no shared object to load, its
+// addresses still randomised; otherwise an ordinary dynamically linked program. Every
+// other test here runs the binary this one inspects, LockstepSquareMatchesTheInProcessRunBitForBit
+// among them: linked either way, it computes the firmware's result bit for bit.
+TEST(AgentProcesses, TheAgentIsOneStaticPositionIndependentImageWhenTheBuildSaysSo) {
+  std::FILE* file = std::fopen(OMNITEAM_AGENT, "rb");
+  ASSERT_NE(file, nullptr) << OMNITEAM_AGENT;
+  Elf64_Ehdr header{};
+  ASSERT_EQ(std::fread(&header, sizeof header, 1, file), 1u);
+  ASSERT_EQ(std::memcmp(header.e_ident, ELFMAG, SELFMAG), 0);
+  ASSERT_EQ(header.e_phentsize, sizeof(Elf64_Phdr));
+  ASSERT_LT(header.e_phnum, 64);
+  bool interpreter = false;
+  bool dynamic = false;
+  for (int i = 0; i < header.e_phnum; ++i) {
+    Elf64_Phdr segment{};
+    ASSERT_EQ(std::fseek(file, static_cast<long>(header.e_phoff + i * sizeof segment), SEEK_SET), 0);
+    ASSERT_EQ(std::fread(&segment, sizeof segment, 1, file), 1u);
+    interpreter = interpreter || segment.p_type == PT_INTERP;
+    dynamic = dynamic || segment.p_type == PT_DYNAMIC;
+  }
+  std::fclose(file);
+  EXPECT_EQ(header.e_type, ET_DYN) << "a position-independent executable either way";
+  EXPECT_TRUE(dynamic) << "a PIE relocates itself: it keeps its dynamic section either way";
+  EXPECT_EQ(interpreter, !OMNI_STATIC_AGENT) << (OMNI_STATIC_AGENT ? "a static image has no program interpreter"
+                                                                     : "a dynamic one is loaded by ld.so");
 }
 
 }  // namespace
