@@ -19,12 +19,12 @@ packages=(
   libeigen3-dev        # kinematics: fixed-size matrices, SVD
   libbox2d-dev         # field: Box2D 2.4.1
   libasio-dev          # standalone Asio 1.22 (agent link)
-  libprotobuf-dev      # messages
+  libprotobuf-dev      # messages (and libprotobuf.a: omniteam-agent is one static image)
   protobuf-compiler    # protoc
   libcli11-dev         # command-line parsing
   nlohmann-json3-dev   # JSON output (--json, summaries)
-  zlib1g-dev           # match logs: compressed records; PNG reading in the viewer test
-  libsodium-dev        # agent link authentication (session keys, MACs)
+  zlib1g-dev           # match logs: compressed records; PNG reading in the viewer test; libz.a for the agent
+  libsodium-dev        # agent link authentication (session keys, MACs); libsodium.a for the agent
 )
 if [ "$purpose" = test ]; then
   packages+=(
