@@ -46,6 +46,11 @@ bool HelperThread::shares_next_piece() {
   }
   constexpr int kChosen = 5;
   const auto phase_shares = [this](int phase) { return phase == kChosen ? sharing_pays_ : phase != 2 && phase != 3; };
+  // After a hold the phase's pieces so far are dropped: its clock starts again here.
+  if (restart_phase_) {
+    restart_phase_ = false;
+    phase_pieces_ = 0;
+  }
   // The clock is read every 16 pieces: a phase ends at the first reading past its length.
   if (phase_pieces_ % 16 == 0) {
     const auto now = options_.clock != nullptr ? options_.clock() : std::chrono::steady_clock::now();

@@ -109,6 +109,12 @@ class HelperThread {
     split.learn(n, cut, own_end - start, own_end - helper_end);
   }
 
+  /// The owner was held between pieces (a paused match, a synchronous client's wait): the
+  /// trial phase under way starts its timing again at the next piece, so the hold is not
+  /// taken for the pieces' time (a pause in the stretch done alone would make sharing look
+  /// faster than it is, and one in a shared stretch the other way). Called by the owner.
+  void note_pause() { restart_phase_ = true; }
+
   /// How many pieces found the helper asleep (it had waited longer than spin_before_sleep).
   std::uint64_t wake_ups() const { return wake_ups_.load(std::memory_order_relaxed); }
   /// share()'s pieces so far that were shared, and that were done here alone.
@@ -136,6 +142,7 @@ class HelperThread {
   double trial_pieces_[2] = {0.0, 0.0};   // [alone, shared]
   double trial_seconds_[2] = {0.0, 0.0};
   bool sharing_pays_ = true;
+  bool restart_phase_ = false;  // note_pause()
   std::uint64_t shared_pieces_ = 0;
   std::uint64_t alone_pieces_ = 0;
   Job job_ = nullptr;

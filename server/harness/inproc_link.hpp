@@ -21,6 +21,11 @@ class InprocLink final : public AgentLink {
                                    HelperThread* helper = nullptr);
   void exchange(std::span<const proto::ControlTick> ticks, std::span<proto::WheelOutput> outputs,
                 std::span<bool> received) override;
+  /// Held between ticks (a pause, a synchronous client's wait): in-process agents hear no
+  /// silence; the helper's trials are told, so the hold is not timed as work.
+  void keep_alive() override {
+    if (helper_ != nullptr) helper_->note_pause();
+  }
   agent::AgentSession& session(int robot) { return sessions_[static_cast<std::size_t>(robot)]; }
 
  private:

@@ -145,6 +145,46 @@ TEST(HelperThread, ShareKeepsToOneThreadWhereSharingDoesNotPayAndSharesWhereItDo
   }
 }
 
+// A hold in the middle of a trial (the live view's pause: ten seconds between two pieces of
+// the stretch done alone) is not timed as work once the owner says so (note_pause): where
+// sharing is slow the pieces are still done alone after the trial. Untold, the trial takes
+// the hold for the alone pieces' time and shares.
+TEST(HelperThread, AHoldDuringATrialIsNotTakenForTheTimeOfItsPieces) {
+  HelperThread::Options options;
+  options.trial = 1us;  // phases of 16 pieces, as in the test above
+  options.trial_every = 1;
+  options.clock = &trial_clock;
+  const std::thread::id here = std::this_thread::get_id();
+  for (const bool told : {true, false}) {
+    HelperThread helper(options);
+    HelperThread::Split split;
+    std::vector<bool> on_helper;
+    for (int piece = 0; piece < 120; ++piece) {
+      std::atomic<bool> helped{false};
+      helper.share(2, split, [&](std::size_t, std::size_t) {
+        if (std::this_thread::get_id() != here) helped = true;
+      });
+      on_helper.push_back(helped);
+      g_trial_now += helped ? 5ms : 2ms;  // sharing is slow
+      if (piece == 40) {                  // the trial's first alone stretch is pieces 32 … 47
+        ASSERT_FALSE(helped);
+        g_trial_now += 10s;
+        if (told) helper.note_pause();
+      }
+    }
+    // Told: the alone stretch starts again at piece 41 (16 pieces, then 16 more alone, 16
+    // shared), so the chosen way runs from piece 89; untold, from piece 80.
+    const int chosen = told ? 89 : 80;
+    int shared = 0;
+    for (int p = chosen; p < chosen + 16; ++p) shared += on_helper[static_cast<std::size_t>(p)] ? 1 : 0;
+    EXPECT_EQ(shared, told ? 0 : 16) << (told ? "the hold told: sharing is found slower, as it is"
+                                              : "untold, the hold made the alone pieces look slow");
+    int alone_in_trial = 0;
+    for (int p = 32; p < chosen; ++p) alone_in_trial += on_helper[static_cast<std::size_t>(p)] ? 0 : 1;
+    EXPECT_EQ(alone_in_trial, told ? 9 + 32 : 32) << "the alone pieces before the hold are dropped, not the stretch";
+  }
+}
+
 TEST(HelperThread, AnExceptionFromEitherPartIsRethrownAfterBothHaveRun) {
   HelperThread helper;
   bool other_ran = false;
