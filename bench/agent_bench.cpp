@@ -2,8 +2,12 @@
 // measurement, failure and slip detection, estimation, both PI controllers, allocation,
 // traction limit and voltages (BM_ControllerTick); and the same plus the protobuf
 // conversion the agent process does per tick (BM_AgentSessionTick). Issue goal: under 1 µs.
+// BM_AgentSessionTickAfterSyscall: the same after a system call, which may empty the TLB.
 //
 //   build/release/bench/agent_bench
+
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <array>
 #include <cmath>
@@ -97,40 +101,67 @@ void BM_ControllerTick(benchmark::State& state) {
 }
 BENCHMARK(BM_ControllerTick);
 
-void BM_AgentSessionTick(benchmark::State& state) {
-  const field::RobotSpec spec;
-  const proto::Welcome welcome = server::make_welcome(spec, 0.001);
-  agent::AgentSession session = agent::AgentSession::create(welcome).value();
-  const CirclingRobot robot(spec);
-  proto::ControlTick message;
-  proto::WheelOutput output;
-  std::array<double, kinematics::kMaxWheels> applied{};
-  auto exchange = [&](std::uint64_t tick) {
-    const agent::ControllerInput in = robot.input(tick, applied);
-    message.set_tick(tick);
-    message.mutable_command()->set_vx_mps(in.vx_mps);
-    message.mutable_command()->set_vy_mps(in.vy_mps);
-    message.mutable_command()->set_omega_radps(in.omega_radps);
-    message.mutable_command()->set_issued_tick(in.command_issued_tick);
-    message.mutable_encoder_counts()->Clear();
-    message.mutable_motor_current_a()->Clear();
+// The agent process's tick without the socket: a ControlTick of the circling robot
+// handed to the session, its WheelOutput's voltages fed back as the applied ones.
+class SessionExchange {
+ public:
+  SessionExchange()
+      : session_(agent::AgentSession::create(server::make_welcome(spec_, 0.001)).value()), robot_(spec_) {
+    while (tick_ <= kWarmUpTicks) next();
+  }
+  bool next() {
+    const agent::ControllerInput in = robot_.input(tick_, applied_);
+    message_.set_tick(tick_++);
+    message_.mutable_command()->set_vx_mps(in.vx_mps);
+    message_.mutable_command()->set_vy_mps(in.vy_mps);
+    message_.mutable_command()->set_omega_radps(in.omega_radps);
+    message_.mutable_command()->set_issued_tick(in.command_issued_tick);
+    message_.mutable_encoder_counts()->Clear();
+    message_.mutable_motor_current_a()->Clear();
     for (int i = 0; i < 4; ++i) {
-      message.add_encoder_counts(in.encoder_counts[static_cast<std::size_t>(i)]);
-      message.add_motor_current_a(in.motor_current_a[static_cast<std::size_t>(i)]);
+      message_.add_encoder_counts(in.encoder_counts[static_cast<std::size_t>(i)]);
+      message_.add_motor_current_a(in.motor_current_a[static_cast<std::size_t>(i)]);
     }
-    message.set_gyro_radps(in.gyro_radps);
-    message.set_accelerometer_x_mps2(in.accelerometer_mps2.x());
-    message.set_accelerometer_y_mps2(in.accelerometer_mps2.y());
-    message.set_applied_output_tick_plus_one(in.applied_output_tick_plus_one);
-    const bool ok = session.handle(message, &output).ok();
-    for (int i = 0; i < output.voltage_v_size() && i < kinematics::kMaxWheels; ++i) applied[static_cast<std::size_t>(i)] = output.voltage_v(i);
+    message_.set_gyro_radps(in.gyro_radps);
+    message_.set_accelerometer_x_mps2(in.accelerometer_mps2.x());
+    message_.set_accelerometer_y_mps2(in.accelerometer_mps2.y());
+    message_.set_applied_output_tick_plus_one(in.applied_output_tick_plus_one);
+    const bool ok = session_.handle(message_, &output_).ok();
+    for (int i = 0; i < output_.voltage_v_size() && i < kinematics::kMaxWheels; ++i) {
+      applied_[static_cast<std::size_t>(i)] = output_.voltage_v(i);
+    }
     return ok;
-  };
-  std::uint64_t tick = 1;
-  for (; tick <= kWarmUpTicks; ++tick) exchange(tick);
-  for (auto _ : state) benchmark::DoNotOptimize(exchange(tick++));
+  }
+
+ private:
+  const field::RobotSpec spec_{};
+  agent::AgentSession session_;
+  const CirclingRobot robot_;
+  proto::ControlTick message_;
+  proto::WheelOutput output_;
+  std::array<double, kinematics::kMaxWheels> applied_{};
+  std::uint64_t tick_ = 1;
+};
+
+void BM_AgentSessionTick(benchmark::State& state) {
+  SessionExchange exchange;
+  for (auto _ : state) benchmark::DoNotOptimize(exchange.next());
 }
 BENCHMARK(BM_AgentSessionTick);
+
+// What waking up costs the firmware's code and data apart from the caches: a system call
+// (getppid, the cheapest) before each tick. On a machine whose kernel isolates its page
+// tables without PCID every system call empties the TLB, as the agent process's receive
+// does before each tick; arg 0 is the call alone, arg 1 the call and the tick.
+void BM_AgentSessionTickAfterSyscall(benchmark::State& state) {
+  SessionExchange exchange;
+  const bool tick = state.range(0) != 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(::syscall(SYS_getppid));
+    if (tick) benchmark::DoNotOptimize(exchange.next());
+  }
+}
+BENCHMARK(BM_AgentSessionTickAfterSyscall)->Arg(0)->Arg(1);
 
 // Authentication cost per datagram (issue #10 budget: under 1 µs): sealing a WheelOutput
 // of the 4-wheel robot with its full status, and opening (verifying) it, as the agent and
