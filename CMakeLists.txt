@@ -99,12 +99,12 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(sodium REQUIRED IMPORTED_TARGET libsodium)
 
 # omniteam-agent is linked as one static position-independent executable (issue #16): a
-# match runs one agent process per robot, each woken by every control tick's datagram,
-# and on this 2-core machine (no PCID, page-table isolation: every system call and
-# process switch empties the TLB) each wake-up pays for every page its tick touches. With
-# protobuf, libsodium, libstdc++, libm and libc in one image instead of seven shared
-# objects, `link_bench --robots 22` ran 3.77–3.96× real time against 3.59–3.62× (0.44 CPU-s
-# per sim-s against 0.48); see README "Benchmarks". Debian's static archives
+# match runs one agent process per robot, each woken by every control tick's datagram to
+# caches the other agents have emptied, so what a tick touches is paid for at every
+# wake-up. With protobuf, libsodium, libstdc++, libm and libc in one image instead of
+# seven shared objects (no PLT or GOT hops between them, one image's relocated data instead
+# of seven), `link_bench --robots 22` ran 3.77–3.96× real time against 3.59–3.62× (0.44
+# CPU-s per sim-s against 0.48); see README "Benchmarks", "One static agent image". Debian's static archives
 # (libprotobuf-dev, libsodium-dev, zlib1g-dev, libc6-dev, libstdc++-12-dev) are linked;
 # nothing else changes. A target links them when its property OMNI_STATIC_LINK is on
 # (omni::proto chooses by it). The sanitizer builds cannot link statically: off there.

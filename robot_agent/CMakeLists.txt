@@ -18,7 +18,7 @@ add_executable(omniteam-agent main.cpp)
 target_link_libraries(omniteam-agent PRIVATE omni::agent_client omni::cli omni::warnings)
 if(OMNI_STATIC_AGENT)
   # One static image (top-level CMakeLists.txt, OMNI_STATIC_AGENT): one process per robot,
-  # each woken every control tick, pays for every shared object's pages at each wake-up.
+  # each woken every control tick to cold caches, touches less with one image than seven.
   set_target_properties(omniteam-agent PROPERTIES OMNI_STATIC_LINK ON)
   target_link_options(omniteam-agent PRIVATE -static-pie)
 endif()
