@@ -28,7 +28,7 @@
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
+#include "tools/cli_checks.hpp"
 #include <nlohmann/json.hpp>
 
 #include "field/world.hpp"
@@ -281,23 +281,23 @@ double percentile(std::vector<double> v, double p) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Seeded fault campaign: firmware detection times and false alarms (issue #13)"};
+  omni::cli::App app{"Seeded fault campaign: firmware detection times and false alarms (issue #13)"};
   int fault_runs = 360;
   int healthy_runs = 540;
   std::uint64_t seed = 1;
   std::string json_path;
-  app.add_option("--fault-runs", fault_runs, "runs with one injected fault")->check(CLI::Range(0, 100000));
-  app.add_option("--healthy-runs", healthy_runs, "runs without a motor or encoder fault")->check(CLI::Range(0, 100000));
+  app.add_option("--fault-runs", fault_runs, "runs with one injected fault")->check(omni::cli::range(0, 100000));
+  app.add_option("--healthy-runs", healthy_runs, "runs without a motor or encoder fault")->check(omni::cli::range(0, 100000));
   app.add_option("--seed", seed, "campaign seed");
   app.add_option("--json", json_path, "also write the figures as JSON to this file");
   int period_ms = 1;
   app.add_option("--control-period-ms", period_ms, "the firmware's control period (its evidence counts are ticks)")
-      ->check(CLI::Range(1, 20));
+      ->check(omni::cli::range(1, 20));
   int only_run = -1;
   app.add_option("--only-run", only_run, "run only this fault run (its number in --show-misses), skip the healthy runs");
   bool show_misses = false;
   app.add_flag("--show-misses", show_misses, "list each fault run that was missed or blamed the wrong wheel or part");
-  CLI11_PARSE(app, argc, argv);
+  if (int code = 0; !app.parse(argc, argv, "fault_campaign", &code)) return code;
   g_control_period = ControlPeriod::from_seconds(1e-3 * period_ms).value();
 
   std::mt19937_64 random(seed);

@@ -19,29 +19,29 @@
 #include <regex>
 #include <string>
 
-#include <CLI/CLI.hpp>
+#include "tools/cli_checks.hpp"
 #include <nlohmann/json.hpp>
 
 #include "bench/exchange_probe.hpp"
 #include "tools/child_process.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"link_bench: server + agent processes over UDP"};
+  omni::cli::App app{"link_bench: server + agent processes over UDP"};
   int robots = 12;
   std::string clock = "lockstep";
   double duration_s = 20.0;
   std::string server_binary = OMNITEAM_SERVER;
   std::string agent_binary = OMNITEAM_AGENT;
-  app.add_option("--robots", robots)->check(CLI::Range(1, 32));
-  app.add_option("--clock", clock)->check(CLI::IsMember({"lockstep", "realtime"}));
+  app.add_option("--robots", robots)->check(omni::cli::range(1, 32));
+  app.add_option("--clock", clock)->check(omni::cli::is_member({"lockstep", "realtime"}));
   app.add_option("--duration-s", duration_s);
   int spin_us = 0;
   app.add_option("--spin-us", spin_us, "passed to the server");
   std::string scheduling = "batch";
   app.add_option("--agent-scheduling", scheduling,
                  "normal or batch (SCHED_BATCH), for the agent processes and the probe's (as omniteam match's default)")
-      ->check(CLI::IsMember({"normal", "batch"}));
-  CLI11_PARSE(app, argc, argv);
+      ->check(omni::cli::is_member({"normal", "batch"}));
+  if (int code = 0; !app.parse(argc, argv, "link_bench", &code)) return code;
   const bool batch = scheduling == "batch";
 
   const std::string token = "bench";

@@ -53,7 +53,7 @@
 #include <sstream>
 #include <string>
 
-#include <CLI/CLI.hpp>
+#include "tools/cli_checks.hpp"
 #include <nlohmann/json.hpp>
 
 #include "bench/exchange_probe.hpp"
@@ -213,7 +213,7 @@ double median(std::vector<double> v) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"match_bench: a whole match, timed"};
+  omni::cli::App app{"match_bench: a whole match, timed"};
   int per_team = 6;
   double duration_s = 120.0;
   std::string agents = "process";
@@ -222,32 +222,32 @@ int main(int argc, char** argv) {
   int period_ms = 1;
   std::string clock = "lockstep";
   app.add_option("--clock", clock, "lockstep (as fast as it goes) or realtime (fresh-answer rate and CPU)")
-      ->check(CLI::IsMember({"lockstep", "realtime"}));
-  app.add_option("--robots-per-team", per_team)->check(CLI::Range(1, 16));
+      ->check(omni::cli::is_member({"lockstep", "realtime"}));
+  app.add_option("--robots-per-team", per_team)->check(omni::cli::range(1, 16));
   app.add_option("--repeat", repeat, "Matches (each followed by the bare probe with agent processes); medians reported")
-      ->check(CLI::Range(1, 50));
+      ->check(omni::cli::range(1, 50));
   app.add_option("--control-period-ms", period_ms, "Control period of the match and the probe [ms]")
-      ->check(CLI::Range(1, 20));
+      ->check(omni::cli::range(1, 20));
   app.add_option("--duration-s", duration_s);
-  app.add_option("--agents", agents)->check(CLI::IsMember({"process", "inproc"}));
+  app.add_option("--agents", agents)->check(omni::cli::is_member({"process", "inproc"}));
   app.add_option("--log-compare", log_compare, "Pairs of runs without and with a match log (0: one run, no log)");
   int view_compare = 0;
   app.add_option("--view-compare", view_compare,
                  "Pairs of runs without the live view and with it and one viewer reading its stream (0: none)");
   app.add_option("--agent-scheduling", g_agent_scheduling,
                  "normal or batch (SCHED_BATCH, omniteam match's default) for the agent processes and the probe's")
-      ->check(CLI::IsMember({"normal", "batch"}));
+      ->check(omni::cli::is_member({"normal", "batch"}));
   int scheduling_compare = 0;
   app.add_option("--scheduling-compare", scheduling_compare,
                  "Rounds of a match with normal agents, one with SCHED_BATCH agents and the bare probe (0: none)")
-      ->check(CLI::Range(0, 50));
+      ->check(omni::cli::range(0, 50));
   app.add_option("--inproc-threads", g_inproc_threads, "In-process agents: 1 thread, or 2 (a helper thread beside the tick loop)")
-      ->check(CLI::Range(1, 2));
+      ->check(omni::cli::range(1, 2));
   int threads_compare = 0;
   app.add_option("--threads-compare", threads_compare,
                  "Pairs of in-process matches on 1 thread and on 2, alternating; medians (0: none)")
-      ->check(CLI::Range(0, 50));
-  CLI11_PARSE(app, argc, argv);
+      ->check(omni::cli::range(0, 50));
+  if (int code = 0; !app.parse(argc, argv, "match_bench", &code)) return code;
   if (threads_compare > 0) {
     if (agents != "inproc") {
       std::fprintf(stderr, "match_bench: --threads-compare needs --agents inproc\n");

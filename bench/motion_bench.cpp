@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
+#include "tools/cli_checks.hpp"
 #include <nlohmann/json.hpp>
 
 #include "field/world.hpp"
@@ -225,12 +225,12 @@ std::string ms(double s) { return std::isnan(s) ? "-" : std::to_string(static_ca
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Motion benchmark: step responses, drift while turning, braking and the square on three floors (issue #13)"};
+  omni::cli::App app{"Motion benchmark: step responses, drift while turning, braking and the square on three floors (issue #13)"};
   std::string json_path;
   app.add_option("--json", json_path, "also write the figures as JSON to this file");
   int period_ms = 1;
-  app.add_option("--control-period-ms", period_ms, "the firmware's control period")->check(CLI::Range(1, 20));
-  CLI11_PARSE(app, argc, argv);
+  app.add_option("--control-period-ms", period_ms, "the firmware's control period")->check(omni::cli::range(1, 20));
+  if (int code = 0; !app.parse(argc, argv, "motion_bench", &code)) return code;
   g_control_period = ControlPeriod::from_seconds(1e-3 * period_ms).value();
 
   nlohmann::json out = nlohmann::json::array();

@@ -38,7 +38,7 @@
 #include <thread>
 #include <vector>
 
-#include <CLI/CLI.hpp>
+#include "tools/cli_checks.hpp"
 
 #include "proto/ssl/ssl_referee.pb.h"
 #include "proto/ssl/ssl_simulation_robot.pb.h"
@@ -80,13 +80,13 @@ std::string sideways(float speed) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"ssl_latency: external command → first vision frame showing the motion"};
+  omni::cli::App app{"ssl_latency: external command → first vision frame showing the motion"};
   int trials = 20;
   double threshold_mm = 2.0;
   std::string omniteam = OMNITEAM;
-  app.add_option("--trials", trials)->check(CLI::Range(1, 200));
-  app.add_option("--threshold-mm", threshold_mm, "moved this far from where it stood: the motion is seen")->check(CLI::Range(0.5, 50.0));
-  CLI11_PARSE(app, argc, argv);
+  app.add_option("--trials", trials)->check(omni::cli::range(1, 200));
+  app.add_option("--threshold-mm", threshold_mm, "moved this far from where it stood: the motion is seen")->check(omni::cli::range(0.5, 50.0));
+  if (int code = 0; !app.parse(argc, argv, "ssl_latency", &code)) return code;
 
   std::uint16_t vision_port = 0, client_port = 0, control_port = 0, referee_port = 0;
   const int vision = udp_socket(&vision_port);

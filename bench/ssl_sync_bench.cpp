@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
+#include "tools/cli_checks.hpp"
 
 #include "proto/ssl/ssl_simulation_synchronous.pb.h"
 #include "tools/child_process.hpp"
@@ -45,13 +45,13 @@ int udp_socket(std::uint16_t* port) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"ssl_sync_bench: synchronous-mode steps per second"};
+  omni::cli::App app{"ssl_sync_bench: synchronous-mode steps per second"};
   int per_team = 6;
   int steps = 600;
   std::string omniteam = OMNITEAM;
-  app.add_option("--robots-per-team", per_team)->check(CLI::Range(1, 11));
-  app.add_option("--steps", steps, "steps to time (after 20 of warm-up)")->check(CLI::Range(10, 100000));
-  CLI11_PARSE(app, argc, argv);
+  app.add_option("--robots-per-team", per_team)->check(omni::cli::range(1, 11));
+  app.add_option("--steps", steps, "steps to time (after 20 of warm-up)")->check(omni::cli::range(10, 100000));
+  if (int code = 0; !app.parse(argc, argv, "ssl_sync_bench", &code)) return code;
 
   std::uint16_t client_port = 0, sync_port = 0;
   const int client = udp_socket(&client_port);

@@ -6,23 +6,21 @@
 #include <cstdlib>
 #include <iostream>
 
-#include <CLI/CLI.hpp>
-
 #include "proto/protobuf_log.hpp"
 #include "robot_agent/agent_client.hpp"
 #include "tools/cli_checks.hpp"
 
 int main(int argc, char** argv) {
   omni::proto::count_protobuf_log_messages();  // datagrams are outside input: never a line per datagram
-  CLI::App app{"omniteam-agent: the firmware of one omni-wheel robot"};
+  omni::cli::App app{"omniteam-agent: the firmware of one omni-wheel robot"};
   std::string server;
   omni::agent::ClientConfig config;
   app.add_option("--server", server, "Server endpoint host:port")->envname("OMNITEAM_SERVER")->required();
   app.add_option("--team", config.team, "blue or yellow")
       ->envname("OMNITEAM_TEAM")
-      ->check(CLI::IsMember({"blue", "yellow"}))
+      ->check(omni::cli::is_member({"blue", "yellow"}))
       ->required();
-  app.add_option("--robot", config.robot_number, "Robot number")->envname("OMNITEAM_ROBOT")->check(CLI::Range(0, 15))->required();
+  app.add_option("--robot", config.robot_number, "Robot number")->envname("OMNITEAM_ROBOT")->check(omni::cli::range(0, 15))->required();
   std::string token_on_command_line;
   app.add_option("--token", token_on_command_line)->group("");  // hidden: refused below with the reason
   if (int code = 0; !omni::tools::parse_command_line(app, argc, argv, "omniteam-agent", &code)) return code;

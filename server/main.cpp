@@ -10,7 +10,6 @@
 #include <fstream>
 #include <string>
 
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "proto/protobuf_log.hpp"
@@ -74,11 +73,11 @@ struct CommandLine {
   omni::server::MatchFlags match;
 };
 
-void define_options(CLI::App& app, CommandLine& c) {
+void define_options(omni::cli::App& app, CommandLine& c) {
   app.add_option("--scenario", c.scenario_name, "square (robot blue 0 drives a 1 m square at 1 m/s) or idle")
       ->capture_default_str();
-  app.add_option("--robots", c.robots, "Number of robots (one agent each)")->check(CLI::Range(1, 32))->capture_default_str();
-  app.add_option("--port", c.port, "UDP port on 127.0.0.1 (0: any free port)")->check(CLI::Range(0, 65535))->capture_default_str();
+  app.add_option("--robots", c.robots, "Number of robots (one agent each)")->check(omni::cli::range(1, 32))->capture_default_str();
+  app.add_option("--port", c.port, "UDP port on 127.0.0.1 (0: any free port)")->check(omni::cli::range(0, 65535))->capture_default_str();
   // The match c.token is a secret: it comes from the environment (OMNITEAM_TOKEN) only, since
   // every local user can read a command line in /proc/PID/cmdline.
   app.add_option("--token", c.token_on_command_line)->group("");  // hidden: refused below with the reason
@@ -90,7 +89,7 @@ void define_options(CLI::App& app, CommandLine& c) {
   app.add_option("--summary-json", c.summary_path, "Also write the summary to this file");
   app.add_flag("--measure-latency", c.latency, "Record every tick's round trip and report percentiles");
   app.add_option("--spin-us", c.spin_us, "Lockstep: busy-poll this long for answers before sleeping [µs]")
-      ->check(CLI::Range(0, 100000))
+      ->check(omni::cli::range(0, 100000))
       ->capture_default_str();
   app.add_flag("--match", c.match_mode, "Play a match between two strategies instead of a scenario");
   app.add_flag("--print-events", c.print_events, "Match: print every event to stderr");
@@ -141,7 +140,7 @@ omni::Result<omni::server::ScenarioRunOptions> scenario_run_options(const Comman
 
 int main(int argc, char** argv) {
   omni::proto::count_protobuf_log_messages();  // datagrams are outside input: never a line per datagram
-  CLI::App app{"omniteam-server: simulated field and agent hub, driven by a match or a scripted scenario"};
+  omni::cli::App app{"omniteam-server: simulated field and agent hub, driven by a match or a scripted scenario"};
   CommandLine c;
   define_options(app, c);
   if (int code = 0; !omni::tools::parse_command_line(app, argc, argv, "omniteam-server", &code)) return code;

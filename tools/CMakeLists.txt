@@ -5,15 +5,15 @@ add_library(omni::process ALIAS omni_process)
 omni_include_root(omni_process tools/child_process.hpp)
 target_link_libraries(omni_process PRIVATE omni::warnings)
 
-# The command-line number checks every executable's main uses (header-only, on CLI11).
-add_library(omni_cli INTERFACE)
+# The command line of every program: CLI11 behind a small interface, compiled here once
+# (it is header-only, and costly in every file that includes it), and the number checks.
+add_library(omni_cli cli_checks.cpp)
 add_library(omni::cli ALIAS omni_cli)
 omni_include_root(omni_cli tools/cli_checks.hpp)
-target_link_libraries(omni_cli INTERFACE CLI11::CLI11)
+target_link_libraries(omni_cli PRIVATE CLI11::CLI11 omni::warnings)
 
 # The `omniteam` front end: a library of sub-commands and the function that parses the
-# command line (front_end.cpp, the only translation unit of the program with CLI11), and a
-# main.cpp of one line.
+# command line (front_end.cpp), and a main.cpp of one line.
 add_library(omni_tools
   front_end.cpp
   config_command.cpp

@@ -1,83 +1,135 @@
 #pragma once
-// Command-line numbers, checked as a user would expect (issue #10, defect 11): the whole
-// string must be the number, it must be finite and in range, and an error is one line
-// naming the option and the value. Used by every executable's main (header-only: CLI11 is
-// header-only too).
+// The command line of every omniteam program: the parser, and the number checks every option
+// goes through (issue #10, defect 11: the whole string must be the number, it must be
+// finite and in range, and an error is one line naming the option and the value).
+//
+// The parser is CLI11 behind a small interface of the calls omniteam makes, compiled once
+// (cli_checks.cpp, library omni::cli): CLI11 2.1 is header-only and builds its validators
+// as namespace-scope objects, so every file that included it paid 6 s of compile time at
+// -O3 and 11–21 s under the sanitizers; a dozen did, in each of four builds. The calls keep
+// CLI11's names and behaviour — the same help, the same error messages.
 
-#include <cerrno>
-#include <cmath>
+#include <cstddef>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
-#include <cstring>
-#include <iostream>
+#include <deque>
+#include <functional>
+#include <initializer_list>
+#include <memory>
 #include <string>
+#include <vector>
 
-#include <unistd.h>
+namespace CLI {
+class App;
+class Option;
+}  // namespace CLI
 
-#include <CLI/CLI.hpp>
+namespace omni::cli {
+
+/// A check of an option's value as written: "" if it is good, else why not (one line).
+/// `description` is what --help shows after the option's type.
+class Validator {
+ public:
+  Validator(std::function<std::string(std::string&)> check, std::string description)
+      : check_(std::move(check)), description_(std::move(description)) {}
+  std::string operator()(std::string& input) const { return check_(input); }
+  const std::string& description() const { return description_; }
+
+ private:
+  std::function<std::string(std::string&)> check_;
+  std::string description_;
+};
+
+/// CLI11's Range and IsMember: a number in [low, high], a value of the set.
+Validator range(int low, int high);
+Validator range(double low, double high);
+Validator is_member(std::initializer_list<std::string> values);
+Validator is_member(std::initializer_list<int> values);
+
+/// One option of an App (owned by it). Each call returns the option, as CLI11's do.
+class Option {
+ public:
+  Option* check(const Validator& validator);
+  /// --help shows the value the variable holds now as the default.
+  Option* capture_default_str();
+  Option* required();
+  /// Taken from this environment variable when not on the command line.
+  Option* envname(const std::string& variable);
+  /// "" hides the option from --help.
+  Option* group(const std::string& name);
+  /// A list option also splits each value at `separator`.
+  Option* delimiter(char separator);
+  /// How many times it was given.
+  std::size_t count() const;
+
+  explicit Option(CLI::Option* option) : option_(option) {}
+
+ private:
+  CLI::Option* option_;
+};
+
+/// A program's command line or one of its sub-commands.
+class App {
+ public:
+  explicit App(const std::string& description = "");
+  ~App();
+  App(const App&) = delete;
+  App& operator=(const App&) = delete;
+
+  /// An option ("--name") or a positional ("name") that sets `value`. T is one of the types
+  /// instantiated in cli_checks.cpp (int, std::uint32_t, std::uint64_t, double, std::string,
+  /// and lists of int, double and std::string).
+  template <typename T>
+  Option* add_option(const std::string& name, T& value, const std::string& help = "");
+  Option* add_flag(const std::string& name, bool& value, const std::string& help = "");
+  /// A sub-command (owned by this App).
+  App* add_subcommand(const std::string& name, const std::string& description);
+  App* require_subcommand(int count);
+  /// Run after a successful parse, when this sub-command was given.
+  App* callback(std::function<void()> run);
+  std::vector<std::string> subcommand_names() const;
+  /// How many times the option `name` was given.
+  std::size_t count(const std::string& name) const;
+
+  /// Parses argv; on a parse error prints one line "<program>: <what>" and returns false
+  /// with 1 in *exit_code (--help: printed, 0). True if the program should go on.
+  bool parse(int argc, char** argv, const char* program, int* exit_code);
+
+ private:
+  explicit App(CLI::App* sub_command);
+
+  std::unique_ptr<CLI::App> owned_;
+  CLI::App* app_;
+  std::deque<Option> options_;
+  std::deque<std::unique_ptr<App>> sub_commands_;
+};
+
+extern template Option* App::add_option(const std::string&, int&, const std::string&);
+extern template Option* App::add_option(const std::string&, std::uint32_t&, const std::string&);
+extern template Option* App::add_option(const std::string&, std::uint64_t&, const std::string&);
+extern template Option* App::add_option(const std::string&, double&, const std::string&);
+extern template Option* App::add_option(const std::string&, std::string&, const std::string&);
+extern template Option* App::add_option(const std::string&, std::vector<int>&, const std::string&);
+extern template Option* App::add_option(const std::string&, std::vector<double>&, const std::string&);
+extern template Option* App::add_option(const std::string&, std::vector<std::string>&, const std::string&);
+
+}  // namespace omni::cli
 
 namespace omni::tools {
 
 /// A finite number in [low, high] (in (low, high] with low_open), written as a whole.
-inline CLI::Validator finite_number(double low, double high, bool low_open = false) {
-  char description[96];
-  std::snprintf(description, sizeof description, "a finite number in %s%g, %g]", low_open ? "(" : "[", low, high);
-  const std::string text = description;
-  return CLI::Validator(
-      [low, high, low_open, text](std::string& input) -> std::string {
-        char* end = nullptr;
-        errno = 0;
-        const double value = std::strtod(input.c_str(), &end);
-        const bool whole = !input.empty() && end != nullptr && *end == '\0' && errno == 0;
-        const bool in_range = std::isfinite(value) && (low_open ? value > low : value >= low) && value <= high;
-        if (!whole || !in_range) return "'" + input + "' is not " + text;
-        return {};
-      },
-      text);
-}
+cli::Validator finite_number(double low, double high, bool low_open = false);
 
 /// A whole number 0 … 2⁶⁴ − 1, digits only (no sign, no wrap-around).
-inline CLI::Validator whole_u64() {
-  return CLI::Validator(
-      [](std::string& input) -> std::string {
-        const bool digits = !input.empty() && input.size() <= 20 && input.find_first_not_of("0123456789") == std::string::npos;
-        errno = 0;
-        if (digits) (void)std::strtoull(input.c_str(), nullptr, 10);
-        if (!digits || errno == ERANGE) return "'" + input + "' is not a whole number 0 … 18446744073709551615";
-        return {};
-      },
-      "a whole number 0 … 2^64 - 1");
-}
+cli::Validator whole_u64();
 
 /// Why a result could not be written to `path` later ("" if it can): its folder must
 /// exist and be writable, and the file, if there, writable. Checked before a match starts,
 /// so that a match is never played for a summary that cannot be kept.
-inline std::string unwritable_file_problem(const std::string& path) {
-  const std::string::size_type slash = path.rfind('/');
-  const std::string folder = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
-  if (::access(folder.c_str(), W_OK) != 0) return "cannot write " + path + ": " + folder + ": " + std::strerror(errno);
-  if (::access(path.c_str(), F_OK) == 0 && ::access(path.c_str(), W_OK) != 0) {
-    return "cannot write " + path + ": " + std::strerror(errno);
-  }
-  return {};
-}
+std::string unwritable_file_problem(const std::string& path);
 
-/// Parses argv; on a parse error prints one line "<program>: <what>" and returns 1 in
-/// *exit_code (help: printed, 0). Returns true if the program should go on.
-inline bool parse_command_line(CLI::App& app, int argc, char** argv, const char* program, int* exit_code) {
-  try {
-    app.parse(argc, argv);
-    return true;
-  } catch (const CLI::CallForHelp& help) {
-    *exit_code = app.exit(help);
-  } catch (const CLI::CallForAllHelp& help) {
-    *exit_code = app.exit(help);
-  } catch (const CLI::ParseError& error) {
-    std::cerr << program << ": " << error.what() << "\n";
-    *exit_code = 1;
-  }
-  return false;
+/// Parses argv (App::parse): true if the program should go on, else *exit_code is set.
+inline bool parse_command_line(cli::App& app, int argc, char** argv, const char* program, int* exit_code) {
+  return app.parse(argc, argv, program, exit_code);
 }
 
 }  // namespace omni::tools

@@ -49,15 +49,15 @@ int print(const std::string& path) {
 
 }  // namespace
 
-void add_config_command(CLI::App& app, int* exit_code) {
-  CLI::App* command = app.add_subcommand("config", "Check a match configuration file, or print the effective one");
+void add_config_command(omni::cli::App& app, int* exit_code) {
+  omni::cli::App* command = app.add_subcommand("config", "Check a match configuration file, or print the effective one");
   command->require_subcommand(1);
   auto check_path = std::make_shared<std::string>();
-  CLI::App* check_command = command->add_subcommand("check", "Check FILE: can a match be played with it?");
+  omni::cli::App* check_command = command->add_subcommand("check", "Check FILE: can a match be played with it?");
   check_command->add_option("file", *check_path, "The configuration (protobuf text format)")->required();
   check_command->callback([check_path, exit_code] { *exit_code = check(*check_path); });
   auto print_path = std::make_shared<std::string>();
-  CLI::App* print_command =
+  omni::cli::App* print_command =
       command->add_subcommand("print", "Print the effective configuration of FILE (or the defaults), every field filled in");
   print_command->add_option("file", *print_path, "The configuration (protobuf text format); none: the defaults");
   print_command->callback([print_path, exit_code] { *exit_code = print(*print_path); });

@@ -4,8 +4,6 @@
 #include <iostream>
 #include <string>
 
-#include <CLI/CLI.hpp>
-
 #include "proto/protobuf_log.hpp"
 #include "tools/cli_checks.hpp"
 #include "tools/config_command.hpp"
@@ -17,7 +15,7 @@ namespace omni::tools {
 
 int omniteam_main(int argc, char** argv) {
   proto::count_protobuf_log_messages();  // log files are outside input: never a line per record
-  CLI::App app{"omniteam: a team server for omni-wheel robot soccer"};
+  omni::cli::App app{"omniteam: a team server for omni-wheel robot soccer"};
   app.require_subcommand(1);
   int exit_code = 0;
   add_config_command(app, &exit_code);
@@ -30,9 +28,9 @@ int omniteam_main(int argc, char** argv) {
     const std::string word = argv[1];
     bool known = false;
     std::string names;
-    for (const CLI::App* command : app.get_subcommands([](CLI::App*) { return true; })) {
-      known = known || command->get_name() == word;
-      names += (names.empty() ? "" : ", ") + command->get_name();
+    for (const std::string& name : app.subcommand_names()) {
+      known = known || name == word;
+      names += (names.empty() ? "" : ", ") + name;
     }
     if (!known) {
       std::cerr << "omniteam: '" << word << "' is not a sub-command (" << names << "; see omniteam --help)\n";

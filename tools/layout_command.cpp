@@ -48,9 +48,9 @@ int run_layout(const LayoutOptions& options) {
 
 }  // namespace
 
-void add_layout_command(CLI::App& app, int* exit_code) {
+void add_layout_command(omni::cli::App& app, int* exit_code) {
   auto options = std::make_shared<LayoutOptions>();
-  CLI::App* command = app.add_subcommand(
+  omni::cli::App* command = app.add_subcommand(
       "layout", "Analyse a wheel layout: D, D+, C_alpha, C_alpha+, projector, kernel, rank, plots");
   command->add_option("--axis-angles-deg", options->axis_angles_deg,
                       "Motor-axis angles [deg], counter-clockwise from the robot's right (x)")

@@ -355,9 +355,9 @@ int run_match(const MatchOptions& o) {
 
 }  // namespace
 
-void add_match_command(CLI::App& app, int* exit_code) {
+void add_match_command(omni::cli::App& app, int* exit_code) {
   auto o = std::make_shared<MatchOptions>();
-  CLI::App* command = app.add_subcommand("match", "Play a match: a server and one agent process per robot");
+  omni::cli::App* command = app.add_subcommand("match", "Play a match: a server and one agent process per robot");
   o->match.define(*command, server::MatchFlags::Program::omniteam_match);
   command->add_option("--summary-json", o->summary_json, "Write the summary as JSON to this file");
   command->add_flag("--quiet", o->quiet, "No progress line");
@@ -366,7 +366,7 @@ void add_match_command(CLI::App& app, int* exit_code) {
   command->add_option("--agent-scheduling", o->agent_scheduling,
                       "How the kernel schedules the agent processes: batch (SCHED_BATCH, the default: a woken agent "
                       "does not preempt the server mid-tick) or normal (SCHED_OTHER)")
-      ->check(CLI::IsMember({"normal", "batch"}));
+      ->check(omni::cli::is_member({"normal", "batch"}));
   command->add_flag("--html", o->html, "Also write the match viewer next to the log (the log defaults to match.omlog)");
   command->callback([o, exit_code] { *exit_code = run_match(*o); });
 }

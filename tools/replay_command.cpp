@@ -219,9 +219,9 @@ int run_replay(const ReplayOptions& o) {
 
 }  // namespace
 
-void add_replay_command(CLI::App& app, int* exit_code) {
+void add_replay_command(omni::cli::App& app, int* exit_code) {
   auto o = std::make_shared<ReplayOptions>();
-  CLI::App* command = app.add_subcommand("replay", "Read a match log (.omlog) or an SSL log file");
+  omni::cli::App* command = app.add_subcommand("replay", "Read a match log (.omlog) or an SSL log file");
   command->add_option("log", o->log, "The log file")->required();
   command->add_option("--at", o->at, "Print the world at this moment (41.5s, 1:05)");
   command->add_option("--robot", o->robot, "Print one robot's wheels, residual and health over --from … --to (blue:3)");

@@ -2,10 +2,10 @@
 // `omniteam replay LOG`: summary, --at, --robot, --csv, --verify, --html, --summary-json,
 // --export-ssl (replay/tools does the work).
 
-#include <CLI/CLI.hpp>
+#include "tools/cli_checks.hpp"
 
 namespace omni::tools {
 
-void add_replay_command(CLI::App& app, int* exit_code);
+void add_replay_command(omni::cli::App& app, int* exit_code);
 
 }  // namespace omni::tools

@@ -4,11 +4,11 @@
 
 namespace omni::server {
 
-void MatchFlags::on_given(CLI::Option* option, std::function<void(proto::MatchConfig&)> set) {
+void MatchFlags::on_given(omni::cli::Option* option, std::function<void(proto::MatchConfig&)> set) {
   given_.push_back({option, std::move(set)});
 }
 
-void MatchFlags::define(CLI::App& app, Program program) {
+void MatchFlags::define(omni::cli::App& app, Program program) {
   // The defaults shown are the configuration's.
   const proto::MatchConfig d = default_match_config();
   robots_per_team_ = static_cast<int>(d.robots_per_team());
@@ -34,7 +34,7 @@ void MatchFlags::define(CLI::App& app, Program program) {
 
   app.add_option("--config", config_path_,
                  "Match configuration file (protobuf text format, proto/match_config.proto); flags given override it");
-  on_given(app.add_option("--robots-per-team", robots_per_team_, "Robots per team")->check(CLI::Range(1, 11))->capture_default_str(),
+  on_given(app.add_option("--robots-per-team", robots_per_team_, "Robots per team")->check(omni::cli::range(1, 11))->capture_default_str(),
            [this](proto::MatchConfig& c) { c.set_robots_per_team(static_cast<std::uint32_t>(robots_per_team_)); });
   on_given(app.add_option("--blue", blue_, "Blue's strategy: idle, formation, basic, a plug-in's path, or external (outside software, SSL simulation protocol)")->capture_default_str(),
            [this](proto::MatchConfig& c) { c.mutable_blue()->set_strategy(blue_); });
@@ -52,7 +52,7 @@ void MatchFlags::define(CLI::App& app, Program program) {
              [this](proto::MatchConfig& c) { c.mutable_referee()->set_half_s(half_s_); });
   }
   on_given(app.add_option("--clock", clock_, "lockstep (deterministic, fast) or realtime")
-               ->check(CLI::IsMember({"lockstep", "realtime"}))
+               ->check(omni::cli::is_member({"lockstep", "realtime"}))
                ->capture_default_str(),
            [this](proto::MatchConfig& c) { c.mutable_clock()->set_clock(clock_); });
   on_given(app.add_option("--control-period-ms", control_period_ms_, "Control period [ms], a whole number of 1 ms physics steps")
@@ -85,15 +85,15 @@ void MatchFlags::define(CLI::App& app, Program program) {
              c.clear_faults();
              for (const std::string& f : faults_) c.add_faults(f);
            });
-  on_given(app.add_option("--division", division_, "Field: a or b")->check(CLI::IsMember({"a", "b"}))->capture_default_str(),
+  on_given(app.add_option("--division", division_, "Field: a or b")->check(omni::cli::is_member({"a", "b"}))->capture_default_str(),
            [this](proto::MatchConfig& c) { c.mutable_field()->set_division(division_); });
   on_given(app.add_option("--agents", agents_, "process (one omniteam-agent each) or inproc (same code, no sockets)")
-               ->check(CLI::IsMember({"process", "inproc"}))
+               ->check(omni::cli::is_member({"process", "inproc"}))
                ->capture_default_str(),
            [this](proto::MatchConfig& c) { c.set_agents(agents_); });
   on_given(app.add_option("--inproc-threads", inproc_threads_,
                           "In-process agents: 2 runs half of the robots on a second thread (same results, a second core busy)")
-               ->check(CLI::Range(1, 2))
+               ->check(omni::cli::range(1, 2))
                ->capture_default_str(),
            [this](proto::MatchConfig& c) { c.set_inproc_threads(static_cast<std::uint32_t>(inproc_threads_)); });
   on_given(app.add_option("--vision-noise-m", vision_noise_m_, "Seeded noise on what strategies see, std dev [m]")
@@ -107,13 +107,13 @@ void MatchFlags::define(CLI::App& app, Program program) {
            [this](proto::MatchConfig& c) { c.mutable_realism()->set_vision_latency_ms(vision_latency_ms_); });
   on_given(app.add_option("--vision", vision_mode_,
                           "SSL-Vision output: off, unicast (to 127.0.0.1:10020) or multicast (224.5.23.2:10020; opt-in)")
-               ->check(CLI::IsMember({"off", "unicast", "multicast"}))
+               ->check(omni::cli::is_member({"off", "unicast", "multicast"}))
                ->capture_default_str(),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->mutable_vision()->set_mode(vision_mode_); });
   on_given(app.add_option("--vision-address", vision_address_, "SSL-Vision output to this IPv4 address:port instead"),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->mutable_vision()->set_address(vision_address_); });
   on_given(app.add_option("--vision-cameras", vision_cameras_, "SSL-Vision output: 1, 2, 4 or 8 cameras over the field")
-               ->check(CLI::IsMember({1, 2, 4, 8}))
+               ->check(omni::cli::is_member({1, 2, 4, 8}))
                ->capture_default_str(),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->mutable_vision()->set_cameras(static_cast<std::uint32_t>(vision_cameras_)); });
   on_given(app.add_option("--vision-rate-hz", vision_rate_hz_, "SSL-Vision output: frames per camera per second of sim time")
@@ -125,7 +125,7 @@ void MatchFlags::define(CLI::App& app, Program program) {
            [this](proto::MatchConfig& c) { c.mutable_realism()->set_vision_drop_probability(vision_drop_); });
   on_given(app.add_option("--referee-output", referee_mode_,
                           "The referee's SSL Referee messages: off, unicast (to 127.0.0.1:10003) or multicast (224.5.23.1:10003)")
-               ->check(CLI::IsMember({"off", "unicast", "multicast"}))
+               ->check(omni::cli::is_member({"off", "unicast", "multicast"}))
                ->capture_default_str(),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->mutable_referee()->set_mode(referee_mode_); });
   on_given(app.add_option("--referee-address", referee_address_, "Referee messages to this IPv4 address:port instead"),
@@ -144,14 +144,14 @@ void MatchFlags::define(CLI::App& app, Program program) {
   on_given(app.add_option("--grsim", grsim_, "Take grSim's command packets on this IPv4 address:port (e.g. 127.0.0.1:20011; off)"),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->set_grsim(grsim_); });
   on_given(app.add_option("--referee", referee_source_, "builtin (omniteam's referee) or external (an outside game controller's messages; realtime)")
-               ->check(CLI::IsMember({"builtin", "external"}))
+               ->check(omni::cli::is_member({"builtin", "external"}))
                ->capture_default_str(),
            [this](proto::MatchConfig& c) { c.mutable_referee()->set_source(referee_source_); });
   on_given(app.add_option("--referee-input", referee_input_, "With --referee external: read the game controller's messages here (127.0.0.1:10003)"),
            [this](proto::MatchConfig& c) { c.mutable_ssl()->set_referee_input(referee_input_); });
   on_given(app.add_option("--view", view_port_,
                           "Serve the live view on 127.0.0.1:PORT (0: any free port); the link printed at the start steers")
-               ->check(CLI::Range(0, 65535)),
+               ->check(omni::cli::range(0, 65535)),
            [this](proto::MatchConfig& c) { c.mutable_view()->set_listen("127.0.0.1:" + std::to_string(view_port_)); });
   on_given(app.add_option("--view-address", view_address_, "Serve the live view on this IPv4 address:port instead (e.g. 0.0.0.0:8090)"),
            [this](proto::MatchConfig& c) { c.mutable_view()->set_listen(view_address_); });

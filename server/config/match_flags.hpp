@@ -8,9 +8,8 @@
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
-
 #include "server/config/match_config.hpp"
+#include "tools/cli_checks.hpp"
 
 namespace omni::server {
 
@@ -22,7 +21,7 @@ class MatchFlags {
 
   /// Adds --config and the match flags to `app`. The flags' defaults shown in --help are
   /// the configuration's defaults.
-  void define(CLI::App& app, Program program);
+  void define(omni::cli::App& app, Program program);
 
   /// The configuration: the --config file's (or an empty one), with every flag given on
   /// top. Errors: the file cannot be read or parsed (file, line, column).
@@ -40,7 +39,7 @@ class MatchFlags {
 
  private:
   // Registers a flag and what it sets when given.
-  void on_given(CLI::Option* option, std::function<void(proto::MatchConfig&)> set);
+  void on_given(omni::cli::Option* option, std::function<void(proto::MatchConfig&)> set);
 
   std::string config_path_;
   int robots_per_team_ = 6;
@@ -57,7 +56,7 @@ class MatchFlags {
          vision_latency_ms_ = 0;
   std::vector<std::string> faults_;
   struct Given {
-    CLI::Option* option;
+    omni::cli::Option* option;
     std::function<void(proto::MatchConfig&)> set;
   };
   std::vector<Given> given_;

@@ -249,12 +249,14 @@ TEST(MatchFlags, AFlagGivenOverridesOneFieldOfTheFileAndTheRestIsTheFiles) {
     std::ofstream file(path);
     file << "robots_per_team: 3\nseed: 4\nfaults: \"blue:0:motor1:open@1s\"\nblue { robot { wheel_angles_deg: [30, 150, 270] } }\n";
   }
-  CLI::App app;
+  omni::cli::App app;
   MatchFlags flags;
   flags.define(app, MatchFlags::Program::omniteam_match);
-  std::vector<std::string> args = {"--duration-s", "10", "--config", path, "--seed", "9", "--fault", "yellow:2:motor3:weak@2s"};
-  std::reverse(args.begin(), args.end());  // CLI11 takes a reversed vector
-  app.parse(args);
+  std::vector<std::string> args = {"match_config_test", "--duration-s", "10", "--config", path, "--seed", "9", "--fault", "yellow:2:motor3:weak@2s"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  int exit_code = 0;
+  ASSERT_TRUE(app.parse(static_cast<int>(argv.size()), argv.data(), "match_config_test", &exit_code));
   const Result<LoadedConfig> loaded = flags.configuration();
   std::filesystem::remove(path);
   ASSERT_TRUE(loaded.ok()) << loaded.error().message;

@@ -4,13 +4,18 @@
 
 #include <sys/wait.h>
 
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
+#include <tuple>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "tools/child_process.hpp"
+#include "tools/cli_checks.hpp"
 
 namespace omni::tools {
 namespace {
@@ -40,6 +45,103 @@ struct Case {
   std::vector<std::string> arguments;
   std::string expected;  // in the one line of the error
 };
+
+// The parser itself (omni::cli::App, CLI11 compiled once), in process: what a program's
+// options do when given, refused, asked for help or taken from the environment.
+struct Parse {
+  bool go_on = false;
+  int code = -1;
+  std::string errors;
+  std::string output;
+};
+
+Parse parse(omni::cli::App& app, std::vector<std::string> words) {
+  words.insert(words.begin(), "prog");
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  Parse p;
+  p.code = 0;
+  ::testing::internal::CaptureStderr();
+  ::testing::internal::CaptureStdout();
+  p.go_on = app.parse(static_cast<int>(argv.size()), argv.data(), "prog", &p.code);
+  p.output = ::testing::internal::GetCapturedStdout();
+  p.errors = ::testing::internal::GetCapturedStderr();
+  return p;
+}
+
+TEST(CommandLine, ARangeAndASetTakeWhatIsInThemAndRefuseTheRestInOneLineNamingTheOption) {
+  for (const auto& [robots, team, good] : std::vector<std::tuple<std::string, std::string, bool>>{
+           {"11", "blue", true}, {"1", "yellow", true}, {"12", "blue", false}, {"0", "blue", false}, {"3", "green", false}}) {
+    omni::cli::App app{"test"};
+    int n = 0;
+    std::string colour;
+    app.add_option("--robots", n, "Robots")->check(omni::cli::range(1, 11));
+    app.add_option("--team", colour, "Team")->check(omni::cli::is_member({"blue", "yellow"}));
+    const Parse p = parse(app, {"--robots", robots, "--team", team});
+    EXPECT_EQ(p.go_on, good) << robots << " " << team << ": " << p.errors;
+    if (good) {
+      EXPECT_EQ(n, std::stoi(robots));
+      EXPECT_EQ(colour, team);
+      EXPECT_EQ(app.count("--robots"), 1u);
+    } else {
+      EXPECT_EQ(p.code, 1);
+      EXPECT_EQ(lines(p.errors), 1) << p.errors;
+      const bool robots_bad = std::stoi(robots) < 1 || std::stoi(robots) > 11;
+      EXPECT_THAT(p.errors, HasSubstr(robots_bad ? "--robots" : "--team")) << p.errors;
+      EXPECT_THAT(p.errors, HasSubstr(robots_bad ? robots : team)) << p.errors;
+    }
+  }
+}
+
+TEST(CommandLine, HelpListsTheOptionsWithTheirDefaultsAndEndsTheProgramWithStatusZero) {
+  omni::cli::App app{"a test program"};
+  double period = 2.5;
+  std::uint64_t seed = 1;
+  app.add_option("--period-ms", period, "Control period")->check(tools::finite_number(1.0, 100.0))->capture_default_str();
+  app.add_option("--seed", seed, "Seed")->check(tools::whole_u64());
+  std::string hidden;
+  app.add_option("--token", hidden)->group("");
+  const Parse p = parse(app, {"--help"});
+  EXPECT_FALSE(p.go_on);
+  EXPECT_EQ(p.code, 0);
+  EXPECT_THAT(p.output, HasSubstr("a test program"));
+  EXPECT_THAT(p.output, HasSubstr("--period-ms"));
+  EXPECT_THAT(p.output, HasSubstr("2.5")) << "the captured default";
+  EXPECT_THAT(p.output, HasSubstr("a finite number in [1, 100]")) << "the check's description";
+  EXPECT_THAT(p.output, HasSubstr("--seed"));
+  EXPECT_THAT(p.output, ::testing::Not(HasSubstr("--token"))) << "group \"\" hides it";
+}
+
+TEST(CommandLine, ASubCommandRunsItsCallbackAfterTheParseAndAnOptionCanComeFromTheEnvironment) {
+  omni::cli::App app{"test"};
+  app.require_subcommand(1);
+  omni::cli::App* run = app.add_subcommand("run", "Run it");
+  app.add_subcommand("other", "Something else");
+  std::vector<double> angles;
+  run->add_option("--angles", angles, "Wheel angles")->delimiter(',');
+  int robot = -1;
+  run->add_option("--robot", robot, "Robot")->envname("OMNI_CLI_TEST_ROBOT")->required();
+  bool quiet = false;
+  run->add_flag("--quiet", quiet, "Quiet");
+  int ran = 0;
+  run->callback([&] { ran = robot; });
+  EXPECT_EQ(app.subcommand_names(), (std::vector<std::string>{"run", "other"}));
+  ::setenv("OMNI_CLI_TEST_ROBOT", "7", 1);
+  const Parse p = parse(app, {"run", "--angles", "30,150,270", "--quiet"});
+  ::unsetenv("OMNI_CLI_TEST_ROBOT");
+  EXPECT_TRUE(p.go_on) << p.errors;
+  EXPECT_EQ(ran, 7) << "the callback ran, with the environment's value";
+  EXPECT_EQ(angles, (std::vector<double>{30, 150, 270}));
+  EXPECT_TRUE(quiet);
+
+  omni::cli::App missing{"test"};
+  int r = -1;
+  missing.add_option("--robot", r, "Robot")->required();
+  const Parse q = parse(missing, {});
+  EXPECT_FALSE(q.go_on);
+  EXPECT_EQ(q.code, 1);
+  EXPECT_THAT(q.errors, HasSubstr("--robot")) << q.errors;
+}
 
 TEST(CommandLineValues, EachBadValueIsOneLineNamingItAndExitStatusOne) {
   const std::vector<Case> cases = {
