@@ -65,7 +65,8 @@ case "$1" in
     # fuzzing beside the ASan tests. Measured from clean clones on this machine: 21.6 minutes
     # (21.4 with the fuzzing after the ASan tests), against 25.6 one step after the other
     # (the tests themselves run slower beside a build, so every test here must hold under
-    # load). Each build's output goes to build/<preset>-build.log, shown if it fails.
+    # load); 17.5 minutes since the builds were trimmed (docs/reliability.md "CI time").
+    # Each build's output goes to build/<preset>-build.log, shown if it fails.
     for preset in asan fuzz tsan; do configure "$preset"; done
     background_build() {
       local preset=$1
