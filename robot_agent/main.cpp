@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
   app.add_option("--robot", config.robot_number, "Robot number")->envname("OMNITEAM_ROBOT")->check(omni::cli::range(0, 15))->required();
   std::string token_on_command_line;
   app.add_option("--token", token_on_command_line)->group("");  // hidden: refused below with the reason
-  if (int code = 0; !omni::tools::parse_command_line(app, argc, argv, "omniteam-agent", &code)) return code;
+  if (int code = 0; !app.parse(argc, argv, "omniteam-agent", &code)) return code;
   if (!token_on_command_line.empty()) {
     std::cerr << "omniteam-agent: --token is not accepted: a command line is readable by every local user; "
                  "pass the match token in the environment variable OMNITEAM_TOKEN\n";

@@ -143,7 +143,7 @@ int main(int argc, char** argv) {
   omni::cli::App app{"omniteam-server: simulated field and agent hub, driven by a match or a scripted scenario"};
   CommandLine c;
   define_options(app, c);
-  if (int code = 0; !omni::tools::parse_command_line(app, argc, argv, "omniteam-server", &code)) return code;
+  if (int code = 0; !app.parse(argc, argv, "omniteam-server", &code)) return code;
   if (!c.token_on_command_line.empty()) {
     std::fprintf(stderr,
                  "omniteam-server: --token is not accepted: a command line is readable by every local user; "

@@ -6,8 +6,9 @@
 // The parser is CLI11 behind a small interface of the calls omniteam makes, compiled once
 // (cli_checks.cpp, library omni::cli): CLI11 2.1 is header-only and builds its validators
 // as namespace-scope objects, so every file that included it paid 6 s of compile time at
-// -O3 and 11–21 s under the sanitizers; a dozen did, in each of four builds. The calls keep
-// CLI11's names and behaviour — the same help, the same error messages.
+// -O3 and 11–21 s under the sanitizers; a dozen did, in each of four builds. The calls are
+// CLI11's (range and is_member are its Range and IsMember), with its behaviour: the same
+// help, the same error messages.
 
 #include <cstddef>
 #include <cstdint>
@@ -61,7 +62,7 @@ class Option {
   /// How many times it was given.
   std::size_t count() const;
 
-  explicit Option(CLI::Option* option) : option_(option) {}
+  explicit Option(CLI::Option* option) : option_(option) {}  // made by App::add_option, add_flag
 
  private:
   CLI::Option* option_;
@@ -126,10 +127,5 @@ cli::Validator whole_u64();
 /// exist and be writable, and the file, if there, writable. Checked before a match starts,
 /// so that a match is never played for a summary that cannot be kept.
 std::string unwritable_file_problem(const std::string& path);
-
-/// Parses argv (App::parse): true if the program should go on, else *exit_code is set.
-inline bool parse_command_line(cli::App& app, int argc, char** argv, const char* program, int* exit_code) {
-  return app.parse(argc, argv, program, exit_code);
-}
 
 }  // namespace omni::tools

@@ -38,7 +38,7 @@ int omniteam_main(int argc, char** argv) {
     }
   }
   try {
-    if (int code = 0; !parse_command_line(app, argc, argv, "omniteam", &code)) return code;
+    if (int code = 0; !app.parse(argc, argv, "omniteam", &code)) return code;
   } catch (const std::exception& error) {
     std::cerr << "omniteam: " << error.what() << "\n";
     return 1;
