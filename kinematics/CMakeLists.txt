@@ -9,6 +9,7 @@ add_library(omni_kinematics
   least_squares.cpp
   traction_shares.cpp
   detail/linear_algebra.cpp
+  detail/line_minimum.cpp
 )
 add_library(omni::kinematics ALIAS omni_kinematics)
 omni_include_root(omni_kinematics kinematics)

@@ -6,79 +6,15 @@
 
 #include <Eigen/Cholesky>
 
+#include "kinematics/detail/line_minimum.hpp"
+
 namespace omni::kinematics {
 namespace {
 
-using Shares = std::array<double, kMaxWheels>;
+using detail::Shares;
 // Small dynamic matrices and vectors stored inline (at most 8 × 8): nothing allocates.
 using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxWheels, kMaxWheels>;
 using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWheels, 1>;
-
-// The exact minimiser of g(t) = maxᵢ |aᵢ + t bᵢ| over N wheels: convex and piecewise
-// linear, so its minimum lies where two of the lines ±(aᵢ + t bᵢ) cross (or where one is
-// 0) — N + N (N − 1) candidates, each checked exactly. 0 when nothing beats t = 0; of
-// equal candidates the first in the order below (each wheel's zero, then its crossings
-// with the later wheels). All candidates are worked out first and each is checked in
-// full, without a branch per wheel: the tick asks for this up to three times per robot.
-// N is fixed at compile time for the 4-wheel robot (every candidate's check then runs
-// side by side); the same steps, in the same order, for the rest.
-template <int N>
-struct FixedCount {
-  static constexpr int value = N;
-  static constexpr int kCandidates = N * N;  // N + N (N − 1)
-};
-struct RuntimeCount {
-  int value;
-  static constexpr int kCandidates = kMaxWheels * kMaxWheels;
-};
-
-template <typename Count>
-double line_minimum(const Shares& a, const Shares& b, Count wheels) {
-  const int n = wheels.value;
-  constexpr int kCandidates = Count::kCandidates;
-  const int candidates = n * n;
-  std::array<double, kCandidates> numerator;
-  std::array<double, kCandidates> denominator;
-  int count = 0;
-  for (int i = 0; i < n; ++i) {
-    const double ai = a[static_cast<std::size_t>(i)];
-    const double bi = b[static_cast<std::size_t>(i)];
-    numerator[static_cast<std::size_t>(count)] = -ai;
-    denominator[static_cast<std::size_t>(count++)] = bi;
-    for (int j = i + 1; j < n; ++j) {
-      const double aj = a[static_cast<std::size_t>(j)];
-      const double bj = b[static_cast<std::size_t>(j)];
-      numerator[static_cast<std::size_t>(count)] = aj - ai;
-      denominator[static_cast<std::size_t>(count++)] = bi - bj;
-      numerator[static_cast<std::size_t>(count)] = -(ai + aj);
-      denominator[static_cast<std::size_t>(count++)] = bi + bj;
-    }
-  }
-  std::array<double, kCandidates> t;
-  for (int c = 0; c < candidates; ++c) t[static_cast<std::size_t>(c)] = numerator[static_cast<std::size_t>(c)] / denominator[static_cast<std::size_t>(c)];
-  // Each candidate's worst share, wheel by wheel in wheel order.
-  std::array<double, kCandidates> worst{};
-  double at_zero = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const double ai = a[static_cast<std::size_t>(i)];
-    const double bi = b[static_cast<std::size_t>(i)];
-    at_zero = std::max(at_zero, std::abs(ai + 0.0 * bi));
-    for (int c = 0; c < candidates; ++c) {
-      const auto k = static_cast<std::size_t>(c);
-      worst[k] = std::max(worst[k], std::abs(ai + t[k] * bi));
-    }
-  }
-  double best_t = 0.0;
-  double best = at_zero;
-  for (int c = 0; c < candidates; ++c) {
-    const auto k = static_cast<std::size_t>(c);
-    if (std::abs(denominator[k]) > 1e-12 && std::isfinite(t[k]) && worst[k] < best) {
-      best = worst[k];
-      best_t = t[k];
-    }
-  }
-  return best_t;
-}
 
 // Moves `forces` to the minimum of the worst share along kernel direction `d` (wheel space).
 void search_along(const WheelVector& d, const WheelVector& limits, WheelVector& forces) {
@@ -89,7 +25,7 @@ void search_along(const WheelVector& d, const WheelVector& limits, WheelVector& 
     a[static_cast<std::size_t>(i)] = forces(i) / limits(i);
     b[static_cast<std::size_t>(i)] = d(i) / limits(i);
   }
-  const double t = n == 4 ? line_minimum(a, b, FixedCount<4>{}) : line_minimum(a, b, RuntimeCount{n});
+  const double t = detail::line_minimum(a, b, n);
   if (t != 0.0) forces += t * d;
 }
 

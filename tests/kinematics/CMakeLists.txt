@@ -7,6 +7,7 @@ add_executable(kinematics_tests
   frames_test.cpp
   layout_analysis_test.cpp
   traction_shares_test.cpp
+  line_minimum_test.cpp
 )
 omni_include_root(kinematics_tests tests/kinematics/test_support.hpp)
 target_link_libraries(kinematics_tests PRIVATE omni::kinematics GTest::gtest_main GTest::gmock omni::warnings)
