@@ -5,6 +5,7 @@ add_library(omni_field
   robot_spec.cpp
   world.cpp
   detail/wheel_model.cpp
+  detail/traction_four_avx.cpp
   detail/ball_model.cpp
   detail/sensor_model.cpp
   detail/box2d_timer.cpp

@@ -580,28 +580,30 @@ void World::Impl::drive_robots(double h) {
 }
 
 void World::Impl::drive_robots(double h, std::size_t begin, std::size_t end) {
-  // Robots are independent until Box2D steps: two at a time, each exactly as alone.
-  Robot* waiting = nullptr;
-  detail::TractionProblem waiting_problem{};
+  // Robots are independent until Box2D steps: four at a time, each exactly as alone (the
+  // rest in a pair and alone).
+  std::array<Robot*, 4> waiting{};
+  std::array<detail::TractionProblem, 4> problems{};
+  std::size_t count = 0;
   for (std::size_t r = begin; r < end; ++r) {
     Robot& robot = robots[r];
     if (!robot.state.present) continue;
-    detail::TractionProblem problem = prepare_drive(robot, h);
-    if (waiting == nullptr) {
-      waiting = &robot;
-      waiting_problem = problem;
-      continue;
-    }
-    detail::solve_traction_pair(waiting_problem, problem, h, spec.traction_iterations);
-    finish_drive(*waiting, h);
-    finish_drive(robot, h);
-    waiting = nullptr;
+    problems[count] = prepare_drive(robot, h);
+    waiting[count++] = &robot;
+    if (count < waiting.size()) continue;
+    detail::solve_traction_four({&problems[0], &problems[1], &problems[2], &problems[3]}, h, spec.traction_iterations);
+    for (Robot* done : waiting) finish_drive(*done, h);
+    count = 0;
   }
-  if (waiting != nullptr) {
-    detail::solve_traction(*waiting_problem.model, waiting_problem.wheels, *waiting_problem.cache,
-                           waiting_problem.velocity, h, spec.traction_iterations);
-    finish_drive(*waiting, h);
+  std::size_t next = 0;
+  for (; next + 2 <= count; next += 2) {
+    detail::solve_traction_pair(problems[next], problems[next + 1], h, spec.traction_iterations);
   }
+  if (next < count) {
+    detail::TractionProblem& last = problems[next];
+    detail::solve_traction(*last.model, last.wheels, *last.cache, last.velocity, h, spec.traction_iterations);
+  }
+  for (std::size_t i = 0; i < count; ++i) finish_drive(*waiting[i], h);
 }
 
 void World::Impl::ball_floor_friction(double h) {

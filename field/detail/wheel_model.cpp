@@ -5,6 +5,8 @@
 
 #include <Eigen/LU>
 
+#include "core/cpu.hpp"
+
 namespace omni::field::detail {
 namespace {
 
@@ -132,9 +134,7 @@ double drive_slip_mps(const DriveModel& model, int wheel, const WheelRuntime& ru
   return dot(point_velocity(v, g.contact_robot), g.drive_robot) - model.wheel_radius_m * runtime.speed_radps;
 }
 
-namespace {
-
-void refresh_cache(const DriveModel& model, std::span<const WheelRuntime> wheels, TractionCache& cache) {
+void refresh_traction_cache(const DriveModel& model, std::span<const WheelRuntime> wheels, TractionCache& cache) {
   const int n = model.wheel_count;
   bool same = cache.valid;
   for (int i = 0; i < n && same; ++i) {
@@ -167,8 +167,6 @@ void refresh_cache(const DriveModel& model, std::span<const WheelRuntime> wheels
   cache.valid = true;
 }
 
-}  // namespace
-
 namespace {
 
 // The solve for `Lanes` robots side by side: each robot's arithmetic exactly as if it were
@@ -200,7 +198,7 @@ void solve_lanes(std::array<TractionProblem*, Lanes> problems, double h, int ite
   std::array<Lane, Lanes> lanes;
   for (int l = 0; l < Lanes; ++l) {
     TractionProblem& p = *problems[static_cast<std::size_t>(l)];
-    refresh_cache(*p.model, p.wheels, *p.cache);
+    refresh_traction_cache(*p.model, p.wheels, *p.cache);
     Lane& lane = lanes[static_cast<std::size_t>(l)];
     lane.model = p.model;
     lane.wheels = p.wheels.data();
@@ -324,6 +322,18 @@ void solve_traction_pair(TractionProblem& first, TractionProblem& second, double
     return;
   }
   solve_lanes<2>({&first, &second}, h, iterations);
+}
+
+void solve_traction_four(std::array<TractionProblem*, 4> problems, double h, int iterations) {
+  const int n = problems[0]->model->wheel_count;
+  bool same = true;
+  for (const TractionProblem* p : problems) same = same && p->model->wheel_count == n;
+  if (same && cpu_has_avx()) {
+    solve_traction_four_avx(problems, h, iterations);
+    return;
+  }
+  solve_traction_pair(*problems[0], *problems[1], h, iterations);
+  solve_traction_pair(*problems[2], *problems[3], h, iterations);
 }
 
 }  // namespace omni::field::detail

@@ -121,6 +121,18 @@ struct TractionProblem {
 /// two solves' steps interleaved, so the processor overlaps them).
 void solve_traction_pair(TractionProblem& first, TractionProblem& second, double h_s, int iterations);
 
+/// solve_traction for four robots, each with exactly the result it gets alone: on a
+/// processor with AVX one robot per lane of 256-bit vectors (solve_traction_four_avx) when
+/// all four have the same wheel count, otherwise as two pairs.
+void solve_traction_four(std::array<TractionProblem*, 4> problems, double h_s, int iterations);
+
+/// The vector form (field/detail/traction_four_avx.cpp): bit for bit two solve_traction_pair
+/// calls. All four with the same wheel count; only where cpu_has_avx().
+void solve_traction_four_avx(std::array<TractionProblem*, 4> problems, double h_s, int iterations);
+
+/// Brings `cache` up to date with the wheels' response inertias and locks (the solves call it).
+void refresh_traction_cache(const DriveModel& model, std::span<const WheelRuntime> wheels, TractionCache& cache);
+
 /// Contact slip along dᵢ [m/s]: chassis contact-point speed minus the wheel's rim speed.
 double drive_slip_mps(const DriveModel& model, int wheel, const WheelRuntime& runtime, const ChassisVelocity& v);
 

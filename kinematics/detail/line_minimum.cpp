@@ -1,5 +1,7 @@
 #include "kinematics/detail/line_minimum.hpp"
 
+#include "core/cpu.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -153,14 +155,9 @@ __attribute__((target("avx"))) double line_minimum_4_avx(const Shares& a, const 
   return 0.0;  // not reached: the smallest is some valid candidate's
 }
 
-bool avx_available() {
-  static const bool available = __builtin_cpu_supports("avx");
-  return available;
-}
-
 double line_minimum(const Shares& a, const Shares& b, int n) {
   // Measured (BM_EvenOutShares/4, 2 cores): 68 ns portable, 51 ns on AVX.
-  if (n == 4 && avx_available()) return line_minimum_4_avx(a, b);
+  if (n == 4 && cpu_has_avx()) return line_minimum_4_avx(a, b);
   return line_minimum_portable(a, b, n);
 }
 

@@ -23,10 +23,7 @@ double line_minimum(const Shares& a, const Shares& b, int n);
 double line_minimum_portable(const Shares& a, const Shares& b, int n);
 
 /// n = 4 on 256-bit vectors: the same IEEE operations on every candidate in the same
-/// order, so bit for bit line_minimum_portable's answer. Only where avx_available().
+/// order, so bit for bit line_minimum_portable's answer. Only where cpu_has_avx().
 double line_minimum_4_avx(const Shares& a, const Shares& b);
-
-/// Whether this processor runs AVX instructions (asked once).
-bool avx_available();
 
 }  // namespace omni::kinematics::detail

@@ -1,14 +1,19 @@
-// solve_traction_pair is the world's fast path: two robots' traction solves interleaved.
-// Each robot must come out exactly as solve_traction leaves it alone (the pinned state
-// hashes depend on it), whether both roll, one slips, or they differ in wheel count.
+// solve_traction_pair and solve_traction_four are the world's fast paths: two robots'
+// traction solves interleaved, and four robots in the lanes of 256-bit vectors (on a
+// processor with AVX). Each robot must come out exactly as solve_traction leaves it alone
+// (the pinned state hashes depend on it), whether all roll, some slip, a wheel is locked
+// or carries no load, or they differ in wheel count.
 
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <span>
+#include <string>
 
 #include <gtest/gtest.h>
 
+#include "core/cpu.hpp"
 #include "field/detail/wheel_model.hpp"
 #include "tests/field/field_test_support.hpp"
 
@@ -28,7 +33,9 @@ struct RobotCase {
 // acceleration, last step's impulses as the warm start; `spin` rad/s on wheel 0 makes it slip.
 // Without the spin its wheels roll with the chassis (each wheel's speed is its contact
 // point's along its drive direction) under gentle voltages: the all-at-once drive solve.
-RobotCase make_case(const RobotSpec& spec, double phase, double spin) {
+// `adjust` changes the wheels (a fault) before the loads and motors are stepped.
+RobotCase make_case(const RobotSpec& spec, double phase, double spin,
+                    const std::function<void(RobotCase&)>& adjust = nullptr) {
   RobotCase c;
   c.model = make_drive_model(spec);
   c.velocity = {0.4 * std::sin(phase), 1.1 * std::cos(phase), 2.0 * std::sin(3.0 * phase)};
@@ -43,9 +50,11 @@ RobotCase make_case(const RobotSpec& spec, double phase, double spin) {
     w.drive_impulse_ns = 0.0002 * std::sin(2.0 * phase + i);
     w.roller_impulse_ns = 0.0001 * std::cos(phase - i);
   }
+  if (adjust) adjust(c);
   const std::span<WheelRuntime> wheels(c.wheels.data(), static_cast<std::size_t>(c.model.wheel_count));
   update_normal_loads(c.model, wheels, {0.5 * std::cos(phase), -0.5 * std::sin(phase)});
   step_motors(c.model, wheels, kSolveStep_s);
+  if (adjust) adjust(c);  // a load set here stays (update_normal_loads set the others)
   return c;
 }
 
@@ -103,6 +112,82 @@ void check_pair(const RobotSpec& first_spec, double first_spin, const RobotSpec&
       first_alone.velocity = v1;  // the next solve goes on from here, as the paired one does
       second_alone.velocity = v2;
     }
+  }
+}
+
+std::span<WheelRuntime> wheels_of(RobotCase& c) {
+  return std::span(c.wheels.data(), static_cast<std::size_t>(c.model.wheel_count));
+}
+
+// Four robots solved together (solve_traction_four, or its vector form directly) against
+// each alone, over several solves that go on from each other.
+void check_four(const std::array<RobotCase, 4>& start, bool vector_form) {
+  std::array<RobotCase, 4> alone = start;
+  std::array<RobotCase, 4> together = start;
+  for (int iterations : {1, 2, 4, 2}) {
+    std::array<ChassisVelocity, 4> velocities;
+    for (std::size_t r = 0; r < 4; ++r) {
+      velocities[r] = solve_traction(alone[r].model, wheels_of(alone[r]), alone[r].cache, alone[r].velocity, kSolveStep_s,
+                                     iterations);
+    }
+    std::array<TractionProblem, 4> problems;
+    for (std::size_t r = 0; r < 4; ++r) {
+      problems[r] = {&together[r].model, wheels_of(together[r]), &together[r].cache, together[r].velocity};
+    }
+    const std::array<TractionProblem*, 4> four{&problems[0], &problems[1], &problems[2], &problems[3]};
+    if (vector_form) {
+      solve_traction_four_avx(four, kSolveStep_s, iterations);
+    } else {
+      solve_traction_four(four, kSolveStep_s, iterations);
+    }
+    for (std::size_t r = 0; r < 4; ++r) {
+      together[r].velocity = problems[r].velocity;
+      SCOPED_TRACE("robot " + std::to_string(r) + ", " + std::to_string(iterations) + " iterations");
+      expect_same_bits(alone[r], together[r], velocities[r]);
+      alone[r].velocity = velocities[r];
+    }
+  }
+}
+
+// Four robots of one spec at spread phases, with the given spins (≠ 0: wheel 0 slips).
+std::array<RobotCase, 4> four_cases(const RobotSpec& spec, double phase, std::array<double, 4> spins,
+                                    const std::function<void(RobotCase&)>& adjust_third = nullptr) {
+  return {make_case(spec, phase, spins[0]), make_case(spec, phase + 1.1, spins[1]),
+          make_case(spec, phase + 2.3, spins[2], adjust_third), make_case(spec, phase + 3.7, spins[3])};
+}
+
+TEST(TractionFour, FourRobotsInVectorLanesComeOutAsEachAlone) {
+  if (!cpu_has_avx()) GTEST_SKIP() << "this processor has no AVX: solve_traction_four solves them as two pairs";
+  const std::array<std::array<double, 4>, 5> spins{{{0.0, 0.0, 0.0, 0.0},  // all roll
+                                                     {300.0, -300.0, 300.0, -300.0},  // all slip
+                                                     {300.0, 0.0, 0.0, 0.0},  // the lanes part
+                                                     {0.0, -300.0, 0.0, 300.0},
+                                                     {0.0, 0.0, 300.0, 0.0}}};
+  for (const RobotSpec& spec : {RobotSpec{}, testing::three_wheel_robot(), testing::five_wheel_robot()}) {
+    for (const auto& s : spins) {
+      for (double phase = 0.0; phase < 6.0; phase += 0.83) check_four(four_cases(spec, phase, s), true);
+    }
+  }
+}
+
+TEST(TractionFour, ALockedMotorAndAnUnloadedWheelInOneLaneComeOutAsAlone) {
+  if (!cpu_has_avx()) GTEST_SKIP() << "this processor has no AVX";
+  auto locked = [](RobotCase& c) { c.wheels[1].faults.motor_locked = true; };
+  // No load: its limits are ±0, so its impulses are clamped to a signed zero.
+  auto unloaded = [](RobotCase& c) { c.wheels[2].normal_n = 0.0; };
+  for (double phase = 0.0; phase < 6.0; phase += 0.83) {
+    check_four(four_cases(RobotSpec{}, phase, {0.0, 300.0, 0.0, 0.0}, locked), true);
+    check_four(four_cases(RobotSpec{}, phase, {0.0, 0.0, 300.0, 0.0}, unloaded), true);
+  }
+}
+
+TEST(TractionFour, FourOfDifferentWheelCountsComeOutAsEachAlone) {
+  // solve_traction_four takes these as two pairs (on any processor).
+  for (double phase = 0.0; phase < 6.0; phase += 0.83) {
+    check_four({make_case(RobotSpec{}, phase, 300.0), make_case(testing::three_wheel_robot(), phase + 1.0, 0.0),
+                make_case(RobotSpec{}, phase + 2.0, 0.0), make_case(testing::five_wheel_robot(), phase + 3.0, -300.0)},
+               false);
+    check_four(four_cases(RobotSpec{}, phase, {0.0, 300.0, 0.0, -300.0}), false);
   }
 }
 

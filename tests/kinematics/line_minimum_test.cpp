@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/cpu.hpp"
 #include "kinematics/detail/line_minimum.hpp"
 
 namespace omni::kinematics::detail {
@@ -46,7 +47,7 @@ Shares draw(std::mt19937_64& rng, const Shares& other) {
 std::uint64_t bits(double x) { return std::bit_cast<std::uint64_t>(x); }
 
 TEST(LineMinimum, AvxFormGivesThePortableAnswerBitForBit) {
-  if (!avx_available()) GTEST_SKIP() << "this processor has no AVX: only the portable form runs here";
+  if (!cpu_has_avx()) GTEST_SKIP() << "this processor has no AVX: only the portable form runs here";
   std::mt19937_64 rng(11);
   int moved = 0;
   for (int trial = 0; trial < 200000; ++trial) {
@@ -62,7 +63,7 @@ TEST(LineMinimum, AvxFormGivesThePortableAnswerBitForBit) {
 }
 
 TEST(LineMinimum, AvxFormKeepsNaNAndInfinityOutAsThePortableFormDoes) {
-  if (!avx_available()) GTEST_SKIP() << "this processor has no AVX";
+  if (!cpu_has_avx()) GTEST_SKIP() << "this processor has no AVX";
   const double inf = std::numeric_limits<double>::infinity();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const Shares cases[][2] = {
