@@ -2,10 +2,11 @@
 # and the UDP client of the omniteam-agent process.
 add_library(omni_robot_agent
   controller.cpp
+  traction_scale.cpp
   agent_session.cpp
 )
 add_library(omni::robot_agent ALIAS omni_robot_agent)
-omni_include_root(omni_robot_agent robot_agent/controller.hpp robot_agent/agent_session.hpp)
+omni_include_root(omni_robot_agent robot_agent/controller.hpp robot_agent/traction_scale.hpp robot_agent/agent_session.hpp)
 target_link_libraries(omni_robot_agent PUBLIC omni::core omni::kinematics omni::proto PRIVATE omni::warnings)
 
 # The UDP client is its own small library: only the agent process needs Asio.

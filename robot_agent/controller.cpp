@@ -984,21 +984,23 @@ void Controller::control(const ControllerInput& input) {
                                stands_without_[static_cast<std::size_t>(slipping_wheel_)]
                            ? slipping_wheel_
                            : -1;
-  const double grip_factor = margin * floor_grip_;
   // critical_force_at, its choice made once here for the loops below (and no loads worked
   // out when the firmware was told a critical force instead of μ): the forms that choose
   // per wheel measured 3 % slower in process.
-  const bool grip_by_load = model_.floor_friction > 0.0;
-  auto grip_limit = [&](int i, double moment_x, double moment_y) {
-    const double critical = grip_by_load ? critical_force_by_load(load_at(i, moment_x, moment_y, unloaded))
-                                         : model_.critical_force_n;
-    return grip_factor * critical * grip_scale_[static_cast<std::size_t>(i)];
-  };
+  GripModel grip;
+  grip.wheels = n_;
+  grip.loads = &load_rows_;
+  grip.loads_without = unloaded >= 0 ? &load_rows_without_[static_cast<std::size_t>(unloaded)] : nullptr;
+  grip.by_load = model_.floor_friction > 0.0;
+  grip.friction = model_.floor_friction;
+  grip.critical_force_n = model_.critical_force_n;
+  grip.grip_factor = margin * floor_grip_;
+  grip.grip_scale = &grip_scale_;
   auto grip_limits = [&](const kinematics::BodyVector& acceleration) {
     const double moment_x = moment_per_mps2_ * acceleration.x();
     const double moment_y = moment_per_mps2_ * acceleration.y();
     kinematics::WheelVector limits(n_);
-    for (int i = 0; i < n_; ++i) limits(i) = grip_limit(i, moment_x, moment_y);
+    for (int i = 0; i < n_; ++i) limits(i) = grip_limit(grip, i, moment_x, moment_y);
     return limits;
   };
   // §7 carried through: the minimum-norm forces load the wheels unevenly against their
@@ -1020,15 +1022,7 @@ void Controller::control(const ControllerInput& input) {
   // Kernel forces move nothing: the acceleration asked for is the same before and after.
   const kinematics::BodyVector demanded = kinematics_.acceleration(forces);
   auto scale_for = [&](const kinematics::BodyVector& acceleration) {
-    const double moment_x = moment_per_mps2_ * acceleration.x();
-    const double moment_y = moment_per_mps2_ * acceleration.y();
-    double result = 1.0;
-    for (int i = 0; i < n_; ++i) {
-      if (forces(i) == 0.0) continue;
-      const double limit = grip_limit(i, moment_x, moment_y);
-      if (std::abs(forces(i)) > limit) result = std::min(result, limit / std::abs(forces(i)));
-    }
-    return result;
+    return traction_scale(grip, forces, moment_per_mps2_ * acceleration.x(), moment_per_mps2_ * acceleration.y());
   };
   // The largest scale consistent with the loads it causes: a few damped fixed-point steps
   // from static loads, ending on the safe side.

@@ -12,6 +12,7 @@
 #include "kinematics/degraded_allocation.hpp"
 #include "kinematics/kinematics.hpp"
 #include "core/result.hpp"
+#include "robot_agent/traction_scale.hpp"
 
 namespace omni::agent {
 
@@ -238,18 +239,8 @@ class Controller {
   // (false: they drive along one line).
   std::array<Eigen::Matrix2d, kMaxWheels> two_wheel_inverse_{};
   std::array<bool, kMaxWheels> two_wheel_ok_{};
-  // Wheel loads [N] from (M g, −M h a_x, −M h a_y): the minimum-norm statics, as the field
-  // has them, row by row — the weight's part of each row worked out once (the tick asks
-  // for loads up to 18 times), the sums in the order a product takes them.
-  struct LoadRows {
-    std::array<double, kMaxWheels> weight{};  // Lᵢ₀ M g
-    std::array<double, kMaxWheels> x{};       // Lᵢ₁
-    std::array<double, kMaxWheels> y{};       // Lᵢ₂
-    double at(int i, double moment_x, double moment_y) const {
-      const auto w = static_cast<std::size_t>(i);
-      return weight[w] + x[w] * moment_x + y[w] * moment_y;
-    }
-  };
+  // Wheel loads [N] from (M g, −M h a_x, −M h a_y), as the field has them (LoadRows,
+  // traction_scale.hpp: the tick asks for loads up to 18 times).
   LoadRows load_rows_;
   double moment_per_mps2_ = 0.0;  // −M h: the tilting moment per m/s² of acceleration
   // The same with each wheel lifted in turn, and whether the robot stands on the others

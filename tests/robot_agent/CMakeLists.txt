@@ -6,6 +6,7 @@ add_executable(robot_agent_tests
   slippery_floor_test.cpp
   three_wheel_slip_test.cpp
   lifted_wheel_test.cpp
+  traction_scale_test.cpp
 )
 target_link_libraries(robot_agent_tests PRIVATE omni::robot_agent omni::harness omni::field GTest::gtest_main GTest::gmock omni::warnings)
 gtest_discover_tests(robot_agent_tests)
