@@ -98,27 +98,77 @@ double line_minimum_portable(const Shares& a, const Shares& b, int n) {
   return n == 4 ? portable(a, b, FixedCount<4>{}) : portable(a, b, RuntimeCount{n});
 }
 
+namespace {
+
+#define OMNI_AVX __attribute__((target("avx"), always_inline)) inline
+
+// Four doubles the caller may just have written as two 128-bit halves (Eigen's packets on
+// this target): loaded as two halves, each forwarded from its store, where one 256-bit
+// load would wait for both stores to reach the cache.
+OMNI_AVX __m256d load_halves(const double* p) {
+  return _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p)), _mm_loadu_pd(p + 2), 1);
+}
+
+// Lanes 0, 1 of `low`, 2, 3 of `high`.
+OMNI_AVX __m256d halves(__m256d low, __m256d high) { return _mm256_blend_pd(low, high, 0b1100); }
+
+// The 16 candidates, built in registers (no store of a scalar read back as a vector,
+// which the processor cannot forward): each wheel's zero, the differences and the sums of
+// the pairs (0,1) (0,2) (0,3) (1,2), and those of (1,3) (2,3) — the numerators and
+// denominators the portable form writes, lane by lane; kOrder gives each lane's place in
+// its order.
+struct Candidates {
+  __m256d t[4];
+  __m256d denominator[4];
+};
+constexpr int kOrder[4][4] = {{0, 7, 12, 15}, {1, 3, 5, 8}, {2, 4, 6, 9}, {10, 13, 11, 14}};
+
+OMNI_AVX Candidates candidates_4(const Shares& a, const Shares& b) {
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  const __m256d av = _mm256_loadu_pd(a.data());
+  const __m256d bv = _mm256_loadu_pd(b.data());
+  // _mm256_set_pd lists lanes from the last down.
+  const __m256d ai = _mm256_set_pd(a[1], a[0], a[0], a[0]);
+  const __m256d aj = _mm256_set_pd(a[2], a[3], a[2], a[1]);
+  const __m256d bi = _mm256_set_pd(b[1], b[0], b[0], b[0]);
+  const __m256d bj = _mm256_set_pd(b[2], b[3], b[2], b[1]);
+  const __m256d ai2 = _mm256_set_pd(a[2], a[1], a[2], a[1]);
+  const __m256d aj2 = _mm256_set1_pd(a[3]);
+  const __m256d bi2 = _mm256_set_pd(b[2], b[1], b[2], b[1]);
+  const __m256d bj2 = _mm256_set1_pd(b[3]);
+  Candidates c;
+  const __m256d numerator[4] = {
+      _mm256_xor_pd(av, sign),                        // −aᵢ
+      _mm256_sub_pd(aj, ai),                          // aⱼ − aᵢ
+      _mm256_xor_pd(_mm256_add_pd(ai, aj), sign),     // −(aᵢ + aⱼ)
+      halves(_mm256_sub_pd(aj2, ai2), _mm256_xor_pd(_mm256_add_pd(ai2, aj2), sign)),
+  };
+  c.denominator[0] = bv;                          // bᵢ
+  c.denominator[1] = _mm256_sub_pd(bi, bj);       // bᵢ − bⱼ
+  c.denominator[2] = _mm256_add_pd(bi, bj);       // bᵢ + bⱼ
+  c.denominator[3] = halves(_mm256_sub_pd(bi2, bj2), _mm256_add_pd(bi2, bj2));
+  for (int v = 0; v < 4; ++v) c.t[v] = _mm256_div_pd(numerator[v], c.denominator[v]);
+  return c;
+}
+
+#undef OMNI_AVX
+
+}  // namespace
+
 __attribute__((target("avx"))) double line_minimum_4_avx(const Shares& a, const Shares& b) {
-  constexpr int kCandidates = 16;
-  alignas(32) std::array<double, kCandidates> numerator;
-  alignas(32) std::array<double, kCandidates> denominator;
-  candidates(a, b, 4, numerator, denominator);
   // AVX has no fused multiply-add (that is FMA, not asked for here): each product and
   // sum is rounded on its own, as in the portable form.
   const __m256d sign = _mm256_set1_pd(-0.0);
-  __m256d t[4];  // (a plain array: std::array would drop the vector type's alignment attribute)
+  const Candidates c = candidates_4(a, b);
   __m256d worst[4];
-  for (std::size_t v = 0; v < 4; ++v) {
-    t[v] = _mm256_div_pd(_mm256_load_pd(&numerator[4 * v]), _mm256_load_pd(&denominator[4 * v]));
-    worst[v] = _mm256_setzero_pd();
-  }
+  for (int v = 0; v < 4; ++v) worst[v] = _mm256_setzero_pd();
   for (std::size_t i = 0; i < 4; ++i) {
     const __m256d ai = _mm256_set1_pd(a[i]);
     const __m256d bi = _mm256_set1_pd(b[i]);
-    for (std::size_t v = 0; v < 4; ++v) {
+    for (int v = 0; v < 4; ++v) {
       // std::max(worst, x) is (worst < x ? x : worst), which is vmaxpd(x, worst) — NaN
       // included (it keeps worst).
-      const __m256d x = _mm256_andnot_pd(sign, _mm256_add_pd(ai, _mm256_mul_pd(t[v], bi)));
+      const __m256d x = _mm256_andnot_pd(sign, _mm256_add_pd(ai, _mm256_mul_pd(c.t[v], bi)));
       worst[v] = _mm256_max_pd(x, worst[v]);
     }
   }
@@ -131,11 +181,10 @@ __attribute__((target("avx"))) double line_minimum_4_avx(const Shares& a, const 
   const __m256d none = _mm256_set1_pd(std::numeric_limits<double>::infinity());
   __m256d masked[4];
   int valid_bits[4];
-  for (std::size_t v = 0; v < 4; ++v) {
-    const __m256d den = _mm256_andnot_pd(sign, _mm256_load_pd(&denominator[4 * v]));
+  for (int v = 0; v < 4; ++v) {
     // |den| > 1e-12 and t finite (|t| ≤ the largest double; false for NaN).
-    const __m256d valid = _mm256_and_pd(_mm256_cmp_pd(den, tiny, _CMP_GT_OQ),
-                                        _mm256_cmp_pd(_mm256_andnot_pd(sign, t[v]), largest, _CMP_LE_OQ));
+    const __m256d valid = _mm256_and_pd(_mm256_cmp_pd(_mm256_andnot_pd(sign, c.denominator[v]), tiny, _CMP_GT_OQ),
+                                        _mm256_cmp_pd(_mm256_andnot_pd(sign, c.t[v]), largest, _CMP_LE_OQ));
     masked[v] = _mm256_blendv_pd(none, worst[v], valid);
     valid_bits[v] = _mm256_movemask_pd(valid);
   }
@@ -144,19 +193,37 @@ __attribute__((target("avx"))) double line_minimum_4_avx(const Shares& a, const 
   smallest = _mm256_min_pd(smallest, _mm256_permute_pd(smallest, 0b0101));
   const double best = _mm256_cvtsd_f64(smallest);
   if (!(best < at_zero(a, b, 4))) return 0.0;
-  for (std::size_t v = 0; v < 4; ++v) {
-    const int hits = _mm256_movemask_pd(_mm256_cmp_pd(masked[v], smallest, _CMP_EQ_OQ)) & valid_bits[v];
-    if (hits != 0) {
-      alignas(32) double lane[4];
-      _mm256_store_pd(lane, t[v]);
-      return lane[__builtin_ctz(static_cast<unsigned>(hits))];
+  // Of the candidates at the smallest, the first in the portable order.
+  int first = 16;
+  double best_t = 0.0;
+  for (int v = 0; v < 4; ++v) {
+    int hits = _mm256_movemask_pd(_mm256_cmp_pd(masked[v], smallest, _CMP_EQ_OQ)) & valid_bits[v];
+    if (hits == 0) continue;
+    alignas(32) double lane[4];
+    _mm256_store_pd(lane, c.t[v]);
+    for (; hits != 0; hits &= hits - 1) {
+      const int l = __builtin_ctz(static_cast<unsigned>(hits));
+      if (kOrder[v][l] < first) {
+        first = kOrder[v][l];
+        best_t = lane[l];
+      }
     }
   }
-  return 0.0;  // not reached: the smallest is some valid candidate's
+  return best_t;
+}
+
+__attribute__((target("avx"))) double share_line_minimum_4_avx(const double* forces, const double* direction,
+                                                              const double* limits) {
+  // aᵢ = fᵢ / Lᵢ and bᵢ = dᵢ / Lᵢ, four divisions each in one instruction.
+  Shares a{};
+  Shares b{};
+  const __m256d l = load_halves(limits);
+  _mm256_storeu_pd(a.data(), _mm256_div_pd(load_halves(forces), l));
+  _mm256_storeu_pd(b.data(), _mm256_div_pd(load_halves(direction), l));
+  return line_minimum_4_avx(a, b);
 }
 
 double line_minimum(const Shares& a, const Shares& b, int n) {
-  // Measured (BM_EvenOutShares/4, 2 cores): 68 ns portable, 51 ns on AVX.
   if (n == 4 && cpu_has_avx()) return line_minimum_4_avx(a, b);
   return line_minimum_portable(a, b, n);
 }

@@ -26,4 +26,8 @@ double line_minimum_portable(const Shares& a, const Shares& b, int n);
 /// order, so bit for bit line_minimum_portable's answer. Only where cpu_has_avx().
 double line_minimum_4_avx(const Shares& a, const Shares& b);
 
+/// line_minimum_4_avx of aᵢ = forcesᵢ / limitsᵢ and bᵢ = directionᵢ / limitsᵢ (4 each),
+/// the divisions on vectors too: the evening-out's step along one kernel direction.
+double share_line_minimum_4_avx(const double* forces, const double* direction, const double* limits);
+
 }  // namespace omni::kinematics::detail

@@ -62,6 +62,29 @@ TEST(LineMinimum, AvxFormGivesThePortableAnswerBitForBit) {
   EXPECT_GT(moved, 50000);
 }
 
+TEST(LineMinimum, AvxFormFromForcesAndLimitsGivesThePortableAnswerBitForBit) {
+  if (!cpu_has_avx()) GTEST_SKIP() << "this processor has no AVX";
+  std::mt19937_64 rng(12);
+  std::normal_distribution<double> normal(0.0, 3.0);
+  std::uniform_real_distribution<double> limit(1e-3, 6.0);
+  for (int trial = 0; trial < 100000; ++trial) {
+    double forces[4];
+    double direction[4];
+    double limits[4];
+    Shares a{};
+    Shares b{};
+    for (std::size_t i = 0; i < 4; ++i) {
+      forces[i] = trial % 7 == 0 && i == 2 ? 0.0 : normal(rng);
+      direction[i] = trial % 5 == 0 && i == 1 ? 0.0 : (i % 2 == 0 ? 0.5 : -0.5);
+      limits[i] = limit(rng);
+      a[i] = forces[i] / limits[i];
+      b[i] = direction[i] / limits[i];
+    }
+    ASSERT_EQ(bits(line_minimum_portable(a, b, 4)), bits(share_line_minimum_4_avx(forces, direction, limits)))
+        << "trial " << trial;
+  }
+}
+
 TEST(LineMinimum, AvxFormKeepsNaNAndInfinityOutAsThePortableFormDoes) {
   if (!cpu_has_avx()) GTEST_SKIP() << "this processor has no AVX";
   const double inf = std::numeric_limits<double>::infinity();
