@@ -4,7 +4,14 @@
 
 namespace omni {
 
-/// Whether this processor runs AVX (256-bit vector) instructions. Asked once.
-bool cpu_has_avx();
+/// Whether this processor runs AVX (256-bit vector) instructions. Asked once; inline,
+/// because the tick asks at every call of a vector form.
+inline bool cpu_has_avx() {
+  static const bool available = [] {
+    __builtin_cpu_init();  // in case this runs before the runtime's own initialisers
+    return __builtin_cpu_supports("avx") != 0;
+  }();
+  return available;
+}
 
 }  // namespace omni
