@@ -6,6 +6,10 @@
 
 #include <Eigen/Core>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace omni::kinematics {
 
 /// Fewest wheels that can drive a robot omnidirectionally (paper §4).
@@ -31,10 +35,24 @@ using WheelFromWheel =
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxWheels, kMaxWheels>;
 /// a · x for an n × k wheel matrix: the sums taken term by term in column order, as
 /// Eigen's matrix–vector kernel takes them (the same bits), without the kernel's call and
-/// blocking, which for a 4 × 4 product cost more than the product. Tick-safe.
+/// blocking, which for a 4 × 4 product cost more than the product. Two rows at a time in
+/// SSE2 (x86-64's baseline; each lane its row's sum, in the same order), so the result is
+/// stored as the 128-bit packets Eigen's next operation loads — a packet load of two
+/// values just stored one by one waits for both stores to reach the cache. Tick-safe.
 inline WheelVector times(const WheelFromWheel& a, const WheelVector& x) {
-  WheelVector result(a.rows());
-  for (Eigen::Index i = 0; i < a.rows(); ++i) {
+  const Eigen::Index rows = a.rows();
+  WheelVector result(rows);
+  Eigen::Index i = 0;
+#if defined(__SSE2__)
+  for (; i + 2 <= rows; i += 2) {
+    __m128d sum = _mm_setzero_pd();
+    for (Eigen::Index j = 0; j < a.cols(); ++j) {
+      sum = _mm_add_pd(sum, _mm_mul_pd(_mm_loadu_pd(&a.coeffRef(i, j)), _mm_set1_pd(x(j))));
+    }
+    _mm_storeu_pd(&result.coeffRef(i), sum);
+  }
+#endif
+  for (; i < rows; ++i) {
     double sum = 0.0;
     for (Eigen::Index j = 0; j < a.cols(); ++j) sum += a(i, j) * x(j);
     result(i) = sum;

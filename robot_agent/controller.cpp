@@ -1009,7 +1009,10 @@ void Controller::control(const ControllerInput& input) {
   // with every motor healthy and no wheel left out (a degraded allocation keeps its own).
   const bool evens_out = drive_mask == 0 && kinematics_.force_kernel().cols() > 0;
   auto even_out_at = [&](const kinematics::BodyVector& acceleration) {
-    kinematics::even_out_shares(kinematics_.force_kernel(), grip_limits(acceleration).cwiseMax(1e-3), forces);
+    // (cwiseMax(1e-3) as the loop writes them: Eigen's max is std::max, the same bits.)
+    kinematics::WheelVector limits = grip_limits(acceleration);
+    for (int i = 0; i < n_; ++i) limits(i) = std::max(limits(i), 1e-3);
+    kinematics::even_out_shares(kinematics_.force_kernel(), limits, forces);
   };
   if (evens_out) {
     // The loads at the acceleration the robot can really reach (no more than the grip

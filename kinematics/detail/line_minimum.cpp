@@ -217,7 +217,8 @@ __attribute__((target("avx"))) double share_line_minimum_4_avx(const double* for
   // aᵢ = fᵢ / Lᵢ and bᵢ = dᵢ / Lᵢ, four divisions each in one instruction.
   Shares a{};
   Shares b{};
-  const __m256d l = load_halves(limits);
+  // The limits come one by one from the firmware's grip model: loaded one by one.
+  const __m256d l = _mm256_set_pd(limits[3], limits[2], limits[1], limits[0]);
   _mm256_storeu_pd(a.data(), _mm256_div_pd(load_halves(forces), l));
   _mm256_storeu_pd(b.data(), _mm256_div_pd(load_halves(direction), l));
   return line_minimum_4_avx(a, b);
