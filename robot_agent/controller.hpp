@@ -198,7 +198,7 @@ class Controller {
     return kinematics_.wheel_speeds(velocity_estimate_) / model_.layout.wheel_radius_m;
   }
   /// μ·N with the carpet's μ (none under a negative load).
-  double critical_force_by_load(double load_n) const { return model_.floor_friction * std::max(load_n, 0.0); }
+  double critical_force_by_load(double load_n) const { return agent::critical_force_by_load(model_.floor_friction, load_n); }
   void detect_failures(const ControllerInput& input);
   void detect_slip(const ControllerInput& input);
   void estimate(const ControllerInput& input);

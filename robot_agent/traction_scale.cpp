@@ -30,7 +30,7 @@ double grip_limit(const GripModel& model, int i, double moment_x, double moment_
   if (model.by_load) {
     double load = model.loads->at(i, moment_x, moment_y);
     if (model.loads_without != nullptr) load = std::min(load, model.loads_without->at(i, moment_x, moment_y));
-    critical = model.friction * std::max(load, 0.0);
+    critical = critical_force_by_load(model.friction, load);
   }
   return model.grip_factor * critical * (*model.grip_scale)[static_cast<std::size_t>(i)];
 }

@@ -6,6 +6,7 @@
 // Allocation-free; for 4 wheels on a processor with AVX in 256-bit vectors, bit for bit
 // the portable answer.
 
+#include <algorithm>
 #include <array>
 
 #include "kinematics/types.hpp"
@@ -23,6 +24,10 @@ struct LoadRows {
     return weight[w] + x[w] * moment_x + y[w] * moment_y;
   }
 };
+
+/// A wheel's critical force (§7) on a floor of friction μ at normal load `load_n`: μ·N,
+/// none under a negative load.
+inline double critical_force_by_load(double friction, double load_n) { return friction * std::max(load_n, 0.0); }
 
 /// What one tick's traction limit is worked out from.
 struct GripModel {
