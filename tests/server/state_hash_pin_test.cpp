@@ -7,9 +7,12 @@
 // To re-pin after an intended change: run `server_tests --gtest_filter='StateHashPin.*'`
 // and copy the "actual" values printed by the failures.
 
+#include <string>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "core/cpu.hpp"
 #include "core/hex.hpp"
 #include "server/harness/inproc_link.hpp"
 #include "server/harness/rig.hpp"
@@ -33,8 +36,15 @@ nlohmann::json play(MatchRunOptions options, int threads) {
   return summary.ok() ? summary.value() : nlohmann::json();
 }
 
-TEST(StateHashPin, SixAgainstSixWithAnOpenMotorAndNoisyLateVision) {
+// Each pinned run: its options and the hash it must land on.
+struct PinnedMatch {
   MatchRunOptions options;
+  const char* state_hash;
+};
+
+PinnedMatch six_against_six_with_an_open_motor_and_noisy_late_vision() {
+  PinnedMatch pin{{}, "3d25e3a148f4b1c2"};
+  MatchRunOptions& options = pin.options;
   options.match.robots_per_team = 6;
   options.match.blue = "basic";
   options.match.yellow = "formation";
@@ -44,16 +54,12 @@ TEST(StateHashPin, SixAgainstSixWithAnOpenMotorAndNoisyLateVision) {
   options.match.vision_noise_rad = 0.01;
   options.match.vision_latency_frames = 2;
   options.faults = {"blue:2:motor1:open@3s", "yellow:1:motor3:weak=0.4@5s"};
-  for (const int threads : {1, 2}) {
-    const nlohmann::json summary = play(options, threads);
-    EXPECT_EQ(summary.value("state_hash", ""), "3d25e3a148f4b1c2") << threads << " threads";
-    EXPECT_EQ(summary["score"].dump(), R"({"blue":1,"yellow":0})") << threads << " threads";
-    EXPECT_EQ(summary.value("inproc_threads", 0), threads);
-  }
+  return pin;
 }
 
-TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
-  MatchRunOptions options;
+PinnedMatch three_against_three_on_division_a_with_an_encoder_fault() {
+  PinnedMatch pin{{}, "164071634c1ff87d"};
+  MatchRunOptions& options = pin.options;
   options.match.robots_per_team = 3;
   options.match.blue = "formation";
   options.match.yellow = "basic";
@@ -62,21 +68,59 @@ TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
   options.division_a = true;
   options.control_period = ControlPeriod::from_seconds(0.002).value();
   options.faults = {"yellow:0:motor2:encoder_dead@2s"};
+  return pin;
+}
+
+constexpr const char* kSquareHash = "c7f873e2a6d42fbf";
+
+std::string square_scenario_hash() {
+  Result<AgentRig> rig = make_agent_rig(match_world(1, false, 11));
+  EXPECT_TRUE(rig.ok()) << rig.error().message;
+  if (!rig.ok()) return "";
+  std::unique_ptr<WaypointScenario> square = WaypointScenario::square(rig.value().world);
+  Result<TickLoop> loop = TickLoop::create(rig.value().world, rig.value().link, *square, {});
+  EXPECT_TRUE(loop.ok()) << loop.error().message;
+  if (!loop.ok()) return "";
+  loop.value().run(20.0);
+  EXPECT_EQ(square->arrivals().size(), 4u) << "the square has four corners";
+  return hex16(rig.value().world.state_hash());
+}
+
+TEST(StateHashPin, SixAgainstSixWithAnOpenMotorAndNoisyLateVision) {
+  const PinnedMatch pin = six_against_six_with_an_open_motor_and_noisy_late_vision();
   for (const int threads : {1, 2}) {
-    const nlohmann::json summary = play(options, threads);
-    EXPECT_EQ(summary.value("state_hash", ""), "164071634c1ff87d") << threads << " threads";
+    const nlohmann::json summary = play(pin.options, threads);
+    EXPECT_EQ(summary.value("state_hash", ""), pin.state_hash) << threads << " threads";
+    EXPECT_EQ(summary["score"].dump(), R"({"blue":1,"yellow":0})") << threads << " threads";
+    EXPECT_EQ(summary.value("inproc_threads", 0), threads);
   }
 }
 
-TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) {
-  Result<AgentRig> rig = make_agent_rig(match_world(1, false, 11));
-  ASSERT_TRUE(rig.ok()) << rig.error().message;
-  std::unique_ptr<WaypointScenario> square = WaypointScenario::square(rig.value().world);
-  Result<TickLoop> loop = TickLoop::create(rig.value().world, rig.value().link, *square, {});
-  ASSERT_TRUE(loop.ok()) << loop.error().message;
-  loop.value().run(20.0);
-  EXPECT_EQ(square->arrivals().size(), 4u) << "the square has four corners";
-  EXPECT_EQ(hex16(rig.value().world.state_hash()), "c7f873e2a6d42fbf");
+TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
+  const PinnedMatch pin = three_against_three_on_division_a_with_an_encoder_fault();
+  for (const int threads : {1, 2}) {
+    const nlohmann::json summary = play(pin.options, threads);
+    EXPECT_EQ(summary.value("state_hash", ""), pin.state_hash) << threads << " threads";
+  }
+}
+
+TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) { EXPECT_EQ(square_scenario_hash(), kSquareHash); }
+
+// Where the processor has AVX the runs above take the tick's vector forms; a processor
+// without it takes the portable forms (line minimum, four-robot traction solve, traction
+// limit), which must land on the very same hashes.
+TEST(StateHashPin, ThePortableFormsLandOnTheSameHashes) {
+  if (!cpu_has_avx()) GTEST_SKIP() << "no AVX here: the runs above already took the portable forms";
+  struct PortableOnly {
+    PortableOnly() { allow_vector_forms(false); }
+    ~PortableOnly() { allow_vector_forms(true); }
+  } portable;
+  ASSERT_FALSE(cpu_has_avx());
+  for (const PinnedMatch& pin :
+       {six_against_six_with_an_open_motor_and_noisy_late_vision(), three_against_three_on_division_a_with_an_encoder_fault()}) {
+    EXPECT_EQ(play(pin.options, 1).value("state_hash", ""), pin.state_hash);
+  }
+  EXPECT_EQ(square_scenario_hash(), kSquareHash);
 }
 
 }  // namespace
