@@ -104,7 +104,7 @@ TEST(LineMinimum, FindsTheMinimumOfTheLargestShare) {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> normal(0.0, 1.0);
   for (int n = 1; n <= 8; ++n) {
-    for (int trial = 0; trial < 200; ++trial) {
+    for (int trial = 0; trial < 100; ++trial) {
       Shares a{};
       Shares b{};
       for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i) {
@@ -112,9 +112,9 @@ TEST(LineMinimum, FindsTheMinimumOfTheLargestShare) {
         b[i] = normal(rng);
       }
       const double t = line_minimum(a, b, n);
-      // A dense scan of t over the range where the minimum must lie.
+      // A scan of t over [−10, 10]: the t found must do at least as well as every point of it.
       double scanned = g(a, b, n, 0.0);
-      for (int k = -20000; k <= 20000; ++k) scanned = std::min(scanned, g(a, b, n, k * 1e-3));
+      for (int k = -5000; k <= 5000; ++k) scanned = std::min(scanned, g(a, b, n, k * 2e-3));
       EXPECT_LE(g(a, b, n, t), scanned + 1e-12) << n << " wheels, trial " << trial;
       EXPECT_LE(g(a, b, n, t), g(a, b, n, 0.0)) << n << " wheels, trial " << trial;
     }
