@@ -996,22 +996,18 @@ void Controller::control(const ControllerInput& input) {
   grip.critical_force_n = model_.critical_force_n;
   grip.grip_factor = margin * floor_grip_;
   grip.grip_scale = &grip_scale_;
-  auto grip_limits = [&](const kinematics::BodyVector& acceleration) {
-    const double moment_x = moment_per_mps2_ * acceleration.x();
-    const double moment_y = moment_per_mps2_ * acceleration.y();
-    kinematics::WheelVector limits(n_);
-    for (int i = 0; i < n_; ++i) limits(i) = grip_limit(grip, i, moment_x, moment_y);
-    return limits;
-  };
   // §7 carried through: the minimum-norm forces load the wheels unevenly against their
   // grip (the asymmetric robot's rear wheels first). Forces along the kernel of C_α move
   // nothing, so add the ones that make the largest share of μNᵢ as small as it can be —
   // with every motor healthy and no wheel left out (a degraded allocation keeps its own).
   const bool evens_out = drive_mask == 0 && kinematics_.force_kernel().cols() > 0;
   auto even_out_at = [&](const kinematics::BodyVector& acceleration) {
-    // (cwiseMax(1e-3) as the loop writes them: Eigen's max is std::max, the same bits.)
-    kinematics::WheelVector limits = grip_limits(acceleration);
-    for (int i = 0; i < n_; ++i) limits(i) = std::max(limits(i), 1e-3);
+    // Each wheel's grip at that acceleration, at least 1 mN, written one by one (the line
+    // search loads them so).
+    const double moment_x = moment_per_mps2_ * acceleration.x();
+    const double moment_y = moment_per_mps2_ * acceleration.y();
+    kinematics::WheelVector limits(n_);
+    for (int i = 0; i < n_; ++i) limits(i) = std::max(grip_limit(grip, i, moment_x, moment_y), 1e-3);
     kinematics::even_out_shares(kinematics_.force_kernel(), limits, forces);
   };
   if (evens_out) {
