@@ -298,6 +298,7 @@ Controller::Controller(const RobotModel& model, double period_s, const Controlle
 
 const ControllerOutput& Controller::tick(const ControllerInput& input) {
   measure(input);
+  window_turn_ = Eigen::Rotation2Dd(-input.gyro_radps * window_age_s()).toRotationMatrix();
   detect_failures(input);
   check_encoders(input);
   detect_slip(input);
@@ -594,9 +595,8 @@ double Controller::window_age_s() const {
   return 0.5 * std::min(tuning_.speed_window_ticks, std::max(history_size_ - 1, 0)) * period_s_;
 }
 
-Eigen::Vector2d Controller::to_now(const Eigen::Vector2d& xy, const ControllerInput& input) const {
-  const double age = window_age_s();
-  return Eigen::Rotation2Dd(-input.gyro_radps * age) * xy + age * acceleration_;
+Eigen::Vector2d Controller::to_now(const Eigen::Vector2d& xy) const {
+  return window_turn_ * xy + window_age_s() * acceleration_;
 }
 
 bool Controller::xy_without(int wheel, double gyro_rim_mps, Eigen::Vector2d& xy) const {
@@ -689,7 +689,7 @@ void Controller::detect_slip(const ControllerInput& input) {
     // turn, and the accelerometer's (vx, vy).
     residual_norm_ = 0.0;
     const kinematics::BodyVector wheels = kinematics_.body_velocity(rim_speed_mps_);
-    const double drift = (to_now(wheels.head<2>(), input) - inertial_velocity_).norm();
+    const double drift = (to_now(wheels.head<2>()) - inertial_velocity_).norm();
     above = std::abs(wheels.z() - gyro_rim) > slip_threshold_mps_ || drift > kInertialSlipThreshold_mps;
   }
   above = above && warm;
@@ -733,7 +733,7 @@ void Controller::detect_slip(const ControllerInput& input) {
       } else {
         Eigen::Vector2d xy;
         if (!xy_without(i, gyro_rim, xy)) continue;
-        const double off = (to_now(xy, input) - inertial_velocity_).norm() / inertial_sigma;
+        const double off = (to_now(xy) - inertial_velocity_).norm() / inertial_sigma;
         score = off * off;
       }
       double& smoothed = isolation_score_[w];
@@ -866,7 +866,7 @@ void Controller::estimate(const ControllerInput& input) {
   // The encoder speeds are means over the window, half a window old: in a turning frame R
   // the velocity has turned on since by −ω·(window/2).
   window_velocity_ = v;
-  v.head<2>() = Eigen::Rotation2Dd(-input.gyro_radps * window_age_s()) * Eigen::Vector2d(v.head<2>());
+  v.head<2>() = window_turn_ * Eigen::Vector2d(v.head<2>());
   velocity_estimate_ = v;
   velocity_history_[input.tick % velocity_history_.size()] = v.head<2>();
   velocity_history_tick_[input.tick % velocity_history_.size()] = input.tick;

@@ -208,7 +208,7 @@ class Controller {
   void correct_inertial(const ControllerInput& input);
   // (vx, vy) now, from the window's mean velocity `xy` (half a window old): turned on by
   // the robot's turn since and advanced by the measured acceleration.
-  Eigen::Vector2d to_now(const Eigen::Vector2d& xy, const ControllerInput& input) const;
+  Eigen::Vector2d to_now(const Eigen::Vector2d& xy) const;
   // Three wheels: (vx, vy) from the two wheels other than `wheel` and the gyro's turn, as
   // the window measured it; false if those two drive along one line.
   bool xy_without(int wheel, double gyro_rim_mps, Eigen::Vector2d& xy) const;
@@ -277,6 +277,9 @@ class Controller {
   std::array<double, kMaxWheels> motor_speed_radps_{};  // its mean over the window (NaN: not known)
   kinematics::BodyVector velocity_estimate_ = kinematics::BodyVector::Zero();  // (vx, vy, Rω), now
   kinematics::BodyVector window_velocity_ = kinematics::BodyVector::Zero();    // the same, as the window measured it
+  // This tick's turn of frame R since the window's middle, −ω·window/2 (to_now and estimate
+  // both turn by it: one sine and cosine a tick).
+  Eigen::Matrix2d window_turn_ = Eigen::Matrix2d::Identity();
   kinematics::BodyVector reference_ = kinematics::BodyVector::Zero();           // ramped command
   kinematics::BodyVector integral_ = kinematics::BodyVector::Zero();
   std::uint64_t command_tick_ = 0;           // issue tick of the command in force
