@@ -17,12 +17,14 @@ using detail::Shares;
 using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxWheels, kMaxWheels>;
 using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWheels, 1>;
 
-// Moves `forces` to the minimum of the worst share along kernel direction `d` (wheel space).
-void search_along(const WheelVector& d, const WheelVector& limits, WheelVector& forces) {
+// Moves `forces` to the minimum of the worst share along kernel direction `direction`
+// (wheel space, one entry per wheel: a kernel column read in place, not copied).
+void search_along(const double* direction, const WheelVector& limits, WheelVector& forces) {
   const int n = static_cast<int>(forces.size());
+  const Eigen::Map<const WheelVector> d(direction, n);
   if (n == 4 && cpu_has_avx()) {
     // BM_EvenOutShares/4 on this project's 2-core machine: 45 ns, against 68 ns portable.
-    const double t = detail::share_line_minimum_4_avx(forces.data(), d.data(), limits.data());
+    const double t = detail::share_line_minimum_4_avx(forces.data(), direction, limits.data());
     if (t != 0.0) forces += t * d;
     return;
   }
@@ -81,7 +83,8 @@ bool descend(const WheelBasis& kernel, const WheelVector& limits, WheelVector& f
       for (int r = 0; r < count && lowers_all; ++r) lowers_all = gradients.row(r).dot(d) < -1e-9 * d.norm() * gradients.row(r).norm();
       if (!lowers_all) continue;
       const WheelVector before = forces;
-      search_along(kernel * d, limits, forces);
+      const WheelVector direction = kernel * d;
+      search_along(direction.data(), limits, forces);
       return forces != before;
     }
   }
@@ -214,7 +217,7 @@ void even_out_shares(const WheelBasis& kernel, const WheelVector& limits, WheelV
   // Minimises max |fᵢ + (K t)ᵢ| / Lᵢ over t: with one kernel dimension (every 4-wheel
   // robot) by the exact line search, with more by the linear programme.
   if (kernel.cols() == 1) {
-    search_along(kernel.col(0), limits, forces);  // one kernel dimension: exact
+    search_along(kernel.col(0).data(), limits, forces);  // one kernel dimension: exact
     return;
   }
   if (kernel.cols() == 0) return;
@@ -222,7 +225,7 @@ void even_out_shares(const WheelBasis& kernel, const WheelVector& limits, WheelV
   if (simplex.solve(kernel, limits, forces)) return;
   // Not expected: the search one coordinate at a time, then the descents.
   for (int round = 0; round < 2; ++round) {
-    for (int c = 0; c < kernel.cols(); ++c) search_along(kernel.col(c), limits, forces);
+    for (int c = 0; c < kernel.cols(); ++c) search_along(kernel.col(c).data(), limits, forces);
   }
   constexpr int kMaxDescents = 3 * kMaxWheels;
   for (int step = 0; step < kMaxDescents && descend(kernel, limits, forces); ++step) {

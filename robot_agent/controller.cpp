@@ -1051,9 +1051,13 @@ void Controller::control(const ControllerInput& input) {
     even_out_at(scale * demanded);
     scale = consistent_scale();
   }
-  forces *= scale;
+  // Scaled and kept for learn_floor_grip in one loop (a loop that only copied would be a
+  // call to memmove).
   auto& sent = force_history_[input.tick % force_history_.size()];
-  for (int i = 0; i < n_; ++i) sent[static_cast<std::size_t>(i)] = forces(i);  // for learn_floor_grip
+  for (int i = 0; i < n_; ++i) {
+    forces(i) *= scale;
+    sent[static_cast<std::size_t>(i)] = forces(i);
+  }
   // The integral holds what the field resists the motion with (drag against the velocity,
   // fixed in the field while the robot turns): it turns in R at −ω like the velocity.
   integral_.head<2>() = Eigen::Rotation2Dd(-omega * h) * Eigen::Vector2d(integral_.head<2>());

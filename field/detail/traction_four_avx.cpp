@@ -135,21 +135,23 @@ __attribute__((target("avx"))) void solve(Four& f, int iterations) {
   const __m256d rw = load(f.rw);
   const __m256d inverse_mass = load(f.inverse_mass);
   const __m256d inverse_inertia = load(f.inverse_inertia);
-  __m256d speed[kWheels];
-  __m256d drive_impulse[kWheels];
-  __m256d roller_impulse[kWheels];
+  // The wheels' speeds and impulses stay in f, loaded and stored where they change (held in
+  // local arrays they would be copied back with memmove at the end).
+  Lanes* const speed = f.speed;
+  Lanes* const drive_impulse = f.drive_impulse;
+  Lanes* const roller_impulse = f.roller_impulse;
 
   // Warm start: last step's impulses, clamped to this step's limits.
   for (std::size_t i = 0; i < n; ++i) {
     const __m256d drive_limit = load(f.drive_limit[i]);
     const __m256d roller_limit = load(f.roller_limit[i]);
-    drive_impulse[i] = clamp(load(f.drive_impulse[i]), negate(drive_limit), drive_limit);
-    roller_impulse[i] = clamp(load(f.roller_impulse[i]), negate(roller_limit), roller_limit);
-    push(v, drive_impulse[i], load(f.drive_x[i]), load(f.drive_y[i]), load(f.r_cross_d[i]), inverse_mass,
-         inverse_inertia);
-    speed[i] = sub(load(f.speed[i]), mul(load(f.wheel_gain[i]), drive_impulse[i]));
-    push(v, roller_impulse[i], load(f.axle_x[i]), load(f.axle_y[i]), load(f.r_cross_a[i]), inverse_mass,
-         inverse_inertia);
+    const __m256d drive = clamp(load(drive_impulse[i]), negate(drive_limit), drive_limit);
+    const __m256d roller = clamp(load(roller_impulse[i]), negate(roller_limit), roller_limit);
+    store(drive_impulse[i], drive);
+    store(roller_impulse[i], roller);
+    push(v, drive, load(f.drive_x[i]), load(f.drive_y[i]), load(f.r_cross_d[i]), inverse_mass, inverse_inertia);
+    store(speed[i], sub(load(speed[i]), mul(load(f.wheel_gain[i]), drive)));
+    push(v, roller, load(f.axle_x[i]), load(f.axle_y[i]), load(f.r_cross_a[i]), inverse_mass, inverse_inertia);
   }
 
   for (int round = 0; round < iterations; ++round) {
@@ -159,16 +161,17 @@ __attribute__((target("avx"))) void solve(Four& f, int iterations) {
       const __m256d axle_x = load(f.axle_x[i]);
       const __m256d axle_y = load(f.axle_y[i]);
       const __m256d axle_speed = contact_speed(v, load(f.contact_x[i]), load(f.contact_y[i]), axle_x, axle_y);
-      const __m256d old = roller_impulse[i];
-      roller_impulse[i] = clamp(sub(old, mul(axle_speed, load(f.roller_mass[i]))), negate(roller_limit), roller_limit);
-      push(v, sub(roller_impulse[i], old), axle_x, axle_y, load(f.r_cross_a[i]), inverse_mass, inverse_inertia);
+      const __m256d old = load(roller_impulse[i]);
+      const __m256d next = clamp(sub(old, mul(axle_speed, load(f.roller_mass[i]))), negate(roller_limit), roller_limit);
+      store(roller_impulse[i], next);
+      push(v, sub(next, old), axle_x, axle_y, load(f.r_cross_a[i]), inverse_mass, inverse_inertia);
     }
 
     // Drive: λ = −K⁻¹ s for all wheels at once, in the lanes where friction allows it.
     __m256d slip[kWheels];
     for (std::size_t i = 0; i < n; ++i) {
       slip[i] = sub(contact_speed(v, load(f.contact_x[i]), load(f.contact_y[i]), load(f.drive_x[i]), load(f.drive_y[i])),
-                    mul(rw, speed[i]));
+                    mul(rw, load(speed[i])));
     }
     __m256d delta[kWheels];
     __m256d within = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
@@ -176,7 +179,7 @@ __attribute__((target("avx"))) void solve(Four& f, int iterations) {
       __m256d sum = _mm256_setzero_pd();
       for (std::size_t j = 0; j < n; ++j) sum = sub(sum, mul(load(f.inverse[i * kWheels + j]), slip[j]));
       delta[i] = sum;
-      within = _mm256_and_pd(within, _mm256_cmp_pd(abs(add(drive_impulse[i], sum)), load(f.drive_limit[i]), _CMP_LE_OQ));
+      within = _mm256_and_pd(within, _mm256_cmp_pd(abs(add(load(drive_impulse[i]), sum)), load(f.drive_limit[i]), _CMP_LE_OQ));
     }
     const int all_within = _mm256_movemask_pd(within);
     if (all_within != 0) {
@@ -185,8 +188,10 @@ __attribute__((target("avx"))) void solve(Four& f, int iterations) {
         push(moved, delta[i], load(f.drive_x[i]), load(f.drive_y[i]), load(f.r_cross_d[i]), inverse_mass,
              inverse_inertia);
         v = {blend(v.vx, moved.vx, within), blend(v.vy, moved.vy, within), blend(v.omega, moved.omega, within)};
-        drive_impulse[i] = blend(drive_impulse[i], add(drive_impulse[i], delta[i]), within);
-        speed[i] = blend(speed[i], sub(speed[i], mul(load(f.wheel_gain[i]), delta[i])), within);
+        const __m256d drive = load(drive_impulse[i]);
+        const __m256d wheel = load(speed[i]);
+        store(drive_impulse[i], blend(drive, add(drive, delta[i]), within));
+        store(speed[i], blend(wheel, sub(wheel, mul(load(f.wheel_gain[i]), delta[i])), within));
       }
     }
     if (all_within != 0b1111) {
@@ -197,26 +202,22 @@ __attribute__((target("avx"))) void solve(Four& f, int iterations) {
         const __m256d drive_x = load(f.drive_x[i]);
         const __m256d drive_y = load(f.drive_y[i]);
         const __m256d slip_now =
-            sub(contact_speed(v, load(f.contact_x[i]), load(f.contact_y[i]), drive_x, drive_y), mul(rw, speed[i]));
-        const __m256d old = drive_impulse[i];
+            sub(contact_speed(v, load(f.contact_x[i]), load(f.contact_y[i]), drive_x, drive_y), mul(rw, load(speed[i])));
+        const __m256d old = load(drive_impulse[i]);
         const __m256d next = clamp(sub(old, mul(slip_now, load(f.drive_mass[i]))), negate(drive_limit), drive_limit);
         const __m256d change = sub(next, old);
         Chassis moved = v;
         push(moved, change, drive_x, drive_y, load(f.r_cross_d[i]), inverse_mass, inverse_inertia);
         v = {blend(v.vx, moved.vx, sweeping), blend(v.vy, moved.vy, sweeping), blend(v.omega, moved.omega, sweeping)};
-        drive_impulse[i] = blend(old, next, sweeping);
-        speed[i] = blend(speed[i], sub(speed[i], mul(load(f.wheel_gain[i]), change)), sweeping);
+        store(drive_impulse[i], blend(old, next, sweeping));
+        const __m256d wheel = load(speed[i]);
+        store(speed[i], blend(wheel, sub(wheel, mul(load(f.wheel_gain[i]), change)), sweeping));
       }
     }
   }
   store(f.vx, v.vx);
   store(f.vy, v.vy);
   store(f.omega, v.omega);
-  for (std::size_t i = 0; i < n; ++i) {
-    store(f.speed[i], speed[i]);
-    store(f.drive_impulse[i], drive_impulse[i]);
-    store(f.roller_impulse[i], roller_impulse[i]);
-  }
 }
 
 }  // namespace
