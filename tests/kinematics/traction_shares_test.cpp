@@ -20,11 +20,13 @@ double worst_share(const WheelVector& forces, const WheelVector& limits) {
   return (forces.cwiseAbs().array() / limits.array()).maxCoeff();
 }
 
-// Where over t ∈ [−span, span] a convex function of one variable is smallest.
+// Where over t ∈ [−span, span] a convex function of one variable is smallest: 100 thirds
+// taken off leave (2/3)¹⁰⁰ ≈ 2.5·10⁻¹⁸ of the interval, below the last bit of any t here
+// (more only cost time: the nested oracle under ASan took 26 s at 200).
 double ternary_argmin(const std::function<double(double)>& f, double span) {
   double lo = -span;
   double hi = span;
-  for (int k = 0; k < 200; ++k) {
+  for (int k = 0; k < 100; ++k) {
     const double m1 = lo + (hi - lo) / 3.0;
     const double m2 = hi - (hi - lo) / 3.0;
     if (f(m1) < f(m2)) {
