@@ -14,6 +14,7 @@
 
 #include "field/detail/ball_model.hpp"
 #include "field/detail/box2d_polygon_aabb.hpp"
+#include "field/detail/box2d_synchronize.hpp"
 #include "field/detail/box2d_timer.hpp"
 #include "field/detail/sensor_model.hpp"
 #include "field/detail/wheel_model.hpp"
@@ -124,6 +125,8 @@ struct World::Impl {
 
   WorldSpec spec;
   b2World world{b2Vec2(0.0f, 0.0f)};
+  // Names this world to the broad-phase memo (field/detail/box2d_synchronize.cpp).
+  std::uint64_t box2d_serial = detail::new_box2d_world_serial();
   ContactListener listener;
   std::vector<Robot> robots;
   b2Body* ball = nullptr;
@@ -331,6 +334,8 @@ Result<World> World::create(const WorldSpec& spec) {
   if (!detail::box2d_timer_replaced()) return Error{"world: Box2D's profiling timer is not replaced"};
   // And its polygons' bounding boxes, the same bits faster (field/detail/box2d_polygon_aabb.cpp).
   if (!detail::box2d_polygon_aabb_replaced()) return Error{"world: Box2D's polygon bounding box is not replaced"};
+  // And its broad-phase update, remembering the step before (field/detail/box2d_synchronize.cpp).
+  if (!detail::box2d_synchronize_replaced()) return Error{"world: Box2D's fixture synchronisation is not replaced"};
   auto impl = std::make_unique<Impl>(spec);
   impl->build_walls();
   impl->build_ball();
@@ -749,7 +754,10 @@ void World::step() {
   for (Impl::Robot& robot : w.robots) {
     if (robot.state.present) w.dribble(robot);
   }
-  w.world.Step(static_cast<float>(h), w.spec.velocity_iterations, w.spec.position_iterations);
+  {
+    const detail::Box2dStepScope scope(w.box2d_serial);  // this world's fixtures never change their shapes
+    w.world.Step(static_cast<float>(h), w.spec.velocity_iterations, w.spec.position_iterations);
+  }
   for (std::size_t i = 0; i < w.robots.size(); ++i) {
     if (w.robots[i].state.present) w.kick(w.robots[i], static_cast<int>(i));
   }
