@@ -11,10 +11,13 @@ add_library(omni_field
   detail/box2d_timer.cpp
   detail/box2d_polygon_aabb.cpp
   detail/box2d_synchronize.cpp
+  detail/box2d_collide_polygons.cpp
 )
-# The broad-phase memo must work out a transform with the library's own operations, never a
-# fused multiply-add the compiler might contract them into.
-set_source_files_properties(detail/box2d_synchronize.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The broad-phase memo and the polygon contact's search must work out transforms and
+# distances with the library's own operations, never a fused multiply-add the compiler might
+# contract them into.
+set_source_files_properties(detail/box2d_synchronize.cpp detail/box2d_collide_polygons.cpp PROPERTIES COMPILE_OPTIONS
+                            -ffp-contract=off)
 add_library(omni::field ALIAS omni_field)
 omni_include_root(omni_field field)
 target_link_libraries(omni_field PUBLIC omni::core omni::kinematics PRIVATE box2d::box2d omni::warnings ${CMAKE_DL_LIBS})

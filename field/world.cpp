@@ -14,6 +14,7 @@
 
 #include "field/detail/ball_model.hpp"
 #include "field/detail/box2d_polygon_aabb.hpp"
+#include "field/detail/box2d_collide_polygons.hpp"
 #include "field/detail/box2d_synchronize.hpp"
 #include "field/detail/box2d_timer.hpp"
 #include "field/detail/sensor_model.hpp"
@@ -336,6 +337,10 @@ Result<World> World::create(const WorldSpec& spec) {
   if (!detail::box2d_polygon_aabb_replaced()) return Error{"world: Box2D's polygon bounding box is not replaced"};
   // And its broad-phase update, remembering the step before (field/detail/box2d_synchronize.cpp).
   if (!detail::box2d_synchronize_replaced()) return Error{"world: Box2D's fixture synchronisation is not replaced"};
+  // And its polygon contact's separating-axis search (field/detail/box2d_collide_polygons.cpp).
+  if (!detail::box2d_collide_polygons_replaced()) {
+    return Error{"world: Box2D's own b2CollidePolygons is not found in libbox2d.so.2.4.1 (the replacement hands it the touching pairs)"};
+  }
   auto impl = std::make_unique<Impl>(spec);
   impl->build_walls();
   impl->build_ball();

@@ -6,6 +6,7 @@ add_executable(field_tests
   box2d_timer_test.cpp
   box2d_polygon_aabb_test.cpp
   box2d_synchronize_test.cpp
+  box2d_collide_polygons_test.cpp
   traction_pair_test.cpp
 )
 omni_include_root(field_tests tests/field/field_test_support.hpp)
