@@ -9,6 +9,7 @@
 #include <memory>
 #include <numbers>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include <box2d/box2d.h>
@@ -97,7 +98,12 @@ class Field {
     }
     if (index % 211 == 50) bodies_[3]->SetEnabled(false);  // taken out: its proxies go
     if (index % 211 == 120) bodies_[3]->SetEnabled(true);   // and back, new proxies
-    if (index % 150 == 0) bodies_[11]->SetLinearVelocity(b2Vec2(0.0f, 60.0f));  // at the wall, 6 cm a step
+    // At a wall, 12 cm a step, each way in turn: fast enough for Box2D's time-of-impact pass,
+    // and for the broad phase to stretch the body's tree box ahead of it and shrink it after.
+    if (index % 150 == 0) {
+      const float speed = (index / 150) % 2 == 0 ? 120.0f : -120.0f;
+      bodies_[11]->SetLinearVelocity((index / 300) % 2 == 0 ? b2Vec2(0.0f, speed) : b2Vec2(speed, 0.0f));
+    }
     world_.Step(0.001f, 8, 3);
   }
 
@@ -124,11 +130,48 @@ class Field {
         ASSERT_EQ(bits(ba.upperBound.y), bits(bb.upperBound.y)) << "body " << i << " at step " << step;
       }
     }
-    // The broad phase's tree of widened boxes, and what it found.
+    // The broad phase's tree of widened boxes: each proxy's box, and what it found.
+    const std::vector<b2AABB> boxes = tree_boxes();
+    const std::vector<b2AABB> other_boxes = other.tree_boxes();
+    ASSERT_EQ(boxes.size(), other_boxes.size()) << "at step " << step;
+    for (std::size_t k = 0; k < boxes.size(); ++k) {
+      ASSERT_EQ(bits(boxes[k].lowerBound.x), bits(other_boxes[k].lowerBound.x)) << "proxy " << k << " at step " << step;
+      ASSERT_EQ(bits(boxes[k].lowerBound.y), bits(other_boxes[k].lowerBound.y)) << "proxy " << k << " at step " << step;
+      ASSERT_EQ(bits(boxes[k].upperBound.x), bits(other_boxes[k].upperBound.x)) << "proxy " << k << " at step " << step;
+      ASSERT_EQ(bits(boxes[k].upperBound.y), bits(other_boxes[k].upperBound.y)) << "proxy " << k << " at step " << step;
+    }
     ASSERT_EQ(world_.GetTreeHeight(), other.world_.GetTreeHeight()) << "at step " << step;
     ASSERT_EQ(world_.GetTreeBalance(), other.world_.GetTreeBalance()) << "at step " << step;
     ASSERT_EQ(bits(world_.GetTreeQuality()), bits(other.world_.GetTreeQuality())) << "at step " << step;
     ASSERT_EQ(world_.GetContactCount(), other.world_.GetContactCount()) << "at step " << step;
+  }
+
+  // Every broad-phase proxy's tree box, in the order of the bodies and their fixtures.
+  std::vector<b2AABB> tree_boxes() const {
+    struct Collect {
+      const b2BroadPhase* broad_phase;
+      std::vector<std::pair<const b2Fixture*, b2AABB>> found;
+      bool QueryCallback(int32 proxy) {
+        const auto* p = static_cast<const b2FixtureProxy*>(broad_phase->GetUserData(proxy));
+        found.emplace_back(p->fixture, broad_phase->GetFatAABB(proxy));
+        return true;
+      }
+    };
+    const b2BroadPhase& broad_phase = world_.GetContactManager().m_broadPhase;
+    Collect collect{&broad_phase, {}};
+    b2AABB everywhere;
+    everywhere.lowerBound.Set(-1e6f, -1e6f);
+    everywhere.upperBound.Set(1e6f, 1e6f);
+    broad_phase.Query(&collect, everywhere);
+    std::vector<b2AABB> boxes;
+    for (const b2Body* body : bodies_) {
+      for (const b2Fixture* f = body->GetFixtureList(); f != nullptr; f = f->GetNext()) {
+        for (const auto& [fixture, box] : collect.found) {
+          if (fixture == f) boxes.push_back(box);
+        }
+      }
+    }
+    return boxes;
   }
 
   // A step with no push and nothing moved: bodies at rest stay where they were built.
