@@ -23,6 +23,9 @@
 
 #include <dlfcn.h>
 
+#include <cstdio>
+#include <cstdlib>
+
 #include <emmintrin.h>
 
 #include <box2d/b2_collision.h>
@@ -139,5 +142,12 @@ void b2CollidePolygons(b2Manifold* manifold, const b2PolygonShape* polyA, const 
     ++t_apart;
     return;
   }
-  library_definition()(manifold, polyA, xfA, polyB, xfB);
+  const Definition library = library_definition();
+  if (library == nullptr) {
+    // Only if libbox2d.so.2.4.1 were not the library that called: omniteam's world refuses
+    // to start then (World::create), so only someone else's b2World can get here.
+    std::fputs("omniteam: Box2D's own b2CollidePolygons is not in libbox2d.so.2.4.1; cannot collide polygons\n", stderr);
+    std::abort();
+  }
+  library(manifold, polyA, xfA, polyB, xfB);
 }
