@@ -336,7 +336,10 @@ Result<World> World::create(const WorldSpec& spec) {
   // And its polygons' bounding boxes, the same bits faster (field/detail/box2d_polygon_aabb.cpp).
   if (!detail::box2d_polygon_aabb_replaced()) return Error{"world: Box2D's polygon bounding box is not replaced"};
   // And its broad-phase update, remembering the step before (field/detail/box2d_synchronize.cpp).
-  if (!detail::box2d_synchronize_replaced()) return Error{"world: Box2D's fixture synchronisation is not replaced"};
+  if (!detail::box2d_synchronize_replaced()) {
+    return Error{"world: Box2D's own b2Body::SynchronizeFixtures is not found in libbox2d.so.2.4.1 (the replacement hands it "
+                 "other worlds' bodies)"};
+  }
   // And its polygon contact's separating-axis search (field/detail/box2d_collide_polygons.cpp).
   if (!detail::box2d_collide_polygons_replaced()) {
     return Error{"world: Box2D's own b2CollidePolygons is not found in libbox2d.so.2.4.1 (the replacement hands it the touching pairs)"};

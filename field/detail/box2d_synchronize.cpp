@@ -15,8 +15,9 @@
 // omniteam's world (Box2dStepScope, around World::step's b2World::Step), whose fixtures keep
 // their shapes from creation to the world's end; the memo's entries carry the world's serial
 // number, never reused in the process, so one world's bounds are never taken for another's.
-// Outside such a scope (a b2World of someone else's, b2Body::SetType) and with the memo
-// switched off, the library's own definition runs. The rotation and the bound are what the
+// Outside such a scope (a b2World of someone else's, b2Body::SetType), for a body asleep and
+// with the memo switched off, the library's own definition runs (World::create refuses to
+// start if it cannot be found). The rotation and the bound are what the
 // library computes, in its order: the first transform's position is the sweep's centre less
 // the rotated local centre (no fused multiply-add: this file is compiled with
 // -ffp-contract=off), each proxy's box the union of the two bounds, moved by the difference of
@@ -26,6 +27,9 @@
 #include "field/detail/box2d_synchronize.hpp"
 
 #include <dlfcn.h>
+
+#include <cstdio>
+#include <cstdlib>
 
 #include <atomic>
 #include <bit>
@@ -44,13 +48,19 @@ namespace {
 // robots of two pieces, the ball and the walls stays below 256.
 constexpr int kEntries = 512;
 
+// A transform as the bits of its p.x, p.y, q.s, q.c.
+struct TransformBits {
+  std::uint32_t p_x, p_y, q_s, q_c;
+  bool operator==(const TransformBits&) const = default;
+};
+
 // Plain numbers (Box2D's vectors have constructors, and a thread-local array of them would
 // be initialised at run time, with a guard on every access).
 struct Entry {
   std::uint64_t world = 0;  // the world whose step bounded it; 0: no bound
   const b2Fixture* fixture = nullptr;
   std::int32_t child = 0;
-  std::uint32_t transform[4] = {};  // p.x, p.y, q.s, q.c, as bits
+  TransformBits transform = {};
   float bound[4] = {};              // lower x, lower y, upper x, upper y
   bool has_rotation = false;        // of the body whose first proxy this is
   std::uint32_t angle = 0;          // as bits
@@ -65,9 +75,9 @@ thread_local Box2dRecalls t_recalls;
 
 std::atomic<std::uint64_t> g_serials{0};
 
-bool same_transform(const std::uint32_t (&bits)[4], const b2Transform& xf) {
-  return bits[0] == std::bit_cast<std::uint32_t>(xf.p.x) && bits[1] == std::bit_cast<std::uint32_t>(xf.p.y) &&
-         bits[2] == std::bit_cast<std::uint32_t>(xf.q.s) && bits[3] == std::bit_cast<std::uint32_t>(xf.q.c);
+TransformBits bits_of(const b2Transform& xf) {
+  return {std::bit_cast<std::uint32_t>(xf.p.x), std::bit_cast<std::uint32_t>(xf.p.y), std::bit_cast<std::uint32_t>(xf.q.s),
+          std::bit_cast<std::uint32_t>(xf.q.c)};
 }
 
 Entry* entry_of(int32 proxy) { return proxy >= 0 && proxy < kEntries ? &t_entries[proxy] : nullptr; }
@@ -86,7 +96,7 @@ Definition library_definition() {
 
 }  // namespace
 
-bool box2d_synchronize_replaced() { return true; }
+bool box2d_synchronize_replaced() { return library_definition() != nullptr; }
 
 std::uint64_t new_box2d_world_serial() { return g_serials.fetch_add(1, std::memory_order_relaxed) + 1; }
 
@@ -102,22 +112,21 @@ Box2dRecalls box2d_recalls() { return t_recalls; }
 void b2Body::SynchronizeFixtures() {
   using namespace omni::field::detail;
   const std::uint64_t world = t_world;
-  if (world == 0 || !t_remember || (m_flags & e_awakeFlag) == 0) {
-    if (const Definition library = library_definition(); library != nullptr) {
-      library(this);
-      return;
-    }
+  const Definition library = library_definition();
+  if (library == nullptr) {
+    // Only if libbox2d.so.2.4.1 were not the library that called: omniteam's world refuses
+    // to start then (World::create), so only someone else's b2World can get here.
+    std::fputs("omniteam: Box2D's own b2Body::SynchronizeFixtures is not in libbox2d.so.2.4.1\n", stderr);
+    std::abort();
   }
-  const bool remember = world != 0 && t_remember;
-  b2BroadPhase* broad_phase = &m_world->m_contactManager.m_broadPhase;
-  if ((m_flags & e_awakeFlag) == 0) {  // only if the library's definition was not found
-    for (b2Fixture* f = m_fixtureList; f != nullptr; f = f->m_next) f->Synchronize(broad_phase, m_xf, m_xf);
+  if (world == 0 || !t_remember || (m_flags & e_awakeFlag) == 0) {
+    library(this);
     return;
   }
+  b2BroadPhase* broad_phase = &m_world->m_contactManager.m_broadPhase;
   // The body's rotation at the step's start: remembered under its first proxy.
-  Entry* rotation = m_fixtureList != nullptr && m_fixtureList->m_proxyCount > 0 && remember
-                        ? entry_of(m_fixtureList->m_proxies[0].proxyId)
-                        : nullptr;
+  Entry* rotation =
+      m_fixtureList != nullptr && m_fixtureList->m_proxyCount > 0 ? entry_of(m_fixtureList->m_proxies[0].proxyId) : nullptr;
   b2Transform xf1;
   if (rotation != nullptr && rotation->has_rotation && rotation->angle == std::bit_cast<std::uint32_t>(m_sweep.a0)) {
     xf1.q.s = rotation->sine;
@@ -130,10 +139,10 @@ void b2Body::SynchronizeFixtures() {
   for (b2Fixture* f = m_fixtureList; f != nullptr; f = f->m_next) {
     for (int32 i = 0; i < f->m_proxyCount; ++i) {
       b2FixtureProxy* proxy = f->m_proxies + i;
-      Entry* entry = remember ? entry_of(proxy->proxyId) : nullptr;
+      Entry* entry = entry_of(proxy->proxyId);
       b2AABB aabb1;
       if (entry != nullptr && entry->world == world && entry->fixture == f && entry->child == proxy->childIndex &&
-          same_transform(entry->transform, xf1)) {
+          entry->transform == bits_of(xf1)) {
         aabb1.lowerBound.Set(entry->bound[0], entry->bound[1]);
         aabb1.upperBound.Set(entry->bound[2], entry->bound[3]);
         ++t_recalls.bounds;
@@ -146,10 +155,7 @@ void b2Body::SynchronizeFixtures() {
         entry->world = world;
         entry->fixture = f;
         entry->child = proxy->childIndex;
-        entry->transform[0] = std::bit_cast<std::uint32_t>(m_xf.p.x);
-        entry->transform[1] = std::bit_cast<std::uint32_t>(m_xf.p.y);
-        entry->transform[2] = std::bit_cast<std::uint32_t>(m_xf.q.s);
-        entry->transform[3] = std::bit_cast<std::uint32_t>(m_xf.q.c);
+        entry->transform = bits_of(m_xf);
         entry->bound[0] = aabb2.lowerBound.x;
         entry->bound[1] = aabb2.lowerBound.y;
         entry->bound[2] = aabb2.upperBound.x;

@@ -9,7 +9,8 @@ namespace omni::field::detail {
 
 /// Referenced by World::create, so the object with the replacement is always linked in
 /// (Box2D's own code reaches it through the library's procedure linkage table, which the
-/// dynamic loader binds to the program's definition). Returns true.
+/// dynamic loader binds to the program's definition). False if the library's own definition,
+/// which runs outside omniteam's steps, cannot be found in libbox2d.so.2.4.1.
 bool box2d_synchronize_replaced();
 
 /// A number no other world of this process has had (World::create takes one).

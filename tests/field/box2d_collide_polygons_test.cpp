@@ -2,8 +2,6 @@
 // own step calls it, its separating-axis search finds the library's separation bit for bit,
 // and every manifold it gives is the library's.
 
-#include <dlfcn.h>
-
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -15,6 +13,7 @@
 
 #include "field/detail/box2d_collide_polygons.hpp"
 #include "field/world.hpp"
+#include "tests/field/box2d_library.hpp"
 
 namespace omni::field {
 namespace {
@@ -24,8 +23,7 @@ using CollideFunction = void (*)(b2Manifold*, const b2PolygonShape*, const b2Tra
                                  const b2Transform&);
 
 CollideFunction library_collide() {
-  void* library = dlopen("libbox2d.so.2.4.1", RTLD_NOW | RTLD_NOLOAD);
-  return library == nullptr ? nullptr : reinterpret_cast<CollideFunction>(dlsym(library, kCollidePolygons));
+  return reinterpret_cast<CollideFunction>(testing::box2d_library_symbol(kCollidePolygons));
 }
 
 // The separating-axis search as Box2D 2.4.1 states it, one edge and one corner at a time.
@@ -70,7 +68,7 @@ b2Transform random_transform(std::mt19937& random, float spread) {
 
 TEST(Box2dCollidePolygons, Box2dsOwnStepReachesTheReplacement) {
   ASSERT_TRUE(World::create(WorldSpec{}).ok());  // the world links the replacement in
-  void* ours = dlsym(RTLD_DEFAULT, kCollidePolygons);
+  void* ours = testing::bound_symbol(kCollidePolygons);
   ASSERT_NE(ours, nullptr);
   ASSERT_NE(library_collide(), nullptr);
   EXPECT_NE(ours, reinterpret_cast<void*>(library_collide())) << "the program's definition is the library's";

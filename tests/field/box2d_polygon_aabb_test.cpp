@@ -1,8 +1,6 @@
 // Box2D's polygon bounding box is omniteam's (field/detail/box2d_polygon_aabb.cpp): it is the
 // one Box2D's own code calls, and it gives the library's bits exactly.
 
-#include <dlfcn.h>
-
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -13,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "field/world.hpp"
+#include "tests/field/box2d_library.hpp"
 
 namespace omni::field {
 namespace {
@@ -22,15 +21,12 @@ constexpr const char* kComputeAabb = "_ZNK14b2PolygonShape11ComputeAABBEP6b2AABB
 using ComputeAabbFunction = void (*)(const b2PolygonShape*, b2AABB*, const b2Transform*, int32);
 
 // The library's own definition, looked up in libbox2d.so itself (its dependencies have none).
-void* library_definition() {
-  void* library = dlopen("libbox2d.so.2.4.1", RTLD_NOW | RTLD_NOLOAD);
-  return library == nullptr ? nullptr : dlsym(library, kComputeAabb);
-}
+void* library_definition() { return testing::box2d_library_symbol(kComputeAabb); }
 
 TEST(Box2dPolygonAabb, Box2dsOwnVirtualCallsReachTheReplacement) {
   // The world makes sure the replacement is linked in wherever it is used.
   ASSERT_TRUE(World::create(WorldSpec{}).ok());
-  void* ours = dlsym(RTLD_DEFAULT, kComputeAabb);
+  void* ours = testing::bound_symbol(kComputeAabb);
   void* theirs = library_definition();
   ASSERT_NE(ours, nullptr);
   ASSERT_NE(theirs, nullptr) << "libbox2d.so.2.4.1 is not loaded: " << dlerror();

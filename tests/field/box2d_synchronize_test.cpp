@@ -2,8 +2,6 @@
 // Box2D's own step calls, it takes rotations and bounds from the step before, and every body,
 // fixture box and broad-phase tree comes out as the library's own definition leaves them.
 
-#include <dlfcn.h>
-
 #include <bit>
 #include <cstdint>
 #include <memory>
@@ -17,6 +15,7 @@
 
 #include "field/detail/box2d_synchronize.hpp"
 #include "field/world.hpp"
+#include "tests/field/box2d_library.hpp"
 
 // AddressSanitizer keeps freed memory out of use for a while (GCC says so with a macro,
 // clang with a feature).
@@ -218,10 +217,8 @@ void play_side_by_side(Field& remembering, Field& library, int steps, int* touch
 
 TEST(Box2dSynchronize, Box2dsOwnStepReachesTheReplacement) {
   ASSERT_TRUE(World::create(WorldSpec{}).ok());  // the world links the replacement in
-  void* ours = dlsym(RTLD_DEFAULT, kSynchronizeFixtures);
-  void* library = dlopen("libbox2d.so.2.4.1", RTLD_NOW | RTLD_NOLOAD);
-  ASSERT_NE(library, nullptr) << dlerror();
-  void* theirs = dlsym(library, kSynchronizeFixtures);
+  void* ours = testing::bound_symbol(kSynchronizeFixtures);
+  void* theirs = testing::box2d_library_symbol(kSynchronizeFixtures);
   ASSERT_NE(ours, nullptr);
   ASSERT_NE(theirs, nullptr);
   EXPECT_NE(ours, theirs) << "the program's definition is the library's";
