@@ -6,21 +6,16 @@
 
 #include <immintrin.h>
 
+#include "core/avx.hpp"
 #include "core/cpu.hpp"
 
 namespace omni::agent {
 namespace {
 
 // weight + x·moment_x + y·moment_y for wheels 0–3, left to right, as LoadRows::at.
-__attribute__((target("avx"), always_inline)) inline __m256d loads_of(const LoadRows& rows, __m256d mx, __m256d my) {
+OMNI_AVX_INLINE __m256d loads_of(const LoadRows& rows, __m256d mx, __m256d my) {
   return _mm256_add_pd(_mm256_add_pd(_mm256_loadu_pd(rows.weight.data()), _mm256_mul_pd(_mm256_loadu_pd(rows.x.data()), mx)),
                        _mm256_mul_pd(_mm256_loadu_pd(rows.y.data()), my));
-}
-
-// The forces as two 128-bit halves: the tick has just written them as Eigen's 128-bit
-// packets, and each half is forwarded from its store where one 256-bit load would wait.
-__attribute__((target("avx"), always_inline)) inline __m256d load_halves(const double* p) {
-  return _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p)), _mm_loadu_pd(p + 2), 1);
 }
 
 }  // namespace
@@ -60,7 +55,8 @@ __attribute__((target("avx"))) double traction_scale_4_avx(const GripModel& mode
   }
   const __m256d limit =
       _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(model.grip_factor), critical), _mm256_loadu_pd(model.grip_scale->data()));
-  const __m256d force = load_halves(forces.data());
+  // The tick has just written the forces as Eigen packets.
+  const __m256d force = avx::load_halves(forces.data());
   const __m256d magnitude = _mm256_andnot_pd(_mm256_set1_pd(-0.0), force);
   const __m256d ratio = _mm256_div_pd(limit, magnitude);
   // fᵢ ≠ 0 and |fᵢ| > limitᵢ (both false for NaN, as in the portable form).

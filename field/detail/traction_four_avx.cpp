@@ -11,6 +11,7 @@
 
 #include <immintrin.h>
 
+#include "core/avx.hpp"
 #include "field/detail/wheel_model.hpp"
 
 namespace omni::field::detail {
@@ -92,20 +93,18 @@ void scatter(const Four& f, const std::array<TractionProblem*, 4>& problems) {
   }
 }
 
-#define OMNI_AVX __attribute__((target("avx"), always_inline)) inline
-
-OMNI_AVX __m256d load(const Lanes& x) { return _mm256_load_pd(x.lane); }
-OMNI_AVX void store(Lanes& x, __m256d v) { _mm256_store_pd(x.lane, v); }
+OMNI_AVX_INLINE __m256d load(const Lanes& x) { return _mm256_load_pd(x.lane); }
+OMNI_AVX_INLINE void store(Lanes& x, __m256d v) { _mm256_store_pd(x.lane, v); }
 // std::clamp(v, lo, hi) is std::min(std::max(v, lo), hi): std::max(v, lo) is
 // (v < lo ? lo : v) = vmaxpd(lo, v), std::min(x, hi) is (hi < x ? hi : x) = vminpd(hi, x)
 // — NaN and signed zeros included.
-OMNI_AVX __m256d clamp(__m256d v, __m256d lo, __m256d hi) { return _mm256_min_pd(hi, _mm256_max_pd(lo, v)); }
-OMNI_AVX __m256d negate(__m256d v) { return _mm256_xor_pd(v, _mm256_set1_pd(-0.0)); }
-OMNI_AVX __m256d abs(__m256d v) { return _mm256_andnot_pd(_mm256_set1_pd(-0.0), v); }
-OMNI_AVX __m256d add(__m256d a, __m256d b) { return _mm256_add_pd(a, b); }
-OMNI_AVX __m256d sub(__m256d a, __m256d b) { return _mm256_sub_pd(a, b); }
-OMNI_AVX __m256d mul(__m256d a, __m256d b) { return _mm256_mul_pd(a, b); }
-OMNI_AVX __m256d blend(__m256d keep, __m256d take, __m256d where) { return _mm256_blendv_pd(keep, take, where); }
+OMNI_AVX_INLINE __m256d clamp(__m256d v, __m256d lo, __m256d hi) { return _mm256_min_pd(hi, _mm256_max_pd(lo, v)); }
+OMNI_AVX_INLINE __m256d negate(__m256d v) { return _mm256_xor_pd(v, _mm256_set1_pd(-0.0)); }
+OMNI_AVX_INLINE __m256d abs(__m256d v) { return _mm256_andnot_pd(_mm256_set1_pd(-0.0), v); }
+OMNI_AVX_INLINE __m256d add(__m256d a, __m256d b) { return _mm256_add_pd(a, b); }
+OMNI_AVX_INLINE __m256d sub(__m256d a, __m256d b) { return _mm256_sub_pd(a, b); }
+OMNI_AVX_INLINE __m256d mul(__m256d a, __m256d b) { return _mm256_mul_pd(a, b); }
+OMNI_AVX_INLINE __m256d blend(__m256d keep, __m256d take, __m256d where) { return _mm256_blendv_pd(keep, take, where); }
 
 // The chassis velocity in registers while the solve runs.
 struct Chassis {
@@ -113,21 +112,20 @@ struct Chassis {
 };
 
 // dot(point_velocity(v, r), direction): (vx − ω r_y) d_x + (vy + ω r_x) d_y.
-OMNI_AVX __m256d contact_speed(const Chassis& v, __m256d rx, __m256d ry, __m256d dx, __m256d dy) {
+OMNI_AVX_INLINE __m256d contact_speed(const Chassis& v, __m256d rx, __m256d ry, __m256d dx, __m256d dy) {
   const __m256d px = sub(v.vx, mul(v.omega, ry));
   const __m256d py = add(v.vy, mul(v.omega, rx));
   return add(mul(px, dx), mul(py, dy));
 }
 
 // apply_drive / apply_roller: v += δ d / M, ω += δ (r × d) / I, in the scalar form's order.
-OMNI_AVX void push(Chassis& v, __m256d delta, __m256d dx, __m256d dy, __m256d cross, __m256d inverse_mass,
+OMNI_AVX_INLINE void push(Chassis& v, __m256d delta, __m256d dx, __m256d dy, __m256d cross, __m256d inverse_mass,
                    __m256d inverse_inertia) {
   v.vx = add(v.vx, mul(mul(delta, dx), inverse_mass));
   v.vy = add(v.vy, mul(mul(delta, dy), inverse_mass));
   v.omega = add(v.omega, mul(mul(delta, cross), inverse_inertia));
 }
 
-#undef OMNI_AVX
 
 __attribute__((target("avx"))) void solve(Four& f, int iterations) {
   const std::size_t n = static_cast<std::size_t>(f.wheels);

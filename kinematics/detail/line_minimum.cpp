@@ -1,5 +1,6 @@
 #include "kinematics/detail/line_minimum.hpp"
 
+#include "core/avx.hpp"
 #include "core/cpu.hpp"
 
 #include <algorithm>
@@ -100,17 +101,8 @@ double line_minimum_portable(const Shares& a, const Shares& b, int n) {
 
 namespace {
 
-#define OMNI_AVX __attribute__((target("avx"), always_inline)) inline
-
-// Four doubles the caller may just have written as two 128-bit halves (Eigen's packets on
-// this target): loaded as two halves, each forwarded from its store, where one 256-bit
-// load would wait for both stores to reach the cache.
-OMNI_AVX __m256d load_halves(const double* p) {
-  return _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p)), _mm_loadu_pd(p + 2), 1);
-}
-
 // Lanes 0, 1 of `low`, 2, 3 of `high`.
-OMNI_AVX __m256d halves(__m256d low, __m256d high) { return _mm256_blend_pd(low, high, 0b1100); }
+OMNI_AVX_INLINE __m256d halves(__m256d low, __m256d high) { return _mm256_blend_pd(low, high, 0b1100); }
 
 // The 16 candidates, built in registers (no store of a scalar read back as a vector,
 // which the processor cannot forward): each wheel's zero, the differences and the sums of
@@ -123,7 +115,7 @@ struct Candidates {
 };
 constexpr int kOrder[4][4] = {{0, 7, 12, 15}, {1, 3, 5, 8}, {2, 4, 6, 9}, {10, 13, 11, 14}};
 
-OMNI_AVX Candidates candidates_4(const Shares& a, const Shares& b) {
+OMNI_AVX_INLINE Candidates candidates_4(const Shares& a, const Shares& b) {
   const __m256d sign = _mm256_set1_pd(-0.0);
   const __m256d av = _mm256_loadu_pd(a.data());
   const __m256d bv = _mm256_loadu_pd(b.data());
@@ -151,7 +143,6 @@ OMNI_AVX Candidates candidates_4(const Shares& a, const Shares& b) {
   return c;
 }
 
-#undef OMNI_AVX
 
 }  // namespace
 
@@ -219,8 +210,8 @@ __attribute__((target("avx"))) double share_line_minimum_4_avx(const double* for
   Shares b{};
   // The limits come one by one from the firmware's grip model: loaded one by one.
   const __m256d l = _mm256_set_pd(limits[3], limits[2], limits[1], limits[0]);
-  _mm256_storeu_pd(a.data(), _mm256_div_pd(load_halves(forces), l));
-  _mm256_storeu_pd(b.data(), _mm256_div_pd(load_halves(direction), l));
+  _mm256_storeu_pd(a.data(), _mm256_div_pd(avx::load_halves(forces), l));
+  _mm256_storeu_pd(b.data(), _mm256_div_pd(avx::load_halves(direction), l));
   return line_minimum_4_avx(a, b);
 }
 
