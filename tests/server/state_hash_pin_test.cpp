@@ -15,6 +15,7 @@
 #include "core/cpu.hpp"
 #include "core/hex.hpp"
 #include "server/harness/inproc_link.hpp"
+#include "server/config/match_config.hpp"
 #include "server/harness/rig.hpp"
 #include "server/run/match_runner.hpp"
 #include "server/runtime/robot_description.hpp"
@@ -71,6 +72,29 @@ PinnedMatch three_against_three_on_division_a_with_an_encoder_fault() {
   return pin;
 }
 
+// Robots of three and of five wheels (the firmware's paths without redundancy and with a
+// two-dimensional kernel: the inertial witness, the two-wheel estimates, the dual
+// simplex), a slippery patch where they meet, and a three-wheel robot losing a motor.
+PinnedMatch three_wheels_against_five_on_a_slippery_patch() {
+  PinnedMatch pin{{}, "792627105fb56b49"};
+  Result<LoadedConfig> loaded = parse_match_config(R"(
+    robots_per_team: 3
+    seed: 11
+    physics { floor_patches { min_x_m: -1.5 min_y_m: -1.5 max_x_m: 1.5 max_y_m: 1.5 friction_scale: 0.3 } }
+    blue { strategy: "basic" robot { wheel_angles_deg: [30, 150, 270] } }
+    yellow { strategy: "basic" robot { wheel_angles_deg: [18, 90, 162, 234, 306] } }
+    referee { half_s: 6 }
+    faults: "blue:1:motor2:open@2s"
+  )",
+                                                   "pin");
+  EXPECT_TRUE(loaded.ok()) << loaded.error().message;
+  if (!loaded.ok()) return pin;
+  Result<MatchRunOptions> options = match_run_options(loaded.value());
+  EXPECT_TRUE(options.ok()) << options.error().message;
+  if (options.ok()) pin.options = options.value();
+  return pin;
+}
+
 constexpr const char* kSquareHash = "c7f873e2a6d42fbf";
 
 std::string square_scenario_hash() {
@@ -104,6 +128,14 @@ TEST(StateHashPin, ThreeAgainstThreeOnDivisionAWithAnEncoderFault) {
   }
 }
 
+TEST(StateHashPin, ThreeWheelsAgainstFiveOnASlipperyPatch) {
+  const PinnedMatch pin = three_wheels_against_five_on_a_slippery_patch();
+  for (const int threads : {1, 2}) {
+    const nlohmann::json summary = play(pin.options, threads);
+    EXPECT_EQ(summary.value("state_hash", ""), pin.state_hash) << threads << " threads";
+  }
+}
+
 TEST(StateHashPin, TheSquareScenarioWithInProcessAgents) { EXPECT_EQ(square_scenario_hash(), kSquareHash); }
 
 // Where the processor has AVX the runs above take the tick's vector forms; a processor
@@ -117,7 +149,8 @@ TEST(StateHashPin, ThePortableFormsLandOnTheSameHashes) {
   } portable;
   ASSERT_FALSE(cpu_has_avx());
   for (const PinnedMatch& pin :
-       {six_against_six_with_an_open_motor_and_noisy_late_vision(), three_against_three_on_division_a_with_an_encoder_fault()}) {
+       {six_against_six_with_an_open_motor_and_noisy_late_vision(), three_against_three_on_division_a_with_an_encoder_fault(),
+        three_wheels_against_five_on_a_slippery_patch()}) {
     EXPECT_EQ(play(pin.options, 1).value("state_hash", ""), pin.state_hash);
   }
   EXPECT_EQ(square_scenario_hash(), kSquareHash);
