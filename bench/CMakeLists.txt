@@ -40,12 +40,16 @@ target_link_libraries(motion_bench PRIVATE omni::harness omni::cli nlohmann_json
 add_executable(ssl_bench ssl_bench.cpp)
 target_link_libraries(ssl_bench PRIVATE omni::server benchmark::benchmark omni::warnings)
 
+# Loopback UDP sockets for the benches that play an outside program against a match.
+add_library(omni_bench_loopback_udp INTERFACE)
+omni_include_root(omni_bench_loopback_udp bench/loopback_udp.hpp)
+
 add_executable(ssl_latency ssl_latency.cpp)
-target_link_libraries(ssl_latency PRIVATE omni::proto omni::process omni::replay omni::cli omni::warnings)
+target_link_libraries(ssl_latency PRIVATE omni_bench_loopback_udp omni::proto omni::process omni::replay omni::cli omni::warnings)
 target_compile_definitions(ssl_latency PRIVATE OMNITEAM="$<TARGET_FILE:omniteam>")
 add_dependencies(ssl_latency omniteam)
 
 add_executable(ssl_sync_bench ssl_sync_bench.cpp)
-target_link_libraries(ssl_sync_bench PRIVATE omni::proto omni::process omni::cli omni::warnings)
+target_link_libraries(ssl_sync_bench PRIVATE omni_bench_loopback_udp omni::proto omni::process omni::cli omni::warnings)
 target_compile_definitions(ssl_sync_bench PRIVATE OMNITEAM="$<TARGET_FILE:omniteam>")
 add_dependencies(ssl_sync_bench omniteam)

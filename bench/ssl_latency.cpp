@@ -40,6 +40,8 @@
 
 #include "tools/cli_checks.hpp"
 
+#include "bench/loopback_udp.hpp"
+
 #include "proto/ssl/ssl_referee.pb.h"
 #include "proto/ssl/ssl_simulation_robot.pb.h"
 #include "proto/ssl/ssl_vision.pb.h"
@@ -51,20 +53,6 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-int udp_socket(std::uint16_t* port) {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-  const int big = 4 << 20;
-  (void)::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &big, sizeof big);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  (void)::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t size = sizeof a;
-  (void)::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
-  *port = ntohs(a.sin_port);
-  return fd;
-}
 
 std::string sideways(float speed) {
   omni::proto::ssl::RobotControl c;
@@ -88,14 +76,20 @@ int main(int argc, char** argv) {
   app.add_option("--threshold-mm", threshold_mm, "moved this far from where it stood: the motion is seen")->check(omni::cli::range(0.5, 50.0));
   if (int code = 0; !app.parse(argc, argv, "ssl_latency", &code)) return code;
 
-  std::uint16_t vision_port = 0, client_port = 0, control_port = 0, referee_port = 0;
-  const int vision = udp_socket(&vision_port);
-  const int referee = udp_socket(&referee_port);  // play stopped by the referee (restarts, half time): trial not counted
-  const int client = udp_socket(&client_port);
-  {
-    const int probe = udp_socket(&control_port);  // a free port for the match to bind
-    ::close(probe);
+  const omni::bench::LoopbackOptions receiving{.nonblocking = true, .receive_buffer_bytes = 4 << 20};
+  const omni::bench::LoopbackSocket vision_socket = omni::bench::loopback_udp_socket(receiving);
+  // Play stopped by the referee (restarts, half time): the trial is not counted.
+  const omni::bench::LoopbackSocket referee_socket = omni::bench::loopback_udp_socket(receiving);
+  const omni::bench::LoopbackSocket client_socket = omni::bench::loopback_udp_socket(receiving);
+  const omni::bench::LoopbackSocket control_port_free = omni::bench::free_loopback_port();  // for the match to bind
+  for (const omni::bench::LoopbackSocket* s : {&vision_socket, &referee_socket, &client_socket, &control_port_free}) {
+    if (!s->error.empty()) {
+      std::fprintf(stderr, "ssl_latency: a loopback UDP socket: %s\n", s->error.c_str());
+      return 1;
+    }
   }
+  const int vision = vision_socket.fd, referee = referee_socket.fd, client = client_socket.fd;
+  const std::uint16_t vision_port = vision_socket.port, referee_port = referee_socket.port, control_port = control_port_free.port;
   const double duration_s = 4.0 + trials * 2.4;  // room for trials the referee's stops spoil
   const std::string log_path =
       (std::filesystem::temp_directory_path() / ("ssl_latency_" + std::to_string(::getpid()) + ".omlog")).string();

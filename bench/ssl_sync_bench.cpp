@@ -23,24 +23,14 @@
 
 #include "tools/cli_checks.hpp"
 
+#include "bench/loopback_udp.hpp"
+
 #include "proto/ssl/ssl_simulation_synchronous.pb.h"
 #include "tools/child_process.hpp"
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-int udp_socket(std::uint16_t* port) {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  (void)::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t size = sizeof a;
-  (void)::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
-  *port = ntohs(a.sin_port);
-  return fd;
-}
 
 }  // namespace
 
@@ -53,12 +43,16 @@ int main(int argc, char** argv) {
   app.add_option("--steps", steps, "steps to time (after 20 of warm-up)")->check(omni::cli::range(10, 100000));
   if (int code = 0; !app.parse(argc, argv, "ssl_sync_bench", &code)) return code;
 
-  std::uint16_t client_port = 0, sync_port = 0;
-  const int client = udp_socket(&client_port);
-  {
-    const int probe = udp_socket(&sync_port);  // a free port for the match to bind
-    ::close(probe);
+  const omni::bench::LoopbackSocket client_socket = omni::bench::loopback_udp_socket();
+  const omni::bench::LoopbackSocket sync_port_free = omni::bench::free_loopback_port();  // for the match to bind
+  for (const omni::bench::LoopbackSocket* s : {&client_socket, &sync_port_free}) {
+    if (!s->error.empty()) {
+      std::fprintf(stderr, "ssl_sync_bench: a loopback UDP socket: %s\n", s->error.c_str());
+      return 1;
+    }
   }
+  const int client = client_socket.fd;
+  const std::uint16_t sync_port = sync_port_free.port;
   const double duration_s = 2 * (steps + 40) * 0.017 + 2;
   omni::tools::ChildProcess match({omniteam, "match", "--robots-per-team", std::to_string(per_team), "--blue", "external",
                                    "--yellow", "basic", "--duration-s", std::to_string(duration_s), "--quiet", "--synchronous",
