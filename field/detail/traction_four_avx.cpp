@@ -126,7 +126,6 @@ OMNI_AVX_INLINE void push(Chassis& v, __m256d delta, __m256d dx, __m256d dy, __m
   v.omega = add(v.omega, mul(mul(delta, cross), inverse_inertia));
 }
 
-
 __attribute__((target("avx"))) void solve(Four& f, int iterations) {
   const std::size_t n = static_cast<std::size_t>(f.wheels);
   Chassis v{load(f.vx), load(f.vy), load(f.omega)};

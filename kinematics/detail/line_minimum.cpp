@@ -143,7 +143,6 @@ OMNI_AVX_INLINE Candidates candidates_4(const Shares& a, const Shares& b) {
   return c;
 }
 
-
 }  // namespace
 
 __attribute__((target("avx"))) double line_minimum_4_avx(const Shares& a, const Shares& b) {

@@ -14,8 +14,8 @@
 
 #include "core/cpu.hpp"
 #include "core/hex.hpp"
-#include "server/harness/inproc_link.hpp"
 #include "server/config/match_config.hpp"
+#include "server/harness/inproc_link.hpp"
 #include "server/harness/rig.hpp"
 #include "server/run/match_runner.hpp"
 #include "server/runtime/robot_description.hpp"
