@@ -73,15 +73,7 @@ class Field {
       }
       bodies_.push_back(body);
     }
-    b2BodyDef ball_def;
-    ball_def.type = b2_dynamicBody;
-    ball_def.allowSleep = false;
-    ball_def.position.Set(0.5f, 0.5f);
-    b2Body* ball = world_.CreateBody(&ball_def);
-    b2CircleShape circle;
-    circle.m_radius = 0.0215f;
-    ball->CreateFixture(&circle, 1.0f);
-    bodies_.push_back(ball);
+    bodies_.push_back(testing::add_ball(world_, b2Vec2(0.5f, 0.5f), 0.0215f, /*allow_sleep=*/false));
   }
 
   void step(std::mt19937& random, int index) {

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "field/world.hpp"
+#include "tests/field/box2d_library.hpp"
 
 namespace omni::field {
 namespace {
@@ -24,13 +25,7 @@ TEST(Box2dTimer, TheProfileClockReadsNothingInsideBox2dEither) {
   b2PolygonShape box;
   box.SetAsBox(10.0f, 0.5f);
   ground->CreateFixture(&box, 0.0f);
-  b2BodyDef body_def;
-  body_def.type = b2_dynamicBody;
-  body_def.position.Set(0.0f, 1.0f);
-  b2Body* body = world.CreateBody(&body_def);
-  b2CircleShape ball;
-  ball.m_radius = 0.5f;
-  body->CreateFixture(&ball, 1.0f);
+  b2Body* body = testing::add_ball(world, b2Vec2(0.0f, 1.0f), 0.5f);
   for (int i = 0; i < 200; ++i) world.Step(1.0f / 60.0f, 8, 3);
   EXPECT_EQ(world.GetProfile().step, 0.0f);
   EXPECT_EQ(world.GetProfile().solve, 0.0f);
