@@ -12,6 +12,7 @@
 
 #include <asio.hpp>
 
+#include "proto/control_tick_decode.hpp"
 #include "proto/link_auth.hpp"
 
 namespace omni::agent {
@@ -159,7 +160,8 @@ class Client {
       return;
     }
     if (!received_.accept(sequence)) return;  // a replay, a duplicate, or the repeated welcome
-    if (!packet_.ParseFromArray(data, static_cast<int>(payload))) {
+    if (!proto::decode_control_tick_packet(data, payload, &packet_) &&
+        !packet_.ParseFromArray(data, static_cast<int>(payload))) {
       ++malformed_;
       return;
     }

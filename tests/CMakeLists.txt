@@ -10,6 +10,7 @@ endif()
 add_subdirectory(core)
 add_subdirectory(kinematics)
 add_subdirectory(tools)
+add_subdirectory(proto)
 add_subdirectory(field)
 add_subdirectory(robot_agent)
 add_subdirectory(strategy)
@@ -24,7 +25,7 @@ add_subdirectory(integration)
 # (integration_tests: 32 s → 20 s), and with AddressSanitizer in a third less at -O0
 # (server_tests: 34 s → 22 s; the ASan tests took as long either way, 337 and 339 s).
 # Later -O flags win over the build type's, and target options come after them.
-foreach(dir core kinematics tools field robot_agent strategy server replay integration)
+foreach(dir core kinematics tools proto field robot_agent strategy server replay integration)
   get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
   foreach(target IN LISTS targets)
     get_target_property(type ${target} TYPE)

@@ -1,11 +1,14 @@
 // libFuzzer target: a datagram as the agent receives it. The agent authenticates every
 // datagram of its session (proto/link_auth), then decodes a ServerPacket and hands ticks to
 // its firmware session, which bounds every field (proto::control_tick_problem). Nothing
-// here may crash, hang or read out of bounds, whatever the bytes.
+// here may crash, hang or read out of bounds, whatever the bytes. The agent's own tick
+// decoder (proto/control_tick_decode) comes first: whatever it accepts, the library must
+// read, and the same (else the target traps).
 #include <cstddef>
 #include <cstdint>
 
 #include "proto/agent_link_checks.hpp"
+#include "proto/control_tick_decode.hpp"
 #include "proto/link_auth.hpp"
 #include "robot_agent/agent_session.hpp"
 
@@ -53,8 +56,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)omni::proto::link_auth::open(key, omni::proto::link_auth::Direction::server_to_agent,
                                      omni::proto::link_auth::trailer_session_id(bytes, size), bytes, size, &sequence,
                                      &payload);
+  static omni::proto::ServerPacket reused;  // as the agent's, from datagram to datagram
+  const bool decoded = omni::proto::decode_control_tick_packet(bytes, size, &reused);
   omni::proto::ServerPacket packet;
-  if (!packet.ParseFromArray(bytes, static_cast<int>(size)) || !packet.has_tick()) return 0;
+  const bool parsed = packet.ParseFromArray(bytes, static_cast<int>(size));
+  if (decoded && (!parsed || packet.SerializeAsString() != reused.SerializeAsString())) __builtin_trap();
+  if (!parsed || !packet.has_tick()) return 0;
   omni::proto::WheelOutput output;
   (void)session.value().handle(packet.tick(), &output);
   return 0;

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "field/robot_spec.hpp"
+#include "proto/control_tick_decode.hpp"
 #include "robot_agent/agent_session.hpp"
 #include "server/runtime/robot_description.hpp"
 
@@ -57,6 +58,34 @@ TEST(ControllerTick, AllocatesNothingAfterStartUp) {
   }
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_TRUE(controller.failed().any() || controller.slipping_wheel() >= 0);  // the paths ran
+}
+
+// The agent process decodes each tick's datagram into the same packet: after the first,
+// that allocates nothing either (the library's parse frees and allocates the tick and its
+// command each time).
+TEST(ControlTickDecode, AllocatesNothingAfterTheFirstTick) {
+  proto::ServerPacket sent;
+  proto::ControlTick* tick = sent.mutable_tick();
+  tick->mutable_command()->set_vy_mps(1.0);
+  for (int i = 0; i < 4; ++i) {
+    tick->add_encoder_counts(0);
+    tick->add_motor_current_a(0.0);
+  }
+  proto::ServerPacket received;
+  std::string bytes = sent.SerializeAsString();
+  ASSERT_TRUE(proto::decode_control_tick_packet(bytes.data(), bytes.size(), &received));
+  bytes.reserve(bytes.size() + 64);
+  const long before = g_allocations.load();
+  for (std::uint64_t t = 1; t < 5000; ++t) {
+    tick->set_tick(t);
+    for (int i = 0; i < 4; ++i) tick->set_encoder_counts(i, static_cast<std::int64_t>(t) * (i + 1));
+    bytes.clear();
+    ASSERT_TRUE(sent.AppendToString(&bytes));
+    ASSERT_TRUE(proto::decode_control_tick_packet(bytes.data(), bytes.size(), &received));
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(received.tick().tick(), 4999u);
+  EXPECT_EQ(received.tick().encoder_counts(3), 4 * 4999);
 }
 
 TEST(ControllerTick, TheCounterReallyCountsAllocations) {
