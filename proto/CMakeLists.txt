@@ -22,7 +22,7 @@ endforeach()
 # Each generated file defines the same file-local tables: never merged into a unity batch.
 set_source_files_properties(${omni_proto_sources} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # agent_link_checks: what a received message may hold, checked once per message type.
-add_library(omni_proto ${omni_proto_sources} ${omni_proto_headers} agent_link_checks.cc control_tick_decode.cc protobuf_log.cc link_auth.cc)
+add_library(omni_proto ${omni_proto_sources} ${omni_proto_headers} agent_link_checks.cc link_decode.cc protobuf_log.cc link_auth.cc)
 add_library(omni::proto ALIAS omni_proto)
 # Generated headers are included as "proto/agent_link.pb.h" (build/<preset>/generated).
 omni_include_root(omni_proto proto)

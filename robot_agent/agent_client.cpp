@@ -12,7 +12,7 @@
 
 #include <asio.hpp>
 
-#include "proto/control_tick_decode.hpp"
+#include "proto/link_decode.hpp"
 #include "proto/link_auth.hpp"
 
 namespace omni::agent {

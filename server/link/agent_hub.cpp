@@ -14,6 +14,7 @@
 
 #include "core/checks.hpp"
 #include "proto/agent_link_checks.hpp"
+#include "proto/link_decode.hpp"
 
 namespace omni::server {
 namespace {
@@ -325,7 +326,11 @@ void AgentHub::handle(const sockaddr_in& from, const char* data, std::size_t siz
   ++link.authentic;
   link.sequence_high = std::max(link.sequence_high, sequence);
   endpoints_[static_cast<std::size_t>(robot)] = from;  // ticks go where the agent is now
-  if (!packet_.ParseFromArray(data, static_cast<int>(payload)) || !packet_.has_output()) {
+  // The answer as the library would read it, by the link's own reader (proto/link_decode),
+  // or by the library when that reader declines it.
+  if ((!proto::decode_wheel_output_packet(data, payload, &packet_) &&
+       !packet_.ParseFromArray(data, static_cast<int>(payload))) ||
+      !packet_.has_output()) {
     ++robot_counters_[static_cast<std::size_t>(robot)].malformed;
     return;
   }

@@ -2,13 +2,13 @@
 // datagram of its session (proto/link_auth), then decodes a ServerPacket and hands ticks to
 // its firmware session, which bounds every field (proto::control_tick_problem). Nothing
 // here may crash, hang or read out of bounds, whatever the bytes. The agent's own tick
-// decoder (proto/control_tick_decode) comes first: whatever it accepts, the library must
+// decoder (proto/link_decode) comes first: whatever it accepts, the library must
 // read, and the same (else the target traps).
 #include <cstddef>
 #include <cstdint>
 
 #include "proto/agent_link_checks.hpp"
-#include "proto/control_tick_decode.hpp"
+#include "proto/link_decode.hpp"
 #include "proto/link_auth.hpp"
 #include "robot_agent/agent_session.hpp"
 

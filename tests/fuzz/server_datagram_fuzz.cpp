@@ -1,18 +1,25 @@
 // libFuzzer target: an answer as the server receives it: the Hello's MAC check, then the
 // WheelOutput bounds (proto::wheel_output_problem) and, for answers that pass, what the
-// health monitor reads of them (the capability basis). Nothing may crash or overflow.
+// health monitor reads of them (the capability basis). Nothing may crash or overflow. The
+// server's own answer reader (proto/link_decode) comes first: whatever it accepts, the
+// library must read, and the same (else the target traps).
 #include <cstddef>
 #include <cstdint>
 
 #include "proto/agent_link_checks.hpp"
+#include "proto/link_decode.hpp"
 #include "proto/link_auth.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const bool initialised = omni::proto::link_auth::initialise();
   static const omni::proto::link_auth::Key master = omni::proto::link_auth::master_key("fuzz");
   if (!initialised) return 0;
+  static omni::proto::AgentPacket reused;  // as the server's, from datagram to datagram
+  const bool decoded = omni::proto::decode_wheel_output_packet(reinterpret_cast<const char*>(data), size, &reused);
   omni::proto::AgentPacket packet;
-  if (!packet.ParseFromArray(data, static_cast<int>(size))) return 0;
+  const bool parsed = packet.ParseFromArray(data, static_cast<int>(size));
+  if (decoded && (!parsed || packet.SerializeAsString() != reused.SerializeAsString())) __builtin_trap();
+  if (!parsed) return 0;
   if (packet.has_hello()) {
     (void)omni::proto::link_auth::hello_is_authentic(master, packet.hello());
     return 0;

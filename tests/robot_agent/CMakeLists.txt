@@ -13,5 +13,5 @@ gtest_discover_tests(robot_agent_tests)
 
 # Replaces the global operator new: its own executable.
 add_executable(robot_agent_no_allocation_tests no_allocation_test.cpp)
-target_link_libraries(robot_agent_no_allocation_tests PRIVATE omni::robot_agent omni::harness GTest::gtest_main omni::warnings)
+target_link_libraries(robot_agent_no_allocation_tests PRIVATE omni::robot_agent omni::harness omni_test_counting_new GTest::gtest_main omni::warnings)
 gtest_discover_tests(robot_agent_no_allocation_tests)
