@@ -137,6 +137,8 @@ std::int64_t zigzag(std::uint64_t u) { return static_cast<std::int64_t>(u >> 1) 
 
 // ---- ControlTick ------------------------------------------------------------------------
 
+// Each field's case reads its value and sets it (`(set, true)`: the setter's call, then
+// true), or returns false to decline the datagram.
 bool decode_command(Reader body, VelocityCommand* c) {
   return for_each_field(body, [c](Reader& r, std::uint32_t number, std::uint32_t type) {
     double d = 0;

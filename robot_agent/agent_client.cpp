@@ -12,8 +12,8 @@
 
 #include <asio.hpp>
 
-#include "proto/link_decode.hpp"
 #include "proto/link_auth.hpp"
+#include "proto/link_decode.hpp"
 
 namespace omni::agent {
 namespace {
@@ -160,6 +160,7 @@ class Client {
       return;
     }
     if (!received_.accept(sequence)) return;  // a replay, a duplicate, or the repeated welcome
+    // A tick by the link's own reader (proto/link_decode), anything else by the library.
     if (!proto::decode_control_tick_packet(data, payload, &packet_) &&
         !packet_.ParseFromArray(data, static_cast<int>(payload))) {
       ++malformed_;

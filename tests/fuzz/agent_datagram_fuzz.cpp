@@ -8,8 +8,8 @@
 #include <cstdint>
 
 #include "proto/agent_link_checks.hpp"
-#include "proto/link_decode.hpp"
 #include "proto/link_auth.hpp"
+#include "proto/link_decode.hpp"
 #include "robot_agent/agent_session.hpp"
 
 namespace {

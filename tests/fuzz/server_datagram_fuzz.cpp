@@ -7,8 +7,8 @@
 #include <cstdint>
 
 #include "proto/agent_link_checks.hpp"
-#include "proto/link_decode.hpp"
 #include "proto/link_auth.hpp"
+#include "proto/link_decode.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const bool initialised = omni::proto::link_auth::initialise();
