@@ -9,6 +9,9 @@
 // unknown field, a field of another wire type, a bool not written as 0 or 1, an enum value
 // beyond one byte, a malformed varint, a length past the end. The caller then parses with
 // the library, so every valid encoding is read either way and only the speed differs.
+// The readers take tags of one byte, fields 1 … 15, as protoc writes them for this schema: a
+// field numbered 16 or above, added later, would send every packet that carries it to the
+// library (still read right, only slower) until a reader learns it.
 // tests/proto/link_decode_test.cpp checks both readers against the library.
 
 #include <cstddef>
