@@ -9,8 +9,8 @@ namespace {
 
 constexpr char kHelloContext[crypto_kdf_CONTEXTBYTES + 1] = "omniHELO";
 static_assert(crypto_kdf_CONTEXTBYTES == 8);
-static_assert(crypto_aead_chacha20poly1305_ietf_ABYTES == kTagBytes);
-static_assert(crypto_aead_chacha20poly1305_ietf_NPUBBYTES == 12);
+static_assert(crypto_shorthash_siphashx24_BYTES == kTagBytes);
+static_assert(2 * crypto_shorthash_siphashx24_KEYBYTES == kKeyBytes);
 static_assert(crypto_auth_KEYBYTES == kKeyBytes && crypto_kdf_KEYBYTES == kKeyBytes);
 
 void put_u32(std::uint32_t value, unsigned char* out) {
@@ -51,9 +51,15 @@ Key hello_key(const Key& master) {
   return key;
 }
 
-void make_nonce(Direction direction, std::uint64_t sequence, unsigned char* nonce) {
-  put_u32(static_cast<std::uint32_t>(direction), nonce);
-  put_u64(sequence, nonce + 4);
+// A direction's half of the session key: agent to server the first 16 bytes, server to
+// agent the last 16 (BLAKE2b's output is uniform, so the halves are independent keys).
+const unsigned char* direction_key(const Key& key, Direction direction) {
+  return key.data() + (direction == Direction::agent_to_server ? 0 : crypto_shorthash_siphashx24_KEYBYTES);
+}
+
+// The tag over the payload and the trailer's session id and sequence (`covered` bytes).
+void make_tag(const Key& key, Direction direction, const unsigned char* bytes, std::size_t covered, unsigned char* tag) {
+  crypto_shorthash_siphashx24(tag, bytes, covered, direction_key(key, direction));
 }
 
 }  // namespace
@@ -107,7 +113,7 @@ bool hello_is_authentic(const Key& master, const Hello& hello) {
 
 Key session_key(const Key& master, const std::string& agent_nonce, const std::string& server_nonce,
                 std::uint32_t session_id, const std::string& team, std::uint32_t robot_number) {
-  std::string message = "omniteam session 2";
+  std::string message = "omniteam session 3";
   message += agent_nonce;
   message += server_nonce;
   unsigned char number[4];
@@ -130,14 +136,7 @@ void seal(const Key& key, Direction direction, std::uint32_t session_id, std::ui
   auto* bytes = reinterpret_cast<unsigned char*>(datagram->data());
   put_u32(session_id, bytes + payload);
   put_u64(sequence, bytes + payload + 4);
-  unsigned char nonce[12];
-  make_nonce(direction, sequence, nonce);
-  unsigned long long tag_size = 0;
-  // Authentication only: an empty message (libsodium declares its pointers non-null, so
-  // they point at a byte that is never read or written).
-  unsigned char empty[1] = {0};
-  crypto_aead_chacha20poly1305_ietf_encrypt_detached(empty, bytes + payload + 12, &tag_size, empty, 0, bytes,
-                                                     payload + 12, nullptr, nonce, key.data());
+  make_tag(key, direction, bytes, payload + 12, bytes + payload + 12);
 }
 
 std::uint32_t trailer_session_id(const char* data, std::size_t size) {
@@ -174,13 +173,9 @@ bool open(const Key& key, Direction direction, std::uint32_t session_id, const c
   const std::size_t payload = size - kTrailerBytes;
   if (get_u32(bytes + payload) != session_id) return false;
   const std::uint64_t seq = get_u64(bytes + payload + 4);
-  unsigned char nonce[12];
-  make_nonce(direction, seq, nonce);
-  unsigned char empty[1] = {0};
-  if (crypto_aead_chacha20poly1305_ietf_decrypt_detached(empty, nullptr, empty, 0, bytes + payload + 12, bytes,
-                                                         payload + 12, nonce, key.data()) != 0) {
-    return false;
-  }
+  unsigned char tag[kTagBytes];
+  make_tag(key, direction, bytes, payload + 12, tag);
+  if (crypto_verify_16(tag, bytes + payload + 12) != 0) return false;
   *sequence = seq;
   *payload_size = payload;
   return true;

@@ -6,14 +6,20 @@
 //   hello key    = crypto_kdf_derive_from_key(master, 1, "omniHELO")
 //   Hello.mac    = HMAC-SHA-512-256(hello key, "omniteam hello 2" | team | robot | version | agent nonce)
 //   session key  = BLAKE2b-256 keyed by master over
-//                  "omniteam session 2" | agent nonce | server nonce | session id | team | robot
+//                  "omniteam session 3" | agent nonce | server nonce | session id | team | robot
+//   tag          = SipHash-2-4 with 128-bit output (crypto_shorthash_siphashx24), keyed by
+//                  the session key's first 16 bytes agent → server, its last 16 server → agent,
+//                  over payload | session id | sequence
 //
 // The token never travels. Every datagram after the Hello — the Welcome included — is
-// `payload | trailer`, the trailer being session id (u32 LE), sequence (u64 LE) and a
-// 16-byte tag: ChaCha20-Poly1305 (IETF) over payload, session id and sequence as
-// associated data, with an empty message, nonce = direction (u32) | sequence (u64). Each
-// side sends strictly increasing sequence numbers; the receiver takes each sequence number
-// at most once, within a window of the newest 64 (ReplayWindow), so a datagram the network
+// `payload | trailer`, the trailer being session id (u32 LE), sequence (u64 LE) and the
+// 16-byte tag. SipHash is a keyed pseudorandom function made for short inputs, so a MAC;
+// protocol 2 used ChaCha20-Poly1305 with an empty message instead, which costs a ChaCha20
+// block per datagram for its one-time Poly1305 key (0.29–0.30 µs a datagram against 0.07 µs warm;
+// cold, in agents woken once a tick, the link ran 8 % faster with SipHash, issue #16). Nothing
+// is encrypted: the link carries commands and sensor readings, not secrets. Each side
+// sends strictly increasing sequence numbers; the receiver takes each sequence number at
+// most once, within a window of the newest 64 (ReplayWindow), so a datagram the network
 // delayed past a newer one still counts while a replayed or duplicated one never does.
 // MAC and tag comparisons are constant-time (libsodium's verify functions).
 

@@ -1,4 +1,4 @@
-add_executable(proto_tests link_decode_test.cpp)
+add_executable(proto_tests link_auth_test.cpp link_decode_test.cpp)
 target_link_libraries(proto_tests PRIVATE omni::proto GTest::gtest_main omni::warnings)
 gtest_discover_tests(proto_tests)
 
