@@ -269,7 +269,10 @@ bool decode_body(const char* data, std::size_t size, std::uint32_t body_number, 
 
 bool decode_control_tick_packet(const char* data, std::size_t size, ServerPacket* packet) {
   // Fields the library kept from an earlier datagram it parsed, unknown to this schema.
-  if (!packet->GetReflection()->GetUnknownFields(*packet).empty()) packet->Clear();
+  // (The reflection looked up once: asking the message each tick goes through the
+  // descriptor table's call_once.)
+  static const google::protobuf::Reflection* const reflection = ServerPacket::GetReflection();
+  if (!reflection->GetUnknownFields(*packet).empty()) packet->Clear();
   ControlTick* t = packet->mutable_tick();
   Kept<VelocityCommand> command(t->has_command() ? t->release_command() : nullptr);
   t->Clear();
@@ -278,7 +281,8 @@ bool decode_control_tick_packet(const char* data, std::size_t size, ServerPacket
 }
 
 bool decode_wheel_output_packet(const char* data, std::size_t size, AgentPacket* packet) {
-  if (!packet->GetReflection()->GetUnknownFields(*packet).empty()) packet->Clear();
+  static const google::protobuf::Reflection* const reflection = AgentPacket::GetReflection();
+  if (!reflection->GetUnknownFields(*packet).empty()) packet->Clear();
   WheelOutput* o = packet->mutable_output();
   AgentStatus* held_status = o->has_status() ? o->release_status() : nullptr;
   // The capability leaves the status before the status is cleared (which would free it).
