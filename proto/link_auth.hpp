@@ -16,7 +16,7 @@
 // 16-byte tag. SipHash is a keyed pseudorandom function made for short inputs, so a MAC;
 // protocol 2 used ChaCha20-Poly1305 with an empty message instead, which costs a ChaCha20
 // block per datagram for its one-time Poly1305 key (0.29–0.30 µs a datagram against 0.07 µs warm;
-// cold, in agents woken once a tick, the link ran 8 % faster with SipHash, issue #16). Nothing
+// cold, in agents woken once a tick, the 22-agent link ran 7 % faster with SipHash, issue #16). Nothing
 // is encrypted: the link carries commands and sensor readings, not secrets. Each side
 // sends strictly increasing sequence numbers; the receiver takes each sequence number at
 // most once, within a window of the newest 64 (ReplayWindow), so a datagram the network
