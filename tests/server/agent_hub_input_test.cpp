@@ -59,14 +59,14 @@ class RawAgent {
     proto::link_auth::seal(key_, proto::link_auth::Direction::agent_to_server, session_id_, ++sequence_, &bytes);
     ::send(fd_, bytes.data(), bytes.size(), 0);
   }
-  void hello(const std::string& team, int number) {
+  void hello(const std::string& team, int number, std::uint32_t protocol_version = proto::PROTOCOL_VERSION_CURRENT) {
     team_ = team;
     number_ = number;
     nonce_ = proto::link_auth::random_nonce();
     proto::AgentPacket packet;
     packet.mutable_hello()->set_team(team);
     packet.mutable_hello()->set_robot_number(static_cast<std::uint32_t>(number));
-    packet.mutable_hello()->set_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
+    packet.mutable_hello()->set_protocol_version(protocol_version);
     packet.mutable_hello()->set_agent_nonce(nonce_);
     proto::link_auth::sign_hello(proto::link_auth::master_key(kToken), packet.mutable_hello());
     const std::string bytes = packet.SerializeAsString();
@@ -136,6 +136,14 @@ class RawAgent {
   }
   /// Sends bytes as they are (an attacker's datagram).
   void send_raw(const std::string& bytes) const { ::send(fd_, bytes.data(), bytes.size(), 0); }
+  /// Reads one datagram as a plain (unsealed) ServerPacket, within 2 s; false if none or not one.
+  bool receive_plain(proto::ServerPacket* packet) {
+    char buffer[2048];
+    const timeval timeout{2, 0};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    const ssize_t size = ::recv(fd_, buffer, sizeof buffer, 0);
+    return size > 0 && packet->ParseFromArray(buffer, static_cast<int>(size));
+  }
   std::uint32_t session_id() const { return session_id_; }
   /// The sealed datagram send() would produce next, without sending it.
   std::string sealed(const proto::AgentPacket& packet) {
@@ -456,6 +464,35 @@ TEST(AgentHub, RealtimeAppliesTheAnswerToThePreviousTickAndTimesItsArrival) {
   EXPECT_GT(median_s, 0.0);
   EXPECT_LT(median_s, 0.5 * std::chrono::duration<double>(sleep).count())
       << "the round trip is to the answer's arrival, not to the read 5 ms later";
+}
+
+TEST(AgentHub, AnAgentOfTheLastProtocolIsRefusedWithBothVersionsNamed) {
+  // Protocol 3 changed the datagrams' tag: an agent built for protocol 2 would have every
+  // datagram counted as forged, so its Hello is refused first, saying why.
+  const field::WorldSpec spec = scenario_world(1, 1);
+  HubConfig config;
+  config.token = kToken;
+  AgentHub hub = AgentHub::create(config, scenario_slots(spec, 0.001)).value();
+  const std::uint32_t current = proto::PROTOCOL_VERSION_CURRENT;
+  ASSERT_GE(current, 2u);
+  RawAgent old_agent(hub.port());
+  old_agent.hello("blue", 0, current - 1);
+  EXPECT_FALSE(hub.wait_for_agents(0.3).ok()) << "no agent registered";
+  proto::ServerPacket answer;
+  ASSERT_TRUE(old_agent.receive_plain(&answer)) << "the refusal goes plain: the agent has no session key";
+  ASSERT_TRUE(answer.has_welcome());
+  EXPECT_FALSE(answer.welcome().accepted());
+  const std::string expected = "protocol version " + std::to_string(current - 1) + " is not supported; this server speaks " +
+                               std::to_string(current);
+  EXPECT_EQ(answer.welcome().reason(), expected);
+  EXPECT_EQ(hub.counters().refused, 1u);
+  ASSERT_EQ(hub.refusals().size(), 1u);
+  EXPECT_THAT(hub.refusals()[0], ::testing::HasSubstr(expected));
+  // The same agent with the current protocol registers.
+  RawAgent agent(hub.port());
+  agent.hello("blue", 0);
+  EXPECT_TRUE(hub.wait_for_agents(5.0).ok());
+  EXPECT_TRUE(agent.welcome());
 }
 
 TEST(AgentHub, AProcessOnADeadAgentsPortCannotDriveItsRobot) {
