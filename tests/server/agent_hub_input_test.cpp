@@ -75,9 +75,7 @@ class RawAgent {
   /// Reads the sealed welcome (after the hub has answered) and derives the session key.
   bool welcome() {
     char buffer[2048];
-    const timeval timeout{2, 0};
-    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-    const ssize_t size = ::recv(fd_, buffer, sizeof buffer, 0);
+    const ssize_t size = receive(buffer, sizeof buffer);
     if (size <= 0) return false;
     const auto n = static_cast<std::size_t>(size);
     proto::ServerPacket packet;
@@ -139,12 +137,16 @@ class RawAgent {
   /// Reads one datagram as a plain (unsealed) ServerPacket, within 2 s; false if none or not one.
   bool receive_plain(proto::ServerPacket* packet) {
     char buffer[2048];
-    const timeval timeout{2, 0};
-    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-    const ssize_t size = ::recv(fd_, buffer, sizeof buffer, 0);
+    const ssize_t size = receive(buffer, sizeof buffer);
     return size > 0 && packet->ParseFromArray(buffer, static_cast<int>(size));
   }
   std::uint32_t session_id() const { return session_id_; }
+  /// One datagram into `buffer`, waiting at most 2 s: its size, or ≤ 0 if none came.
+  ssize_t receive(char* buffer, std::size_t capacity) {
+    const timeval timeout{2, 0};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    return ::recv(fd_, buffer, capacity, 0);
+  }
   /// The sealed datagram send() would produce next, without sending it.
   std::string sealed(const proto::AgentPacket& packet) {
     std::string bytes = packet.SerializeAsString();
