@@ -42,15 +42,6 @@ Status MotorSpec::validate() const {
   return Status::success();
 }
 
-std::int32_t pwm_duty(const MotorSpec& motor, double voltage_v) {
-  const double duty = std::clamp(voltage_v / motor.supply_voltage_v, -1.0, 1.0) * motor.pwm_steps;
-  return static_cast<std::int32_t>(llround_exact(duty));
-}
-
-double pwm_voltage(const MotorSpec& motor, std::int32_t duty) {
-  return static_cast<double>(duty) * (motor.supply_voltage_v / motor.pwm_steps);
-}
-
 Status EncoderSpec::validate() const {
   if (Status s = positive("encoder spec", "counts_per_motor_rev", counts_per_motor_rev); !s) return s;
   return non_negative("encoder spec", "noise_counts", noise_counts);

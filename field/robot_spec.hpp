@@ -2,8 +2,10 @@
 // The simulated robot: chassis, drive motors, wheels, traction, sensors, kicker and
 // dribbler. Every default names its source or derivation.
 
+#include <algorithm>
 #include <cstdint>
 
+#include "core/exact_math.hpp"
 #include "core/result.hpp"
 #include "kinematics/wheel_layout.hpp"
 
@@ -32,9 +34,15 @@ struct MotorSpec {
 };
 
 /// The PWM duty (−pwm_steps … +pwm_steps) a driver sets for `voltage_v` (clamped to
-/// ±supply, rounded to the nearest step), and the terminal voltage of a duty.
-std::int32_t pwm_duty(const MotorSpec& motor, double voltage_v);
-double pwm_voltage(const MotorSpec& motor, std::int32_t duty);
+/// ±supply, rounded to the nearest step), and the terminal voltage of a duty. Inline: the
+/// world applies them to every wheel's command each step.
+inline std::int32_t pwm_duty(const MotorSpec& motor, double voltage_v) {
+  const double duty = std::clamp(voltage_v / motor.supply_voltage_v, -1.0, 1.0) * motor.pwm_steps;
+  return static_cast<std::int32_t>(llround_exact(duty));
+}
+inline double pwm_voltage(const MotorSpec& motor, std::int32_t duty) {
+  return static_cast<double>(duty) * (motor.supply_voltage_v / motor.pwm_steps);
+}
 
 /// An incremental encoder on the motor shaft.
 struct EncoderSpec {

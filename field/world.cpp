@@ -375,14 +375,22 @@ Status World::set_command(int robot, const RobotCommand& command) {
   if (!std::isfinite(command.kick_speed_mps) || command.kick_speed_mps < 0.0) {
     return Error{"command for robot " + std::to_string(robot) + ": kick speed must be finite and >= 0"};
   }
-  r.command = command;
-  r.last_command_tick = impl_->tick;
-  r.state.motors_timed_out = false;
-  // The driver's PWM: ±supply at most, in whole duty steps.
+  // The driver's PWM: ±supply at most, in whole duty steps. Worked out in a copy (whose
+  // stores cannot touch the motor's constants, so they are read once) and stored field
+  // by field: the caller has just written `command` piecemeal, and a whole-struct copy's
+  // wide loads across those stores would wait for them.
+  static_assert(sizeof(RobotCommand) == sizeof(std::array<double, kMaxWheels>) + 2 * sizeof(double),
+                "a field of RobotCommand that the copy below does not store");
+  std::array<double, kMaxWheels> volts = command.voltages_v;
   for (int i = 0; i < r.drive.wheel_count; ++i) {
-    double& v = r.command.voltages_v[static_cast<std::size_t>(i)];
+    double& v = volts[static_cast<std::size_t>(i)];
     v = pwm_voltage(r.spec.motor, pwm_duty(r.spec.motor, v));
   }
+  r.command.voltages_v = volts;
+  r.command.kick_speed_mps = command.kick_speed_mps;
+  r.command.dribbler_on = command.dribbler_on;
+  r.last_command_tick = impl_->tick;
+  r.state.motors_timed_out = false;
   return Status::success();
 }
 
