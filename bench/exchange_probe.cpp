@@ -29,11 +29,18 @@ constexpr std::size_t kMaxDatagram = 65507;           // UDP over IPv4
 constexpr std::uint64_t kHello = ~std::uint64_t{0};   // an agent's first datagram: kHello, then its index
 constexpr int kMaxAgents = 256;
 
-double cpu_seconds(int who) {
-  rusage usage{};
-  getrusage(who, &usage);
-  return static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
-         1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+// User and system seconds of this process and its reaped children.
+struct CpuTimes {
+  double user_s = 0.0;
+  double system_s = 0.0;
+};
+double seconds(const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); }
+CpuTimes cpu_times() {
+  rusage self{};
+  rusage children{};
+  getrusage(RUSAGE_SELF, &self);
+  getrusage(RUSAGE_CHILDREN, &children);
+  return {seconds(self.ru_utime) + seconds(children.ru_utime), seconds(self.ru_stime) + seconds(children.ru_stime)};
 }
 
 void set_receive_timeout(int fd, double seconds) {
@@ -122,7 +129,7 @@ class Probe {
   Probe& operator=(const Probe&) = delete;
 
   Result<ExchangeProbeResult> run() {
-    const double cpu_before = cpu_seconds(RUSAGE_SELF) + cpu_seconds(RUSAGE_CHILDREN);
+    const CpuTimes before = cpu_times();
     if (Status started = start(); !started) return started.error();
     ExchangeProbeResult result;
     result.control_period_s = options_.control_period_s;
@@ -131,7 +138,10 @@ class Probe {
     result.wall_s = std::chrono::duration<double>(Clock::now() - begin).count();
     result.ticks = options_.ticks;
     stop_agents();
-    result.cpu_s = cpu_seconds(RUSAGE_SELF) + cpu_seconds(RUSAGE_CHILDREN) - cpu_before;
+    const CpuTimes after = cpu_times();
+    result.user_s = after.user_s - before.user_s;
+    result.system_s = after.system_s - before.system_s;
+    result.cpu_s = result.user_s + result.system_s;
     return result;
   }
 
@@ -280,9 +290,10 @@ std::string describe(const ExchangeProbeResult& result, int agents) {
   char text[256];
   std::snprintf(text, sizeof text,
                 "bare exchange probe, %d agents: %llu ticks in %.2f s wall, real-time factor %.2f at %.0f ms, "
-                "%.3f CPU-s per sim-s, %llu missing answers",
+                "%.3f CPU-s per sim-s (user %.3f, system %.3f), %llu missing answers",
                 agents, static_cast<unsigned long long>(result.ticks), result.wall_s, result.real_time_factor(),
-                result.control_period_s * 1e3, result.cpu_per_sim_s(), static_cast<unsigned long long>(result.missing));
+                result.control_period_s * 1e3, result.cpu_per_sim_s(), result.per_sim_s(result.user_s),
+                result.per_sim_s(result.system_s), static_cast<unsigned long long>(result.missing));
   return text;
 }
 

@@ -41,12 +41,16 @@ struct ExchangeProbeResult {
   std::uint64_t missing = 0;  ///< answers that did not arrive within answer_timeout_s
   double wall_s = 0.0;        ///< the ticks alone (not the agents' start and end)
   double cpu_s = 0.0;         ///< user + system time of the probe and its agents, whole run
+  double user_s = 0.0;        ///< of which user time…
+  double system_s = 0.0;      ///< …and system (kernel) time
   double control_period_s = 0.001;
 
   double real_time_factor() const { return wall_s > 0.0 ? static_cast<double>(ticks) * control_period_s / wall_s : 0.0; }
-  double cpu_per_sim_s() const {
+  double cpu_per_sim_s() const { return per_sim_s(cpu_s); }
+  /// Seconds (of CPU) per simulated second.
+  double per_sim_s(double seconds) const {
     const double sim_s = static_cast<double>(ticks) * control_period_s;
-    return sim_s > 0.0 ? cpu_s / sim_s : 0.0;
+    return sim_s > 0.0 ? seconds / sim_s : 0.0;
   }
 };
 
@@ -56,7 +60,8 @@ Status validate(const ExchangeProbeOptions& options);
 /// Runs the probe; an error names what failed (a socket, a fork, an agent that never said hello).
 Result<ExchangeProbeResult> run_exchange_probe(const ExchangeProbeOptions& options);
 
-/// One line: ticks, wall time, real-time factor, CPU per simulated second, missing answers.
+/// One line: ticks, wall time, real-time factor, CPU per simulated second (user and system),
+/// missing answers.
 std::string describe(const ExchangeProbeResult& result, int agents);
 
 }  // namespace omni::bench

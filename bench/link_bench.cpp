@@ -11,7 +11,9 @@
 //
 // In lockstep it then runs the bare exchange probe (bench/exchange_probe.hpp) with as many
 // agents for as many ticks, and gives the link's real-time factor as a fraction of the
-// probe's: this machine's limit, measured in the same invocation (issue #16: ≥ 90 %).
+// probe's: this machine's limit, measured in the same invocation (issue #16: ≥ 90 %). The
+// CPU is split into user and system (kernel) time, the server's and the agents', and what
+// the link spends beyond the probe is given for each kind: where its time goes.
 
 #include <sys/resource.h>
 
@@ -24,6 +26,23 @@
 
 #include "bench/exchange_probe.hpp"
 #include "tools/child_process.hpp"
+
+namespace {
+
+struct CpuTimes {
+  double user_s = 0.0;
+  double system_s = 0.0;
+};
+
+// User and system seconds of the children reaped so far.
+CpuTimes children_cpu() {
+  rusage usage{};
+  getrusage(RUSAGE_CHILDREN, &usage);
+  const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+  return {seconds(usage.ru_utime), seconds(usage.ru_stime)};
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   omni::cli::App app{"link_bench: server + agent processes over UDP"};
@@ -71,11 +90,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "server failed: %s\n", server.errors().c_str());
     return 1;
   }
+  // The children's CPU so far is the server's alone (the agents are reaped after it).
+  const CpuTimes server_cpu = children_cpu();
   for (auto& agent : agents) agent->wait(5.0);
-  rusage usage{};
-  getrusage(RUSAGE_CHILDREN, &usage);
-  const double cpu_s = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
-                       1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+  const CpuTimes link_cpu = children_cpu();
+  const double cpu_s = link_cpu.user_s + link_cpu.system_s;
 
   const std::string out = server.output();
   const nlohmann::json summary = nlohmann::json::parse(out.substr(out.find('{')));
@@ -91,6 +110,9 @@ int main(int argc, char** argv) {
                 summary["latency_ms"]["p99"].get<double>(), summary["latency_ms"]["max"].get<double>());
   }
   std::printf("\n");
+  std::printf("CPU-s per sim-s: user %.3f, system %.3f (the server %.3f + %.3f, the agents %.3f + %.3f)\n",
+              link_cpu.user_s / sim_s, link_cpu.system_s / sim_s, server_cpu.user_s / sim_s, server_cpu.system_s / sim_s,
+              (link_cpu.user_s - server_cpu.user_s) / sim_s, (link_cpu.system_s - server_cpu.system_s) / sim_s);
   if (clock == "lockstep") {
     omni::bench::ExchangeProbeOptions probe;
     probe.agents = robots;
@@ -101,8 +123,12 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", limit.error().message.c_str());
       return 1;
     }
-    std::printf("%s\nthe link at %.0f %% of the bare probe\n", omni::bench::describe(limit.value(), robots).c_str(),
-                100.0 * summary["real_time_factor"].get<double>() / limit.value().real_time_factor());
+    const omni::bench::ExchangeProbeResult& bare = limit.value();
+    std::printf("%s\nthe link at %.0f %% of the bare probe, its CPU beyond the probe's: user %+.3f, system %+.3f "
+                "CPU-s per sim-s\n",
+                omni::bench::describe(bare, robots).c_str(),
+                100.0 * summary["real_time_factor"].get<double>() / bare.real_time_factor(),
+                link_cpu.user_s / sim_s - bare.per_sim_s(bare.user_s), link_cpu.system_s / sim_s - bare.per_sim_s(bare.system_s));
   }
   return 0;
 }

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 
 #include <cerrno>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -27,6 +28,10 @@ TEST(ExchangeProbe, EveryAgentAnswersEveryTickAndNoAgentOutlivesTheProbe) {
   ASSERT_GT(r.wall_s, 0.0);
   EXPECT_DOUBLE_EQ(r.real_time_factor(), static_cast<double>(options.ticks) * options.control_period_s / r.wall_s);
   EXPECT_GT(r.cpu_s, 0.0);
+  // Its CPU is split into user and system time, which make up the whole.
+  EXPECT_GE(r.user_s, 0.0);
+  EXPECT_GE(r.system_s, 0.0);
+  EXPECT_DOUBLE_EQ(r.cpu_s, r.user_s + r.system_s);
   // Every forked agent has been reaped: this process has no child left.
   errno = 0;
   EXPECT_EQ(waitpid(-1, nullptr, WNOHANG), -1);
@@ -34,6 +39,9 @@ TEST(ExchangeProbe, EveryAgentAnswersEveryTickAndNoAgentOutlivesTheProbe) {
   const std::string line = describe(r, options.agents);
   EXPECT_NE(line.find("3 agents: 400 ticks"), std::string::npos) << line;
   EXPECT_NE(line.find("0 missing answers"), std::string::npos) << line;
+  char split[64];
+  std::snprintf(split, sizeof split, "(user %.3f, system %.3f)", r.per_sim_s(r.user_s), r.per_sim_s(r.system_s));
+  EXPECT_NE(line.find(split), std::string::npos) << line;
 }
 
 TEST(ExchangeProbe, DatagramsOfAnyAllowedSizeAreExchanged) {
