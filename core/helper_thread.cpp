@@ -55,7 +55,8 @@ bool HelperThread::shares_next_piece() {
   if (phase_pieces_ % 16 == 0) {
     const auto now = options_.clock != nullptr ? options_.clock() : std::chrono::steady_clock::now();
     if (phase_pieces_ == 0) phase_start_ = now;
-    const auto length = phase_ == kChosen ? options_.trial * std::max<std::uint32_t>(options_.trial_every, 1) : options_.trial;
+    const auto length =
+        phase_ == kChosen ? options_.trial * std::max<std::uint32_t>(options_.trial_every, 1) * backoff_ : options_.trial;
     const auto took = now - phase_start_;
     if (phase_pieces_ > 0 && took >= length) {
       if (phase_ >= 1 && phase_ <= 4) {
@@ -67,6 +68,9 @@ bool HelperThread::shares_next_piece() {
         const double shared_rate = trial_pieces_[1] / trial_seconds_[1];
         const double alone_rate = trial_pieces_[0] / trial_seconds_[0];
         sharing_pays_ = shared_rate > 1.03 * alone_rate;
+        const int verdict = sharing_pays_ ? 1 : 0;
+        backoff_ = verdict == last_verdict_ ? std::min(2 * backoff_, std::max<std::uint32_t>(options_.trial_backoff_max, 1)) : 1;
+        last_verdict_ = verdict;
         trial_pieces_[0] = trial_pieces_[1] = trial_seconds_[0] = trial_seconds_[1] = 0.0;
       }
       phase_ = phase_ == kChosen ? 1 : phase_ + 1;

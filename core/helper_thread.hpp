@@ -39,6 +39,11 @@ class HelperThread {
     /// …and the faster way is kept this many times as long, until the next trial. Shared
     /// must be 3 % faster to be kept: the helper costs a core.
     std::uint32_t trial_every = 80;
+    /// A trial that finds what the one before found doubles how long its way is kept, up to
+    /// this many times trial_every; one that finds otherwise starts again from trial_every.
+    /// (A trial costs: its stretches done the slower way. A machine that stays as it is
+    /// pays for fewer of them; one that changes is followed as before.) 1: never longer.
+    std::uint32_t trial_backoff_max = 16;
     /// The clock the trials read (tests give their own); null: std::chrono::steady_clock.
     std::chrono::steady_clock::time_point (*clock)() = nullptr;
   };
@@ -142,6 +147,8 @@ class HelperThread {
   double trial_pieces_[2] = {0.0, 0.0};   // [alone, shared]
   double trial_seconds_[2] = {0.0, 0.0};
   bool sharing_pays_ = true;
+  int last_verdict_ = -1;         // the last trial's: 1 sharing paid, 0 not, -1 no trial yet
+  std::uint32_t backoff_ = 1;     // the chosen way lasts trial × trial_every × this
   bool restart_phase_ = false;  // note_pause()
   std::uint64_t shared_pieces_ = 0;
   std::uint64_t alone_pieces_ = 0;

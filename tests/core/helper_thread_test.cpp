@@ -110,6 +110,7 @@ TEST(HelperThread, ShareKeepsToOneThreadWhereSharingDoesNotPayAndSharesWhereItDo
   HelperThread::Options options;
   options.trial = 1us;      // each phase ends at the first look at the clock, after 16 pieces:
   options.trial_every = 1;  // 16 warm-up, 16 shared, 32 alone, 16 shared, 16 the faster way, again
+  options.trial_backoff_max = 1;  // every chosen stretch as long (the test below lengthens them)
   options.clock = &trial_clock;
   const std::thread::id here = std::this_thread::get_id();
   constexpr std::size_t n = 2;
@@ -142,6 +143,61 @@ TEST(HelperThread, ShareKeepsToOneThreadWhereSharingDoesNotPayAndSharesWhereItDo
     EXPECT_EQ(count(96, 111) + count(144, 159), 32) << "the next trial";
     EXPECT_EQ(helper.shared_pieces() + helper.alone_pieces(), 176u);
     EXPECT_EQ(helper.shared_pieces(), sharing_is_slow ? 80u : 112u);
+  }
+}
+
+// Trials that keep finding the same keep that way longer each time: the chosen stretch
+// doubles, up to trial_backoff_max times its length. Each piece's time is told to the clock
+// so that every phase is 16 pieces and a chosen stretch 16 × its backoff: where sharing
+// does not pay that shows in the runs of pieces done alone (each trial's 32, and the chosen
+// stretch after it), where it pays in the runs shared (a trial's last 16, the chosen
+// stretch, the next trial's first 16).
+TEST(HelperThread, ATrialThatFindsWhatTheLastFoundKeepsItsWayTwiceAsLong) {
+  const std::thread::id here = std::this_thread::get_id();
+  for (const bool sharing_is_slow : {true, false}) {
+    HelperThread::Options options;
+    // Slow: a shared piece 2 ms, one alone 1 ms, phases of 16 ms. Paying: 0.5 ms and 1 ms,
+    // phases of 8 ms. The clock is looked at every 16 pieces.
+    options.trial = sharing_is_slow ? 16ms : 8ms;
+    options.trial_every = 1;
+    options.trial_backoff_max = 4;
+    options.clock = &trial_clock;
+    HelperThread helper(options);
+    HelperThread::Split split;
+    std::vector<int> runs;  // lengths of the runs of pieces done the same way, from the first
+    bool last = true;
+    for (int piece = 0; piece < 1000; ++piece) {
+      std::atomic<bool> helped{false};
+      helper.share(2, split, [&](std::size_t, std::size_t) {
+        if (std::this_thread::get_id() != here) helped = true;
+      });
+      if (runs.empty() || helped != last) runs.push_back(0);
+      ++runs.back();
+      last = helped;
+      g_trial_now += helped ? (sharing_is_slow ? 2000us : 500us) : 1000us;
+    }
+    // Runs alternate, shared first (the warm-up and the first trial's first stretch: 32).
+    ASSERT_GE(runs.size(), 10u);
+    EXPECT_EQ(runs[0], 32);
+    if (sharing_is_slow) {
+      // Then alone 32 (the trial), shared 16, alone: the chosen stretch, shared 16 (the
+      // next trial's first), alone 32, shared 16, the chosen stretch…
+      EXPECT_EQ(runs[1], 32) << "the first trial's stretch alone";
+      EXPECT_EQ(runs[3], 16) << "the first verdict: kept for one stretch";
+      EXPECT_EQ(runs[5], 32) << "the second trial's stretch alone";
+      EXPECT_EQ(runs[7], 32) << "the same verdict again: kept twice as long";
+      EXPECT_EQ(runs[11], 64) << "and again: four times";
+      EXPECT_EQ(runs[15], 64) << "no longer than trial_backoff_max";
+      for (std::size_t r = 2; r < runs.size() - 1; r += 2) EXPECT_EQ(runs[r], 16) << "run " << r;
+    } else {
+      // Then alone 32 (each trial's stretch alone), and between them shared: a trial's
+      // last 16, the chosen stretch, the next trial's first 16.
+      EXPECT_EQ(runs[2], 16 + 16 + 16) << "the first verdict: kept for one stretch";
+      EXPECT_EQ(runs[4], 16 + 32 + 16) << "the same verdict: twice as long";
+      EXPECT_EQ(runs[6], 16 + 64 + 16) << "four times";
+      EXPECT_EQ(runs[8], 16 + 64 + 16) << "no longer than trial_backoff_max";
+      for (std::size_t r = 1; r < runs.size() - 1; r += 2) EXPECT_EQ(runs[r], 32) << "run " << r;
+    }
   }
 }
 
