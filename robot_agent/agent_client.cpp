@@ -60,12 +60,14 @@ class Client {
 
     const auto retry = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.hello_retry_s));
     const auto silence = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.server_silence_s));
-    auto next_hello = Clock::now();
-    const auto started = next_hello;
+    // One clock reading a datagram: taken when the receive returns, it dates what the
+    // datagram says (last_heard_) and the checks at the top of the next turn.
+    auto now = Clock::now();
+    auto next_hello = now;
+    const auto started = now;
     const auto notice_every = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.waiting_notice_s));
     auto next_notice = started + notice_every;
     while (!exit_) {
-      const auto now = Clock::now();
       if (!session_ && config_.notice && now >= next_notice) {
         char text[160];
         std::snprintf(text, sizeof text, "waiting for the server at %s:%u (%.0f s so far; is it running, on this port?)",
@@ -98,7 +100,9 @@ class Client {
         next_probe_ = now + silence / 4;
       }
       const ssize_t size = ::recv(socket_.native_handle(), receive_buffer_.data(), receive_buffer_.size(), 0);
-      if (size < 0 && errno == ECONNREFUSED && session_) {
+      const int receive_error = errno;
+      now = Clock::now();
+      if (size < 0 && receive_error == ECONNREFUSED && session_) {
         // The kernel reports the refusal before datagrams already queued: the server's last
         // words (the match is over) may be waiting behind it. Read what is there, then go.
         drain_queued();
@@ -109,7 +113,7 @@ class Client {
         break;
       }
       if (size >= 0) {
-        handle(static_cast<std::size_t>(size));
+        handle(static_cast<std::size_t>(size), now);
         // A busy link never times out: give Asio its turn every so often anyway.
         if (++since_poll_ >= 64) {
           since_poll_ = 0;
@@ -137,18 +141,19 @@ class Client {
         if (errno == ECONNREFUSED) continue;  // another refused probe: look again
         return;                               // nothing more queued
       }
-      handle(static_cast<std::size_t>(size));
+      handle(static_cast<std::size_t>(size), Clock::now());
     }
   }
 
-  void handle(std::size_t size) {
+  // `now`: when it was received.
+  void handle(std::size_t size, Clock::time_point now) {
     if (size > kMaxDatagramBytes) {
       ++malformed_;
       return;
     }
     const char* data = receive_buffer_.data();
     if (!session_) {
-      handle_registration(data, size);
+      handle_registration(data, size, now);
       return;
     }
     // A session: only datagrams its key authenticates, each newer than the last.
@@ -166,7 +171,7 @@ class Client {
       ++malformed_;
       return;
     }
-    last_heard_ = Clock::now();
+    last_heard_ = now;
     if (packet_.has_match_over()) {
       exit_ = ClientExit{ClientExit::Reason::match_over, "match over: " + packet_.match_over().reason()};
       return;
@@ -203,7 +208,7 @@ class Client {
   }
 
   // Before the welcome: an authentic (sealed) answer to our Hello, or a plain refusal.
-  void handle_registration(const char* data, std::size_t size) {
+  void handle_registration(const char* data, std::size_t size, Clock::time_point now) {
     const std::uint32_t id = proto::link_auth::trailer_session_id(data, size);
     if (id != 0 && packet_.ParseFromArray(data, static_cast<int>(size - proto::link_auth::kTrailerBytes)) &&
         packet_.has_welcome() && packet_.welcome().session_id() == id &&
@@ -229,7 +234,7 @@ class Client {
         session_key_ = key;
         session_id_ = id;
         (void)received_.accept(sequence);
-        last_heard_ = Clock::now();
+        last_heard_ = now;
         return;
       }
     }
