@@ -64,15 +64,20 @@ namespace {
 
 struct Run {
   double sim_s = 0, wall_s = 0, cpu_s = 0, log_bytes = 0, tick_thread_s = 0, writer_cpu_s = 0;
+  double user_s = 0, system_s = 0;  // cpu_s's user and system (kernel) parts
   int blue = 0, yellow = 0;
   std::uint64_t answered = 0, missing = 0;  // control ticks with and without a fresh answer, all robots
 };
 
-double children_cpu_s() {
+// User and system seconds of the children reaped so far.
+struct CpuTimes {
+  double user_s = 0, system_s = 0;
+};
+CpuTimes children_cpu() {
   rusage usage{};
   getrusage(RUSAGE_CHILDREN, &usage);
-  return static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
-         1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+  const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+  return {seconds(usage.ru_utime), seconds(usage.ru_stime)};
 }
 
 // One viewer: reads the live view's stream (GET /stream) until the server closes it.
@@ -147,7 +152,7 @@ bool run_once(int per_team, double duration_s, const std::string& agents, const 
     args.push_back("--view");
     args.push_back("0");
   }
-  const double cpu_before = children_cpu_s();
+  const CpuTimes cpu_before = children_cpu();
   omni::tools::ChildProcess match(args, "match_bench");
   std::thread reading;
   if (viewer != nullptr) {
@@ -173,7 +178,10 @@ bool run_once(int per_team, double duration_s, const std::string& agents, const 
     std::fprintf(stderr, "match failed: %s\n", match.errors().c_str());
     return false;
   }
-  run->cpu_s = children_cpu_s() - cpu_before;
+  const CpuTimes cpu_after = children_cpu();
+  run->user_s = cpu_after.user_s - cpu_before.user_s;
+  run->system_s = cpu_after.system_s - cpu_before.system_s;
+  run->cpu_s = run->user_s + run->system_s;
   std::ifstream file(summary_path);
   std::stringstream content;
   content << file.rdbuf();
@@ -368,9 +376,9 @@ int main(int argc, char** argv) {
                              ? 100.0 * static_cast<double>(run.answered) / static_cast<double>(run.answered + run.missing)
                              : 0.0;
     std::printf("%d v %d, %s agents, %s, %d ms control period: %.1f s of play in %.2f s wall, real-time factor %.2f, "
-                "%.4f CPU-s per sim-s, fresh answers on %.2f %% of robot ticks, score %d : %d\n",
+                "%.4f CPU-s per sim-s (user %.4f, system %.4f), fresh answers on %.2f %% of robot ticks, score %d : %d\n",
                 per_team, per_team, agents.c_str(), clock.c_str(), period_ms, run.sim_s, run.wall_s, factors.back(),
-                cpus.back(), fresh, run.blue, run.yellow);
+                cpus.back(), run.user_s / run.sim_s, run.system_s / run.sim_s, fresh, run.blue, run.yellow);
     if (agents != "process" || clock != "lockstep") continue;  // the probe is the lockstep limit
     const omni::bench::ExchangeProbeOptions probe = probe_beside(per_team, period_ms, run.sim_s, g_agent_scheduling == "batch");
     const auto limit = omni::bench::run_exchange_probe(probe);
@@ -381,8 +389,10 @@ int main(int argc, char** argv) {
     limits.push_back(limit.value().real_time_factor());
     limit_cpus.push_back(limit.value().cpu_per_sim_s());
     fractions.push_back(factors.back() / limits.back());
-    std::printf("%s: the match at %.0f %% of it\n", omni::bench::describe(limit.value(), probe.agents).c_str(),
-                100.0 * fractions.back());
+    const omni::bench::ExchangeProbeResult& bare = limit.value();
+    std::printf("%s: the match at %.0f %% of it, its CPU beyond the probe's: user %+.3f, system %+.3f CPU-s per sim-s\n",
+                omni::bench::describe(bare, probe.agents).c_str(), 100.0 * fractions.back(),
+                run.user_s / run.sim_s - bare.per_sim_s(bare.user_s), run.system_s / run.sim_s - bare.per_sim_s(bare.system_s));
   }
   if (repeat > 1) {
     std::printf("median of %d: real-time factor %.2f, %.4f CPU-s per sim-s", repeat, median(factors), median(cpus));
