@@ -60,8 +60,8 @@ class Client {
 
     const auto retry = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.hello_retry_s));
     const auto silence = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.server_silence_s));
-    // One clock reading a datagram: taken when the receive returns, it dates what the
-    // datagram says (last_heard_) and the checks at the top of the next turn.
+    // One clock reading per turn of the loop: taken when the receive returns, it dates the
+    // datagram (last_heard_) and serves the checks at the top of the next turn.
     auto now = Clock::now();
     auto next_hello = now;
     const auto started = now;
