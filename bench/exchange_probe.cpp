@@ -30,17 +30,10 @@ constexpr std::uint64_t kHello = ~std::uint64_t{0};   // an agent's first datagr
 constexpr int kMaxAgents = 256;
 
 // User and system seconds of this process and its reaped children.
-struct CpuTimes {
-  double user_s = 0.0;
-  double system_s = 0.0;
-};
-double seconds(const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); }
-CpuTimes cpu_times() {
-  rusage self{};
-  rusage children{};
-  getrusage(RUSAGE_SELF, &self);
-  getrusage(RUSAGE_CHILDREN, &children);
-  return {seconds(self.ru_utime) + seconds(children.ru_utime), seconds(self.ru_stime) + seconds(children.ru_stime)};
+CpuTimes own_and_children() {
+  const CpuTimes self = cpu_times(RUSAGE_SELF);
+  const CpuTimes children = cpu_times(RUSAGE_CHILDREN);
+  return {self.user_s + children.user_s, self.system_s + children.system_s};
 }
 
 void set_receive_timeout(int fd, double seconds) {
@@ -129,7 +122,7 @@ class Probe {
   Probe& operator=(const Probe&) = delete;
 
   Result<ExchangeProbeResult> run() {
-    const CpuTimes before = cpu_times();
+    const CpuTimes before = own_and_children();
     if (Status started = start(); !started) return started.error();
     ExchangeProbeResult result;
     result.control_period_s = options_.control_period_s;
@@ -138,7 +131,7 @@ class Probe {
     result.wall_s = std::chrono::duration<double>(Clock::now() - begin).count();
     result.ticks = options_.ticks;
     stop_agents();
-    const CpuTimes after = cpu_times();
+    const CpuTimes after = own_and_children();
     result.user_s = after.user_s - before.user_s;
     result.system_s = after.system_s - before.system_s;
     result.cpu_s = result.user_s + result.system_s;
@@ -260,6 +253,13 @@ class Probe {
 };
 
 }  // namespace
+
+CpuTimes cpu_times(int who) {
+  rusage usage{};
+  getrusage(who, &usage);
+  const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+  return {seconds(usage.ru_utime), seconds(usage.ru_stime)};
+}
 
 Status validate(const ExchangeProbeOptions& options) {
   if (options.agents < 1 || options.agents > kMaxAgents) {

@@ -54,6 +54,16 @@ struct ExchangeProbeResult {
   }
 };
 
+/// User and system (kernel) CPU seconds, as getrusage(2) gives them.
+struct CpuTimes {
+  double user_s = 0.0;
+  double system_s = 0.0;
+};
+/// getrusage(who): RUSAGE_SELF, or RUSAGE_CHILDREN (the children reaped so far). The probe
+/// measures itself by it, and match_bench and link_bench their matches and links, so the
+/// figures they set side by side are taken the same way.
+CpuTimes cpu_times(int who);
+
 /// Checks the options (what is wrong, by name) without starting anything.
 Status validate(const ExchangeProbeOptions& options);
 

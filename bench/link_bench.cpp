@@ -27,23 +27,6 @@
 #include "bench/exchange_probe.hpp"
 #include "tools/child_process.hpp"
 
-namespace {
-
-struct CpuTimes {
-  double user_s = 0.0;
-  double system_s = 0.0;
-};
-
-// User and system seconds of the children reaped so far.
-CpuTimes children_cpu() {
-  rusage usage{};
-  getrusage(RUSAGE_CHILDREN, &usage);
-  const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
-  return {seconds(usage.ru_utime), seconds(usage.ru_stime)};
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   omni::cli::App app{"link_bench: server + agent processes over UDP"};
   int robots = 12;
@@ -91,9 +74,9 @@ int main(int argc, char** argv) {
     return 1;
   }
   // The children's CPU so far is the server's alone (the agents are reaped after it).
-  const CpuTimes server_cpu = children_cpu();
+  const omni::bench::CpuTimes server_cpu = omni::bench::cpu_times(RUSAGE_CHILDREN);
   for (auto& agent : agents) agent->wait(5.0);
-  const CpuTimes link_cpu = children_cpu();
+  const omni::bench::CpuTimes link_cpu = omni::bench::cpu_times(RUSAGE_CHILDREN);
   const double cpu_s = link_cpu.user_s + link_cpu.system_s;
 
   const std::string out = server.output();

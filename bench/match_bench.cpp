@@ -69,17 +69,6 @@ struct Run {
   std::uint64_t answered = 0, missing = 0;  // control ticks with and without a fresh answer, all robots
 };
 
-// User and system seconds of the children reaped so far.
-struct CpuTimes {
-  double user_s = 0, system_s = 0;
-};
-CpuTimes children_cpu() {
-  rusage usage{};
-  getrusage(RUSAGE_CHILDREN, &usage);
-  const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
-  return {seconds(usage.ru_utime), seconds(usage.ru_stime)};
-}
-
 // One viewer: reads the live view's stream (GET /stream) until the server closes it.
 struct StreamReader {
   std::uint64_t bytes = 0, frames = 0;
@@ -152,7 +141,7 @@ bool run_once(int per_team, double duration_s, const std::string& agents, const 
     args.push_back("--view");
     args.push_back("0");
   }
-  const CpuTimes cpu_before = children_cpu();
+  const omni::bench::CpuTimes cpu_before = omni::bench::cpu_times(RUSAGE_CHILDREN);
   omni::tools::ChildProcess match(args, "match_bench");
   std::thread reading;
   if (viewer != nullptr) {
@@ -178,7 +167,7 @@ bool run_once(int per_team, double duration_s, const std::string& agents, const 
     std::fprintf(stderr, "match failed: %s\n", match.errors().c_str());
     return false;
   }
-  const CpuTimes cpu_after = children_cpu();
+  const omni::bench::CpuTimes cpu_after = omni::bench::cpu_times(RUSAGE_CHILDREN);
   run->user_s = cpu_after.user_s - cpu_before.user_s;
   run->system_s = cpu_after.system_s - cpu_before.system_s;
   run->cpu_s = run->user_s + run->system_s;
