@@ -64,9 +64,18 @@ class Reader {
     return true;
   }
 
+  // A length-delimited field's length as the library reads one (a size, not a value): a
+  // varint of at most five bytes — a longer one, even of a small number, the library
+  // refuses, so this reader must too.
   bool length(Reader* inner) {
     std::uint64_t n = 0;
-    if (!varint(&n) || n > static_cast<std::uint64_t>(end_ - p_)) return false;
+    for (int shift = 0;; shift += 7) {
+      if (shift == 35 || p_ == end_) return false;
+      const unsigned char byte = *p_++;
+      n |= static_cast<std::uint64_t>(byte & 0x7f) << shift;
+      if (byte < 0x80) break;
+    }
+    if (n > static_cast<std::uint64_t>(end_ - p_)) return false;
     *inner = Reader(reinterpret_cast<const char*>(p_), static_cast<std::size_t>(n));
     p_ += n;
     return true;

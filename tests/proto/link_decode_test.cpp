@@ -46,6 +46,20 @@ void put_bytes(std::string* out, int field, const std::string& bytes) {
   put_varint(out, bytes.size());
   out->append(bytes);
 }
+// The body in its packet field, its length written over `bytes` bytes (over-long when the
+// length needs fewer: continuation bits set on zero groups, as an encoder may pad them).
+std::string in_body_length_over(int packet_field, const std::string& body, int bytes) {
+  std::string p;
+  put_tag(&p, packet_field, 2);
+  std::uint64_t n = body.size();
+  for (int i = 0; i < bytes; ++i) {
+    const auto group = static_cast<char>(n & 0x7f);
+    n >>= 7;
+    p.push_back(i + 1 < bytes ? static_cast<char>(group | 0x80) : group);
+  }
+  p.append(body);
+  return p;
+}
 std::uint64_t zigzag(std::int64_t v) {
   return (static_cast<std::uint64_t>(v) << 1) ^ static_cast<std::uint64_t>(v >> 63);
 }
@@ -341,6 +355,28 @@ TYPED_TEST(LinkDecode, ReadsUnpackedRepeatedFieldsRepeatsAndPiecesAsTheLibraryDo
   }
 }
 
+// A length may be padded to five bytes (the most the library reads for a size): read as
+// the library reads it. Six or more the library refuses, and so do the readers (the
+// declining tests below; the server's fuzzer found a ten-byte one accepted).
+TYPED_TEST(LinkDecode, ReadsALengthPaddedToFiveBytesAsTheLibraryDoes) {
+  Random random(4);
+  TypeParam reused;
+  const int body_field = std::is_same_v<TypeParam, ServerPacket> ? static_cast<int>(ServerPacket::kTickFieldNumber)
+                                                                  : static_cast<int>(AgentPacket::kOutputFieldNumber);
+  for (int i = 0; i < 200; ++i) {
+    const std::string body = TestFixture::random_message(random).SerializeAsString();
+    for (int bytes = 1; bytes <= 5; ++bytes) {
+      if (bytes == 1 && body.size() >= 0x80) continue;  // needs two
+      const std::string packet = in_body_length_over(body_field, body, bytes);
+      bool ok = false;
+      const TypeParam expected = library_parse<TypeParam>(packet, &ok);
+      ASSERT_TRUE(ok) << "message " << i << ", length in " << bytes << " bytes";
+      ASSERT_TRUE(decode(packet, &reused)) << "message " << i << ", length in " << bytes << " bytes";
+      ASSERT_TRUE(same(reused, expected)) << "message " << i << ", length in " << bytes << " bytes";
+    }
+  }
+}
+
 // Damaged datagrams: whenever a reader accepts one, the library reads it, and the same.
 TYPED_TEST(LinkDecode, AcceptsADamagedDatagramOnlyAsTheLibraryReadsIt) {
   Random random(3);
@@ -463,6 +499,8 @@ TEST(LinkDecodeTick, DeclinesWhatItDoesNotExpectAndTheLibraryStillDecides) {
       {"a bool written as 2", in_body(body, bool_two), true},
       {"a tag of two bytes", in_body(body, long_tag), true},
       {"a varint of eleven bytes", in_body(body, overlong_varint(1)), false},
+      {"the body's length in six bytes", in_body_length_over(body, tick.SerializeAsString(), 6), false},
+      {"an empty body's length in ten bytes", in_body_length_over(body, std::string(), 10), false},
       {"a welcome", welcome.SerializeAsString(), true},
       {"no body", std::string(), true},
       {"a truncated tick", good.substr(0, good.size() - 1), false},
@@ -492,6 +530,8 @@ TEST(LinkDecodeOutput, DeclinesWhatItDoesNotExpectAndTheLibraryStillDecides) {
       {"a negative wheel health", in_body(body, in_body(5, negative_enum)), true},
       {"a bool written as 2", in_body(body, bool_two), true},
       {"a varint of eleven bytes", in_body(body, overlong_varint(1)), false},
+      {"the body's length in six bytes", in_body_length_over(body, output.SerializeAsString(), 6), false},
+      {"an empty body's length in ten bytes", in_body_length_over(body, std::string(), 10), false},
       {"a hello", hello.SerializeAsString(), true},
       {"no body", std::string(), true},
       {"a truncated output", good.substr(0, good.size() - 1), false},
